@@ -1,0 +1,60 @@
+#pragma once
+
+#include <string>
+
+#include <Eigen/Geometry>
+
+#include "models/climbot.h"
+#include "models/truss.h"
+
+namespace climb::sim {
+
+/// Where the robot starts: `gripper` (1 or 2) holds `member` at `s` metres
+/// from its end a, at `angle` radians around its axis (models::GraspFrame),
+/// with every joint at 0 (straight).
+struct RobotPlacement {
+  std::string member;
+  double s{0.0};
+  double angle{0.0};
+  int gripper{1};
+};
+
+struct SceneOptions {
+  double timestep{0.002};  // s
+  /// Off-screen framebuffer (pixels); the largest image sensors/ may render.
+  int offscreen_width{1024};
+  int offscreen_height{1024};
+  /// Fixed statistic extent and clip planes (metres = factor × extent), so
+  /// depth linearisation does not move when the scene changes.
+  double extent{5.0};
+  double znear{0.02};  // × extent = 0.1 m
+  double zfar{2.0};    // × extent = 10 m
+  bool include_robot{true};
+  models::ClimbotParams robot;
+
+  /// Throws std::invalid_argument naming the field, value and allowed range.
+  void Validate() const;
+};
+
+/// The pose X_WG1 of gripper 1's grasp frame when the robot is placed as
+/// `placement` says (straight, held by placement.gripper). Throws
+/// std::invalid_argument for an unknown member, s outside [0, length] or a
+/// gripper other than 1 or 2.
+Eigen::Isometry3d PlacementPose(const models::Truss& truss,
+                                const RobotPlacement& placement,
+                                const models::ClimbotParams& robot);
+
+/// Self-contained MJCF of the truss (members as cylinders from a to b named
+/// "member:<id>", linkers "linker:<id>", ground plane "ground") and, unless
+/// disabled, Climbot straight at its placement, held by that gripper's weld.
+/// Includes lights and the named cameras "overview" and "front".
+std::string BuildScene(const models::Truss& truss,
+                       const RobotPlacement& placement,
+                       const SceneOptions& options = SceneOptions{});
+
+/// Name prefixes of truss geoms in the MJCF.
+inline constexpr const char* kMemberPrefix = "member:";
+inline constexpr const char* kLinkerPrefix = "linker:";
+inline constexpr const char* kGroundName = "ground";
+
+}  // namespace climb::sim

@@ -1,0 +1,166 @@
+#pragma once
+
+#include <array>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "models/climbot.h"
+
+struct mjModel_;
+struct mjData_;
+
+namespace climb::sim {
+
+/// A MuJoCo error (load failure or a runtime error), with MuJoCo's message.
+class MujocoError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// An unplanned robot–truss contact reported by World::RobotTrussContacts.
+struct RobotContact {
+  std::string robot_geom;   // e.g. "t2_link"
+  std::string truss_object;  // member or linker id, or "ground"
+  bool is_member{false};
+  Eigen::Vector3d p_W{Eigen::Vector3d::Zero()};  // contact point
+  double penetration{0.0};  // metres, > 0 when the geoms overlap
+};
+
+/// Owns a compiled scene (mjModel) and its state (mjData). Built from MJCF
+/// text of BuildScene (or any MJCF with the same names). MuJoCo's error and
+/// warning handlers are replaced process-wide: errors throw MujocoError.
+/// Not copyable; movable.
+class World {
+ public:
+  /// Compiles `mjcf`; `name` is used in error messages. Throws MujocoError
+  /// with MuJoCo's message (which ends with the element and line).
+  explicit World(const std::string& mjcf, const std::string& name = "scene.xml");
+  ~World();
+  World(World&&) noexcept;
+  World& operator=(World&&) noexcept;
+  World(const World&) = delete;
+  World& operator=(const World&) = delete;
+
+  const mjModel_* model() const { return model_.get(); }
+  mjData_* data() { return data_.get(); }
+  const mjData_* data() const { return data_.get(); }
+
+  double time() const;
+  double timestep() const;
+  /// Advances the simulation by n steps of the model's timestep.
+  void Step(int n = 1);
+  /// Recomputes positions, contacts and forces without advancing time.
+  void Forward();
+
+  bool has_robot() const { return robot_.present; }
+  /// Joint positions (i1, t1, t2, t3, i2), radians.
+  models::JointVector JointPositions() const;
+  /// Sets the joint positions (and zero velocities) directly, e.g. for
+  /// kinematics checks; call Forward() to update poses.
+  void SetJointPositions(const models::JointVector& q);
+  /// Position-actuator targets of the five joints.
+  void SetJointTargets(const models::JointVector& q);
+  models::JointVector JointTargets() const;
+
+  /// X_WG: pose of gripper g's grasp site (g = 1 or 2) in W.
+  Eigen::Isometry3d GraspPose(int gripper) const;
+  /// Pose of a named site in W; throws std::invalid_argument if unknown.
+  Eigen::Isometry3d SitePose(const std::string& site) const;
+
+  /// Welds gripper g where it is now: rewrites its weld's relative pose to
+  /// the current one, enables it, records `member_id` as held (contacts
+  /// between this gripper and that member are then ignored) and closes the
+  /// fingers onto the member's radius. Throws std::invalid_argument for an
+  /// unknown gripper or member.
+  void Grasp(int gripper, const std::string& member_id);
+  /// Disables gripper g's weld and opens its fingers.
+  void Release(int gripper);
+  /// The member gripper g holds, if any (empty optional when released).
+  std::optional<std::string> HeldMember(int gripper) const;
+  bool WeldActive(int gripper) const;
+
+  /// Robot–truss contacts in the current state, other than between a
+  /// gripper and the member it holds (those are filtered out of the physics
+  /// too). Call after Step() or Forward().
+  std::vector<RobotContact> RobotTrussContacts() const;
+  /// Robot–robot contacts (pairs of geom names).
+  std::vector<std::pair<std::string, std::string>> SelfContacts() const;
+
+  /// MuJoCo warnings raised since construction (counts by kind, then the
+  /// messages that the warning handler received).
+  std::vector<std::string> Warnings() const;
+
+  /// Member ids in the scene, in geom order.
+  std::vector<std::string> MemberIds() const;
+
+  /// Per-geom classification, used by the contact filter.
+  enum class GeomKind : unsigned char {
+    kOther, kGround, kMember, kLinker, kGripper1, kGripper2, kRobot
+  };
+
+ private:
+  friend int ContactFilterTrampoline(const mjModel_*, mjData_*, int, int);
+  bool RejectPair(int geom1, int geom2) const;
+  void Classify();
+  void DetectHeldMembers();
+  int Joint(const std::string& name) const;
+
+  struct ModelDeleter { void operator()(mjModel_* m) const; };
+  struct DataDeleter { void operator()(mjData_* d) const; };
+  std::unique_ptr<mjModel_, ModelDeleter> model_;
+  std::unique_ptr<mjData_, DataDeleter> data_;
+
+  struct Robot {
+    bool present{false};
+    std::array<int, 5> qpos{};      // qpos address of each joint
+    std::array<int, 5> dof{};       // dof address
+    std::array<int, 5> actuator{};  // actuator index
+    std::array<std::array<int, 2>, 2> finger_actuator{};
+    std::array<int, 2> gripper_body{};
+    std::array<int, 2> grasp_site{};
+    std::array<int, 2> weld{};
+    double finger_stroke{0.04};
+  } robot_;
+  std::vector<GeomKind> geom_kind_;
+  std::vector<int> geom_member_;  // member index per geom, −1 otherwise
+  std::vector<std::string> member_ids_;
+  std::vector<double> member_radius_;
+  std::array<int, 2> held_{{-1, -1}};  // member index per gripper
+};
+
+/// Time-stamped joint waypoints (t strictly increasing, seconds from the
+/// start of the trajectory). Sample() interpolates linearly and holds the end
+/// values outside [t.front(), t.back()].
+struct JointTrajectory {
+  std::vector<double> t;
+  std::vector<models::JointVector> q;
+
+  /// Throws std::invalid_argument naming the waypoint that breaks a rule.
+  void Validate() const;
+  models::JointVector Sample(double time) const;
+  double Duration() const { return t.empty() ? 0.0 : t.back() - t.front(); }
+};
+
+struct TrackingOptions {
+  double settle_time{0.5};  // s held at the final waypoint after the end
+};
+
+struct TrackingSummary {
+  double duration{0};          // simulated seconds
+  int steps{0};
+  double max_error{0};         // max over time of max |q − q_ref|, rad
+  double final_error{0};       // at the end of the settle time, rad
+  double wall_seconds{0};
+};
+
+/// Drives the position actuators along `trajectory` from the world's current
+/// time, then holds the last waypoint for options.settle_time.
+TrackingSummary FollowTrajectory(World& world, const JointTrajectory& trajectory,
+                                 const TrackingOptions& options = TrackingOptions{});
+
+}  // namespace climb::sim

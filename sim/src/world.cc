@@ -1,0 +1,497 @@
+#include "sim/world.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <algorithm>
+#include <mutex>
+#include <unordered_map>
+
+#include <fmt/format.h>
+#include <mujoco/mujoco.h>
+
+#include "sim/scene.h"
+
+namespace climb::sim {
+namespace {
+
+// ----------------------------------------------- process-wide MuJoCo hooks --
+
+std::mutex& WarningMutex() {
+  static std::mutex m;
+  return m;
+}
+std::vector<std::string>& WarningLog() {
+  static std::vector<std::string> log;
+  return log;
+}
+
+void ThrowingErrorHandler(const char* message) {
+  throw MujocoError(fmt::format("MuJoCo error: {}", message));
+}
+void RecordingWarningHandler(const char* message) {
+  std::lock_guard<std::mutex> lock(WarningMutex());
+  WarningLog().emplace_back(message);
+}
+
+// the contact filter is a global callback: it finds the World of an mjData
+std::mutex& RegistryMutex() {
+  static std::mutex m;
+  return m;
+}
+std::unordered_map<const mjData*, const World*>& Registry() {
+  static std::unordered_map<const mjData*, const World*> r;
+  return r;
+}
+
+void InstallHooks();
+
+}  // namespace
+
+int ContactFilterTrampoline(const mjModel* m, mjData* d, int g1, int g2) {
+  const World* world = nullptr;
+  {
+    std::lock_guard<std::mutex> lock(RegistryMutex());
+    auto it = Registry().find(d);
+    if (it != Registry().end()) world = it->second;
+  }
+  // MuJoCo's default rules: contype/conaffinity, same body, parent-child
+  if (!((m->geom_contype[g1] & m->geom_conaffinity[g2]) ||
+        (m->geom_contype[g2] & m->geom_conaffinity[g1]))) {
+    return 1;
+  }
+  const int w1 = m->body_weldid[m->geom_bodyid[g1]];
+  const int w2 = m->body_weldid[m->geom_bodyid[g2]];
+  if (w1 == w2) return 1;
+  if (!(m->opt.disableflags & mjDSBL_FILTERPARENT)) {
+    const int p1 = m->body_weldid[m->body_parentid[w1]];
+    const int p2 = m->body_weldid[m->body_parentid[w2]];
+    if ((w2 != 0 && p1 == w2) || (w1 != 0 && p2 == w1)) return 1;
+  }
+  return world != nullptr && world->RejectPair(g1, g2) ? 1 : 0;
+}
+
+namespace {
+
+void InstallHooks() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    mju_user_error = ThrowingErrorHandler;
+    mju_user_warning = RecordingWarningHandler;
+    mjcb_contactfilter = ContactFilterTrampoline;
+  });
+}
+
+std::string Name(const mjModel* m, mjtObj type, int id) {
+  const char* n = mj_id2name(m, type, id);
+  return n ? n : fmt::format("#{}", id);
+}
+
+bool StartsWith(const std::string& s, const char* prefix) {
+  return s.rfind(prefix, 0) == 0;
+}
+
+Eigen::Isometry3d PoseFrom(const mjtNum* pos, const mjtNum* xmat) {
+  // MuJoCo stores rotation matrices row-major
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translation() = Eigen::Vector3d(pos[0], pos[1], pos[2]);
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) X.linear()(r, c) = xmat[3 * r + c];
+  return X;
+}
+
+}  // namespace
+
+void World::ModelDeleter::operator()(mjModel* m) const { mj_deleteModel(m); }
+void World::DataDeleter::operator()(mjData* d) const { mj_deleteData(d); }
+
+World::World(const std::string& mjcf, const std::string& name) {
+  InstallHooks();
+  // compile from memory through a heap-allocated VFS (it is ~2 MB)
+  auto vfs = std::make_unique<mjVFS>();
+  mj_defaultVFS(vfs.get());
+  const std::string file = "scene.xml";
+  if (mj_makeEmptyFileVFS(vfs.get(), file.c_str(), static_cast<int>(mjcf.size())) != 0) {
+    throw MujocoError("cannot create a MuJoCo VFS file for " + name);
+  }
+  const int index = mj_findFileVFS(vfs.get(), file.c_str());
+  std::memcpy(vfs->filedata[index], mjcf.data(), mjcf.size());
+  char error[1000] = "";
+  mjModel* m = mj_loadXML(file.c_str(), vfs.get(), error, sizeof(error));
+  mj_deleteVFS(vfs.get());
+  if (!m) throw MujocoError(fmt::format("{}: MuJoCo could not load it: {}", name, error));
+  model_.reset(m);
+  data_.reset(mj_makeData(m));
+  {
+    std::lock_guard<std::mutex> lock(RegistryMutex());
+    Registry()[data_.get()] = this;
+  }
+  Classify();
+  mj_forward(model_.get(), data_.get());
+  DetectHeldMembers();
+}
+
+World::~World() {
+  if (data_) {
+    std::lock_guard<std::mutex> lock(RegistryMutex());
+    Registry().erase(data_.get());
+  }
+}
+
+World::World(World&& other) noexcept { *this = std::move(other); }
+
+World& World::operator=(World&& other) noexcept {
+  if (this == &other) return *this;
+  std::lock_guard<std::mutex> lock(RegistryMutex());
+  if (data_) Registry().erase(data_.get());
+  model_ = std::move(other.model_);
+  data_ = std::move(other.data_);
+  robot_ = other.robot_;
+  geom_kind_ = std::move(other.geom_kind_);
+  geom_member_ = std::move(other.geom_member_);
+  member_ids_ = std::move(other.member_ids_);
+  member_radius_ = std::move(other.member_radius_);
+  held_ = other.held_;
+  if (data_) Registry()[data_.get()] = this;
+  return *this;
+}
+
+int World::Joint(const std::string& name) const {
+  return mj_name2id(model_.get(), mjOBJ_JOINT, name.c_str());
+}
+
+void World::Classify() {
+  const mjModel* m = model_.get();
+  const models::ClimbotParams params;
+  // the robot is present when all five joints exist
+  robot_.present = true;
+  for (int j = 0; j < 5; ++j) {
+    const int id = Joint(params.joint_names[j]);
+    const int act = mj_name2id(m, mjOBJ_ACTUATOR, params.joint_names[j].c_str());
+    if (id < 0 || act < 0) {
+      robot_.present = false;
+      break;
+    }
+    robot_.qpos[j] = m->jnt_qposadr[id];
+    robot_.dof[j] = m->jnt_dofadr[id];
+    robot_.actuator[j] = act;
+  }
+  for (int g = 1; robot_.present && g <= 2; ++g) {
+    robot_.gripper_body[g - 1] =
+        mj_name2id(m, mjOBJ_BODY, models::GripperBodyName(g).c_str());
+    robot_.grasp_site[g - 1] =
+        mj_name2id(m, mjOBJ_SITE, models::GraspSiteName(g).c_str());
+    robot_.weld[g - 1] = mj_name2id(m, mjOBJ_EQUALITY, models::WeldName(g).c_str());
+    for (int f = 0; f < 2; ++f) {
+      robot_.finger_actuator[g - 1][f] =
+          mj_name2id(m, mjOBJ_ACTUATOR, models::FingerActuatorName(g, f).c_str());
+    }
+    if (robot_.gripper_body[g - 1] < 0 || robot_.grasp_site[g - 1] < 0 ||
+        robot_.weld[g - 1] < 0) {
+      robot_.present = false;
+    }
+  }
+  robot_.finger_stroke = params.finger_stroke;
+
+  // which geoms are truss, which are each gripper, which the rest of the robot
+  geom_kind_.assign(m->ngeom, GeomKind::kOther);
+  geom_member_.assign(m->ngeom, -1);
+  member_ids_.clear();
+  member_radius_.clear();
+  const int root = robot_.present ? m->body_rootid[robot_.gripper_body[0]] : -1;
+  for (int g = 0; g < m->ngeom; ++g) {
+    const std::string name = Name(m, mjOBJ_GEOM, g);
+    const int body = m->geom_bodyid[g];
+    if (StartsWith(name, kMemberPrefix)) {
+      geom_kind_[g] = GeomKind::kMember;
+      geom_member_[g] = static_cast<int>(member_ids_.size());
+      member_ids_.push_back(name.substr(std::strlen(kMemberPrefix)));
+      member_radius_.push_back(m->geom_size[3 * g]);
+    } else if (StartsWith(name, kLinkerPrefix)) {
+      geom_kind_[g] = GeomKind::kLinker;
+    } else if (name == kGroundName) {
+      geom_kind_[g] = GeomKind::kGround;
+    } else if (robot_.present && m->body_rootid[body] == root) {
+      geom_kind_[g] = GeomKind::kRobot;
+      // a gripper's geoms: its body and the finger bodies under it
+      for (int k = 0; k < 2; ++k) {
+        const int gb = robot_.gripper_body[k];
+        if (body == gb || m->body_parentid[body] == gb) {
+          geom_kind_[g] = k == 0 ? GeomKind::kGripper1 : GeomKind::kGripper2;
+        }
+      }
+    }
+  }
+  held_ = {-1, -1};
+}
+
+void World::DetectHeldMembers() {
+  // a weld active at load holds the member whose axis runs through its
+  // grasp centre (within the member's radius)
+  const mjModel* m = model_.get();
+  for (int k = 0; robot_.present && k < 2; ++k) {
+    if (!m->eq_active[robot_.weld[k]]) continue;
+    const Eigen::Vector3d p_WG = GraspPose(k + 1).translation();
+    double best = std::numeric_limits<double>::infinity();
+    for (int g = 0; g < m->ngeom; ++g) {
+      if (geom_kind_[g] != GeomKind::kMember) continue;
+      const Eigen::Isometry3d X_WM = PoseFrom(data_->geom_xpos + 3 * g, data_->geom_xmat + 9 * g);
+      const Eigen::Vector3d p_MG = X_WM.inverse() * p_WG;
+      const double half = m->geom_size[3 * g + 1];
+      const double radial = p_MG.head<2>().norm();
+      if (std::abs(p_MG.z()) <= half && radial <= m->geom_size[3 * g] && radial < best) {
+        best = radial;
+        held_[k] = geom_member_[g];
+      }
+    }
+  }
+}
+
+bool World::RejectPair(int g1, int g2) const {
+  // a gripper never collides with the member it holds
+  for (int k = 0; k < 2; ++k) {
+    if (held_[k] < 0) continue;
+    const GeomKind gk = k == 0 ? GeomKind::kGripper1 : GeomKind::kGripper2;
+    if ((geom_kind_[g1] == gk && geom_member_[g2] == held_[k]) ||
+        (geom_kind_[g2] == gk && geom_member_[g1] == held_[k])) {
+      return true;
+    }
+  }
+  return false;
+}
+
+double World::time() const { return data_->time; }
+double World::timestep() const { return model_->opt.timestep; }
+
+void World::Step(int n) {
+  for (int i = 0; i < n; ++i) mj_step(model_.get(), data_.get());
+}
+
+void World::Forward() { mj_forward(model_.get(), data_.get()); }
+
+models::JointVector World::JointPositions() const {
+  models::JointVector q;
+  for (int j = 0; j < 5; ++j) q[j] = data_->qpos[robot_.qpos[j]];
+  return q;
+}
+
+void World::SetJointPositions(const models::JointVector& q) {
+  for (int j = 0; j < 5; ++j) {
+    data_->qpos[robot_.qpos[j]] = q[j];
+    data_->qvel[robot_.dof[j]] = 0.0;
+  }
+}
+
+void World::SetJointTargets(const models::JointVector& q) {
+  for (int j = 0; j < 5; ++j) data_->ctrl[robot_.actuator[j]] = q[j];
+}
+
+models::JointVector World::JointTargets() const {
+  models::JointVector q;
+  for (int j = 0; j < 5; ++j) q[j] = data_->ctrl[robot_.actuator[j]];
+  return q;
+}
+
+Eigen::Isometry3d World::GraspPose(int gripper) const {
+  if (gripper != 1 && gripper != 2) {
+    throw std::invalid_argument(
+        fmt::format("World::GraspPose: gripper {} is not 1 or 2", gripper));
+  }
+  const int s = robot_.grasp_site[gripper - 1];
+  return PoseFrom(data_->site_xpos + 3 * s, data_->site_xmat + 9 * s);
+}
+
+Eigen::Isometry3d World::SitePose(const std::string& site) const {
+  const int s = mj_name2id(model_.get(), mjOBJ_SITE, site.c_str());
+  if (s < 0) throw std::invalid_argument("World::SitePose: no site '" + site + "'");
+  return PoseFrom(data_->site_xpos + 3 * s, data_->site_xmat + 9 * s);
+}
+
+void World::Grasp(int gripper, const std::string& member_id) {
+  if (!robot_.present || (gripper != 1 && gripper != 2)) {
+    throw std::invalid_argument(fmt::format(
+        "World::Grasp: gripper {} is not 1 or 2 (or the scene has no robot)",
+        gripper));
+  }
+  int member = -1;
+  for (size_t i = 0; i < member_ids_.size(); ++i) {
+    if (member_ids_[i] == member_id) member = static_cast<int>(i);
+  }
+  if (member < 0) {
+    throw std::invalid_argument(
+        fmt::format("World::Grasp: the scene has no member '{}'", member_id));
+  }
+  const mjModel* m = model_.get();
+  mj_kinematics(m, data_.get());
+  // weld world → gripper body: anchor at the body origin (the grasp centre),
+  // relative pose = the body's current pose in W (2.2.2 eq_data layout)
+  const int k = gripper - 1;
+  const int body = robot_.gripper_body[k];
+  mjtNum* eq = model_->eq_data + mjNEQDATA * robot_.weld[k];
+  for (int i = 0; i < 3; ++i) eq[i] = 0.0;
+  for (int i = 0; i < 3; ++i) eq[3 + i] = data_->xpos[3 * body + i];
+  for (int i = 0; i < 4; ++i) eq[6 + i] = data_->xquat[4 * body + i];
+  eq[10] = 1.0;
+  model_->eq_active[robot_.weld[k]] = 1;
+  held_[k] = member;
+  // close the fingers onto the member's surface
+  const double closing =
+      std::clamp(robot_.finger_stroke - member_radius_[member], 0.0, robot_.finger_stroke);
+  for (int f = 0; f < 2; ++f) {
+    if (robot_.finger_actuator[k][f] >= 0) data_->ctrl[robot_.finger_actuator[k][f]] = closing;
+  }
+}
+
+void World::Release(int gripper) {
+  if (!robot_.present || (gripper != 1 && gripper != 2)) {
+    throw std::invalid_argument(
+        fmt::format("World::Release: gripper {} is not 1 or 2", gripper));
+  }
+  const int k = gripper - 1;
+  model_->eq_active[robot_.weld[k]] = 0;
+  held_[k] = -1;
+  for (int f = 0; f < 2; ++f) {
+    if (robot_.finger_actuator[k][f] >= 0) data_->ctrl[robot_.finger_actuator[k][f]] = 0.0;
+  }
+}
+
+std::optional<std::string> World::HeldMember(int gripper) const {
+  if (gripper != 1 && gripper != 2) return std::nullopt;
+  const int h = held_[gripper - 1];
+  if (h < 0) return std::nullopt;
+  return member_ids_[h];
+}
+
+bool World::WeldActive(int gripper) const {
+  return robot_.present && (gripper == 1 || gripper == 2) &&
+         model_->eq_active[robot_.weld[gripper - 1]] != 0;
+}
+
+std::vector<RobotContact> World::RobotTrussContacts() const {
+  const mjModel* m = model_.get();
+  std::vector<RobotContact> out;
+  auto is_robot = [&](int g) {
+    const GeomKind k = geom_kind_[g];
+    return k == GeomKind::kRobot || k == GeomKind::kGripper1 || k == GeomKind::kGripper2;
+  };
+  auto is_truss = [&](int g) {
+    const GeomKind k = geom_kind_[g];
+    return k == GeomKind::kMember || k == GeomKind::kLinker || k == GeomKind::kGround;
+  };
+  for (int i = 0; i < data_->ncon; ++i) {
+    const mjContact& c = data_->contact[i];
+    int r = c.geom1, t = c.geom2;
+    if (!is_robot(r)) std::swap(r, t);
+    if (!is_robot(r) || !is_truss(t)) continue;
+    if (RejectPair(r, t)) continue;
+    RobotContact rc;
+    rc.robot_geom = Name(m, mjOBJ_GEOM, r);
+    const std::string tn = Name(m, mjOBJ_GEOM, t);
+    if (geom_kind_[t] == GeomKind::kMember) {
+      rc.truss_object = member_ids_[geom_member_[t]];
+      rc.is_member = true;
+    } else if (geom_kind_[t] == GeomKind::kLinker) {
+      rc.truss_object = tn.substr(std::strlen(kLinkerPrefix));
+    } else {
+      rc.truss_object = tn;
+    }
+    rc.p_W = Eigen::Vector3d(c.pos[0], c.pos[1], c.pos[2]);
+    rc.penetration = -c.dist;
+    out.push_back(rc);
+  }
+  return out;
+}
+
+std::vector<std::pair<std::string, std::string>> World::SelfContacts() const {
+  std::vector<std::pair<std::string, std::string>> out;
+  auto is_robot = [&](int g) {
+    const GeomKind k = geom_kind_[g];
+    return k == GeomKind::kRobot || k == GeomKind::kGripper1 || k == GeomKind::kGripper2;
+  };
+  for (int i = 0; i < data_->ncon; ++i) {
+    const mjContact& c = data_->contact[i];
+    if (is_robot(c.geom1) && is_robot(c.geom2)) {
+      out.emplace_back(Name(model_.get(), mjOBJ_GEOM, c.geom1),
+                       Name(model_.get(), mjOBJ_GEOM, c.geom2));
+    }
+  }
+  return out;
+}
+
+std::vector<std::string> World::Warnings() const {
+  std::vector<std::string> out;
+  for (int i = 0; i < mjNWARNING; ++i) {
+    if (data_->warning[i].number > 0) {
+      out.push_back(fmt::format("MuJoCo warning kind {} raised {} times (last info {})",
+                                i, data_->warning[i].number,
+                                data_->warning[i].lastinfo));
+    }
+  }
+  std::lock_guard<std::mutex> lock(WarningMutex());
+  for (const auto& w : WarningLog()) out.push_back(w);
+  return out;
+}
+
+std::vector<std::string> World::MemberIds() const { return member_ids_; }
+
+// --------------------------------------------------------- trajectories --
+
+void JointTrajectory::Validate() const {
+  if (t.empty() || t.size() != q.size()) {
+    throw std::invalid_argument(fmt::format(
+        "JointTrajectory: {} times and {} waypoints; expected the same number, "
+        "at least one",
+        t.size(), q.size()));
+  }
+  for (size_t i = 0; i < t.size(); ++i) {
+    if (!std::isfinite(t[i]) || !q[i].allFinite()) {
+      throw std::invalid_argument(
+          fmt::format("JointTrajectory: waypoint {} is not finite", i));
+    }
+    if (i > 0 && !(t[i] > t[i - 1])) {
+      throw std::invalid_argument(fmt::format(
+          "JointTrajectory: waypoint {} has t = {} <= t[{}] = {}; times must "
+          "increase strictly",
+          i, t[i], i - 1, t[i - 1]));
+    }
+  }
+}
+
+models::JointVector JointTrajectory::Sample(double time) const {
+  if (time <= t.front()) return q.front();
+  if (time >= t.back()) return q.back();
+  const auto it = std::upper_bound(t.begin(), t.end(), time);
+  const size_t i = static_cast<size_t>(it - t.begin());
+  const double u = (time - t[i - 1]) / (t[i] - t[i - 1]);
+  return (1.0 - u) * q[i - 1] + u * q[i];
+}
+
+TrackingSummary FollowTrajectory(World& world, const JointTrajectory& trajectory,
+                                 const TrackingOptions& options) {
+  trajectory.Validate();
+  const auto start = std::chrono::steady_clock::now();
+  TrackingSummary summary;
+  const double t0 = world.time();
+  const double end = trajectory.Duration() + options.settle_time;
+  while (world.time() - t0 < end) {
+    const double tau = trajectory.t.front() + (world.time() - t0);
+    const models::JointVector ref = trajectory.Sample(tau);
+    world.SetJointTargets(ref);
+    world.Step();
+    ++summary.steps;
+    const double err =
+        (world.JointPositions() - trajectory.Sample(tau + world.timestep()))
+            .cwiseAbs()
+            .maxCoeff();
+    summary.max_error = std::max(summary.max_error, err);
+  }
+  summary.duration = world.time() - t0;
+  summary.final_error =
+      (world.JointPositions() - trajectory.q.back()).cwiseAbs().maxCoeff();
+  summary.wall_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return summary;
+}
+
+}  // namespace climb::sim

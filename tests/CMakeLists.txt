@@ -1,0 +1,23 @@
+# one GoogleTest executable per module; tests run from the source tree root
+function(climb_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main fmt::fmt)
+  target_compile_definitions(${name} PRIVATE CLIMB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+climb_test(models_test
+  SOURCES models/truss_test.cc models/climbot_test.cc
+  LIBS climb_models mujoco::mujoco)
+climb_test(sim_test
+  SOURCES sim/scene_test.cc sim/world_test.cc
+  LIBS climb_sim climb_models mujoco::mujoco)
+climb_test(scenarios_test
+  SOURCES scenarios/scenario_test.cc scenarios/generators_test.cc
+  LIBS climb_scenarios climb_sim climb_models)
+
+# end-to-end tests of the CLI (bash, run against the built binary)
+add_test(NAME cli.end_to_end
+  COMMAND bash ${PROJECT_SOURCE_DIR}/tests/cli/cli_test.sh $<TARGET_FILE:climbsim>
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

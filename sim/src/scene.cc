@@ -97,7 +97,7 @@ std::string BuildScene(const models::Truss& truss, const RobotPlacement& placeme
   x += fmt::format(
       "<option timestep=\"{:.9g}\" integrator=\"implicit\" gravity=\"0 0 -9.81\"/>\n",
       options.timestep);
-  x += "<size nconmax=\"400\" njmax=\"2000\"/>\n";
+  x += "<size nconmax=\"150\" njmax=\"600\"/>\n";
   x += fmt::format(
       "<statistic extent=\"{:.9g}\" center=\"{}\"/>\n", options.extent, V(centre));
   x += fmt::format(

@@ -1,1 +1,160 @@
+#include "sim/world.h"
+
+#include <cmath>
+
 #include <gtest/gtest.h>
+
+#include "sim/scene.h"
+
+namespace climb::sim {
+namespace {
+
+using models::JointVector;
+
+// Two vertical posts exactly one straight robot length apart: with the robot
+// held by G1 on m0 sticking out along +x, G2's grasp centre lies on m1's axis.
+models::Truss TwoPosts() {
+  const double L = models::ClimbotParams().StraightLength();
+  models::Truss t;
+  t.members.push_back({"m0", {0, 0, 0.2}, {0, 0, 2.2}, 0.025});
+  t.members.push_back({"m1", {L, 0, 0.2}, {L, 0, 2.2}, 0.025});
+  return t;
+}
+
+World TwoPostWorld(int gripper = 1) {
+  RobotPlacement start;
+  start.member = gripper == 1 ? "m0" : "m1";
+  start.s = 1.0;
+  start.angle = gripper == 1 ? 0.0 : M_PI;
+  start.gripper = gripper;
+  return World(BuildScene(TwoPosts(), start));
+}
+
+TEST(World, LoadErrorCarriesMujocoMessage) {
+  try {
+    World w("<mujoco>\n<worldbody>\n<geom type=\"sphere\" size=\"-1\" bogus=\"1\"/>\n"
+            "</worldbody>\n</mujoco>\n",
+            "bad.xml");
+    FAIL() << "expected MujocoError";
+  } catch (const MujocoError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("bad.xml"), std::string::npos) << msg;
+    // MuJoCo's message names the offending element and its line
+    EXPECT_NE(msg.find("line 3"), std::string::npos) << msg;
+  }
+}
+
+TEST(World, StartPoseIsThePlacement) {
+  World w = TwoPostWorld();
+  ASSERT_TRUE(w.has_robot());
+  const Eigen::Isometry3d X_WG1 = w.GraspPose(1);
+  EXPECT_LT((X_WG1.translation() - Eigen::Vector3d(0, 0, 1.2)).norm(), 1e-9);
+  // G2 sits on m1's axis at the same height (straight pose along +x)
+  const double L = models::ClimbotParams().StraightLength();
+  EXPECT_LT((w.GraspPose(2).translation() - Eigen::Vector3d(L, 0, 1.2)).norm(), 1e-9);
+  EXPECT_EQ(w.HeldMember(1).value_or(""), "m0");
+  EXPECT_FALSE(w.HeldMember(2).has_value());
+  EXPECT_TRUE(w.WeldActive(1));
+  EXPECT_FALSE(w.WeldActive(2));
+}
+
+TEST(World, HangsFromOneGripperForFiveSeconds) {
+  World w = TwoPostWorld();
+  const Eigen::Vector3d p0 = w.GraspPose(1).translation();
+  double max_drift = 0;
+  const int steps = static_cast<int>(std::lround(5.0 / w.timestep()));
+  for (int i = 0; i < steps; ++i) {
+    w.Step();
+    max_drift = std::max(max_drift, (w.GraspPose(1).translation() - p0).norm());
+  }
+  EXPECT_NEAR(w.time(), 5.0, 1e-9);
+  // the bound: the held gripper moves < 2 mm while the 16 kg robot
+  // hangs as a 1.27 m cantilever (the weld is a soft constraint)
+  EXPECT_LT(max_drift, 2e-3);
+  // the joints hold the straight pose against gravity: sag < 0.02 rad
+  EXPECT_LT(w.JointPositions().cwiseAbs().maxCoeff(), 0.02);
+  EXPECT_TRUE(w.Warnings().empty()) << w.Warnings().front();
+}
+
+TEST(World, HandOverMovesTheNewBaseLessThanAMillimetre) {
+  World w = TwoPostWorld();
+  w.Step(static_cast<int>(1.0 / w.timestep()));  // settle the sag
+  // grasp with G2 where it is, then release G1
+  const Eigen::Vector3d p2 = w.GraspPose(2).translation();
+  w.Grasp(2, "m1");
+  w.Release(1);
+  EXPECT_EQ(w.HeldMember(2).value_or(""), "m1");
+  EXPECT_FALSE(w.HeldMember(1).has_value());
+  double max_move = 0;
+  for (int i = 0; i < static_cast<int>(2.0 / w.timestep()); ++i) {
+    w.Step();
+    max_move = std::max(max_move, (w.GraspPose(2).translation() - p2).norm());
+  }
+  EXPECT_LT(max_move, 1e-3);
+  // and G1, now free, stays roughly where it was (the joints hold the pose)
+  EXPECT_LT(w.JointPositions().cwiseAbs().maxCoeff(), 0.05);
+}
+
+TEST(World, RobotTrussContactsIgnoreTheHeldMemberOnly) {
+  World w = TwoPostWorld();
+  w.Forward();
+  // the start pose touches nothing but the held member (filtered)
+  EXPECT_TRUE(w.RobotTrussContacts().empty());
+  // fold t1 so the arm swings down through the ground plane at z = 0:
+  // G2 is 1.2 m above the ground, the arm from t1 is ~0.93 m long, so
+  // swinging it down by 90° does not reach; bend back into the post instead
+  JointVector q = JointVector::Zero();
+  q[1] = -1.9;  // t1 towards G1's own post
+  w.SetJointPositions(q);
+  w.Forward();
+  bool hit_m0 = false;
+  for (const auto& c : w.RobotTrussContacts()) {
+    // the held member's contacts with G1 are filtered; the arm hitting m0 is not
+    EXPECT_FALSE(c.truss_object == "m0" && c.robot_geom.rfind("g1", 0) == 0) << c.robot_geom;
+    if (c.truss_object == "m0") hit_m0 = true;
+  }
+  EXPECT_TRUE(hit_m0);
+}
+
+TEST(World, GraspAndReleaseRejectBadArguments) {
+  World w = TwoPostWorld();
+  EXPECT_THROW(w.Grasp(3, "m0"), std::invalid_argument);
+  EXPECT_THROW(w.Grasp(2, "nope"), std::invalid_argument);
+  EXPECT_THROW(w.Release(0), std::invalid_argument);
+}
+
+TEST(JointTrajectory, SampleInterpolatesAndClamps) {
+  JointTrajectory traj;
+  traj.t = {0.0, 1.0, 3.0};
+  traj.q = {JointVector::Zero(), JointVector::Constant(1.0), JointVector::Constant(-1.0)};
+  EXPECT_NO_THROW(traj.Validate());
+  EXPECT_NEAR(traj.Sample(0.25)[0], 0.25, 1e-15);
+  EXPECT_NEAR(traj.Sample(2.0)[3], 0.0, 1e-15);
+  EXPECT_EQ(traj.Sample(-1.0), JointVector::Zero());
+  EXPECT_EQ(traj.Sample(9.0), JointVector::Constant(-1.0));
+  traj.t[2] = 1.0;
+  EXPECT_THROW(traj.Validate(), std::invalid_argument);
+}
+
+TEST(FollowTrajectory, TracksASlowSwingWithSmallError) {
+  World w = TwoPostWorld();
+  // lift t1 by 0.6 rad and turn i2 by 1 rad over 2 s (below the joints'
+  // 1.05 rad/s), then come back
+  JointTrajectory traj;
+  JointVector up = JointVector::Zero();
+  up[1] = 0.6;
+  up[4] = 1.0;
+  traj.t = {0.0, 2.0, 4.0};
+  traj.q = {JointVector::Zero(), up, JointVector::Zero()};
+  const TrackingSummary s = FollowTrajectory(w, traj);
+  EXPECT_NEAR(s.duration, 4.5, 2 * w.timestep());
+  // position servos lag a moving target by ~ v·damping/kp plus gravity sag:
+  // 0.3 rad/s · 60/4000 + 0.015 ≈ 0.02 rad; allow 0.05
+  EXPECT_LT(s.max_error, 0.05);
+  EXPECT_LT(s.final_error, 0.02);
+  // the robot is still held where it started
+  EXPECT_LT((w.GraspPose(1).translation() - Eigen::Vector3d(0, 0, 1.2)).norm(), 2e-3);
+}
+
+}  // namespace
+}  // namespace climb::sim

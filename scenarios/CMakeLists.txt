@@ -12,4 +12,5 @@ add_executable(climbsim
 target_include_directories(climbsim PRIVATE src ${CLI11_INCLUDE_DIR})
 target_link_libraries(climbsim PRIVATE climb_scenarios climb_sim climb_models
   mujoco::mujoco spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json)
-target_compile_definitions(climbsim PRIVATE CLIMBSIM_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(climbsim PRIVATE CLIMBSIM_VERSION="${PROJECT_VERSION}"
+  CLIMB_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")

@@ -1,9 +1,9 @@
 #include "models/climbot.h"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <string>
-
-#include <fmt/format.h>
 
 namespace climb::models {
 namespace {
@@ -14,8 +14,8 @@ constexpr double kFingerHalfWidth = 0.025;      // along x (the pole)
 constexpr double kFingerHalfLength = 0.045;     // along z
 constexpr double kPalmZ = 0.055;                // palm centre above the axis
 constexpr double kPalmHalfHeight = 0.010;
-constexpr double kHousingTop = 0.170;           // end of the gripper housing
-constexpr double kJointHousingRadius = 0.050;   // T joint housings
+constexpr double kHousingTop = 0.170;          // end of the gripper housing
+constexpr double kJointHousingRadius = 0.050;  // T joint housings
 constexpr double kJointHousingHalfLength = 0.045;
 constexpr double kFingerMass = 0.1;
 
@@ -50,8 +50,9 @@ Eigen::Vector3d CylinderInertia(double m, double r, double l, int axis) {
 
 std::string Inertial(double mass, const Eigen::Vector3d& pos, double radius,
                      double length, int axis) {
-  return fmt::format("<inertial pos=\"{}\" mass=\"{:.9g}\" diaginertia=\"{}\"/>\n",
-                     V(pos), mass, V(CylinderInertia(mass, radius, length, axis)));
+  return fmt::format(
+      "<inertial pos=\"{}\" mass=\"{:.9g}\" diaginertia=\"{}\"/>\n", V(pos),
+      mass, V(CylinderInertia(mass, radius, length, axis)));
 }
 
 std::string Gripper(const ClimbotParams& p, int g) {
@@ -61,10 +62,12 @@ std::string Gripper(const ClimbotParams& p, int g) {
   s += Inertial(p.gripper_mass - 2 * kFingerMass,
                 Eigen::Vector3d(0, 0, 0.5 * (kPalmZ + kHousingTop)), rg,
                 kHousingTop - kPalmZ, 2);
-  s += fmt::format("<site name=\"{}\" pos=\"0 0 0\" size=\"0.01\" rgba=\"1 0.2 0.2 1\"/>\n",
-                   GraspSiteName(g));
   s += fmt::format(
-      "<geom name=\"g{0}_palm\" class=\"robot\" type=\"box\" pos=\"0 0 {1:.9g}\" "
+      "<site name=\"{}\" pos=\"0 0 0\" size=\"0.01\" rgba=\"1 0.2 0.2 1\"/>\n",
+      GraspSiteName(g));
+  s += fmt::format(
+      "<geom name=\"g{0}_palm\" class=\"robot\" type=\"box\" pos=\"0 0 "
+      "{1:.9g}\" "
       "size=\"{2:.9g} {3:.9g} {4:.9g}\"/>\n",
       g, kPalmZ, kFingerHalfWidth + 0.005, open_y + kFingerHalfThickness,
       kPalmHalfHeight);
@@ -77,15 +80,17 @@ std::string Gripper(const ClimbotParams& p, int g) {
     const double side = f == 0 ? 1.0 : -1.0;
     s += fmt::format(
         "<body name=\"g{0}_finger_{1}\" pos=\"0 {2:.9g} 0\">\n"
-        "<inertial pos=\"0 0 0\" mass=\"{3:.9g}\" diaginertia=\"1e-4 1e-4 1e-4\"/>\n"
-        "<joint name=\"{4}\" type=\"slide\" axis=\"0 {5:.9g} 0\" range=\"0 {6:.9g}\" "
+        "<inertial pos=\"0 0 0\" mass=\"{3:.9g}\" diaginertia=\"1e-4 1e-4 "
+        "1e-4\"/>\n"
+        "<joint name=\"{4}\" type=\"slide\" axis=\"0 {5:.9g} 0\" range=\"0 "
+        "{6:.9g}\" "
         "damping=\"20\" armature=\"0.01\"/>\n"
         "<geom name=\"g{0}_finger_{1}\" class=\"robot\" type=\"box\" "
         "size=\"{7:.9g} {8:.9g} {9:.9g}\"/>\n"
         "</body>\n",
-        g, f == 0 ? "a" : "b", side * open_y, kFingerMass, FingerJointName(g, f),
-        -side, p.finger_stroke, kFingerHalfWidth, kFingerHalfThickness,
-        kFingerHalfLength);
+        g, f == 0 ? "a" : "b", side * open_y, kFingerMass,
+        FingerJointName(g, f), -side, p.finger_stroke, kFingerHalfWidth,
+        kFingerHalfThickness, kFingerHalfLength);
   }
   return s;
 }
@@ -94,7 +99,8 @@ std::string Hinge(const ClimbotParams& p, int j) {
   const JointLimit& l = p.limits[j];
   const bool t = j >= 1 && j <= 3;
   std::string range =
-      l.limited ? fmt::format(" range=\"{:.9g} {:.9g}\"", l.lower, l.upper) : "";
+      l.limited ? fmt::format(" range=\"{:.9g} {:.9g}\"", l.lower, l.upper)
+                : "";
   return fmt::format(
       "<joint name=\"{}\" type=\"hinge\" axis=\"0 0 1\"{} damping=\"{:.9g}\" "
       "armature=\"{:.9g}\"/>\n",
@@ -128,7 +134,9 @@ Eigen::Isometry3d ForwardKinematics(const ClimbotParams& params,
 }
 
 std::string GripperBodyName(int gripper) { return fmt::format("g{}", gripper); }
-std::string GraspSiteName(int gripper) { return fmt::format("grasp{}", gripper); }
+std::string GraspSiteName(int gripper) {
+  return fmt::format("grasp{}", gripper);
+}
 std::string WeldName(int gripper) { return fmt::format("grip{}", gripper); }
 std::string FingerJointName(int gripper, int finger) {
   return fmt::format("g{}_finger_{}", gripper, finger == 0 ? "a" : "b");
@@ -152,7 +160,8 @@ ClimbotMjcf BuildClimbotMjcf(const ClimbotParams& p,
       "condim=\"3\" friction=\"0.8 0.01 0.001\"/>\n"
       "</default>\n";
 
-  // body frames: B_1 = F_0 Rz(θ1); B_{i+1} = B_i Tz(d_i) Tx(a_i) Rx(α_i) Rz(off)
+  // body frames: B_1 = F_0 Rz(θ1); B_{i+1} = B_i Tz(d_i) Tx(a_i) Rx(α_i)
+  // Rz(off)
   const double ri = 0.5 * p.i_module_diameter;
   const double rt = 0.5 * p.t_module_diameter;
   const double rg = 0.5 * p.gripper_diameter;
@@ -162,12 +171,15 @@ ClimbotMjcf BuildClimbotMjcf(const ClimbotParams& p,
   s += Gripper(p, 1);
   // I1: from the gripper housing to the T1 housing
   const double d1 = p.dh[0].d;
-  s += fmt::format("<body name=\"i1\" {}>\n", MjcfPoseAttributes(Rz(p.dh[0].theta_offset)));
+  s += fmt::format("<body name=\"i1\" {}>\n",
+                   MjcfPoseAttributes(Rz(p.dh[0].theta_offset)));
   s += Hinge(p, 0);
-  s += Inertial(p.i_module_mass, Eigen::Vector3d(0, 0, 0.5 * (kHousingTop + d1)), ri,
-                d1 - kHousingTop, 2);
+  s +=
+      Inertial(p.i_module_mass, Eigen::Vector3d(0, 0, 0.5 * (kHousingTop + d1)),
+               ri, d1 - kHousingTop, 2);
   s += fmt::format(
-      "<geom name=\"i1_body\" class=\"robot\" type=\"cylinder\" fromto=\"0 0 {:.9g} "
+      "<geom name=\"i1_body\" class=\"robot\" type=\"cylinder\" fromto=\"0 0 "
+      "{:.9g} "
       "0 0 {:.9g}\" size=\"{:.9g}\"/>\n",
       kHousingTop, d1 - kJointHousingRadius, ri);
   // T1, T2, T3: a joint housing on the axis, then the link along x
@@ -182,26 +194,31 @@ ClimbotMjcf BuildClimbotMjcf(const ClimbotParams& p,
     s += Inertial(p.t_module_mass, Eigen::Vector3d(0.5 * a, 0, 0), rt,
                   std::max(a, 2 * kJointHousingRadius), 0);
     s += fmt::format(
-        "<geom name=\"{}_housing\" class=\"robot\" type=\"cylinder\" fromto=\"0 0 "
+        "<geom name=\"{}_housing\" class=\"robot\" type=\"cylinder\" "
+        "fromto=\"0 0 "
         "{:.9g} 0 0 {:.9g}\" size=\"{:.9g}\"/>\n",
         t_names[k - 1], -kJointHousingHalfLength, kJointHousingHalfLength,
         kJointHousingRadius);
     if (a > 2 * kJointHousingRadius) {
       s += fmt::format(
-          "<geom name=\"{}_link\" class=\"robot\" type=\"cylinder\" fromto=\"{:.9g} "
+          "<geom name=\"{}_link\" class=\"robot\" type=\"cylinder\" "
+          "fromto=\"{:.9g} "
           "0 0 {:.9g} 0 0\" size=\"{:.9g}\"/>\n",
           t_names[k - 1], kJointHousingRadius, a - kJointHousingRadius, rt);
     }
   }
   // I2: from the T3 housing to G2's housing
   const double d5 = p.dh[4].d;
-  s += fmt::format("<body name=\"i2\" {}>\n",
-                   MjcfPoseAttributes(DhLink(p.dh[3]) * Rz(p.dh[4].theta_offset)));
-  s += Hinge(p, 4);
-  s += Inertial(p.i_module_mass, Eigen::Vector3d(0, 0, 0.5 * (d5 - kHousingTop)), ri,
-                d5 - kHousingTop, 2);
   s += fmt::format(
-      "<geom name=\"i2_body\" class=\"robot\" type=\"cylinder\" fromto=\"0 0 {:.9g} "
+      "<body name=\"i2\" {}>\n",
+      MjcfPoseAttributes(DhLink(p.dh[3]) * Rz(p.dh[4].theta_offset)));
+  s += Hinge(p, 4);
+  s +=
+      Inertial(p.i_module_mass, Eigen::Vector3d(0, 0, 0.5 * (d5 - kHousingTop)),
+               ri, d5 - kHousingTop, 2);
+  s += fmt::format(
+      "<geom name=\"i2_body\" class=\"robot\" type=\"cylinder\" fromto=\"0 0 "
+      "{:.9g} "
       "0 0 {:.9g}\" size=\"{:.9g}\"/>\n",
       kJointHousingRadius, d5 - kHousingTop, ri);
   s += fmt::format("<body name=\"g2\" {}>\n",
@@ -217,18 +234,22 @@ ClimbotMjcf BuildClimbotMjcf(const ClimbotParams& p,
     const bool t = j >= 1 && j <= 3;
     const JointLimit& l = p.limits[j];
     const std::string ctrl =
-        l.limited ? fmt::format(" ctrlrange=\"{:.9g} {:.9g}\"", l.lower, l.upper)
-                  : " ctrllimited=\"false\"";
+        l.limited
+            ? fmt::format(" ctrlrange=\"{:.9g} {:.9g}\"", l.lower, l.upper)
+            : " ctrllimited=\"false\"";
     a += fmt::format(
-        "<position name=\"{0}\" joint=\"{0}\" kp=\"{1:.9g}\"{2} forcelimited=\"true\" "
+        "<position name=\"{0}\" joint=\"{0}\" kp=\"{1:.9g}\"{2} "
+        "forcelimited=\"true\" "
         "forcerange=\"{3:.9g} {4:.9g}\"/>\n",
         p.joint_names[j], t ? p.t_kp : p.i_kp, ctrl,
-        -(t ? p.t_force_limit : p.i_force_limit), t ? p.t_force_limit : p.i_force_limit);
+        -(t ? p.t_force_limit : p.i_force_limit),
+        t ? p.t_force_limit : p.i_force_limit);
   }
   for (int g = 1; g <= 2; ++g) {
     for (int f = 0; f < 2; ++f) {
       a += fmt::format(
-          "<position name=\"{0}\" joint=\"{0}\" kp=\"{1:.9g}\" ctrlrange=\"0 {2:.9g}\" "
+          "<position name=\"{0}\" joint=\"{0}\" kp=\"{1:.9g}\" ctrlrange=\"0 "
+          "{2:.9g}\" "
           "forcelimited=\"true\" forcerange=\"{3:.9g} {4:.9g}\"/>\n",
           FingerActuatorName(g, f), p.finger_kp, p.finger_stroke,
           -p.finger_force_limit, p.finger_force_limit);
@@ -248,8 +269,8 @@ ClimbotMjcf BuildClimbotMjcf(const ClimbotParams& p,
         "<weld name=\"{}\" body1=\"world\" body2=\"{}\" anchor=\"0 0 0\" "
         "relpose=\"{} {:.9g} {:.9g} {:.9g} {:.9g}\" active=\"{}\" "
         "solref=\"{:.9g} 1\" solimp=\"0.95 0.99 0.001\"/>\n",
-        WeldName(g), GripperBodyName(g), V(X.translation()), q.w(), q.x(), q.y(),
-        q.z(), options.active_gripper == g ? "true" : "false",
+        WeldName(g), GripperBodyName(g), V(X.translation()), q.w(), q.x(),
+        q.y(), q.z(), options.active_gripper == g ? "true" : "false",
         options.weld_timeconst);
   }
   out.equality = e;

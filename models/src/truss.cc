@@ -1,13 +1,13 @@
 #include "models/truss.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
-
-#include <fmt/format.h>
-#include <nlohmann/json.hpp>
 
 namespace climb::models {
 namespace {
@@ -95,9 +95,10 @@ double SegmentDistance(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1,
 
 void ValidateTruss(const Truss& truss, const TrussValidationOptions& options) {
   if (!std::isfinite(truss.ground_height)) {
-    throw TrussError(fmt::format("truss ground_height is {}; expected a finite "
-                                 "number (metres)",
-                                 truss.ground_height));
+    throw TrussError(
+        fmt::format("truss ground_height is {}; expected a finite "
+                    "number (metres)",
+                    truss.ground_height));
   }
   std::set<std::string> ids;
   for (const Member& m : truss.members) {
@@ -107,9 +108,9 @@ void ValidateTruss(const Truss& truss, const TrussValidationOptions& options) {
           "duplicate id '{}': every member and linker needs its own id", m.id));
     }
     if (!m.a.allFinite() || !m.b.allFinite()) {
-      throw TrussError(fmt::format(
-          "member '{}' has a non-finite end: a = {}, b = {}", m.id, Vec(m.a),
-          Vec(m.b)));
+      throw TrussError(
+          fmt::format("member '{}' has a non-finite end: a = {}, b = {}", m.id,
+                      Vec(m.a), Vec(m.b)));
     }
     if (m.Length() < kMinMemberLength) {
       throw TrussError(fmt::format(
@@ -151,8 +152,8 @@ void ValidateTruss(const Truss& truss, const TrussValidationOptions& options) {
       const double d = SegmentDistance(m.a, m.b, n.a, n.b, &s, &t);
       const double limit = m.radius + n.radius + options.contact_clearance;
       if (d >= limit) continue;
-      const Eigen::Vector3d p = 0.5 * (m.a + s * (m.b - m.a) + n.a +
-                                       t * (n.b - n.a));
+      const Eigen::Vector3d p =
+          0.5 * (m.a + s * (m.b - m.a) + n.a + t * (n.b - n.a));
       const bool at_linker = std::any_of(
           truss.linkers.begin(), truss.linkers.end(), [&](const Linker& l) {
             return (p - l.position).norm() <=
@@ -172,15 +173,16 @@ void ValidateTruss(const Truss& truss, const TrussValidationOptions& options) {
 
 Eigen::Vector3d ReferencePerpendicular(const Eigen::Vector3d& axis) {
   const Eigen::Vector3d u = axis.normalized();
-  const Eigen::Vector3d ref =
-      std::abs(u.z()) > 0.99 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d ref = std::abs(u.z()) > 0.99 ? Eigen::Vector3d::UnitX()
+                                                     : Eigen::Vector3d::UnitZ();
   return (ref - ref.dot(u) * u).normalized();
 }
 
 Eigen::Isometry3d GraspFrame(const Member& member, double s, double angle) {
   const Eigen::Vector3d x = member.Direction();
   const Eigen::Vector3d e0 = ReferencePerpendicular(x);
-  const Eigen::Vector3d z = std::cos(angle) * e0 + std::sin(angle) * x.cross(e0);
+  const Eigen::Vector3d z =
+      std::cos(angle) * e0 + std::sin(angle) * x.cross(e0);
   const Eigen::Vector3d y = z.cross(x);
   Eigen::Isometry3d X_WG = Eigen::Isometry3d::Identity();
   X_WG.linear().col(0) = x;
@@ -198,15 +200,14 @@ using nlohmann::json;
 
 Eigen::Vector3d ReadVec3(const json& j, const std::string& where) {
   if (!j.is_array() || j.size() != 3) {
-    throw TrussError(fmt::format("{}: expected [x, y, z] (three numbers), got {}",
-                                 where, j.dump()));
+    throw TrussError(fmt::format(
+        "{}: expected [x, y, z] (three numbers), got {}", where, j.dump()));
   }
   Eigen::Vector3d v;
   for (int i = 0; i < 3; ++i) {
     if (!j[i].is_number()) {
-      throw TrussError(
-          fmt::format("{}: element {} is {}, expected a number", where, i,
-                      j[i].dump()));
+      throw TrussError(fmt::format("{}: element {} is {}, expected a number",
+                                   where, i, j[i].dump()));
     }
     v[i] = j[i].get<double>();
   }
@@ -216,8 +217,8 @@ Eigen::Vector3d ReadVec3(const json& j, const std::string& where) {
 void CheckKeys(const json& j, const std::set<std::string>& allowed,
                const std::string& where) {
   if (!j.is_object()) {
-    throw TrussError(fmt::format("{}: expected an object, got {}", where,
-                                 j.dump()));
+    throw TrussError(
+        fmt::format("{}: expected an object, got {}", where, j.dump()));
   }
   for (const auto& item : j.items()) {
     if (!allowed.count(item.key())) {
@@ -237,7 +238,9 @@ const json& Require(const json& j, const std::string& key,
   return j.at(key);
 }
 
-json Vec3Json(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
+json Vec3Json(const Eigen::Vector3d& v) {
+  return json::array({v.x(), v.y(), v.z()});
+}
 
 }  // namespace
 
@@ -252,7 +255,8 @@ Truss TrussFromJson(const std::string& text, const std::string& source) {
   Truss truss;
   if (root.contains("ground_height")) {
     if (!root["ground_height"].is_number()) {
-      throw TrussError(fmt::format("{}: ground_height must be a number", source));
+      throw TrussError(
+          fmt::format("{}: ground_height must be a number", source));
     }
     truss.ground_height = root["ground_height"].get<double>();
   }
@@ -288,11 +292,12 @@ Truss TrussFromJson(const std::string& text, const std::string& source) {
       const json& id = Require(jl, "id", where);
       if (!id.is_string()) throw TrussError(where + ": id must be a string");
       l.id = id.get<std::string>();
-      l.position = ReadVec3(Require(jl, "position", where), where + ".position");
+      l.position =
+          ReadVec3(Require(jl, "position", where), where + ".position");
       const json& shape = Require(jl, "shape", where);
       try {
-        l.shape = LinkerShapeFromString(shape.is_string() ? shape.get<std::string>()
-                                                          : shape.dump());
+        l.shape = LinkerShapeFromString(
+            shape.is_string() ? shape.get<std::string>() : shape.dump());
       } catch (const std::invalid_argument& e) {
         throw TrussError(where + ".shape: " + e.what());
       }
@@ -320,8 +325,10 @@ std::string TrussToJson(const Truss& truss) {
   json root;
   root["members"] = json::array();
   for (const Member& m : truss.members) {
-    root["members"].push_back(
-        {{"id", m.id}, {"a", Vec3Json(m.a)}, {"b", Vec3Json(m.b)}, {"radius", m.radius}});
+    root["members"].push_back({{"id", m.id},
+                               {"a", Vec3Json(m.a)},
+                               {"b", Vec3Json(m.b)},
+                               {"radius", m.radius}});
   }
   root["linkers"] = json::array();
   for (const Linker& l : truss.linkers) {

@@ -1,1 +1,305 @@
-int main(){}
+// climbsim: the command-line front end of the testbed (design.md, "The CLI").
+// Exit codes: 0 success (a failed climb is a result), 2 bad input, 1 crash.
+
+#include <fmt/format.h>
+#include <mujoco/mujoco.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <string>
+
+#include "models/truss.h"
+#include "output_dir.h"
+#include "scenarios/scenario.h"
+#include "sim/scene.h"
+#include "sim/world.h"
+
+#ifndef CLIMBSIM_VERSION
+#define CLIMBSIM_VERSION "dev"
+#endif
+#ifndef CLIMB_SCENARIO_DIR
+#define CLIMB_SCENARIO_DIR "scenarios"
+#endif
+
+namespace climb {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+constexpr int kExitBadInput = 2;
+constexpr const char* kDefaultScenario = "exp1";
+
+/// Bad input from the user: reported as "error: ..." with exit code 2.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// A scenario argument is a path, or the name of a shipped scenario ("exp1").
+std::string ResolveScenario(const std::string& arg) {
+  if (fs::exists(arg)) return arg;
+  const fs::path shipped = fs::path(CLIMB_SCENARIO_DIR) / (arg + ".yaml");
+  if (arg.find('/') == std::string::npos && fs::exists(shipped))
+    return shipped.string();
+  throw UsageError(fmt::format(
+      "scenario '{}' not found: give a path to a .yaml file or the name of a "
+      "shipped scenario in {}",
+      arg, CLIMB_SCENARIO_DIR));
+}
+
+scenarios::Scenario Load(const std::string& arg) {
+  const std::string path = ResolveScenario(arg);
+  return scenarios::LoadScenario(path);
+}
+
+json Versions() {
+  return {{"climbsim", CLIMBSIM_VERSION},
+          {"mujoco", fmt::format("{}.{}.{}", mj_version() / 100,
+                                 mj_version() / 10 % 10, mj_version() % 10)}};
+}
+
+std::string Dump(const json& j) { return j.dump(2) + "\n"; }
+
+// ------------------------------------------------------------ scene --
+
+struct SceneArgs {
+  std::string scenario = kDefaultScenario;
+  std::string out;
+};
+
+int RunScene(const SceneArgs& args) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const scenarios::Scenario sc = Load(args.scenario);
+  const std::string xml = sim::BuildScene(sc.truss, sc.start);
+  // prove the scene compiles before anything is written
+  const sim::World world(xml, sc.source);
+  scenarios::StagedOutputDir out(args.out);
+  out.WriteFile("scene.xml", xml);
+  out.WriteFile("truss.json", models::TrussToJson(sc.truss));
+  out.Commit();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+          .count();
+  fmt::print(
+      "scene of '{}': {} members, {} linkers, robot held by gripper {} on {}\n",
+      sc.name, sc.truss.members.size(), sc.truss.linkers.size(),
+      sc.start.gripper, sc.start.member);
+  fmt::print("wrote {}/scene.xml and {}/truss.json ({:.3f} s)\n",
+             out.final_dir().string(), out.final_dir().string(), seconds);
+  fmt::print("open it with: mujoco-simulate {}/scene.xml\n",
+             out.final_dir().string());
+  return 0;
+}
+
+// -------------------------------------------------------------- run --
+
+struct RunArgs {
+  std::string scenario = kDefaultScenario;
+  std::string out = "out/run";
+  std::string model = "truth";
+  long long seed = -1;
+  double hold_seconds = 5.0;
+};
+
+int RunRun(const RunArgs& args) {
+  if (args.model != "truth") {
+    throw UsageError(fmt::format(
+        "--model {}: that model source needs the scan, mapping and TEM stages, "
+        "which are not built yet; only 'truth' is available",
+        args.model));
+  }
+  if (!(args.hold_seconds > 0 && args.hold_seconds <= 600)) {
+    throw UsageError(fmt::format("--hold {}: expected 0 < seconds <= 600",
+                                 args.hold_seconds));
+  }
+  const scenarios::Scenario sc = Load(args.scenario);
+  const std::uint64_t seed =
+      args.seed >= 0 ? static_cast<std::uint64_t>(args.seed) : sc.seed;
+  scenarios::StagedOutputDir out(args.out);
+  json report;
+  report["scenario"] = sc.name;
+  report["scenario_file"] = sc.source;
+  report["seed"] = seed;
+  report["model_source"] = args.model;
+  report["versions"] = Versions();
+
+  // scene: build and compile the true truss with the robot at its start
+  auto t = std::chrono::steady_clock::now();
+  auto lap = [&t] {
+    const auto now = std::chrono::steady_clock::now();
+    const double s = std::chrono::duration<double>(now - t).count();
+    t = now;
+    return s;
+  };
+  const std::string xml = sim::BuildScene(sc.truss, sc.start);
+  sim::World world(xml, sc.source);
+  const double scene_seconds = lap();
+  out.WriteFile("scene.xml", xml);
+  out.WriteFile("truss.json", models::TrussToJson(sc.truss));
+  spdlog::info("scene: {} members, {} linkers, compiled in {:.3f} s",
+               sc.truss.members.size(), sc.truss.linkers.size(), scene_seconds);
+
+  // hold: the robot hangs from its start gripper with the joints at 0
+  const int g = sc.start.gripper;
+  const Eigen::Vector3d p0 = world.GraspPose(g).translation();
+  double drift = 0;
+  size_t max_contacts = 0;
+  std::set<std::string> touched;
+  const int steps =
+      static_cast<int>(std::lround(args.hold_seconds / world.timestep()));
+  for (int i = 0; i < steps; ++i) {
+    world.Step();
+    drift = std::max(drift, (world.GraspPose(g).translation() - p0).norm());
+    const auto contacts = world.RobotTrussContacts();
+    max_contacts = std::max(max_contacts, contacts.size());
+    for (const auto& c : contacts)
+      touched.insert(c.robot_geom + "~" + c.truss_object);
+  }
+  const double sim_seconds = lap();
+  const double sag = world.JointPositions().cwiseAbs().maxCoeff();
+  json hold = {{"simulated_seconds", world.time()},
+               {"steps", steps},
+               {"wall_seconds", sim_seconds},
+               {"real_time_factor", world.time() / std::max(sim_seconds, 1e-9)},
+               {"held_gripper", g},
+               {"held_member", world.HeldMember(g).value_or("")},
+               {"gripper_drift_m", drift},
+               {"max_joint_sag_rad", sag},
+               {"unplanned_contacts", json::array()},
+               {"mujoco_warnings", world.Warnings()}};
+  for (const auto& c : touched) hold["unplanned_contacts"].push_back(c);
+
+  const json not_built = {
+      {"scan", "not built yet (issue 3: depth camera and datasets)"},
+      {"map", "not built yet (issue 4: mapping)"},
+      {"model", "not built yet (issue 4: initial modelling and TEM)"},
+      {"plan", "not built yet (issue 5: climbing planner)"},
+      {"execute", "not built yet (issue 6: execution in the true truss)"}};
+  report["stages"] = {{"scene", {{"seconds", scene_seconds}}}, {"hold", hold}};
+  report["stages_not_built"] = not_built;
+  report["timings"] = {{"scene", scene_seconds}, {"hold", sim_seconds}};
+  report["outcome"] = "incomplete";
+  report["failure_reason"] =
+      "the climb was not attempted: scan, map, model, plan and execute are not "
+      "built yet";
+  out.WriteFile("report.json", Dump(report));
+  out.Commit();
+
+  fmt::print("climbsim run: scenario '{}' (seed {})\n", sc.name, seed);
+  fmt::print(
+      "  scene    built and compiled in {:.3f} s ({} members, {} linkers)\n",
+      scene_seconds, sc.truss.members.size(), sc.truss.linkers.size());
+  fmt::print(
+      "  hold     {:.1f} s simulated in {:.3f} s ({:.0f}x real time): gripper "
+      "{} on {} "
+      "drifted {:.2f} mm, joint sag {:.4f} rad, {} unplanned contact pairs\n",
+      world.time(), sim_seconds, world.time() / std::max(sim_seconds, 1e-9), g,
+      world.HeldMember(g).value_or("?"), drift * 1e3, sag, touched.size());
+  for (const auto& [stage, why] : not_built.items()) {
+    fmt::print("  {:<8} {}\n", stage, why.get<std::string>());
+  }
+  fmt::print("report: {}\n", (out.final_dir() / "report.json").string());
+  return 0;
+}
+
+}  // namespace
+}  // namespace climb
+
+int main(int argc, char** argv) {
+  using namespace climb;
+  // logs go to stderr; stdout carries the summary
+  spdlog::set_default_logger(spdlog::stderr_color_st("climbsim"));
+  spdlog::set_pattern("[%H:%M:%S.%e] %^%l%$ %v");
+
+  CLI::App app{
+      "climbsim: a simulation-in-the-loop testbed for biped climbing robots "
+      "(Climbot-5D) on trusses.\nScenarios are YAML files (see "
+      "scenarios/README.md) or "
+      "the names of shipped ones (exp1, exp2, ladder, scaffold_bay, random)."};
+  app.set_version_flag("--version", CLIMBSIM_VERSION);
+  app.require_subcommand(1);
+  bool verbose = false;
+  app.add_flag("-v,--verbose", verbose, "log debug messages to stderr");
+
+  SceneArgs scene_args;
+  CLI::App* scene = app.add_subcommand(
+      "scene",
+      "write the MJCF of the true scene (truss + Climbot at its start grasp) "
+      "and "
+      "the ground-truth truss.json; loads in mujoco-simulate / mujoco-compile");
+  scene
+      ->add_option("scenario", scene_args.scenario,
+                   "scenario file or shipped scenario name")
+      ->capture_default_str();
+  scene
+      ->add_option("--out", scene_args.out,
+                   "output directory (scene.xml, truss.json)")
+      ->required();
+
+  RunArgs run_args;
+  CLI::App* run = app.add_subcommand(
+      "run",
+      "the whole loop, headless: scan, map, model, plan, execute, report. "
+      "Stages "
+      "not built yet are listed in the report; today it builds the scene and "
+      "simulates the robot hanging from its start grasp");
+  run->add_option("scenario", run_args.scenario,
+                  "scenario file or shipped scenario name")
+      ->capture_default_str();
+  run->add_option("--out", run_args.out,
+                  "output directory (report.json, scene.xml, "
+                  "truss.json)")
+      ->capture_default_str();
+  run->add_option("--model", run_args.model,
+                  "truss model the planner sees: truth | initial | tem")
+      ->check(CLI::IsMember({"truth", "initial", "tem"}))
+      ->capture_default_str();
+  run->add_option("--seed", run_args.seed,
+                  "run seed (default: the scenario's seed)")
+      ->check(CLI::NonNegativeNumber);
+  run->add_option("--hold", run_args.hold_seconds,
+                  "seconds of simulated hanging from the start grasp")
+      ->capture_default_str();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : kExitBadInput;
+  }
+  if (verbose) spdlog::set_level(spdlog::level::debug);
+
+  try {
+    if (scene->parsed()) return RunScene(scene_args);
+    if (run->parsed()) return RunRun(run_args);
+  } catch (const scenarios::ScenarioError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return kExitBadInput;
+  } catch (const models::TrussError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return kExitBadInput;
+  } catch (const UsageError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return kExitBadInput;
+  } catch (const std::invalid_argument& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return kExitBadInput;
+  } catch (const sim::MujocoError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "internal error: {}\n", e.what());
+    return 1;
+  }
+  return 1;
+}

@@ -1,0 +1,74 @@
+#include "output_dir.h"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <stdexcept>
+
+namespace climb::scenarios {
+
+namespace fs = std::filesystem;
+
+StagedOutputDir::StagedOutputDir(fs::path dir) : final_(std::move(dir)) {
+  if (final_.empty())
+    throw std::invalid_argument("--out: an output directory is required");
+  if (final_.filename().empty())
+    final_ = final_.parent_path();  // "out/" → "out"
+  // refuse to replace anything climbsim did not write
+  if (fs::exists(final_)) {
+    if (!fs::is_directory(final_)) {
+      throw std::invalid_argument(fmt::format(
+          "--out {}: exists and is not a directory; choose another path",
+          final_.string()));
+    }
+    if (!fs::is_empty(final_) && !fs::exists(final_ / kMarker)) {
+      throw std::invalid_argument(fmt::format(
+          "--out {}: is a non-empty directory that climbsim did not write; "
+          "refusing to replace it (choose a new or empty directory)",
+          final_.string()));
+    }
+  }
+  const fs::path parent =
+      final_.has_parent_path() ? final_.parent_path() : fs::path(".");
+  fs::create_directories(parent);
+  staging_ = parent / fmt::format(".{}.partial-{}", final_.filename().string(),
+                                  ::getpid());
+  fs::remove_all(staging_);
+  fs::create_directories(staging_);
+  WriteFile(kMarker, "written by climbsim\n");
+}
+
+StagedOutputDir::~StagedOutputDir() {
+  if (!committed_) {
+    std::error_code ec;
+    fs::remove_all(staging_, ec);
+  }
+}
+
+void StagedOutputDir::WriteFile(const std::string& name,
+                                const std::string& content) const {
+  const fs::path target = staging_ / name;
+  fs::create_directories(target.parent_path());
+  const fs::path tmp = target.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    out << content;
+    out.flush();
+    if (!out)
+      throw std::runtime_error(fmt::format("cannot write {}", tmp.string()));
+  }
+  fs::rename(tmp, target);
+}
+
+void StagedOutputDir::Commit() {
+  // move an earlier output aside, put the new one in place, drop the old
+  const fs::path old = final_.string() + fmt::format(".old-{}", ::getpid());
+  const bool had_old = fs::exists(final_);
+  if (had_old) fs::rename(final_, old);
+  fs::rename(staging_, final_);
+  committed_ = true;
+  if (had_old) fs::remove_all(old);
+}
+
+}  // namespace climb::scenarios

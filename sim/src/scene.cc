@@ -1,9 +1,9 @@
 #include "sim/scene.h"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <stdexcept>
-
-#include <fmt/format.h>
 
 namespace climb::sim {
 namespace {
@@ -26,19 +26,20 @@ std::string LookAt(const Eigen::Vector3d& p_WC, const Eigen::Vector3d& p_WT) {
 }  // namespace
 
 void SceneOptions::Validate() const {
-  auto require = [](bool ok, const char* field, double value, const char* rule) {
+  auto require = [](bool ok, const char* field, double value,
+                    const char* rule) {
     if (!ok) {
       throw std::invalid_argument(
           fmt::format("SceneOptions.{} = {} is not allowed; expected {}", field,
                       value, rule));
     }
   };
-  require(std::isfinite(timestep) && timestep > 0 && timestep <= 0.01, "timestep",
-          timestep, "0 < timestep <= 0.01 s");
+  require(std::isfinite(timestep) && timestep > 0 && timestep <= 0.01,
+          "timestep", timestep, "0 < timestep <= 0.01 s");
   require(offscreen_width >= 16 && offscreen_width <= 8192, "offscreen_width",
           offscreen_width, "16..8192 pixels");
-  require(offscreen_height >= 16 && offscreen_height <= 8192, "offscreen_height",
-          offscreen_height, "16..8192 pixels");
+  require(offscreen_height >= 16 && offscreen_height <= 8192,
+          "offscreen_height", offscreen_height, "16..8192 pixels");
   require(std::isfinite(extent) && extent > 0, "extent", extent, "> 0 m");
   require(znear > 0 && znear < zfar, "znear", znear, "0 < znear < zfar");
   require(std::isfinite(zfar) && zfar > znear, "zfar", zfar, "zfar > znear");
@@ -51,32 +52,36 @@ Eigen::Isometry3d PlacementPose(const models::Truss& truss,
   if (!index) {
     std::string ids;
     for (const auto& m : truss.members) ids += (ids.empty() ? "" : ", ") + m.id;
-    throw std::invalid_argument(fmt::format(
-        "robot start member '{}' does not exist; the truss has: {}",
-        placement.member, ids));
+    throw std::invalid_argument(
+        fmt::format("robot start member '{}' does not exist; the truss has: {}",
+                    placement.member, ids));
   }
   const models::Member& m = truss.members[*index];
   if (!(placement.s >= 0.0 && placement.s <= m.Length())) {
-    throw std::invalid_argument(fmt::format(
-        "robot start s = {} is outside member '{}'; expected 0 <= s <= {:.6g} m",
-        placement.s, m.id, m.Length()));
+    throw std::invalid_argument(
+        fmt::format("robot start s = {} is outside member '{}'; expected 0 <= "
+                    "s <= {:.6g} m",
+                    placement.s, m.id, m.Length()));
   }
   if (!std::isfinite(placement.angle)) {
     throw std::invalid_argument(
         fmt::format("robot start angle = {} is not finite", placement.angle));
   }
   if (placement.gripper != 1 && placement.gripper != 2) {
-    throw std::invalid_argument(fmt::format(
-        "robot start gripper = {} is not allowed; expected 1 or 2",
-        placement.gripper));
+    throw std::invalid_argument(
+        fmt::format("robot start gripper = {} is not allowed; expected 1 or 2",
+                    placement.gripper));
   }
-  const Eigen::Isometry3d X_WG = models::GraspFrame(m, placement.s, placement.angle);
+  const Eigen::Isometry3d X_WG =
+      models::GraspFrame(m, placement.s, placement.angle);
   if (placement.gripper == 1) return X_WG;
   // gripper 2 holds: X_WG1 = X_WG2 · X_G1G2⁻¹ in the straight pose
-  return X_WG * models::ForwardKinematics(robot, models::JointVector::Zero()).inverse();
+  return X_WG * models::ForwardKinematics(robot, models::JointVector::Zero())
+                    .inverse();
 }
 
-std::string BuildScene(const models::Truss& truss, const RobotPlacement& placement,
+std::string BuildScene(const models::Truss& truss,
+                       const RobotPlacement& placement,
                        const SceneOptions& options) {
   options.Validate();
   models::ValidateTruss(truss);
@@ -95,20 +100,24 @@ std::string BuildScene(const models::Truss& truss, const RobotPlacement& placeme
   x += "<mujoco model=\"climbsim\">\n";
   x += "<compiler angle=\"radian\" autolimits=\"true\"/>\n";
   x += fmt::format(
-      "<option timestep=\"{:.9g}\" integrator=\"implicit\" gravity=\"0 0 -9.81\"/>\n",
+      "<option timestep=\"{:.9g}\" integrator=\"implicit\" gravity=\"0 0 "
+      "-9.81\"/>\n",
       options.timestep);
   x += "<size nconmax=\"150\" njmax=\"600\"/>\n";
-  x += fmt::format(
-      "<statistic extent=\"{:.9g}\" center=\"{}\"/>\n", options.extent, V(centre));
+  x += fmt::format("<statistic extent=\"{:.9g}\" center=\"{}\"/>\n",
+                   options.extent, V(centre));
   x += fmt::format(
       "<visual>\n<global offwidth=\"{}\" offheight=\"{}\"/>\n"
-      "<map znear=\"{:.9g}\" zfar=\"{:.9g}\"/>\n<quality shadowsize=\"2048\"/>\n"
+      "<map znear=\"{:.9g}\" zfar=\"{:.9g}\"/>\n<quality "
+      "shadowsize=\"2048\"/>\n"
       "</visual>\n",
-      options.offscreen_width, options.offscreen_height, options.znear, options.zfar);
+      options.offscreen_width, options.offscreen_height, options.znear,
+      options.zfar);
   x += "<asset>\n"
        "<texture name=\"grid\" type=\"2d\" builtin=\"checker\" width=\"512\" "
        "height=\"512\" rgb1=\"0.55 0.58 0.6\" rgb2=\"0.45 0.48 0.5\"/>\n"
-       "<material name=\"grid\" texture=\"grid\" texrepeat=\"8 8\" reflectance=\"0\"/>\n"
+       "<material name=\"grid\" texture=\"grid\" texrepeat=\"8 8\" "
+       "reflectance=\"0\"/>\n"
        "</asset>\n";
 
   // truss geoms collide with the robot, never with each other
@@ -131,19 +140,24 @@ std::string BuildScene(const models::Truss& truss, const RobotPlacement& placeme
       "<light name=\"key\" directional=\"true\" pos=\"{}\" dir=\"-0.3 0.4 -1\" "
       "diffuse=\"0.7 0.7 0.7\" castshadow=\"true\"/>\n",
       V(centre + Eigen::Vector3d(0, 0, 3 * span)));
-  x += "<light name=\"fill\" directional=\"true\" pos=\"0 0 5\" dir=\"0.4 -0.3 -1\" "
+  x += "<light name=\"fill\" directional=\"true\" pos=\"0 0 5\" dir=\"0.4 -0.3 "
+       "-1\" "
        "diffuse=\"0.3 0.3 0.3\" castshadow=\"false\"/>\n";
   x += fmt::format(
       "<geom name=\"{}\" class=\"truss\" type=\"plane\" pos=\"{} {} {:.9g}\" "
       "size=\"{:.9g} {:.9g} 0.1\" material=\"grid\"/>\n",
-      kGroundName, centre.x(), centre.y(), truss.ground_height, span + 5.0, span + 5.0);
-  x += fmt::format("<camera name=\"overview\" {} fovy=\"60\"/>\n",
-                   LookAt(centre + Eigen::Vector3d(1.2, -1.6, 0.8) * span, centre));
-  x += fmt::format("<camera name=\"front\" {} fovy=\"60\"/>\n",
-                   LookAt(centre + Eigen::Vector3d(0, -1.8, 0.2) * span, centre));
+      kGroundName, centre.x(), centre.y(), truss.ground_height, span + 5.0,
+      span + 5.0);
+  x += fmt::format(
+      "<camera name=\"overview\" {} fovy=\"60\"/>\n",
+      LookAt(centre + Eigen::Vector3d(1.2, -1.6, 0.8) * span, centre));
+  x += fmt::format(
+      "<camera name=\"front\" {} fovy=\"60\"/>\n",
+      LookAt(centre + Eigen::Vector3d(0, -1.8, 0.2) * span, centre));
   for (const auto& m : truss.members) {
     x += fmt::format(
-        "<geom name=\"{}{}\" class=\"truss\" type=\"cylinder\" fromto=\"{} {}\" "
+        "<geom name=\"{}{}\" class=\"truss\" type=\"cylinder\" fromto=\"{} "
+        "{}\" "
         "size=\"{:.9g}\"/>\n",
         kMemberPrefix, m.id, V(m.a), V(m.b), m.radius);
   }

@@ -1,15 +1,15 @@
 #include "sim/world.h"
 
+#include <fmt/format.h>
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include <algorithm>
 #include <mutex>
 #include <unordered_map>
-
-#include <fmt/format.h>
-#include <mujoco/mujoco.h>
 
 #include "sim/scene.h"
 
@@ -112,7 +112,8 @@ World::World(const std::string& mjcf, const std::string& name) {
   auto vfs = std::make_unique<mjVFS>();
   mj_defaultVFS(vfs.get());
   const std::string file = "scene.xml";
-  if (mj_makeEmptyFileVFS(vfs.get(), file.c_str(), static_cast<int>(mjcf.size())) != 0) {
+  if (mj_makeEmptyFileVFS(vfs.get(), file.c_str(),
+                          static_cast<int>(mjcf.size())) != 0) {
     throw MujocoError("cannot create a MuJoCo VFS file for " + name);
   }
   const int index = mj_findFileVFS(vfs.get(), file.c_str());
@@ -120,7 +121,9 @@ World::World(const std::string& mjcf, const std::string& name) {
   char error[1000] = "";
   mjModel* m = mj_loadXML(file.c_str(), vfs.get(), error, sizeof(error));
   mj_deleteVFS(vfs.get());
-  if (!m) throw MujocoError(fmt::format("{}: MuJoCo could not load it: {}", name, error));
+  if (!m)
+    throw MujocoError(
+        fmt::format("{}: MuJoCo could not load it: {}", name, error));
   model_.reset(m);
   data_.reset(mj_makeData(m));
   {
@@ -168,7 +171,8 @@ void World::Classify() {
   robot_.present = true;
   for (int j = 0; j < 5; ++j) {
     const int id = Joint(params.joint_names[j]);
-    const int act = mj_name2id(m, mjOBJ_ACTUATOR, params.joint_names[j].c_str());
+    const int act =
+        mj_name2id(m, mjOBJ_ACTUATOR, params.joint_names[j].c_str());
     if (id < 0 || act < 0) {
       robot_.present = false;
       break;
@@ -182,10 +186,11 @@ void World::Classify() {
         mj_name2id(m, mjOBJ_BODY, models::GripperBodyName(g).c_str());
     robot_.grasp_site[g - 1] =
         mj_name2id(m, mjOBJ_SITE, models::GraspSiteName(g).c_str());
-    robot_.weld[g - 1] = mj_name2id(m, mjOBJ_EQUALITY, models::WeldName(g).c_str());
+    robot_.weld[g - 1] =
+        mj_name2id(m, mjOBJ_EQUALITY, models::WeldName(g).c_str());
     for (int f = 0; f < 2; ++f) {
-      robot_.finger_actuator[g - 1][f] =
-          mj_name2id(m, mjOBJ_ACTUATOR, models::FingerActuatorName(g, f).c_str());
+      robot_.finger_actuator[g - 1][f] = mj_name2id(
+          m, mjOBJ_ACTUATOR, models::FingerActuatorName(g, f).c_str());
     }
     if (robot_.gripper_body[g - 1] < 0 || robot_.grasp_site[g - 1] < 0 ||
         robot_.weld[g - 1] < 0) {
@@ -236,11 +241,13 @@ void World::DetectHeldMembers() {
     double best = std::numeric_limits<double>::infinity();
     for (int g = 0; g < m->ngeom; ++g) {
       if (geom_kind_[g] != GeomKind::kMember) continue;
-      const Eigen::Isometry3d X_WM = PoseFrom(data_->geom_xpos + 3 * g, data_->geom_xmat + 9 * g);
+      const Eigen::Isometry3d X_WM =
+          PoseFrom(data_->geom_xpos + 3 * g, data_->geom_xmat + 9 * g);
       const Eigen::Vector3d p_MG = X_WM.inverse() * p_WG;
       const double half = m->geom_size[3 * g + 1];
       const double radial = p_MG.head<2>().norm();
-      if (std::abs(p_MG.z()) <= half && radial <= m->geom_size[3 * g] && radial < best) {
+      if (std::abs(p_MG.z()) <= half && radial <= m->geom_size[3 * g] &&
+          radial < best) {
         best = radial;
         held_[k] = geom_member_[g];
       }
@@ -304,7 +311,8 @@ Eigen::Isometry3d World::GraspPose(int gripper) const {
 
 Eigen::Isometry3d World::SitePose(const std::string& site) const {
   const int s = mj_name2id(model_.get(), mjOBJ_SITE, site.c_str());
-  if (s < 0) throw std::invalid_argument("World::SitePose: no site '" + site + "'");
+  if (s < 0)
+    throw std::invalid_argument("World::SitePose: no site '" + site + "'");
   return PoseFrom(data_->site_xpos + 3 * s, data_->site_xmat + 9 * s);
 }
 
@@ -336,10 +344,11 @@ void World::Grasp(int gripper, const std::string& member_id) {
   model_->eq_active[robot_.weld[k]] = 1;
   held_[k] = member;
   // close the fingers onto the member's surface
-  const double closing =
-      std::clamp(robot_.finger_stroke - member_radius_[member], 0.0, robot_.finger_stroke);
+  const double closing = std::clamp(
+      robot_.finger_stroke - member_radius_[member], 0.0, robot_.finger_stroke);
   for (int f = 0; f < 2; ++f) {
-    if (robot_.finger_actuator[k][f] >= 0) data_->ctrl[robot_.finger_actuator[k][f]] = closing;
+    if (robot_.finger_actuator[k][f] >= 0)
+      data_->ctrl[robot_.finger_actuator[k][f]] = closing;
   }
 }
 
@@ -352,7 +361,8 @@ void World::Release(int gripper) {
   model_->eq_active[robot_.weld[k]] = 0;
   held_[k] = -1;
   for (int f = 0; f < 2; ++f) {
-    if (robot_.finger_actuator[k][f] >= 0) data_->ctrl[robot_.finger_actuator[k][f]] = 0.0;
+    if (robot_.finger_actuator[k][f] >= 0)
+      data_->ctrl[robot_.finger_actuator[k][f]] = 0.0;
   }
 }
 
@@ -373,11 +383,13 @@ std::vector<RobotContact> World::RobotTrussContacts() const {
   std::vector<RobotContact> out;
   auto is_robot = [&](int g) {
     const GeomKind k = geom_kind_[g];
-    return k == GeomKind::kRobot || k == GeomKind::kGripper1 || k == GeomKind::kGripper2;
+    return k == GeomKind::kRobot || k == GeomKind::kGripper1 ||
+           k == GeomKind::kGripper2;
   };
   auto is_truss = [&](int g) {
     const GeomKind k = geom_kind_[g];
-    return k == GeomKind::kMember || k == GeomKind::kLinker || k == GeomKind::kGround;
+    return k == GeomKind::kMember || k == GeomKind::kLinker ||
+           k == GeomKind::kGround;
   };
   for (int i = 0; i < data_->ncon; ++i) {
     const mjContact& c = data_->contact[i];
@@ -407,7 +419,8 @@ std::vector<std::pair<std::string, std::string>> World::SelfContacts() const {
   std::vector<std::pair<std::string, std::string>> out;
   auto is_robot = [&](int g) {
     const GeomKind k = geom_kind_[g];
-    return k == GeomKind::kRobot || k == GeomKind::kGripper1 || k == GeomKind::kGripper2;
+    return k == GeomKind::kRobot || k == GeomKind::kGripper1 ||
+           k == GeomKind::kGripper2;
   };
   for (int i = 0; i < data_->ncon; ++i) {
     const mjContact& c = data_->contact[i];
@@ -423,9 +436,9 @@ std::vector<std::string> World::Warnings() const {
   std::vector<std::string> out;
   for (int i = 0; i < mjNWARNING; ++i) {
     if (data_->warning[i].number > 0) {
-      out.push_back(fmt::format("MuJoCo warning kind {} raised {} times (last info {})",
-                                i, data_->warning[i].number,
-                                data_->warning[i].lastinfo));
+      out.push_back(
+          fmt::format("MuJoCo warning kind {} raised {} times (last info {})",
+                      i, data_->warning[i].number, data_->warning[i].lastinfo));
     }
   }
   std::lock_guard<std::mutex> lock(WarningMutex());
@@ -467,7 +480,8 @@ models::JointVector JointTrajectory::Sample(double time) const {
   return (1.0 - u) * q[i - 1] + u * q[i];
 }
 
-TrackingSummary FollowTrajectory(World& world, const JointTrajectory& trajectory,
+TrackingSummary FollowTrajectory(World& world,
+                                 const JointTrajectory& trajectory,
                                  const TrackingOptions& options) {
   trajectory.Validate();
   const auto start = std::chrono::steady_clock::now();
@@ -490,7 +504,8 @@ TrackingSummary FollowTrajectory(World& world, const JointTrajectory& trajectory
   summary.final_error =
       (world.JointPositions() - trajectory.q.back()).cwiseAbs().maxCoeff();
   summary.wall_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
   return summary;
 }
 

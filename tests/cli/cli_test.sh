@@ -1,0 +1,128 @@
+#!/usr/bin/env bash
+# End-to-end tests of the climbsim CLI: exit codes, outputs, bad input.
+# usage: cli_test.sh PATH_TO_CLIMBSIM
+set -uo pipefail
+bin="$1"
+work="$(mktemp -d)"
+trap 'rm -rf "$work"' EXIT
+failures=0
+fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
+pass() { echo "ok: $*"; }
+
+# expect_exit CODE NAME -- command...   (stdout+stderr kept in $work/out.txt)
+expect_exit() {
+  local code="$1" name="$2"; shift 3
+  "$@" > "$work/out.txt" 2>&1
+  local got=$?
+  if [ "$got" -ne "$code" ]; then
+    fail "$name: exit $got, expected $code"; sed 's/^/    /' "$work/out.txt" >&2; return 1
+  fi
+  pass "$name"
+}
+expect_text() {
+  local name="$1" text="$2"
+  if grep -qF -- "$text" "$work/out.txt"; then pass "$name"; else
+    fail "$name: output lacks '$text'"; sed 's/^/    /' "$work/out.txt" >&2; fi
+}
+
+# --help everywhere
+expect_exit 0 "help" -- "$bin" --help
+expect_text "help lists scene" "scene"
+expect_text "help lists run" "run"
+expect_exit 0 "scene --help" -- "$bin" scene --help
+expect_text "scene --help documents --out" "--out"
+expect_exit 0 "run --help" -- "$bin" run --help
+expect_exit 2 "no subcommand is a usage error" -- "$bin"
+expect_exit 2 "unknown option is a usage error" -- "$bin" scene exp1 --out "$work/x" --bogus
+
+# scene writes a self-contained MJCF and the ground truth
+expect_exit 0 "scene exp1" -- "$bin" scene exp1 --out "$work/scene"
+[ -s "$work/scene/scene.xml" ] && pass "scene.xml written" || fail "scene.xml missing"
+[ -s "$work/scene/truss.json" ] && pass "truss.json written" || fail "truss.json missing"
+if command -v mujoco-compile > /dev/null; then
+  (cd "$work/scene" && mujoco-compile scene.xml scene.mjb > /dev/null 2>&1) \
+    && pass "scene.xml loads in mujoco-compile" || fail "mujoco-compile rejected scene.xml"
+fi
+members=$(grep -c '"id": "' "$work/scene/truss.json")
+[ "$members" -ge 5 ] && pass "truss.json lists members and linkers" || fail "truss.json has $members ids"
+# same scenario twice → byte-identical outputs
+expect_exit 0 "scene exp1 again" -- "$bin" scene exp1 --out "$work/scene2"
+cmp -s "$work/scene/scene.xml" "$work/scene2/scene.xml" && pass "scene.xml is deterministic" \
+  || fail "scene.xml differs between runs"
+# rerunning into the same folder replaces it; a foreign folder is refused
+expect_exit 0 "scene replaces its own output" -- "$bin" scene exp1 --out "$work/scene"
+mkdir -p "$work/mine" && echo keep > "$work/mine/notes.txt"
+expect_exit 2 "scene refuses a foreign folder" -- "$bin" scene exp1 --out "$work/mine"
+expect_text "refusal says why" "climbsim did not write"
+[ -f "$work/mine/notes.txt" ] && pass "foreign folder untouched" || fail "foreign folder changed"
+
+# run: does what exists and says what is not built
+expect_exit 0 "run exp1" -- "$bin" run exp1 --out "$work/run" --hold 1
+expect_text "run names missing stages" "not built yet"
+expect_text "run prints the report path" "report: $work/run/report.json"
+grep -q '"outcome": "incomplete"' "$work/run/report.json" && pass "report outcome" \
+  || fail "report.json lacks the outcome"
+expect_exit 2 "run --model tem is refused until TEM exists" -- "$bin" run exp1 --out "$work/r2" --model tem
+
+# bad scenarios: message names file:line and key, exit 2, nothing written
+bad() {  # bad NAME EXPECTED_TEXT <<< yaml
+  local name="$1" text="$2"
+  cat > "$work/$name.yaml"
+  expect_exit 2 "bad scenario: $name" -- "$bin" scene "$work/$name.yaml" --out "$work/out-$name"
+  expect_text "bad scenario $name names the place" "$text"
+  if [ -e "$work/out-$name" ] || ls -a "$work" | grep -q "out-$name.partial"; then
+    fail "bad scenario $name left output behind"
+  else pass "bad scenario $name left nothing"; fi
+}
+bad syntax "syntax.yaml:3:" <<'Y'
+truss:
+  members:
+    - {id: m0, a: [0, 0, 0.1], b: [0, 0, 1.5], radius: 0.02
+robot:
+Y
+bad unknown_key "unknown_key.yaml:6:" <<'Y'
+truss:
+  members:
+    - {id: m0, a: [0, 0, 0.1], b: [0, 0, 1.5], radius: 0.02}
+robot:
+  start: {member: m0}
+colour: red
+goal: {point: [0, 0, 1]}
+Y
+bad zero_length "zero_length.yaml:3:" <<'Y'
+truss:
+  members:
+    - {id: m0, a: [0, 0, 1.0], b: [0, 0, 1.0], radius: 0.02}
+robot:
+  start: {member: m0}
+goal: {point: [0, 0, 1]}
+Y
+bad negative_radius "radius" <<'Y'
+truss:
+  members:
+    - {id: m0, a: [0, 0, 0.1], b: [0, 0, 1.5], radius: -0.02}
+robot:
+  start: {member: m0}
+goal: {point: [0, 0, 1]}
+Y
+bad missing_start "missing_start.yaml:5:" <<'Y'
+truss:
+  members:
+    - {id: m0, a: [0, 0, 0.1], b: [0, 0, 1.5], radius: 0.02}
+robot:
+  start: {member: m7}
+goal: {point: [0, 0, 1]}
+Y
+bad nan_goal "nan_goal.yaml:6:" <<'Y'
+truss:
+  members:
+    - {id: m0, a: [0, 0, 0.1], b: [0, 0, 1.5], radius: 0.02}
+robot:
+  start: {member: m0}
+goal: {point: [0, .nan, 1]}
+Y
+expect_exit 2 "missing scenario file" -- "$bin" scene "$work/none.yaml" --out "$work/none"
+expect_text "missing scenario is named" "none.yaml"
+
+if [ "$failures" -ne 0 ]; then echo "$failures CLI check(s) failed" >&2; exit 1; fi
+echo "all CLI checks passed"

@@ -1,8 +1,8 @@
 #include "sim/world.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "sim/scene.h"
 
@@ -32,9 +32,11 @@ World TwoPostWorld(int gripper = 1) {
 
 TEST(World, LoadErrorCarriesMujocoMessage) {
   try {
-    World w("<mujoco>\n<worldbody>\n<geom type=\"sphere\" size=\"-1\" bogus=\"1\"/>\n"
-            "</worldbody>\n</mujoco>\n",
-            "bad.xml");
+    World w(
+        "<mujoco>\n<worldbody>\n<geom type=\"sphere\" size=\"-1\" "
+        "bogus=\"1\"/>\n"
+        "</worldbody>\n</mujoco>\n",
+        "bad.xml");
     FAIL() << "expected MujocoError";
   } catch (const MujocoError& e) {
     const std::string msg = e.what();
@@ -51,7 +53,8 @@ TEST(World, StartPoseIsThePlacement) {
   EXPECT_LT((X_WG1.translation() - Eigen::Vector3d(0, 0, 1.2)).norm(), 1e-9);
   // G2 sits on m1's axis at the same height (straight pose along +x)
   const double L = models::ClimbotParams().StraightLength();
-  EXPECT_LT((w.GraspPose(2).translation() - Eigen::Vector3d(L, 0, 1.2)).norm(), 1e-9);
+  EXPECT_LT((w.GraspPose(2).translation() - Eigen::Vector3d(L, 0, 1.2)).norm(),
+            1e-9);
   EXPECT_EQ(w.HeldMember(1).value_or(""), "m0");
   EXPECT_FALSE(w.HeldMember(2).has_value());
   EXPECT_TRUE(w.WeldActive(1));
@@ -109,8 +112,10 @@ TEST(World, RobotTrussContactsIgnoreTheHeldMemberOnly) {
   w.Forward();
   bool hit_m0 = false;
   for (const auto& c : w.RobotTrussContacts()) {
-    // the held member's contacts with G1 are filtered; the arm hitting m0 is not
-    EXPECT_FALSE(c.truss_object == "m0" && c.robot_geom.rfind("g1", 0) == 0) << c.robot_geom;
+    // the held member's contacts with G1 are filtered; the arm hitting m0 is
+    // not
+    EXPECT_FALSE(c.truss_object == "m0" && c.robot_geom.rfind("g1", 0) == 0)
+        << c.robot_geom;
     if (c.truss_object == "m0") hit_m0 = true;
   }
   EXPECT_TRUE(hit_m0);
@@ -126,7 +131,8 @@ TEST(World, GraspAndReleaseRejectBadArguments) {
 TEST(JointTrajectory, SampleInterpolatesAndClamps) {
   JointTrajectory traj;
   traj.t = {0.0, 1.0, 3.0};
-  traj.q = {JointVector::Zero(), JointVector::Constant(1.0), JointVector::Constant(-1.0)};
+  traj.q = {JointVector::Zero(), JointVector::Constant(1.0),
+            JointVector::Constant(-1.0)};
   EXPECT_NO_THROW(traj.Validate());
   EXPECT_NEAR(traj.Sample(0.25)[0], 0.25, 1e-15);
   EXPECT_NEAR(traj.Sample(2.0)[3], 0.0, 1e-15);
@@ -153,7 +159,8 @@ TEST(FollowTrajectory, TracksASlowSwingWithSmallError) {
   EXPECT_LT(s.max_error, 0.05);
   EXPECT_LT(s.final_error, 0.02);
   // the robot is still held where it started
-  EXPECT_LT((w.GraspPose(1).translation() - Eigen::Vector3d(0, 0, 1.2)).norm(), 2e-3);
+  EXPECT_LT((w.GraspPose(1).translation() - Eigen::Vector3d(0, 0, 1.2)).norm(),
+            2e-3);
 }
 
 }  // namespace

@@ -1,10 +1,9 @@
 #pragma once
 
-#include <array>
-#include <string>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <array>
+#include <string>
 
 namespace climb::models {
 
@@ -23,8 +22,8 @@ struct DhRow {
 
 struct JointLimit {
   bool limited{true};
-  double lower{0};  // rad
-  double upper{0};  // rad
+  double lower{0};      // rad
+  double upper{0};      // rad
   double max_speed{0};  // rad/s
 };
 
@@ -67,14 +66,14 @@ struct ClimbotParams {
 
   // actuation (assumed: the lab code has no gains). kp keeps the static sag
   // of the worst cantilever (~61 N·m at t1) under 0.02 rad.
-  double t_kp{4000.0};          // N·m/rad
-  double i_kp{1000.0};          // N·m/rad
-  double t_force_limit{150.0};  // N·m
-  double i_force_limit{60.0};   // N·m
-  double t_damping{60.0};       // N·m·s/rad
-  double i_damping{15.0};       // N·m·s/rad
-  double armature{0.1};         // kg·m², reflected rotor inertia
-  double finger_kp{2000.0};     // N/m
+  double t_kp{4000.0};               // N·m/rad
+  double i_kp{1000.0};               // N·m/rad
+  double t_force_limit{150.0};       // N·m
+  double i_force_limit{60.0};        // N·m
+  double t_damping{60.0};            // N·m·s/rad
+  double i_damping{15.0};            // N·m·s/rad
+  double armature{0.1};              // kg·m², reflected rotor inertia
+  double finger_kp{2000.0};          // N/m
   double finger_force_limit{200.0};  // N
 
   /// Distance between the grasp centres in the straight pose (1.2678 m).
@@ -123,9 +122,9 @@ ClimbotMjcf BuildClimbotMjcf(const ClimbotParams& params,
                              const ClimbotMjcfOptions& options);
 
 /// Names used in the MJCF, so sim/ and tests don't spell them twice.
-std::string GripperBodyName(int gripper);          // "g1", "g2"
-std::string GraspSiteName(int gripper);            // "grasp1", "grasp2"
-std::string WeldName(int gripper);                 // "grip1", "grip2"
+std::string GripperBodyName(int gripper);              // "g1", "g2"
+std::string GraspSiteName(int gripper);                // "grasp1", "grasp2"
+std::string WeldName(int gripper);                     // "grip1", "grip2"
 std::string FingerJointName(int gripper, int finger);  // "g1_finger_a"
 std::string FingerActuatorName(int gripper, int finger);
 

@@ -1,13 +1,12 @@
 #pragma once
 
+#include <Eigen/Geometry>
 #include <array>
 #include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "models/climbot.h"
 
@@ -24,7 +23,7 @@ class MujocoError : public std::runtime_error {
 
 /// An unplanned robot–truss contact reported by World::RobotTrussContacts.
 struct RobotContact {
-  std::string robot_geom;   // e.g. "t2_link"
+  std::string robot_geom;    // e.g. "t2_link"
   std::string truss_object;  // member or linker id, or "ground"
   bool is_member{false};
   Eigen::Vector3d p_W{Eigen::Vector3d::Zero()};  // contact point
@@ -39,7 +38,8 @@ class World {
  public:
   /// Compiles `mjcf`; `name` is used in error messages. Throws MujocoError
   /// with MuJoCo's message (which ends with the element and line).
-  explicit World(const std::string& mjcf, const std::string& name = "scene.xml");
+  explicit World(const std::string& mjcf,
+                 const std::string& name = "scene.xml");
   ~World();
   World(World&&) noexcept;
   World& operator=(World&&) noexcept;
@@ -100,7 +100,13 @@ class World {
 
   /// Per-geom classification, used by the contact filter.
   enum class GeomKind : unsigned char {
-    kOther, kGround, kMember, kLinker, kGripper1, kGripper2, kRobot
+    kOther,
+    kGround,
+    kMember,
+    kLinker,
+    kGripper1,
+    kGripper2,
+    kRobot
   };
 
  private:
@@ -110,8 +116,12 @@ class World {
   void DetectHeldMembers();
   int Joint(const std::string& name) const;
 
-  struct ModelDeleter { void operator()(mjModel_* m) const; };
-  struct DataDeleter { void operator()(mjData_* d) const; };
+  struct ModelDeleter {
+    void operator()(mjModel_* m) const;
+  };
+  struct DataDeleter {
+    void operator()(mjData_* d) const;
+  };
   std::unique_ptr<mjModel_, ModelDeleter> model_;
   std::unique_ptr<mjData_, DataDeleter> data_;
 
@@ -151,16 +161,17 @@ struct TrackingOptions {
 };
 
 struct TrackingSummary {
-  double duration{0};          // simulated seconds
+  double duration{0};  // simulated seconds
   int steps{0};
-  double max_error{0};         // max over time of max |q − q_ref|, rad
-  double final_error{0};       // at the end of the settle time, rad
+  double max_error{0};    // max over time of max |q − q_ref|, rad
+  double final_error{0};  // at the end of the settle time, rad
   double wall_seconds{0};
 };
 
 /// Drives the position actuators along `trajectory` from the world's current
 /// time, then holds the last waypoint for options.settle_time.
-TrackingSummary FollowTrajectory(World& world, const JointTrajectory& trajectory,
-                                 const TrackingOptions& options = TrackingOptions{});
+TrackingSummary FollowTrajectory(
+    World& world, const JointTrajectory& trajectory,
+    const TrackingOptions& options = TrackingOptions{});
 
 }  // namespace climb::sim

@@ -1,4 +1,5 @@
 add_library(climb_models
+  src/camera.cc
   src/climbot.cc
   src/truss.cc
 )

@@ -21,3 +21,6 @@ climb_test(scenarios_test
 add_test(NAME cli.end_to_end
   COMMAND bash ${PROJECT_SOURCE_DIR}/tests/cli/cli_test.sh $<TARGET_FILE:climbsim>
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+climb_test(sensors_test
+  SOURCES sensors/renderer_test.cc
+  LIBS climb_sensors climb_sim climb_models mujoco::mujoco)

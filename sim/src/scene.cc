@@ -108,11 +108,11 @@ std::string BuildScene(const models::Truss& truss,
                    options.extent, V(centre));
   x += fmt::format(
       "<visual>\n<global offwidth=\"{}\" offheight=\"{}\"/>\n"
-      "<map znear=\"{:.9g}\" zfar=\"{:.9g}\"/>\n<quality "
-      "shadowsize=\"2048\"/>\n"
+      "<map znear=\"{:.9g}\" zfar=\"{:.9g}\"/>\n"
+      "<quality shadowsize=\"2048\" offsamples=\"{}\" numslices=\"{}\"/>\n"
       "</visual>\n",
       options.offscreen_width, options.offscreen_height, options.znear,
-      options.zfar);
+      options.zfar, options.offscreen_samples, options.cylinder_slices);
   x += "<asset>\n"
        "<texture name=\"grid\" type=\"2d\" builtin=\"checker\" width=\"512\" "
        "height=\"512\" rgb1=\"0.55 0.58 0.6\" rgb2=\"0.45 0.48 0.5\"/>\n"

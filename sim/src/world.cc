@@ -153,6 +153,7 @@ World& World::operator=(World&& other) noexcept {
   robot_ = other.robot_;
   geom_kind_ = std::move(other.geom_kind_);
   geom_member_ = std::move(other.geom_member_);
+  geom_linker_ = std::move(other.geom_linker_);
   member_ids_ = std::move(other.member_ids_);
   member_radius_ = std::move(other.member_radius_);
   held_ = other.held_;
@@ -202,6 +203,8 @@ void World::Classify() {
   // which geoms are truss, which are each gripper, which the rest of the robot
   geom_kind_.assign(m->ngeom, GeomKind::kOther);
   geom_member_.assign(m->ngeom, -1);
+  geom_linker_.assign(m->ngeom, -1);
+  int linkers = 0;
   member_ids_.clear();
   member_radius_.clear();
   const int root = robot_.present ? m->body_rootid[robot_.gripper_body[0]] : -1;
@@ -215,6 +218,7 @@ void World::Classify() {
       member_radius_.push_back(m->geom_size[3 * g]);
     } else if (StartsWith(name, kLinkerPrefix)) {
       geom_kind_[g] = GeomKind::kLinker;
+      geom_linker_[g] = linkers++;
     } else if (name == kGroundName) {
       geom_kind_[g] = GeomKind::kGround;
     } else if (robot_.present && m->body_rootid[body] == root) {
@@ -253,6 +257,29 @@ void World::DetectHeldMembers() {
       }
     }
   }
+}
+
+World::GeomInfo World::Geom(int geom_id) const {
+  GeomInfo info;
+  if (geom_id < 0 || geom_id >= static_cast<int>(geom_kind_.size()))
+    return info;
+  info.kind = geom_kind_[geom_id];
+  switch (info.kind) {
+    case GeomKind::kMember:
+      info.index = geom_member_[geom_id];
+      break;
+    case GeomKind::kLinker:
+      info.index = geom_linker_[geom_id];
+      break;
+    case GeomKind::kRobot:
+    case GeomKind::kGripper1:
+    case GeomKind::kGripper2:
+      info.index = model_->geom_bodyid[geom_id];
+      break;
+    default:
+      break;
+  }
+  return info;
 }
 
 bool World::RejectPair(int g1, int g2) const {

@@ -28,6 +28,12 @@ struct SceneOptions {
   double extent{5.0};
   double znear{0.02};  // × extent = 0.1 m
   double zfar{2.0};    // × extent = 10 m
+  /// Multisampling of the off-screen buffer (0 = none: exact depth at
+  /// silhouettes and ~3x faster than MuJoCo's default of 4).
+  int offscreen_samples{0};
+  /// Facets of rendered cylinders; the facet sag is r·(1 − cos(π/n)), 0.04 mm
+  /// for a 40 mm radius at 64.
+  int cylinder_slices{64};
   bool include_robot{true};
   models::ClimbotParams robot;
 

@@ -98,7 +98,7 @@ class World {
   /// Member ids in the scene, in geom order.
   std::vector<std::string> MemberIds() const;
 
-  /// Per-geom classification, used by the contact filter.
+  /// What a MuJoCo geom is part of.
   enum class GeomKind : unsigned char {
     kOther,
     kGround,
@@ -108,6 +108,14 @@ class World {
     kGripper2,
     kRobot
   };
+  struct GeomInfo {
+    GeomKind kind{GeomKind::kOther};
+    /// Member index (order of MemberIds()) for kMember, linker index (scene
+    /// order) for kLinker, MuJoCo body id for robot parts, −1 otherwise.
+    int index{-1};
+  };
+  /// Classification of geom `geom_id`; kOther for an out-of-range id.
+  GeomInfo Geom(int geom_id) const;
 
  private:
   friend int ContactFilterTrampoline(const mjModel_*, mjData_*, int, int);
@@ -138,6 +146,7 @@ class World {
   } robot_;
   std::vector<GeomKind> geom_kind_;
   std::vector<int> geom_member_;  // member index per geom, −1 otherwise
+  std::vector<int> geom_linker_;  // linker index per geom, −1 otherwise
   std::vector<std::string> member_ids_;
   std::vector<double> member_radius_;
   std::array<int, 2> held_{{-1, -1}};  // member index per gripper

@@ -1,0 +1,78 @@
+#include "models/camera.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace climb::models {
+
+CameraIntrinsics CameraIntrinsics::FromFovy(int width, int height,
+                                            double fovy) {
+  CameraIntrinsics k;
+  k.width = width;
+  k.height = height;
+  k.fy = 0.5 * height / std::tan(0.5 * fovy);
+  k.fx = k.fy;
+  k.cx = 0.5 * (width - 1);
+  k.cy = 0.5 * (height - 1);
+  return k;
+}
+
+double CameraIntrinsics::Fovy() const {
+  return 2.0 * std::atan(0.5 * height / fy);
+}
+double CameraIntrinsics::Fovx() const {
+  return 2.0 * std::atan(0.5 * width / fx);
+}
+
+void CameraIntrinsics::Validate() const {
+  auto require = [](bool ok, const char* field, double value,
+                    const char* rule) {
+    if (!ok) {
+      throw std::invalid_argument(
+          fmt::format("camera intrinsics {} = {} is not allowed; expected {}",
+                      field, value, rule));
+    }
+  };
+  require(width >= 1 && width <= 8192, "width", width, "1..8192 pixels");
+  require(height >= 1 && height <= 8192, "height", height, "1..8192 pixels");
+  require(std::isfinite(fx) && fx > 0, "fx", fx,
+          "a finite number > 0 (pixels)");
+  require(std::isfinite(fy) && fy > 0, "fy", fy,
+          "a finite number > 0 (pixels)");
+  require(std::isfinite(cx), "cx", cx, "a finite number (pixels)");
+  require(std::isfinite(cy), "cy", cy, "a finite number (pixels)");
+}
+
+size_t DepthImage::ValidCount() const {
+  return static_cast<size_t>(std::count_if(depth.begin(), depth.end(),
+                                           [](float z) { return z > 0.0f; }));
+}
+
+Eigen::Isometry3d LookAtOptical(const Eigen::Vector3d& p_WC,
+                                const Eigen::Vector3d& p_WT) {
+  const Eigen::Vector3d forward = p_WT - p_WC;
+  if (!(forward.norm() > 1e-9)) {
+    throw std::invalid_argument(
+        fmt::format("LookAtOptical: camera position and look-at point coincide "
+                    "at [{}, {}, {}]",
+                    p_WC.x(), p_WC.y(), p_WC.z()));
+  }
+  // O: z forward, x right, y down (image rows); world z is "up"
+  const Eigen::Vector3d z = forward.normalized();
+  Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ());
+  if (x.norm() < 1e-9)
+    x = Eigen::Vector3d::UnitX();  // looking straight up/down
+  x.normalize();
+  const Eigen::Vector3d y = z.cross(x);
+  Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
+  X_WO.linear().col(0) = x;
+  X_WO.linear().col(1) = y;
+  X_WO.linear().col(2) = z;
+  X_WO.translation() = p_WC;
+  return X_WO;
+}
+
+}  // namespace climb::models

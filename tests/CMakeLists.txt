@@ -22,5 +22,6 @@ add_test(NAME cli.end_to_end
   COMMAND bash ${PROJECT_SOURCE_DIR}/tests/cli/cli_test.sh $<TARGET_FILE:climbsim>
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 climb_test(sensors_test
-  SOURCES sensors/renderer_test.cc
+  SOURCES sensors/renderer_test.cc sensors/noise_test.cc sensors/dataset_test.cc
+    sensors/scan_test.cc
   LIBS climb_sensors climb_sim climb_models mujoco::mujoco)

@@ -1,0 +1,42 @@
+#pragma once
+
+#include <cstdint>
+
+#include "models/camera.h"
+#include "sensors/sensor_config.h"
+
+namespace climb::sensors {
+
+/// Checks every noise parameter; throws std::invalid_argument naming the
+/// field, its value and the allowed range.
+void ValidateNoise(const NoiseParams& params);
+
+/// Axial standard deviation (metres) of the Kinect v2 model at depth z (m)
+/// and incidence angle theta (rad).
+double AxialSigma(const NoiseParams& params, double z, double theta);
+
+/// What the noise model did to one frame.
+struct NoiseSummary {
+  size_t input_returns{0};
+  size_t grazing_dropped{0};
+  size_t flying_dropped{0};
+  size_t flying_mixed{0};
+  size_t random_dropped{0};
+  size_t output_returns{0};
+};
+
+/// Applies the Kinect v2 noise model to a clean metric depth image.
+/// Deterministic: the same (seed, frame) gives the same image on every run.
+/// Incidence angles come from the surface normal of neighbouring pixels.
+models::DepthImage ApplyNoise(const models::DepthImage& clean,
+                              const models::CameraIntrinsics& K,
+                              const NoiseParams& params, std::uint64_t seed,
+                              std::uint64_t frame,
+                              NoiseSummary* summary = nullptr);
+
+/// Sets depths outside [min_range, max_range] to 0 (no return); returns how
+/// many were cleared.
+size_t ApplyRangeLimits(models::DepthImage* depth, double min_range,
+                        double max_range);
+
+}  // namespace climb::sensors

@@ -1,0 +1,357 @@
+#include "sensors/dataset.h"
+
+#include <fmt/format.h>
+#include <lodepng.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+namespace climb::sensors {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+std::vector<std::uint8_t> ReadBytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw DatasetError(fmt::format("cannot open {}", path.string()));
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+std::vector<std::uint8_t> Bytes(const std::string& s) {
+  return {s.begin(), s.end()};
+}
+
+std::vector<std::uint8_t> EncodeGrey16(const std::vector<std::uint16_t>& values,
+                                       int w, int h) {
+  // lodepng takes 16-bit samples big-endian
+  std::vector<std::uint8_t> raw(values.size() * 2);
+  for (size_t i = 0; i < values.size(); ++i) {
+    raw[2 * i] = static_cast<std::uint8_t>(values[i] >> 8);
+    raw[2 * i + 1] = static_cast<std::uint8_t>(values[i] & 0xff);
+  }
+  std::vector<std::uint8_t> png;
+  const unsigned error = lodepng::encode(png, raw, w, h, LCT_GREY, 16);
+  if (error)
+    throw std::runtime_error(
+        fmt::format("PNG encoding failed: {}", lodepng_error_text(error)));
+  return png;
+}
+
+std::vector<std::uint16_t> DecodeGrey16(const std::vector<std::uint8_t>& png,
+                                        const std::string& source, int* w,
+                                        int* h) {
+  std::vector<std::uint8_t> raw;
+  unsigned uw = 0, uh = 0;
+  const unsigned error = lodepng::decode(raw, uw, uh, png, LCT_GREY, 16);
+  if (error) {
+    throw DatasetError(fmt::format("{}: not a readable PNG: {}", source,
+                                   lodepng_error_text(error)));
+  }
+  *w = static_cast<int>(uw);
+  *h = static_cast<int>(uh);
+  std::vector<std::uint16_t> values(size_t(uw) * uh);
+  for (size_t i = 0; i < values.size(); ++i) {
+    values[i] = static_cast<std::uint16_t>((raw[2 * i] << 8) | raw[2 * i + 1]);
+  }
+  return values;
+}
+
+std::string PoseLine(double t, const Eigen::Isometry3d& X) {
+  const Eigen::Quaterniond q(X.rotation());
+  const Eigen::Vector3d p = X.translation();
+  return fmt::format("{:.6f} {:.9f} {:.9f} {:.9f} {:.9f} {:.9f} {:.9f} {:.9f}",
+                     t, p.x(), p.y(), p.z(), q.x(), q.y(), q.z(), q.w());
+}
+
+// the non-comment lines of a TUM index file, with their line numbers
+std::vector<std::pair<int, std::vector<std::string>>> ReadIndex(
+    const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) throw DatasetError(fmt::format("cannot open {}", path.string()));
+  std::vector<std::pair<int, std::vector<std::string>>> rows;
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream ss(line);
+    std::vector<std::string> fields;
+    for (std::string f; ss >> f;) fields.push_back(f);
+    if (!fields.empty()) rows.emplace_back(number, fields);
+  }
+  return rows;
+}
+
+double ParseNumber(const std::string& s, const fs::path& file, int line) {
+  try {
+    size_t used = 0;
+    const double v = std::stod(s, &used);
+    if (used == s.size() && std::isfinite(v)) return v;
+  } catch (const std::exception&) {
+  }
+  throw DatasetError(fmt::format("{}:{}: '{}' is not a finite number",
+                                 file.string(), line, s));
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> EncodeDepthPng(const models::DepthImage& depth) {
+  std::vector<std::uint16_t> v(depth.depth.size());
+  for (size_t i = 0; i < v.size(); ++i) {
+    const double units =
+        std::round(static_cast<double>(depth.depth[i]) * kDepthUnitsPerMetre);
+    v[i] = depth.depth[i] > 0
+               ? static_cast<std::uint16_t>(std::clamp(units, 1.0, 65535.0))
+               : 0;
+  }
+  return EncodeGrey16(v, depth.width, depth.height);
+}
+
+models::DepthImage DecodeDepthPng(const std::vector<std::uint8_t>& png,
+                                  const std::string& source) {
+  int w = 0, h = 0;
+  const std::vector<std::uint16_t> v = DecodeGrey16(png, source, &w, &h);
+  models::DepthImage d(w, h);
+  for (size_t i = 0; i < v.size(); ++i)
+    d.depth[i] = static_cast<float>(v[i] / kDepthUnitsPerMetre);
+  return d;
+}
+
+std::vector<std::uint8_t> EncodeRgbPng(const models::RgbImage& rgb) {
+  std::vector<std::uint8_t> png;
+  const unsigned error =
+      lodepng::encode(png, rgb.rgb, rgb.width, rgb.height, LCT_RGB, 8);
+  if (error)
+    throw std::runtime_error(
+        fmt::format("PNG encoding failed: {}", lodepng_error_text(error)));
+  return png;
+}
+
+std::vector<std::uint8_t> EncodeLabelPng(const models::LabelImage& labels) {
+  return EncodeGrey16(labels.label, labels.width, labels.height);
+}
+
+models::LabelImage DecodeLabelPng(const std::vector<std::uint8_t>& png,
+                                  const std::string& source) {
+  models::LabelImage out;
+  out.label = DecodeGrey16(png, source, &out.width, &out.height);
+  return out;
+}
+
+// --------------------------------------------------------------- writer --
+
+DatasetWriter::DatasetWriter(fs::path dir, const models::CameraIntrinsics& K)
+    : dir_(std::move(dir)), K_(K) {
+  K_.Validate();
+  fs::create_directories(dir_ / "depth");
+}
+
+void DatasetWriter::Write(const std::string& relative,
+                          const std::vector<std::uint8_t>& bytes) {
+  const fs::path target = dir_ / relative;
+  fs::create_directories(target.parent_path());
+  const fs::path tmp = target.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    out.write(reinterpret_cast<const char*>(bytes.data()),
+              static_cast<std::streamsize>(bytes.size()));
+    if (!out)
+      throw std::runtime_error(fmt::format("cannot write {}", tmp.string()));
+  }
+  fs::rename(tmp, target);
+  bytes_ += bytes.size();
+}
+
+void DatasetWriter::Add(double timestamp, const Eigen::Isometry3d& X_WO,
+                        const models::DepthImage& depth,
+                        const models::RgbImage* rgb,
+                        const models::LabelImage* mask) {
+  if (depth.width != K_.width || depth.height != K_.height) {
+    throw std::invalid_argument(
+        fmt::format("DatasetWriter: depth image {}x{} does not match the "
+                    "intrinsics {}x{}",
+                    depth.width, depth.height, K_.width, K_.height));
+  }
+  const std::string stamp = fmt::format("{:.6f}", timestamp);
+  const std::string depth_file = "depth/" + stamp + ".png";
+  Write(depth_file, EncodeDepthPng(depth));
+  depth_lines_.push_back(stamp + " " + depth_file);
+  if (rgb) {
+    const std::string f = "rgb/" + stamp + ".png";
+    Write(f, EncodeRgbPng(*rgb));
+    rgb_lines_.push_back(stamp + " " + f);
+  }
+  if (mask) {
+    const std::string f = "mask/" + stamp + ".png";
+    Write(f, EncodeLabelPng(*mask));
+    mask_lines_.push_back(stamp + " " + f);
+  }
+  pose_lines_.push_back(PoseLine(timestamp, X_WO));
+}
+
+void DatasetWriter::Finish(const std::optional<models::Truss>& truth,
+                           const std::string& meta_json) {
+  auto index = [&](const std::string& name, const std::string& header,
+                   const std::vector<std::string>& lines) {
+    std::string text = header;
+    for (const auto& l : lines) text += l + "\n";
+    Write(name, Bytes(text));
+  };
+  index("depth.txt",
+        "# depth maps (16-bit PNG, 5000 units per metre, 0 = no return)\n# "
+        "timestamp filename\n",
+        depth_lines_);
+  if (!rgb_lines_.empty())
+    index("rgb.txt", "# color images\n# timestamp filename\n", rgb_lines_);
+  if (!mask_lines_.empty()) {
+    index("mask.txt",
+          "# instance masks (16-bit PNG): 0 background, member index + 1, "
+          "10000 + linker, "
+          "20000 ground, 30000 + robot body\n# timestamp filename\n",
+          mask_lines_);
+  }
+  index("groundtruth.txt",
+        "# ground truth pose X_WO of the optical frame\n# timestamp tx ty tz "
+        "qx qy qz qw\n",
+        pose_lines_);
+  const json intrinsics = {{"fx", K_.fx},
+                           {"fy", K_.fy},
+                           {"cx", K_.cx},
+                           {"cy", K_.cy},
+                           {"width", K_.width},
+                           {"height", K_.height},
+                           {"depth_units_per_metre", kDepthUnitsPerMetre}};
+  Write("intrinsics.json", Bytes(intrinsics.dump(2) + "\n"));
+  if (truth) Write("truss.json", Bytes(models::TrussToJson(*truth)));
+  Write("meta.json", Bytes(meta_json));
+}
+
+// --------------------------------------------------------------- reader --
+
+models::DepthImage Dataset::LoadDepth(size_t i) const {
+  const fs::path path = dir / frames.at(i).depth_file;
+  models::DepthImage d = DecodeDepthPng(ReadBytes(path), path.string());
+  if (d.width != K.width || d.height != K.height) {
+    throw DatasetError(
+        fmt::format("{}: image is {}x{} but intrinsics.json says {}x{}",
+                    path.string(), d.width, d.height, K.width, K.height));
+  }
+  return d;
+}
+
+Dataset ReadDataset(const fs::path& dir, double max_pose_gap) {
+  Dataset ds;
+  ds.dir = dir;
+  if (!fs::is_directory(dir))
+    throw DatasetError(fmt::format("{}: not a dataset folder", dir.string()));
+  // intrinsics.json: required (real TUM sequences need one written by hand)
+  const fs::path ipath = dir / "intrinsics.json";
+  if (!fs::exists(ipath)) {
+    throw DatasetError(
+        fmt::format("{}: missing; a TUM RGB-D folder needs an intrinsics.json "
+                    "with fx, fy, cx, cy, width, height",
+                    ipath.string()));
+  }
+  try {
+    const std::vector<std::uint8_t> bytes = ReadBytes(ipath);
+    const json j = json::parse(bytes.begin(), bytes.end());
+    for (const char* key : {"fx", "fy", "cx", "cy", "width", "height"}) {
+      if (!j.contains(key) || !j[key].is_number()) {
+        throw DatasetError(fmt::format("{}: '{}' missing or not a number",
+                                       ipath.string(), key));
+      }
+    }
+    ds.K.fx = j["fx"].get<double>();
+    ds.K.fy = j["fy"].get<double>();
+    ds.K.cx = j["cx"].get<double>();
+    ds.K.cy = j["cy"].get<double>();
+    ds.K.width = j["width"].get<int>();
+    ds.K.height = j["height"].get<int>();
+    if (j.contains("depth_units_per_metre") &&
+        j["depth_units_per_metre"] != kDepthUnitsPerMetre) {
+      throw DatasetError(
+          fmt::format("{}: depth_units_per_metre must be {} (TUM)",
+                      ipath.string(), kDepthUnitsPerMetre));
+    }
+    ds.K.Validate();
+  } catch (const json::exception& e) {
+    throw DatasetError(
+        fmt::format("{}: not valid JSON: {}", ipath.string(), e.what()));
+  } catch (const std::invalid_argument& e) {
+    throw DatasetError(fmt::format("{}: {}", ipath.string(), e.what()));
+  }
+
+  // depth.txt: timestamp filename
+  const fs::path dpath = dir / "depth.txt";
+  for (const auto& [line, f] : ReadIndex(dpath)) {
+    if (f.size() < 2)
+      throw DatasetError(fmt::format("{}:{}: expected 'timestamp filename'",
+                                     dpath.string(), line));
+    DatasetFrame frame;
+    frame.timestamp = ParseNumber(f[0], dpath, line);
+    frame.depth_file = f[1];
+    ds.frames.push_back(frame);
+  }
+  if (ds.frames.empty())
+    throw DatasetError(
+        fmt::format("{}: lists no depth frames", dpath.string()));
+
+  // groundtruth.txt: the nearest pose in time, within max_pose_gap
+  const fs::path gpath = dir / "groundtruth.txt";
+  if (fs::exists(gpath)) {
+    std::vector<std::pair<double, Eigen::Isometry3d>> poses;
+    for (const auto& [line, f] : ReadIndex(gpath)) {
+      if (f.size() != 8) {
+        throw DatasetError(
+            fmt::format("{}:{}: expected 'timestamp tx ty tz qx qy qz qw' (8 "
+                        "numbers), got {}",
+                        gpath.string(), line, f.size()));
+      }
+      double v[8];
+      for (int i = 0; i < 8; ++i) v[i] = ParseNumber(f[i], gpath, line);
+      Eigen::Quaterniond q(v[7], v[4], v[5], v[6]);
+      if (std::abs(q.norm() - 1.0) > 1e-3) {
+        throw DatasetError(fmt::format("{}:{}: quaternion norm {} is not 1",
+                                       gpath.string(), line, q.norm()));
+      }
+      Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+      X.linear() = q.normalized().toRotationMatrix();
+      X.translation() = Eigen::Vector3d(v[1], v[2], v[3]);
+      poses.emplace_back(v[0], X);
+    }
+    std::sort(poses.begin(), poses.end(),
+              [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (DatasetFrame& frame : ds.frames) {
+      auto it =
+          std::lower_bound(poses.begin(), poses.end(), frame.timestamp,
+                           [](const auto& p, double t) { return p.first < t; });
+      const std::pair<double, Eigen::Isometry3d>* best = nullptr;
+      if (it != poses.end()) best = &*it;
+      if (it != poses.begin() && (!best || frame.timestamp - (it - 1)->first <
+                                               best->first - frame.timestamp)) {
+        best = &*(it - 1);
+      }
+      if (best && std::abs(best->first - frame.timestamp) <= max_pose_gap)
+        frame.X_WO = best->second;
+    }
+  }
+  // mask.txt (ours): same timestamps as depth
+  const fs::path mpath = dir / "mask.txt";
+  if (fs::exists(mpath)) {
+    const auto rows = ReadIndex(mpath);
+    for (size_t i = 0; i < rows.size() && i < ds.frames.size(); ++i) {
+      if (rows[i].second.size() >= 2)
+        ds.frames[i].mask_file = rows[i].second[1];
+    }
+  }
+  if (fs::exists(dir / "truss.json"))
+    ds.truth = models::ReadTrussFile((dir / "truss.json").string());
+  return ds;
+}
+
+}  // namespace climb::sensors

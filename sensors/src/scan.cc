@@ -1,0 +1,217 @@
+#include "sensors/scan.h"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+namespace climb::sensors {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+}  // namespace
+
+void ValidateCamera(const CameraParams& c) {
+  auto require = [](bool ok, const char* field, double value,
+                    const char* rule) {
+    if (!ok) {
+      throw std::invalid_argument(
+          fmt::format("sensor.camera.{} = {} is not allowed; expected {}",
+                      field, value, rule));
+    }
+  };
+  require(c.width >= 16 && c.width <= 4096, "width", c.width,
+          "16..4096 pixels");
+  require(c.height >= 16 && c.height <= 4096, "height", c.height,
+          "16..4096 pixels");
+  require(c.fovy > 0 && c.fovy < M_PI, "fovy", c.fovy, "0 < fovy < pi rad");
+  require(std::isfinite(c.min_range) && c.min_range > 0, "min_range",
+          c.min_range, "> 0 m");
+  require(std::isfinite(c.max_range) && c.max_range > c.min_range, "max_range",
+          c.max_range, "> min_range");
+}
+
+models::CameraIntrinsics Intrinsics(const CameraParams& c) {
+  return models::CameraIntrinsics::FromFovy(c.width, c.height, c.fovy);
+}
+
+std::vector<Eigen::Isometry3d> TrajectoryPoses(const SensorTrajectory& t) {
+  std::vector<Eigen::Isometry3d> poses;
+  if (t.type == "poses") {
+    poses = t.poses;
+  } else if (t.type == "orbit") {
+    if (t.frames < 1) {
+      throw std::invalid_argument(fmt::format(
+          "sensor.trajectory.frames = {}: an orbit needs at least 1 frame",
+          t.frames));
+    }
+    // evenly spaced over the arc, looking at the target
+    for (int i = 0; i < t.frames; ++i) {
+      const double a =
+          t.arc_start + (t.frames > 1 ? t.arc * i / (t.frames - 1) : 0.0);
+      const Eigen::Vector3d p(t.target.x() + t.radius * std::cos(a),
+                              t.target.y() + t.radius * std::sin(a), t.height);
+      poses.push_back(models::LookAtOptical(p, t.target));
+    }
+  } else if (t.type == "eye_in_hand") {
+    throw std::invalid_argument(
+        "sensor.trajectory.type = eye_in_hand: poses come from the simulation "
+        "(use Scan)");
+  } else {
+    throw std::invalid_argument(
+        fmt::format("sensor.trajectory.type = '{}' is not allowed; expected "
+                    "orbit, poses or eye_in_hand",
+                    t.type));
+  }
+  if (poses.empty()) {
+    throw std::invalid_argument(
+        "sensor.trajectory: the trajectory has no poses; give at least one");
+  }
+  return poses;
+}
+
+Eigen::Isometry3d EyeInHandMount() {
+  Eigen::Isometry3d X_GO = Eigen::Isometry3d::Identity();
+  X_GO.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal();  // z_O = −z_G
+  X_GO.translation() = Eigen::Vector3d(0, 0.06, 0.12);
+  return X_GO;
+}
+
+bool SeesTruss(const models::Truss& truth, const Eigen::Isometry3d& X_WO,
+               const models::CameraIntrinsics& K, double min_range,
+               double max_range) {
+  const Eigen::Isometry3d X_OW = X_WO.inverse();
+  for (const auto& m : truth.members) {
+    for (int i = 0; i <= 20; ++i) {
+      const Eigen::Vector3d p = X_OW * (m.a + (m.b - m.a) * (i / 20.0));
+      if (p.z() < min_range || p.z() > max_range) continue;
+      const double u = K.fx * p.x() / p.z() + K.cx,
+                   v = K.fy * p.y() / p.z() + K.cy;
+      if (u >= -0.5 && u <= K.width - 0.5 && v >= -0.5 && v <= K.height - 0.5)
+        return true;
+    }
+  }
+  return false;
+}
+
+ScanSummary Scan(sim::World& world, Renderer& renderer,
+                 const models::Truss& truth, const ScanOptions& options,
+                 const std::function<void(const ScanFrame&)>& sink,
+                 const std::function<void(int, int)>& progress) {
+  const auto start = Clock::now();
+  const SensorConfig& cfg = options.sensor;
+  ValidateCamera(cfg.camera);
+  ValidateNoise(cfg.noise);
+  const models::CameraIntrinsics K = Intrinsics(cfg.camera);
+  if (K.width > renderer.max_width() || K.height > renderer.max_height()) {
+    throw RenderError(fmt::format(
+        "sensor.camera {}x{} is larger than the scene's off-screen buffer "
+        "{}x{}",
+        K.width, K.height, renderer.max_width(), renderer.max_height()));
+  }
+  ScanSummary summary;
+
+  // the frames' poses: planned, or produced by moving the robot
+  const bool eye_in_hand = cfg.trajectory.type == "eye_in_hand";
+  std::vector<Eigen::Isometry3d> planned;
+  int n = 0;
+  int camera_gripper = cfg.trajectory.gripper;
+  models::JointVector fold = models::JointVector::Zero();
+  int sweep_joint = 0;
+  double sweep_seconds = 0;
+  if (eye_in_hand) {
+    if (!world.has_robot())
+      throw std::invalid_argument("eye_in_hand needs a robot in the scene");
+    if (camera_gripper != 1 && camera_gripper != 2) {
+      throw std::invalid_argument(fmt::format(
+          "sensor.trajectory.gripper = {} is not allowed; expected 1 or 2",
+          camera_gripper));
+    }
+    if (world.HeldMember(camera_gripper)) {
+      throw std::invalid_argument(
+          fmt::format("sensor.trajectory.gripper = {}: that gripper holds the "
+                      "robot at the start; the "
+                      "eye-in-hand camera must ride on the free gripper ({})",
+                      camera_gripper, 3 - camera_gripper));
+    }
+    if (cfg.trajectory.frames < 1) {
+      throw std::invalid_argument(
+          "sensor.trajectory.frames must be at least 1");
+    }
+    n = cfg.trajectory.frames;
+    // fold the three T joints by 0.7 rad each (the free gripper turns back
+    // towards the truss), then sweep the base's I joint
+    fold[1] = fold[2] = fold[3] = 0.7;
+    sweep_joint = camera_gripper == 2 ? 0 : 4;
+    fold[sweep_joint] = cfg.trajectory.arc_start;
+    sim::JointTrajectory approach;
+    approach.t = {0.0, 2.5};
+    approach.q = {world.JointPositions(), fold};
+    sim::TrackingOptions settle;
+    settle.settle_time = 0.5;
+    sim::FollowTrajectory(world, approach, settle);
+    sweep_seconds =
+        std::max(std::abs(cfg.trajectory.arc) / 0.5, 1e-3);  // 0.5 rad/s
+  } else {
+    planned = TrajectoryPoses(cfg.trajectory);
+    n = static_cast<int>(planned.size());
+  }
+
+  const double t0 = world.time();
+  for (int i = 0; i < n; ++i) {
+    ScanFrame frame;
+    frame.index = i;
+    if (eye_in_hand) {
+      // move along the sweep to this frame's time, then look
+      const double target_t = n > 1 ? sweep_seconds * i / (n - 1) : 0.0;
+      while (world.time() - t0 < target_t - 0.5 * world.timestep()) {
+        models::JointVector q = fold;
+        q[sweep_joint] += cfg.trajectory.arc *
+                          std::min((world.time() - t0) / sweep_seconds, 1.0);
+        world.SetJointTargets(q);
+        world.Step();
+      }
+      frame.timestamp = world.time();
+      frame.X_WO = world.GraspPose(camera_gripper) * EyeInHandMount();
+    } else {
+      frame.timestamp = i * options.frame_interval;
+      frame.X_WO = planned[i];
+    }
+    if (SeesTruss(truth, frame.X_WO, K, cfg.camera.min_range,
+                  cfg.camera.max_range)) {
+      ++summary.frames_seeing_truss;
+    }
+    auto t = Clock::now();
+    const models::DepthImage clean = renderer.RenderDepth(world, frame.X_WO, K);
+    if (options.rgb) frame.rgb = renderer.RenderRgb(world, frame.X_WO, K);
+    if (options.masks) frame.mask = renderer.RenderLabels(world, frame.X_WO, K);
+    summary.render_seconds += Since(t);
+    t = Clock::now();
+    frame.depth = ApplyNoise(clean, K, cfg.noise, options.seed,
+                             static_cast<std::uint64_t>(i), &frame.noise);
+    ApplyRangeLimits(&frame.depth, cfg.camera.min_range, cfg.camera.max_range);
+    summary.noise_seconds += Since(t);
+    t = Clock::now();
+    sink(frame);
+    summary.sink_seconds += Since(t);
+    ++summary.frames;
+    if (progress) progress(i + 1, n);
+  }
+  if (summary.frames_seeing_truss == 0) {
+    summary.warnings.push_back(fmt::format(
+        "the camera never sees the truss: none of the {} frames has a member "
+        "inside its view "
+        "within {}..{} m; check sensor.trajectory (target, radius, height) and "
+        "sensor.camera",
+        summary.frames, cfg.camera.min_range, cfg.camera.max_range));
+  }
+  summary.wall_seconds = Since(start);
+  return summary;
+}
+
+}  // namespace climb::sensors

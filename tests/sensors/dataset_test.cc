@@ -1,0 +1,116 @@
+#include "sensors/dataset.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+namespace climb::sensors {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path TempDir(const std::string& name) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("climb_dataset_test_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+TEST(DepthPng, RoundTripWithinQuantisation) {
+  models::DepthImage d(7, 5);
+  for (size_t i = 0; i < d.depth.size(); ++i)
+    d.depth[i] = 0.5f + 0.1234567f * i;
+  d.depth[3] = 0.0f;  // no return stays 0
+  const models::DepthImage r = DecodeDepthPng(EncodeDepthPng(d), "mem");
+  ASSERT_EQ(r.width, 7);
+  ASSERT_EQ(r.height, 5);
+  EXPECT_EQ(r.depth[3], 0.0f);
+  for (size_t i = 0; i < d.depth.size(); ++i) {
+    // 5000 units per metre: rounding error ≤ 0.1 mm (+ float)
+    EXPECT_NEAR(r.depth[i], d.depth[i], 0.5 / kDepthUnitsPerMetre + 1e-6) << i;
+  }
+}
+
+TEST(Dataset, WriterAndReaderRoundTrip) {
+  const fs::path dir = TempDir("roundtrip");
+  const models::CameraIntrinsics K =
+      models::CameraIntrinsics::FromFovy(32, 24, 1.0);
+  DatasetWriter writer(dir, K);
+  std::vector<Eigen::Isometry3d> poses;
+  for (int i = 0; i < 3; ++i) {
+    models::DepthImage d(32, 24);
+    std::fill(d.depth.begin(), d.depth.end(), 1.0f + i);
+    models::LabelImage mask{
+        32, 24,
+        std::vector<std::uint16_t>(32 * 24, static_cast<std::uint16_t>(i + 1))};
+    const Eigen::Isometry3d X = models::LookAtOptical(Eigen::Vector3d(i, -2, 1),
+                                                      Eigen::Vector3d(0, 0, 1));
+    poses.push_back(X);
+    writer.Add(i / 30.0, X, d, nullptr, &mask);
+  }
+  models::Truss truth;
+  truth.members.push_back({"m0", {0, 0, 0.1}, {0, 0, 1.5}, 0.02});
+  writer.Finish(truth, "{}\n");
+  EXPECT_GT(writer.bytes_written(), 0u);
+
+  const Dataset ds = ReadDataset(dir);
+  ASSERT_EQ(ds.frames.size(), 3u);
+  EXPECT_EQ(ds.K.width, 32);
+  EXPECT_DOUBLE_EQ(ds.K.fx, K.fx);
+  ASSERT_TRUE(ds.truth.has_value());
+  EXPECT_EQ(ds.truth->members[0].id, "m0");
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_TRUE(ds.frames[i].X_WO.has_value());
+    // poses are written with 9 decimals
+    EXPECT_LT(
+        (ds.frames[i].X_WO->matrix() - poses[i].matrix()).cwiseAbs().maxCoeff(),
+        1e-8);
+    EXPECT_NEAR(ds.LoadDepth(i).at(5, 5), 1.0f + i, 1e-4);
+    EXPECT_FALSE(ds.frames[i].mask_file.empty());
+  }
+  fs::remove_all(dir);
+}
+
+TEST(Dataset, ReaderNamesFileAndLineOfBadInput) {
+  const fs::path dir = TempDir("bad");
+  auto expect_error = [&](const std::string& needle) {
+    try {
+      ReadDataset(dir);
+      FAIL() << "expected DatasetError with " << needle;
+    } catch (const DatasetError& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos)
+          << e.what();
+    }
+  };
+  expect_error("intrinsics.json: missing");
+  std::ofstream(dir / "intrinsics.json")
+      << R"({"fx": 500, "fy": 500, "cx": 15.5, "cy": 11.5, "width": 32, "height": 24})";
+  std::ofstream(dir / "depth.txt")
+      << "# comment\n0.0 depth/0.png\nabc depth/1.png\n";
+  expect_error("depth.txt:3: 'abc' is not a finite number");
+  std::ofstream(dir / "depth.txt") << "0.0 depth/0.png\n";
+  std::ofstream(dir / "groundtruth.txt") << "0.0 1 2 3 0 0 0\n";
+  expect_error("groundtruth.txt:1: expected 'timestamp tx ty tz qx qy qz qw'");
+  fs::remove_all(dir);
+}
+
+TEST(Dataset, PosesAssociateByNearestTimestamp) {
+  // a real TUM sequence: ground truth at its own rate, matched within 20 ms
+  const fs::path dir = TempDir("assoc");
+  std::ofstream(dir / "intrinsics.json")
+      << R"({"fx": 525, "fy": 525, "cx": 319.5, "cy": 239.5, "width": 640, "height": 480})";
+  std::ofstream(dir / "depth.txt")
+      << "1305031102.160407 depth/a.png\n1305031102.500000 depth/b.png\n";
+  std::ofstream(dir / "groundtruth.txt")
+      << "1305031102.1500 1.0 0 0 0 0 0 1\n1305031102.1700 2.0 0 0 0 0 0 1\n";
+  const Dataset ds = ReadDataset(dir);
+  ASSERT_TRUE(ds.frames[0].X_WO.has_value());
+  EXPECT_DOUBLE_EQ(ds.frames[0].X_WO->translation().x(), 2.0);  // 9.6 ms away
+  EXPECT_FALSE(ds.frames[1].X_WO.has_value());                  // 330 ms: none
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace climb::sensors

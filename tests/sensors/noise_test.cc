@@ -1,0 +1,138 @@
+#include "sensors/noise.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace climb::sensors {
+namespace {
+
+using models::CameraIntrinsics;
+using models::DepthImage;
+
+const CameraIntrinsics kK =
+    CameraIntrinsics::FromFovy(512, 424, 60.0 * M_PI / 180);
+
+DepthImage Plane(double z) {
+  DepthImage d(kK.width, kK.height);
+  std::fill(d.depth.begin(), d.depth.end(), static_cast<float>(z));
+  return d;
+}
+
+TEST(AxialSigma, MatchesTheFankhauserFormula) {
+  const NoiseParams p;
+  // σ[mm] = 1.5 − 0.5 z + 0.3 z² at θ = 0: 1.3 mm at 1 m, 1.7 at 2, 2.7 at 3
+  EXPECT_NEAR(AxialSigma(p, 1.0, 0.0), 1.3e-3, 1e-12);
+  EXPECT_NEAR(AxialSigma(p, 2.0, 0.0), 1.7e-3, 1e-12);
+  EXPECT_NEAR(AxialSigma(p, 3.0, 0.0), 2.7e-3, 1e-12);
+  // at θ = 45° the angular term is 0.1 · z^1.5 · (π/4)²/(π/4)² = 0.1 z^1.5
+  EXPECT_NEAR(AxialSigma(p, 2.0, M_PI / 4),
+              (1.7 + 0.1 * std::pow(2.0, 1.5)) * 1e-3, 1e-12);
+}
+
+TEST(ApplyNoise, StandardDeviationMatchesTheModelAt1To3Metres) {
+  NoiseParams p;
+  p.lateral_sigma_px = 0;  // a constant plane: jitter changes nothing but θ
+  p.dropout = 0;
+  for (const double z : {1.0, 2.0, 3.0}) {
+    const DepthImage noisy = ApplyNoise(Plane(z), kK, p, 42, 0);
+    // residuals normalised by the σ each pixel should have (θ = the angle
+    // between its ray and the plane normal, up to ~40° at the corners)
+    double sum = 0, sum2 = 0;
+    size_t n = 0;
+    for (int v = 1; v < kK.height - 1; ++v) {
+      for (int u = 1; u < kK.width - 1; ++u) {
+        const Eigen::Vector3d ray = kK.Ray(u, v);
+        const double theta = std::acos(1.0 / ray.norm());
+        const double r = (noisy.at(u, v) - z) / AxialSigma(p, z, theta);
+        sum += r;
+        sum2 += r * r;
+        ++n;
+      }
+    }
+    const double mean = sum / n, sd = std::sqrt(sum2 / n - mean * mean);
+    // 2e5 samples: the sample σ is within ~0.2% of the truth; float depth
+    // rounding at 3 m (2.4e-7 m) is negligible; the issue allows 10%
+    EXPECT_NEAR(sd, 1.0, 0.10) << "z = " << z;
+    EXPECT_NEAR(mean, 0.0, 0.02) << "z = " << z;
+  }
+}
+
+TEST(ApplyNoise, SameSeedSameImageOtherFrameOtherImage) {
+  const NoiseParams p;
+  const DepthImage a = ApplyNoise(Plane(2.0), kK, p, 7, 3);
+  const DepthImage b = ApplyNoise(Plane(2.0), kK, p, 7, 3);
+  const DepthImage c = ApplyNoise(Plane(2.0), kK, p, 7, 4);
+  EXPECT_EQ(a.depth, b.depth);
+  EXPECT_NE(a.depth, c.depth);
+}
+
+TEST(ApplyNoise, NoReturnAtGrazingIncidence) {
+  // a plane seen at 85° everywhere in the middle: z grows steeply with v
+  DepthImage d(kK.width, kK.height);
+  for (int v = 0; v < kK.height; ++v) {
+    for (int u = 0; u < kK.width; ++u) {
+      // plane through (0, 0, 2) with normal tilted 85° from the optical axis
+      // around x: n = (0, sin 85°, cos 85°); z = 2 cos / (cos + y_n sin)
+      const double yn = (v - kK.cy) / kK.fy;
+      const double t = 85.0 * M_PI / 180;
+      const double denom = std::cos(t) + yn * std::sin(t);
+      d.at(u, v) =
+          denom > 0.02 ? static_cast<float>(2.0 * std::cos(t) / denom) : 0.0f;
+    }
+  }
+  NoiseParams p;
+  p.flying_pixel_threshold = 10.0;  // no discontinuities here
+  NoiseSummary s;
+  ApplyNoise(d, kK, p, 1, 0, &s);
+  // rays near the centre row meet the plane at ~85° > 80°: dropped
+  EXPECT_GT(s.grazing_dropped, s.input_returns / 4);
+}
+
+TEST(ApplyNoise, FlyingPixelsAtASilhouetteAreDroppedOrMixed) {
+  // left half at 1 m, right half at 3 m: one column on each side of the step
+  DepthImage d(kK.width, kK.height);
+  for (int v = 0; v < kK.height; ++v)
+    for (int u = 0; u < kK.width; ++u) d.at(u, v) = u < 256 ? 1.0f : 3.0f;
+  NoiseParams p;
+  p.lateral_sigma_px = 0;
+  p.dropout = 0;
+  const DepthImage dropped = ApplyNoise(d, kK, p, 1, 0);
+  for (int v = 0; v < kK.height; ++v) {
+    EXPECT_EQ(dropped.at(255, v), 0.0f);
+    EXPECT_EQ(dropped.at(256, v), 0.0f);
+    EXPECT_GT(dropped.at(250, v), 0.9f);
+  }
+  p.drop_flying_pixels = false;
+  NoiseSummary s;
+  const DepthImage mixed = ApplyNoise(d, kK, p, 1, 0, &s);
+  EXPECT_EQ(s.flying_mixed, 2u * kK.height);
+  int between = 0;
+  for (int v = 0; v < kK.height; ++v)
+    between += mixed.at(255, v) > 1.05f && mixed.at(255, v) < 2.95f;
+  // a mixed depth is uniform between the surfaces: ~95% land strictly inside
+  EXPECT_GT(between, kK.height * 8 / 10);
+}
+
+TEST(ApplyNoise, DropoutRateIsAsConfigured) {
+  NoiseParams p;
+  p.dropout = 0.05;
+  NoiseSummary s;
+  ApplyNoise(Plane(2.0), kK, p, 9, 0, &s);
+  const double rate = static_cast<double>(s.random_dropped) / s.input_returns;
+  // binomial with n ≈ 2e5: σ ≈ 5e-4
+  EXPECT_NEAR(rate, 0.05, 0.003);
+}
+
+TEST(ApplyNoise, RejectsBadParameters) {
+  NoiseParams p;
+  p.dropout = 1.5;
+  EXPECT_THROW(ValidateNoise(p), std::invalid_argument);
+  p = NoiseParams();
+  p.model = "kinect1";
+  EXPECT_THROW(ValidateNoise(p), std::invalid_argument);
+  EXPECT_NO_THROW(ValidateNoise(NoiseParams()));
+}
+
+}  // namespace
+}  // namespace climb::sensors

@@ -1,0 +1,127 @@
+#include "sensors/scan.h"
+
+#include <gtest/gtest.h>
+
+#include "sensors/dataset.h"
+#include "sim/scene.h"
+
+namespace climb::sensors {
+namespace {
+
+models::Truss Frame() {
+  models::Truss t;
+  t.members.push_back({"m0", {0, 0, 0.2}, {0, 0, 2.0}, 0.025});
+  t.members.push_back({"m1", {1.2, 0, 0.2}, {1.2, 0, 2.0}, 0.025});
+  return t;
+}
+
+ScanOptions SmallOrbit() {
+  ScanOptions o;
+  o.sensor.camera.width = 128;
+  o.sensor.camera.height = 106;
+  o.sensor.trajectory.type = "orbit";
+  o.sensor.trajectory.target = Eigen::Vector3d(0.6, 0, 1.0);
+  o.sensor.trajectory.frames = 4;
+  return o;
+}
+
+TEST(TrajectoryPoses, OrbitLooksAtTheTargetFromTheRadius) {
+  SensorTrajectory t;
+  t.target = Eigen::Vector3d(1, 2, 1);
+  t.radius = 2.0;
+  t.height = 1.5;
+  t.arc_start = 0.0;
+  t.arc = M_PI / 2;
+  t.frames = 3;
+  const auto poses = TrajectoryPoses(t);
+  ASSERT_EQ(poses.size(), 3u);
+  EXPECT_TRUE(poses[0].translation().isApprox(Eigen::Vector3d(3, 2, 1.5)));
+  EXPECT_TRUE(poses[2].translation().isApprox(Eigen::Vector3d(1, 4, 1.5)));
+  for (const auto& X : poses) {
+    const Eigen::Vector3d to_target = (t.target - X.translation()).normalized();
+    EXPECT_TRUE(X.linear().col(2).isApprox(to_target, 1e-12));
+  }
+}
+
+TEST(TrajectoryPoses, EmptyTrajectoryIsAClearError) {
+  SensorTrajectory t;
+  t.type = "poses";
+  try {
+    TrajectoryPoses(t);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("no poses"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(Scan, SameSeedGivesIdenticalPngBytes) {
+  sim::World world(sim::BuildScene(Frame(), {"m0", 1.0, M_PI / 2, 1}));
+  Renderer renderer(world);
+  auto run = [&](std::uint64_t seed) {
+    std::vector<std::vector<std::uint8_t>> pngs;
+    ScanOptions o = SmallOrbit();
+    o.seed = seed;
+    const ScanSummary s = Scan(
+        world, renderer, Frame(), o,
+        [&](const ScanFrame& f) { pngs.push_back(EncodeDepthPng(f.depth)); });
+    EXPECT_EQ(s.frames, 4);
+    EXPECT_EQ(s.frames_seeing_truss, 4);
+    EXPECT_TRUE(s.warnings.empty());
+    return pngs;
+  };
+  const auto a = run(5), b = run(5), c = run(6);
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
+}
+
+TEST(Scan, WarnsWhenTheCameraNeverSeesTheTruss) {
+  sim::World world(sim::BuildScene(Frame(), {"m0", 1.0, M_PI / 2, 1}));
+  Renderer renderer(world);
+  ScanOptions o = SmallOrbit();
+  o.sensor.trajectory.target = Eigen::Vector3d(30, 30, 1.0);  // far away
+  const ScanSummary s =
+      Scan(world, renderer, Frame(), o, [](const ScanFrame&) {});
+  EXPECT_EQ(s.frames_seeing_truss, 0);
+  ASSERT_EQ(s.warnings.size(), 1u);
+  EXPECT_NE(s.warnings[0].find("never sees the truss"), std::string::npos);
+}
+
+TEST(Scan, RejectsAnImageLargerThanTheOffscreenBuffer) {
+  sim::World world(sim::BuildScene(Frame(), {"m0", 1.0, M_PI / 2, 1}));
+  Renderer renderer(world);
+  ScanOptions o = SmallOrbit();
+  o.sensor.camera.width = renderer.max_width() + 16;
+  EXPECT_THROW(Scan(world, renderer, Frame(), o, [](const ScanFrame&) {}),
+               RenderError);
+}
+
+TEST(Scan, EyeInHandPosesComeFromTheSimulatedGripper) {
+  sim::World world(sim::BuildScene(Frame(), {"m0", 1.0, M_PI / 2, 1}));
+  Renderer renderer(world);
+  ScanOptions o = SmallOrbit();
+  o.sensor.trajectory.type = "eye_in_hand";
+  o.sensor.trajectory.gripper = 2;
+  o.sensor.trajectory.arc_start = -0.4;
+  o.sensor.trajectory.arc = 0.8;
+  o.sensor.trajectory.frames = 3;
+  std::vector<Eigen::Isometry3d> poses;
+  std::vector<Eigen::Isometry3d> grippers;
+  Scan(world, renderer, Frame(), o, [&](const ScanFrame& f) {
+    poses.push_back(f.X_WO);
+    grippers.push_back(world.GraspPose(2));
+  });
+  ASSERT_EQ(poses.size(), 3u);
+  for (size_t i = 0; i < poses.size(); ++i) {
+    EXPECT_TRUE(poses[i].isApprox(grippers[i] * EyeInHandMount(), 1e-12));
+  }
+  // the sweep moved the camera between frames (0.4 rad about i1)
+  EXPECT_GT((poses[0].translation() - poses[2].translation()).norm(), 0.1);
+  // the gripper holding the robot cannot carry the camera
+  o.sensor.trajectory.gripper = 1;
+  EXPECT_THROW(Scan(world, renderer, Frame(), o, [](const ScanFrame&) {}),
+               std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace climb::sensors

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -25,6 +26,7 @@ double Linker::BoundingRadius() const {
 }
 
 Eigen::Vector3d Linker::SurfacePoint(const Eigen::Vector3d& direction) const {
+  if (!(direction.norm() > 0)) return position;  // no direction: the centre
   const Eigen::Vector3d u = direction.normalized();
   if (shape == LinkerShape::kSphere) return position + size.x() * u;
   // the ray leaves the box through the face it reaches first
@@ -143,30 +145,47 @@ void ValidateTruss(const Truss& truss, const TrussValidationOptions& options) {
       }
     }
   }
-  // members may touch only at a linker
+  // members may touch only at a linker: clip each member's ends where they
+  // lie inside a linker's zone (its bounding sphere grown by the thickest
+  // member), then no two clipped members may come closer than their radii
+  double thickest = 0;
+  for (const Member& m : truss.members) thickest = std::max(thickest, m.radius);
+  std::vector<std::pair<double, double>> free(truss.members.size(), {0.0, 1.0});
+  for (size_t i = 0; i < truss.members.size(); ++i) {
+    const Member& m = truss.members[i];
+    const Eigen::Vector3d d = m.b - m.a;
+    for (const Linker& l : truss.linkers) {
+      const double zone = l.BoundingRadius() + thickest;
+      // the part of the axis inside the zone sphere: |a + t d − c| <= zone
+      const Eigen::Vector3d f = m.a - l.position;
+      const double A = d.squaredNorm(), B = 2 * f.dot(d), C = f.squaredNorm() - zone * zone;
+      const double disc = B * B - 4 * A * C;
+      if (disc <= 0) continue;
+      const double t0 = (-B - std::sqrt(disc)) / (2 * A), t1 = (-B + std::sqrt(disc)) / (2 * A);
+      if (t0 <= 0.0 && t1 > 0.0) free[i].first = std::max(free[i].first, t1);
+      if (t1 >= 1.0 && t0 < 1.0) free[i].second = std::min(free[i].second, t0);
+    }
+  }
   for (size_t i = 0; i < truss.members.size(); ++i) {
     for (size_t j = i + 1; j < truss.members.size(); ++j) {
       const Member& m = truss.members[i];
       const Member& n = truss.members[j];
+      if (free[i].first >= free[i].second || free[j].first >= free[j].second) continue;
+      const Eigen::Vector3d m0 = m.a + free[i].first * (m.b - m.a);
+      const Eigen::Vector3d m1 = m.a + free[i].second * (m.b - m.a);
+      const Eigen::Vector3d n0 = n.a + free[j].first * (n.b - n.a);
+      const Eigen::Vector3d n1 = n.a + free[j].second * (n.b - n.a);
       double s = 0, t = 0;
-      const double d = SegmentDistance(m.a, m.b, n.a, n.b, &s, &t);
+      const double dist = SegmentDistance(m0, m1, n0, n1, &s, &t);
       const double limit = m.radius + n.radius + options.contact_clearance;
-      if (d >= limit) continue;
-      const Eigen::Vector3d p =
-          0.5 * (m.a + s * (m.b - m.a) + n.a + t * (n.b - n.a));
-      const bool at_linker = std::any_of(
-          truss.linkers.begin(), truss.linkers.end(), [&](const Linker& l) {
-            return (p - l.position).norm() <=
-                   l.BoundingRadius() + std::max(m.radius, n.radius);
-          });
-      if (!at_linker) {
-        throw TrussError(fmt::format(
-            "members '{}' and '{}' pass through each other near {}: their "
-            "axes are {:.4g} m apart, less than the sum of their radii "
-            "{:.4g} m, and no linker is there; move one member or add a "
-            "linker at the joint",
-            m.id, n.id, Vec(p), d, m.radius + n.radius));
-      }
+      if (dist >= limit) continue;
+      const Eigen::Vector3d p = 0.5 * (m0 + s * (m1 - m0) + n0 + t * (n1 - n0));
+      throw TrussError(fmt::format(
+          "members '{}' and '{}' pass through each other near {}: their "
+          "axes are {:.4g} m apart, less than the sum of their radii "
+          "{:.4g} m, and no linker is there; move one member or add a "
+          "linker at the joint",
+          m.id, n.id, Vec(p), dist, m.radius + n.radius));
     }
   }
 }

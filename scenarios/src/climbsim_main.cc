@@ -179,14 +179,16 @@ int RunRun(const RunArgs& args) {
                {"mujoco_warnings", world.Warnings()}};
   for (const auto& c : touched) hold["unplanned_contacts"].push_back(c);
 
-  const json not_built = {
+  // pipeline order, for the report and the summary
+  const std::vector<std::pair<std::string, std::string>> not_built = {
       {"scan", "not built yet (issue 3: depth camera and datasets)"},
       {"map", "not built yet (issue 4: mapping)"},
       {"model", "not built yet (issue 4: initial modelling and TEM)"},
       {"plan", "not built yet (issue 5: climbing planner)"},
       {"execute", "not built yet (issue 6: execution in the true truss)"}};
   report["stages"] = {{"scene", {{"seconds", scene_seconds}}}, {"hold", hold}};
-  report["stages_not_built"] = not_built;
+  report["stages_not_built"] = json::object();
+  for (const auto& [stage, why] : not_built) report["stages_not_built"][stage] = why;
   report["timings"] = {{"scene", scene_seconds}, {"hold", sim_seconds}};
   report["outcome"] = "incomplete";
   report["failure_reason"] =
@@ -205,9 +207,7 @@ int RunRun(const RunArgs& args) {
       "drifted {:.2f} mm, joint sag {:.4f} rad, {} unplanned contact pairs\n",
       world.time(), sim_seconds, world.time() / std::max(sim_seconds, 1e-9), g,
       world.HeldMember(g).value_or("?"), drift * 1e3, sag, touched.size());
-  for (const auto& [stage, why] : not_built.items()) {
-    fmt::print("  {:<8} {}\n", stage, why.get<std::string>());
-  }
+  for (const auto& [stage, why] : not_built) fmt::print("  {:<8} {}\n", stage, why);
   fmt::print("report: {}\n", (out.final_dir() / "report.json").string());
   return 0;
 }

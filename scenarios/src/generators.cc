@@ -1,1 +1,445 @@
+#include "scenarios/generators.h"
 
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <map>
+#include <random>
+#include <utility>
+#include <vector>
+
+namespace climb::scenarios {
+namespace {
+
+// every generated member is this long (metres): shorter ones leave no room
+// for a gripper between the linkers, longer ones sag and outreach the robot
+constexpr double kMinMemberLength = 0.8;
+constexpr double kMaxMemberLength = 2.5;
+// the lowest linker's bottom face is at least this high above the ground
+constexpr double kGroundClearance = 0.1;
+
+[[noreturn]] void Fail(const std::string& param, const std::string& detail) {
+  throw GeneratorError(param, detail);
+}
+
+void CheckRange(const std::string& param, double value, double lo, double hi,
+                const char* unit) {
+  if (!(value >= lo && value <= hi)) {
+    Fail(param, fmt::format("{:g} is not allowed; expected a number in "
+                            "[{:g}, {:g}] ({})",
+                            value, lo, hi, unit));
+  }
+}
+
+void CheckCount(const std::string& param, int value, int lo, int hi) {
+  if (value < lo || value > hi) {
+    Fail(param, fmt::format("{} is not allowed; expected an integer in "
+                            "[{}, {}]",
+                            value, lo, hi));
+  }
+}
+
+// a member length implied by the parameters must lie in the allowed range;
+// `what` says which members and how their length follows from `param`
+void CheckImpliedLength(const std::string& param, double value, double length,
+                        const std::string& what) {
+  if (!(length >= kMinMemberLength - 1e-9 &&
+        length <= kMaxMemberLength + 1e-9)) {
+    Fail(param,
+         fmt::format("{:g} is not allowed: it makes {} {:.4g} m long; "
+                     "expected members {:g}–{:g} m long",
+                     value, what, length, kMinMemberLength, kMaxMemberLength));
+  }
+}
+
+models::Linker BoxLinker(const std::string& id, const Eigen::Vector3d& p_W,
+                         double half_size) {
+  models::Linker l;
+  l.id = id;
+  l.position = p_W;
+  l.shape = models::LinkerShape::kBox;
+  l.size = Eigen::Vector3d::Constant(half_size);
+  return l;
+}
+
+// a member between two linkers, its end faces on the linker surfaces where
+// the line between the centres leaves them
+models::Member Between(const std::string& id, const models::Linker& from,
+                       const models::Linker& to, double radius) {
+  const Eigen::Vector3d d = to.position - from.position;
+  models::Member m;
+  m.id = id;
+  m.a = from.SurfacePoint(d);
+  m.b = to.SurfacePoint(-d);
+  m.radius = radius;
+  return m;
+}
+
+// ------------------------------------------------------------- random ----
+
+// reproducible draws from the raw 64-bit output of std::mt19937_64 (whose
+// sequence the standard fixes), unlike std::uniform_real_distribution
+class Rng {
+ public:
+  explicit Rng(std::uint64_t seed) : engine_(seed) {}
+  // uniform in [0, 1) from the top 53 bits
+  double Uniform() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }
+  double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform(); }
+  // uniform in 0..n-1 (n > 0)
+  size_t Index(size_t n) {
+    return std::min(n - 1,
+                    static_cast<size_t>(Uniform() * static_cast<double>(n)));
+  }
+
+ private:
+  std::mt19937_64 engine_;
+};
+
+using Cell = std::array<int, 3>;
+
+// the 18 lattice neighbours: 6 along the axes and 12 face diagonals
+std::vector<Cell> NeighbourOffsets() {
+  std::vector<Cell> offsets;
+  for (int dx = -1; dx <= 1; ++dx) {
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dz = -1; dz <= 1; ++dz) {
+        const int nonzero = (dx != 0) + (dy != 0) + (dz != 0);
+        if (nonzero == 1 || nonzero == 2) offsets.push_back({dx, dy, dz});
+      }
+    }
+  }
+  return offsets;
+}
+
+// the lattice face a diagonal lies in, as (lowest corner, normal axis), so
+// at most one diagonal per face and diagonals never cross
+std::pair<Cell, int> FaceOf(const Cell& p, const Cell& q) {
+  Cell corner{};
+  int normal = 0;
+  for (int i = 0; i < 3; ++i) {
+    corner[i] = std::min(p[i], q[i]);
+    if (p[i] == q[i]) normal = i;
+  }
+  return {corner, normal};
+}
+
+// the rule of models::ValidateTruss for one new member (ending on linker
+// `to`) against the members and linkers near it; the full truss is validated
+// again at the end
+bool FitsIn(const models::Member& candidate, const models::Truss& truss,
+            const models::Linker& to) {
+  models::Truss local;
+  local.members.push_back(candidate);
+  for (const models::Member& m : truss.members) {
+    const double d =
+        models::SegmentDistance(candidate.a, candidate.b, m.a, m.b);
+    if (d < candidate.radius + m.radius + 0.01) local.members.push_back(m);
+  }
+  if (local.members.size() == 1) return true;
+  // only linkers near the candidate can excuse a contact with it
+  for (const models::Linker& l : truss.linkers) {
+    const double d = models::SegmentDistance(l.position, l.position,
+                                             candidate.a, candidate.b);
+    if (d < l.BoundingRadius() + 0.1) local.linkers.push_back(l);
+  }
+  local.linkers.push_back(to);
+  local.linkers.back().id = "candidate";
+  try {
+    models::ValidateTruss(local);
+  } catch (const models::TrussError&) {
+    return false;
+  }
+  return true;
+}
+
+models::Truss GenerateRandom(const GeneratorParams& p) {
+  Rng rng(p.seed);
+
+  // the smallest cubic lattice with twice as many axis edges as members, so
+  // rejected candidates leave enough room
+  int n = 2;
+  while (3 * n * n * (n - 1) < 2 * p.members) ++n;
+  auto index = [n](const Cell& c) { return (c[2] * n + c[1]) * n + c[0]; };
+  auto inside = [n](const Cell& c) {
+    return std::all_of(c.begin(), c.end(),
+                       [n](int v) { return v >= 0 && v < n; });
+  };
+
+  // jittered node positions, centred over the origin in x and y, the lowest
+  // layer high enough that no linker comes closer than kGroundClearance
+  const double z0 = kGroundClearance + p.linker_half_size + p.jitter;
+  const double centre = 0.5 * (n - 1) * p.spacing;
+  std::vector<Eigen::Vector3d> nodes(n * n * n);
+  for (int k = 0; k < n; ++k) {
+    for (int j = 0; j < n; ++j) {
+      for (int i = 0; i < n; ++i) {
+        Eigen::Vector3d jitter;
+        for (int d = 0; d < 3; ++d)
+          jitter[d] = rng.Uniform(-p.jitter, p.jitter);
+        nodes[index({i, j, k})] =
+            Eigen::Vector3d(i * p.spacing - centre, j * p.spacing - centre,
+                            z0 + k * p.spacing) +
+            jitter;
+      }
+    }
+  }
+
+  // grow from a random node of the bottom layer
+  models::Truss truss;
+  std::map<int, size_t> linker_of;  // node index -> index in truss.linkers
+  std::vector<Cell> used;           // nodes with linkers, in order of use
+  auto use = [&](const Cell& c) {
+    const int i = index(c);
+    if (linker_of.count(i)) return;
+    linker_of[i] = truss.linkers.size();
+    truss.linkers.push_back(BoxLinker(fmt::format("l{}", truss.linkers.size()),
+                                      nodes[i], p.linker_half_size));
+    used.push_back(c);
+  };
+  use({static_cast<int>(rng.Index(n)), static_cast<int>(rng.Index(n)), 0});
+
+  const std::vector<Cell> offsets = NeighbourOffsets();
+  // edges placed or rejected, and faces that hold a diagonal, as flat tables
+  // (at most 512² bytes for 500 members) so the search stays fast in debug
+  // builds
+  const int cells = n * n * n;
+  std::vector<char> taken(static_cast<size_t>(cells) * cells, 0);
+  std::vector<char> faces(static_cast<size_t>(cells) * 3, 0);
+  auto edge = [&](const Cell& c, const Cell& q) {
+    return static_cast<size_t>(std::min(index(c), index(q))) * cells +
+           std::max(index(c), index(q));
+  };
+  auto face = [&](const Cell& c, const Cell& q) {
+    const auto [corner, normal] = FaceOf(c, q);
+    return static_cast<size_t>(index(corner)) * 3 + normal;
+  };
+  while (static_cast<int>(truss.members.size()) < p.members) {
+    // every open edge from a node in the truss to a lattice neighbour
+    std::vector<std::pair<Cell, Cell>> candidates;
+    for (const Cell& c : used) {
+      for (const Cell& o : offsets) {
+        const Cell q{c[0] + o[0], c[1] + o[1], c[2] + o[2]};
+        if (!inside(q)) continue;
+        if (taken[edge(c, q)]) continue;
+        const bool diagonal = (o[0] != 0) + (o[1] != 0) + (o[2] != 0) == 2;
+        if (diagonal && faces[face(c, q)]) continue;
+        candidates.emplace_back(c, q);
+      }
+    }
+    if (candidates.empty()) {
+      Fail("members",
+           fmt::format(
+               "{} is not allowed: only {} members fit on the "
+               "{}x{}x{} lattice for spacing {:g} and jitter {:g}; "
+               "expected fewer members, a larger spacing or less jitter",
+               p.members, truss.members.size(), n, n, n, p.spacing, p.jitter));
+    }
+
+    // pick one; keep it when its length is allowed and it crosses no member
+    const auto [c, q] = candidates[rng.Index(candidates.size())];
+    const double radius = rng.Uniform(p.radius_min, p.radius_max);
+    taken[edge(c, q)] = 1;
+    const models::Linker from =
+        BoxLinker("", nodes[index(c)], p.linker_half_size);
+    const models::Linker to =
+        BoxLinker("", nodes[index(q)], p.linker_half_size);
+    models::Member m =
+        Between(fmt::format("m{}", truss.members.size()), from, to, radius);
+    if (m.Length() < kMinMemberLength || m.Length() > kMaxMemberLength)
+      continue;
+    if (!FitsIn(m, truss, to)) continue;
+
+    truss.members.push_back(m);
+    use(q);
+    const bool diagonal = (c[0] != q[0]) + (c[1] != q[1]) + (c[2] != q[2]) == 2;
+    if (diagonal) faces[face(c, q)] = 1;
+  }
+  return truss;
+}
+
+// ------------------------------------------------------------- ladder ----
+
+models::Truss GenerateLadder(const GeneratorParams& p) {
+  // rails at x = ±width/2 in the plane y = 0, linkers at the feet and at
+  // every rung, the top rung at the top of the rails
+  models::Truss truss;
+  const double z0 = kGroundClearance + p.linker_half_size;
+  const double step = p.height / p.rungs;
+  std::vector<models::Linker> left, right;
+  for (int k = 0; k <= p.rungs; ++k) {
+    const double z = z0 + k * step;
+    left.push_back(BoxLinker(fmt::format("nl{}", k),
+                             Eigen::Vector3d(-0.5 * p.width, 0, z),
+                             p.linker_half_size));
+    right.push_back(BoxLinker(fmt::format("nr{}", k),
+                              Eigen::Vector3d(0.5 * p.width, 0, z),
+                              p.linker_half_size));
+  }
+
+  // rungs (thin) from left to right, rails (thick) split at every linker
+  for (int k = 1; k <= p.rungs; ++k) {
+    truss.members.push_back(
+        Between(fmt::format("rung{}", k - 1), left[k], right[k], p.radius_min));
+  }
+  for (int k = 0; k < p.rungs; ++k) {
+    truss.members.push_back(
+        Between(fmt::format("left{}", k), left[k], left[k + 1], p.radius_max));
+  }
+  for (int k = 0; k < p.rungs; ++k) {
+    truss.members.push_back(Between(fmt::format("right{}", k), right[k],
+                                    right[k + 1], p.radius_max));
+  }
+  truss.linkers = left;
+  truss.linkers.insert(truss.linkers.end(), right.begin(), right.end());
+  return truss;
+}
+
+// ------------------------------------------------------- scaffold bay ----
+
+// the corners of the bay seen from above: 0 front-left, 1 front-right,
+// 2 back-right, 3 back-left (front is the −y side)
+Eigen::Vector2d BayCorner(const GeneratorParams& p, int corner) {
+  const double x = (corner == 0 || corner == 3 ? -0.5 : 0.5) * p.bay_length;
+  const double y = (corner <= 1 ? -0.5 : 0.5) * p.bay_width;
+  return {x, y};
+}
+
+Eigen::Vector3d BraceDirection(const GeneratorParams& p) {
+  return Eigen::Vector3d(p.bay_length, 0, p.lift_height);
+}
+
+models::Truss GenerateScaffoldBay(const GeneratorParams& p) {
+  // linkers at the four corners of every level (0 = the feet)
+  models::Truss truss;
+  const double z0 = kGroundClearance + p.linker_half_size;
+  auto node = [&](int corner, int level) -> const models::Linker& {
+    return truss.linkers[level * 4 + corner];
+  };
+  for (int level = 0; level <= p.lifts; ++level) {
+    for (int corner = 0; corner < 4; ++corner) {
+      const Eigen::Vector2d xy = BayCorner(p, corner);
+      truss.linkers.push_back(
+          BoxLinker(fmt::format("n{}_{}", corner, level),
+                    Eigen::Vector3d(xy.x(), xy.y(), z0 + level * p.lift_height),
+                    p.linker_half_size));
+    }
+  }
+
+  // standards split at every level, then the ledgers (along the length) and
+  // transoms (along the width) at the top of each lift
+  for (int lift = 0; lift < p.lifts; ++lift) {
+    for (int corner = 0; corner < 4; ++corner) {
+      truss.members.push_back(
+          Between(fmt::format("standard{}_{}", corner, lift),
+                  node(corner, lift), node(corner, lift + 1), p.radius_max));
+    }
+  }
+  for (int lift = 0; lift < p.lifts; ++lift) {
+    const int level = lift + 1;
+    truss.members.push_back(Between(fmt::format("ledger0_{}", lift),
+                                    node(0, level), node(1, level),
+                                    p.radius_min));
+    truss.members.push_back(Between(fmt::format("ledger1_{}", lift),
+                                    node(3, level), node(2, level),
+                                    p.radius_min));
+    truss.members.push_back(Between(fmt::format("transom0_{}", lift),
+                                    node(0, level), node(3, level),
+                                    p.radius_min));
+    truss.members.push_back(Between(fmt::format("transom1_{}", lift),
+                                    node(1, level), node(2, level),
+                                    p.radius_min));
+  }
+
+  // one diagonal brace across the first lift of the front face
+  truss.members.push_back(
+      Between("brace", node(0, 0), node(1, 1), p.radius_min));
+  return truss;
+}
+
+}  // namespace
+
+GeneratorError::GeneratorError(std::string param, std::string detail)
+    : std::invalid_argument(
+          fmt::format("GenerateTruss: {}: {}", param, detail)),
+      param_(std::move(param)),
+      detail_(std::move(detail)) {}
+
+void ValidateGeneratorParams(const GeneratorParams& p,
+                             const models::ClimbotParams& robot) {
+  if (p.type != "random" && p.type != "ladder" && p.type != "scaffold_bay") {
+    Fail("type", fmt::format("'{}' is not allowed; expected one of: random, "
+                             "ladder, scaffold_bay",
+                             p.type));
+  }
+
+  // radii the gripper can hold, members no thicker than the linker boxes
+  const double r_lo = 0.5 * robot.min_pole_diameter;
+  const double r_hi = 0.5 * robot.max_pole_diameter;
+  CheckRange("radius_min", p.radius_min, r_lo, r_hi,
+             "metres, the gripper's range");
+  CheckRange("radius_max", p.radius_max, r_lo, r_hi,
+             "metres, the gripper's range");
+  if (p.radius_max < p.radius_min) {
+    Fail("radius_max", fmt::format("{:g} is not allowed; expected a number >= "
+                                   "radius_min = {:g} (metres)",
+                                   p.radius_max, p.radius_min));
+  }
+  CheckRange("linker_half_size", p.linker_half_size, 0.02, 0.2, "metres");
+  if (p.linker_half_size < p.radius_max) {
+    Fail("linker_half_size",
+         fmt::format("{:g} is not allowed; expected a number >= radius_max = "
+                     "{:g} (metres), so member ends fit on the linker faces",
+                     p.linker_half_size, p.radius_max));
+  }
+  const double h = p.linker_half_size;
+
+  if (p.type == "random") {
+    CheckCount("members", p.members, 1, 500);
+    CheckRange("spacing", p.spacing, 1.0, 2.4, "metres");
+    CheckRange("jitter", p.jitter, 0.0, 0.2, "metres");
+  } else if (p.type == "ladder") {
+    CheckCount("rungs", p.rungs, 1, 50);
+    CheckRange("height", p.height, 0.9, 125.0, "metres");
+    CheckRange("width", p.width, 0.9, 2.6, "metres");
+    CheckImpliedLength("height", p.height, p.height / p.rungs - 2 * h,
+                       fmt::format("the rail segments (height / rungs − 2 × "
+                                   "linker_half_size, rungs = {})",
+                                   p.rungs));
+    CheckImpliedLength("width", p.width, p.width - 2 * h,
+                       "the rungs (width − 2 × linker_half_size)");
+  } else {
+    CheckCount("lifts", p.lifts, 1, 20);
+    CheckRange("bay_length", p.bay_length, 0.8, 2.4, "metres");
+    CheckRange("bay_width", p.bay_width, 0.8, 2.4, "metres");
+    CheckRange("lift_height", p.lift_height, 0.8, 2.6, "metres");
+    CheckImpliedLength("bay_length", p.bay_length, p.bay_length - 2 * h,
+                       "the ledgers (bay_length − 2 × linker_half_size)");
+    CheckImpliedLength("bay_width", p.bay_width, p.bay_width - 2 * h,
+                       "the transoms (bay_width − 2 × linker_half_size)");
+    CheckImpliedLength("lift_height", p.lift_height, p.lift_height - 2 * h,
+                       "the standards (lift_height − 2 × linker_half_size)");
+    const models::Linker box = BoxLinker("", Eigen::Vector3d::Zero(), h);
+    const Eigen::Vector3d d = BraceDirection(p);
+    CheckImpliedLength(
+        "lift_height", p.lift_height,
+        d.norm() - 2 * (box.SurfacePoint(d) - box.position).norm(),
+        fmt::format("the brace (across bay_length {:g} and one "
+                    "lift, minus the linkers)",
+                    p.bay_length));
+  }
+}
+
+models::Truss GenerateTruss(const GeneratorParams& params,
+                            const models::ClimbotParams& robot) {
+  ValidateGeneratorParams(params, robot);
+  models::Truss truss = params.type == "random"   ? GenerateRandom(params)
+                        : params.type == "ladder" ? GenerateLadder(params)
+                                                  : GenerateScaffoldBay(params);
+  // the construction guarantees this; a failure is a bug here
+  models::ValidateTruss(truss);
+  return truss;
+}
+
+}  // namespace climb::scenarios

@@ -74,7 +74,7 @@ bad() {  # bad NAME EXPECTED_TEXT <<< yaml
     fail "bad scenario $name left output behind"
   else pass "bad scenario $name left nothing"; fi
 }
-bad syntax "syntax.yaml:3:" <<'Y'
+bad syntax "syntax.yaml:4:6: YAML syntax error" <<'Y'
 truss:
   members:
     - {id: m0, a: [0, 0, 0.1], b: [0, 0, 1.5], radius: 0.02

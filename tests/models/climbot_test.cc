@@ -1,17 +1,18 @@
 #include "models/climbot.h"
 
+#include <gtest/gtest.h>
+#include <mujoco/mujoco.h>
+
 #include <cstring>
 #include <memory>
 #include <random>
-
-#include <gtest/gtest.h>
-#include <mujoco/mujoco.h>
 
 namespace climb::models {
 namespace {
 
 // A minimal MJCF around the generated robot (no truss), no gravity.
-std::string RobotOnlyMjcf(const ClimbotParams& p, const Eigen::Isometry3d& X_WG1) {
+std::string RobotOnlyMjcf(const ClimbotParams& p,
+                          const Eigen::Isometry3d& X_WG1) {
   ClimbotMjcfOptions o;
   o.X_WG1 = X_WG1;
   o.active_gripper = 0;
@@ -43,12 +44,14 @@ std::unique_ptr<mjModel, ModelDeleter> Compile(const std::string& xml) {
   return std::unique_ptr<mjModel, ModelDeleter>(m);
 }
 
-Eigen::Isometry3d SitePose(const mjModel* m, const mjData* d, const char* name) {
+Eigen::Isometry3d SitePose(const mjModel* m, const mjData* d,
+                           const char* name) {
   const int s = mj_name2id(m, mjOBJ_SITE, name);
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   for (int r = 0; r < 3; ++r) {
     X.translation()[r] = d->site_xpos[3 * s + r];
-    for (int c = 0; c < 3; ++c) X.linear()(r, c) = d->site_xmat[9 * s + 3 * r + c];
+    for (int c = 0; c < 3; ++c)
+      X.linear()(r, c) = d->site_xmat[9 * s + 3 * r + c];
   }
   return X;
 }
@@ -95,7 +98,8 @@ TEST(Climbot, MjcfGraspSitesMatchDhForwardKinematics) {
       const JointLimit& l = p.limits[j];
       const double u = static_cast<double>(rng() >> 11) / 9007199254740992.0;
       q[j] = l.lower + u * (l.upper - l.lower);
-      const int jid = mj_name2id(m.get(), mjOBJ_JOINT, p.joint_names[j].c_str());
+      const int jid =
+          mj_name2id(m.get(), mjOBJ_JOINT, p.joint_names[j].c_str());
       ASSERT_GE(jid, 0);
       d->qpos[m->jnt_qposadr[jid]] = q[j];
     }
@@ -106,16 +110,18 @@ TEST(Climbot, MjcfGraspSitesMatchDhForwardKinematics) {
     const Eigen::Isometry3d X_dh = ForwardKinematics(p, q);
     // both are products of ≤ 8 rotations in double precision (~1e-15 each);
     // the bound is 1e-6 m and 1e-6 rad
-    EXPECT_LT((X_G1G2.translation() - X_dh.translation()).norm(), 1e-6) << trial;
+    EXPECT_LT((X_G1G2.translation() - X_dh.translation()).norm(), 1e-6)
+        << trial;
     const double angle =
         Eigen::AngleAxisd(X_G1G2.linear().transpose() * X_dh.linear()).angle();
     EXPECT_LT(angle, 1e-6) << trial;
   }
   // the free root puts G1's grasp centre where we asked
   mj_kinematics(m.get(), d.get());
-  EXPECT_LT((SitePose(m.get(), d.get(), "grasp1").translation() - X_WG1.translation())
-                .norm(),
-            1e-9);
+  EXPECT_LT(
+      (SitePose(m.get(), d.get(), "grasp1").translation() - X_WG1.translation())
+          .norm(),
+      1e-9);
 }
 
 TEST(Climbot, MjcfCarriesLimitsMassesAndActuators) {
@@ -138,8 +144,10 @@ TEST(Climbot, MjcfCarriesLimitsMassesAndActuators) {
   double mass = 0;
   for (int b = 1; b < m->nbody; ++b) mass += m->body_mass[b];
   EXPECT_NEAR(mass, p.TotalMass(), 1e-9);
-  EXPECT_NEAR(m->body_mass[mj_name2id(m.get(), mjOBJ_BODY, "t2")], p.t_module_mass, 1e-12);
-  EXPECT_NEAR(m->body_mass[mj_name2id(m.get(), mjOBJ_BODY, "i1")], p.i_module_mass, 1e-12);
+  EXPECT_NEAR(m->body_mass[mj_name2id(m.get(), mjOBJ_BODY, "t2")],
+              p.t_module_mass, 1e-12);
+  EXPECT_NEAR(m->body_mass[mj_name2id(m.get(), mjOBJ_BODY, "i1")],
+              p.i_module_mass, 1e-12);
   // two welds, one per gripper, and four finger actuators
   EXPECT_EQ(m->neq, 2);
   EXPECT_EQ(m->nu, 9);

@@ -1,9 +1,9 @@
 #include "models/truss.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <limits>
-
-#include <gtest/gtest.h>
 
 namespace climb::models {
 namespace {
@@ -21,7 +21,8 @@ void ExpectInvalid(const Truss& t, const std::string& needle) {
     ValidateTruss(t);
     FAIL() << "expected TrussError containing '" << needle << "'";
   } catch (const TrussError& e) {
-    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos)
+        << e.what();
   }
 }
 
@@ -82,10 +83,29 @@ TEST(Truss, MembersMeetingAtLinkerAllowed) {
   ExpectInvalid(t, "no linker is there");
 }
 
+TEST(Truss, ShallowAngleOverlapBeyondTheLinkerRejected) {
+  // two members leaving one linker 15° apart overlap until their axes are
+  // r1 + r2 = 0.06 m apart, 0.06 / sin 15° = 0.23 m out, past the linker's
+  // zone (0.087 + 0.03 = 0.117 m): physically they pass through each other
+  Truss t;
+  t.linkers.push_back({"l0", {0, 0, 0}, LinkerShape::kBox, {0.05, 0.05, 0.05}});
+  const double a = 15.0 * M_PI / 180;
+  t.members.push_back({"m0", {0.05, 0, 0}, {1.5, 0, 0}, 0.03});
+  t.members.push_back({"m1", {0.05 * std::cos(a), 0.05 * std::sin(a), 0},
+                       {1.5 * std::cos(a), 1.5 * std::sin(a), 0}, 0.03});
+  ExpectInvalid(t, "members 'm0' and 'm1' pass through each other");
+  // at 60° they separate inside the zone (0.06 / sin 60° = 0.07 m)
+  const double b = 60.0 * M_PI / 180;
+  t.members[1].a = Eigen::Vector3d(0.05 * std::cos(b), 0.05 * std::sin(b), 0);
+  t.members[1].b = Eigen::Vector3d(1.5 * std::cos(b), 1.5 * std::sin(b), 0);
+  EXPECT_NO_THROW(ValidateTruss(t));
+}
+
 TEST(Linker, SurfacePointOfBoxAndSphere) {
   const Linker box{"l", {1, 2, 3}, LinkerShape::kBox, {0.05, 0.1, 0.2}};
   // along +x the face is at 0.05; along a diagonal the first face reached
-  EXPECT_TRUE(box.SurfacePoint({1, 0, 0}).isApprox(Eigen::Vector3d(1.05, 2, 3)));
+  EXPECT_TRUE(
+      box.SurfacePoint({1, 0, 0}).isApprox(Eigen::Vector3d(1.05, 2, 3)));
   const Eigen::Vector3d p = box.SurfacePoint({1, 1, 0});
   EXPECT_NEAR(p.x(), 1.05, 1e-12);
   EXPECT_NEAR(p.y(), 2.05, 1e-12);
@@ -96,13 +116,15 @@ TEST(Linker, SurfacePointOfBoxAndSphere) {
 TEST(SegmentDistance, KnownConfigurations) {
   // skew perpendicular segments 0.3 apart; parallel overlapping; disjoint ends
   double s, t;
-  EXPECT_NEAR(SegmentDistance({-1, 0, 0}, {1, 0, 0}, {0, -1, 0.3}, {0, 1, 0.3}, &s, &t),
-              0.3, 1e-15);
+  EXPECT_NEAR(
+      SegmentDistance({-1, 0, 0}, {1, 0, 0}, {0, -1, 0.3}, {0, 1, 0.3}, &s, &t),
+      0.3, 1e-15);
   EXPECT_NEAR(s, 0.5, 1e-15);
   EXPECT_NEAR(t, 0.5, 1e-15);
-  EXPECT_NEAR(SegmentDistance({0, 0, 0}, {1, 0, 0}, {0.5, 0.2, 0}, {2, 0.2, 0}), 0.2,
+  EXPECT_NEAR(SegmentDistance({0, 0, 0}, {1, 0, 0}, {0.5, 0.2, 0}, {2, 0.2, 0}),
+              0.2, 1e-15);
+  EXPECT_NEAR(SegmentDistance({0, 0, 0}, {1, 0, 0}, {2, 0, 0}, {3, 0, 0}), 1.0,
               1e-15);
-  EXPECT_NEAR(SegmentDistance({0, 0, 0}, {1, 0, 0}, {2, 0, 0}, {3, 0, 0}), 1.0, 1e-15);
 }
 
 TEST(GraspFrame, AxesFollowConvention) {
@@ -118,14 +140,18 @@ TEST(GraspFrame, AxesFollowConvention) {
   EXPECT_TRUE(X1.linear().col(2).isApprox(-Eigen::Vector3d::UnitY(), 1e-12));
   // vertical member: angle 0 points along world +x
   const Member vertical{"v", {0, 0, 0}, {0, 0, 2}, 0.03};
-  EXPECT_TRUE(GraspFrame(vertical, 1.0, 0.0).linear().col(2).isApprox(
-      Eigen::Vector3d::UnitX()));
+  EXPECT_TRUE(GraspFrame(vertical, 1.0, 0.0)
+                  .linear()
+                  .col(2)
+                  .isApprox(Eigen::Vector3d::UnitX()));
 }
 
 TEST(TrussJson, RoundTripIsExact) {
   Truss t = TwoPosts();
-  t.linkers.push_back({"l0", {0, 0, 2.0}, LinkerShape::kBox, {0.05, 0.05, 0.1}});
-  t.linkers.push_back({"l1", {1.4, 0, 2.0}, LinkerShape::kSphere, {0.06, 0.06, 0.06}});
+  t.linkers.push_back(
+      {"l0", {0, 0, 2.0}, LinkerShape::kBox, {0.05, 0.05, 0.1}});
+  t.linkers.push_back(
+      {"l1", {1.4, 0, 2.0}, LinkerShape::kSphere, {0.06, 0.06, 0.06}});
   t.ground_height = -0.25;
   const std::string json = TrussToJson(t);
   const Truss r = TrussFromJson(json, "mem.json");
@@ -150,16 +176,23 @@ TEST(TrussJson, BadInputNamesSourceAndField) {
     }
     return std::string("no error");
   };
-  EXPECT_NE(message("{\"members\": [").find("in.json: not valid JSON"), std::string::npos);
-  EXPECT_NE(message(R"({"members": [], "colour": 1})").find("unknown key 'colour'"),
+  EXPECT_NE(message("{\"members\": [").find("in.json: not valid JSON"),
             std::string::npos);
-  EXPECT_NE(message(R"({"members": [{"id": "m", "a": [0,0], "b": [0,0,1], "radius": 0.1}]})")
-                .find("members[0].a: expected [x, y, z]"),
+  EXPECT_NE(
+      message(R"({"members": [], "colour": 1})").find("unknown key 'colour'"),
+      std::string::npos);
+  EXPECT_NE(
+      message(
+          R"({"members": [{"id": "m", "a": [0,0], "b": [0,0,1], "radius": 0.1}]})")
+          .find("members[0].a: expected [x, y, z]"),
+      std::string::npos);
+  EXPECT_NE(
+      message(
+          R"({"members": [{"id": "m", "a": [0,0,0], "b": [0,0,1], "radius": -1}]})")
+          .find("in.json: member 'm' has radius -1"),
+      std::string::npos);
+  EXPECT_NE(message(R"({"linkers": []})").find("missing key 'members'"),
             std::string::npos);
-  EXPECT_NE(message(R"({"members": [{"id": "m", "a": [0,0,0], "b": [0,0,1], "radius": -1}]})")
-                .find("in.json: member 'm' has radius -1"),
-            std::string::npos);
-  EXPECT_NE(message(R"({"linkers": []})").find("missing key 'members'"), std::string::npos);
 }
 
 }  // namespace

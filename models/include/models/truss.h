@@ -33,12 +33,12 @@ struct Linker {
   Eigen::Vector3d position{Eigen::Vector3d::Zero()};
   LinkerShape shape{LinkerShape::kBox};
   /// Box: half-extents along W's x, y, z. Sphere: size.x() is the radius.
-  Eigen::Vector3d size{0.04, 0.04, 0.04};
+  Eigen::Vector3d size{0.05, 0.05, 0.05};
 
   /// Radius of the smallest sphere around the linker centre containing it.
   double BoundingRadius() const;
-  /// The point where the ray from the centre along unit `direction` leaves
-  /// the linker's surface.
+  /// The point where the ray from the centre along `direction` leaves the
+  /// linker's surface (the centre itself for a zero direction).
   Eigen::Vector3d SurfacePoint(const Eigen::Vector3d& direction) const;
 };
 
@@ -71,9 +71,12 @@ struct TrussValidationOptions {
 
 /// Checks every rule a physical truss must satisfy: unique non-empty ids,
 /// finite coordinates, members longer than 1 mm, radius > 0, linker sizes
-/// > 0, and no two members whose cylinders overlap away from a linker (they
-/// may meet only within a linker's bounding sphere plus their radii). Throws
-/// TrussError naming the member(s) and the offending value.
+/// > 0, and no two members whose cylinders overlap away from a linker: the
+/// ends of each member inside a linker's zone (its bounding sphere grown by
+/// the thickest member's radius) are exempt, the rest of the two axes must
+/// stay apart by more than the sum of the radii. Throws TrussError naming the
+/// member(s) and the offending value. (Not checked: a member passing through
+/// a linker it does not end at.)
 void ValidateTruss(const Truss& truss, const TrussValidationOptions& options =
                                            TrussValidationOptions{});
 

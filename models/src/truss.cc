@@ -158,10 +158,12 @@ void ValidateTruss(const Truss& truss, const TrussValidationOptions& options) {
       const double zone = l.BoundingRadius() + thickest;
       // the part of the axis inside the zone sphere: |a + t d − c| <= zone
       const Eigen::Vector3d f = m.a - l.position;
-      const double A = d.squaredNorm(), B = 2 * f.dot(d), C = f.squaredNorm() - zone * zone;
+      const double A = d.squaredNorm(), B = 2 * f.dot(d),
+                   C = f.squaredNorm() - zone * zone;
       const double disc = B * B - 4 * A * C;
       if (disc <= 0) continue;
-      const double t0 = (-B - std::sqrt(disc)) / (2 * A), t1 = (-B + std::sqrt(disc)) / (2 * A);
+      const double t0 = (-B - std::sqrt(disc)) / (2 * A),
+                   t1 = (-B + std::sqrt(disc)) / (2 * A);
       if (t0 <= 0.0 && t1 > 0.0) free[i].first = std::max(free[i].first, t1);
       if (t1 >= 1.0 && t0 < 1.0) free[i].second = std::min(free[i].second, t0);
     }
@@ -170,7 +172,8 @@ void ValidateTruss(const Truss& truss, const TrussValidationOptions& options) {
     for (size_t j = i + 1; j < truss.members.size(); ++j) {
       const Member& m = truss.members[i];
       const Member& n = truss.members[j];
-      if (free[i].first >= free[i].second || free[j].first >= free[j].second) continue;
+      if (free[i].first >= free[i].second || free[j].first >= free[j].second)
+        continue;
       const Eigen::Vector3d m0 = m.a + free[i].first * (m.b - m.a);
       const Eigen::Vector3d m1 = m.a + free[i].second * (m.b - m.a);
       const Eigen::Vector3d n0 = n.a + free[j].first * (n.b - n.a);

@@ -188,7 +188,8 @@ int RunRun(const RunArgs& args) {
       {"execute", "not built yet (issue 6: execution in the true truss)"}};
   report["stages"] = {{"scene", {{"seconds", scene_seconds}}}, {"hold", hold}};
   report["stages_not_built"] = json::object();
-  for (const auto& [stage, why] : not_built) report["stages_not_built"][stage] = why;
+  for (const auto& [stage, why] : not_built)
+    report["stages_not_built"][stage] = why;
   report["timings"] = {{"scene", scene_seconds}, {"hold", sim_seconds}};
   report["outcome"] = "incomplete";
   report["failure_reason"] =
@@ -207,7 +208,8 @@ int RunRun(const RunArgs& args) {
       "drifted {:.2f} mm, joint sag {:.4f} rad, {} unplanned contact pairs\n",
       world.time(), sim_seconds, world.time() / std::max(sim_seconds, 1e-9), g,
       world.HeldMember(g).value_or("?"), drift * 1e3, sag, touched.size());
-  for (const auto& [stage, why] : not_built) fmt::print("  {:<8} {}\n", stage, why);
+  for (const auto& [stage, why] : not_built)
+    fmt::print("  {:<8} {}\n", stage, why);
   fmt::print("report: {}\n", (out.final_dir() / "report.json").string());
   return 0;
 }

@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <stdexcept>
+#include <thread>
 #include <vector>
 
 namespace climb::sensors {
@@ -137,108 +138,163 @@ size_t ApplyRangeLimits(models::DepthImage* depth, double min_range,
   return cleared;
 }
 
+namespace {
+
+// acos on [0, 1] (Abramowitz & Stegun 4.4.45, |error| < 7e-5 rad)
+inline float FastAcos(float x) {
+  return std::sqrt(1.0f - x) *
+         (1.5707288f + x * (-0.2121144f + x * (0.0742610f - 0.0187293f * x)));
+}
+
+struct Row {
+  const models::DepthImage* clean;
+  models::DepthImage* out;
+  const NoiseParams* p;
+  const float* normal;
+  const std::int8_t* lateral;  // 256 pixel offsets with the jitter's law
+  float inv_fx, inv_fy, cx, cy, thresh, cos2_grazing;
+  std::uint64_t seed;
+};
+
+// one image row; each row has its own generator, so the result does not
+// depend on how rows are split between threads
+void NoiseRow(const Row& r, int v, NoiseSummary* s) {
+  const models::DepthImage& clean = *r.clean;
+  const NoiseParams& p = *r.p;
+  const int W = clean.width, H = clean.height;
+  SplitMix64 rng{r.seed ^
+                 (0xD1B54A32D192ED03ull * static_cast<std::uint64_t>(v + 1))};
+  const bool jitter = p.lateral_sigma_px > 0;
+  const float c0 = static_cast<float>(p.axial_c0),
+              c1 = static_cast<float>(p.axial_c1);
+  const float c2 = static_cast<float>(p.axial_c2),
+              c3 = static_cast<float>(p.axial_c3);
+  const float half_pi = static_cast<float>(M_PI / 2);
+  const std::uint32_t dropout =
+      static_cast<std::uint32_t>(p.dropout * 16777216.0);
+  float* dst = r.out->depth.data() + static_cast<size_t>(v) * W;
+  for (int u = 0; u < W; ++u) {
+    // bits: [0,16) axial normal, [16,24) u jitter, [24,32) v jitter,
+    // [40,64) dropout and mixing
+    const std::uint64_t bits = rng.Next();
+    // lateral jitter: this pixel reports the depth of a nearby pixel
+    int su = u, sv = v;
+    if (jitter) {
+      su = std::clamp(u + r.lateral[(bits >> 16) & 0xff], 0, W - 1);
+      sv = std::clamp(v + r.lateral[(bits >> 24) & 0xff], 0, H - 1);
+    }
+    const float z = clean.at(su, sv);
+    if (!(z > 0)) continue;
+    ++s->input_returns;
+    // 4-neighbours: a depth jump marks a silhouette (flying pixels there)
+    const int ul = std::max(su - 1, 0), ur = std::min(su + 1, W - 1);
+    const int vu = std::max(sv - 1, 0), vd = std::min(sv + 1, H - 1);
+    const float zl = clean.at(ul, sv), zr = clean.at(ur, sv);
+    const float zu = clean.at(su, vu), zd = clean.at(su, vd);
+    float zfar = z;
+    bool edge = false;
+    for (float zn : {zl, zr, zu, zd}) {
+      if (!(zn > 0) || std::abs(zn - z) > r.thresh) {
+        edge = true;
+        if (zn > zfar) zfar = zn;
+      }
+    }
+    const std::uint32_t high = static_cast<std::uint32_t>(bits >> 40);
+    float zo = z;
+    float angular = 0.0f;
+    if (edge) {
+      if (p.drop_flying_pixels) {
+        ++s->flying_dropped;
+        continue;
+      }
+      // a mixed pixel: somewhere between the near and the far surface
+      // (towards the background when there is no far return)
+      const float far = zfar > z ? zfar : z + 4 * r.thresh;
+      zo = z + (high * (1.0f / 16777216.0f)) * (far - z);
+      ++s->flying_mixed;
+    } else {
+      // incidence angle from the normal of the neighbours' back-projections
+      const float xn = (su - r.cx) * r.inv_fx, yn = (sv - r.cy) * r.inv_fy;
+      const float xl = (ul - r.cx) * r.inv_fx, xr = (ur - r.cx) * r.inv_fx;
+      const float yu = (vu - r.cy) * r.inv_fy, yd = (vd - r.cy) * r.inv_fy;
+      const float tx0 = zr * xr - zl * xl, tx1 = (zr - zl) * yn, tx2 = zr - zl;
+      const float ty0 = (zd - zu) * xn, ty1 = zd * yd - zu * yu, ty2 = zd - zu;
+      const float n0 = tx1 * ty2 - tx2 * ty1, n1 = tx2 * ty0 - tx0 * ty2,
+                  n2 = tx0 * ty1 - tx1 * ty0;
+      const float dot = n0 * xn + n1 * yn + n2;
+      const float nn = n0 * n0 + n1 * n1 + n2 * n2,
+                  rr = xn * xn + yn * yn + 1.0f;
+      if (nn > 0) {
+        const float c2n = dot * dot / (nn * rr);  // cos²θ
+        if (c2n < r.cos2_grazing) {
+          ++s->grazing_dropped;
+          continue;
+        }
+        const float theta = FastAcos(std::min(std::sqrt(c2n), 1.0f));
+        const float q = theta / std::max(half_pi - theta, 1e-3f);
+        angular = q * q;
+      }
+    }
+    // axial noise, σ from the Fankhauser model
+    const float sigma_mm =
+        c0 + zo * (c1 + c2 * zo) + c3 * zo * std::sqrt(zo) * angular;
+    zo += std::max(sigma_mm, 0.0f) * 1e-3f * r.normal[bits & 0xffff];
+    // random dropout from the remaining bits
+    if (high < dropout && !edge) {
+      ++s->random_dropped;
+      continue;
+    }
+    dst[u] = zo > 0 ? zo : 0.0f;
+  }
+}
+
+}  // namespace
+
 models::DepthImage ApplyNoise(const models::DepthImage& clean,
                               const models::CameraIntrinsics& K,
                               const NoiseParams& p, std::uint64_t seed,
                               std::uint64_t frame, NoiseSummary* summary) {
   NoiseSummary s;
   const int W = clean.width, H = clean.height;
-  models::DepthImage out(W, H);
   if (!p.enabled) {
-    out = clean;
     s.input_returns = s.output_returns = clean.ValidCount();
     if (summary) *summary = s;
-    return out;
+    return clean;
   }
-  const std::vector<float>& normal = NormalTable();
-  SplitMix64 rng{Mix(seed, frame)};
-  const float thresh = static_cast<float>(p.flying_pixel_threshold);
-  const float cos_grazing = static_cast<float>(std::cos(p.grazing_angle));
-  const float lateral = static_cast<float>(p.lateral_sigma_px);
-  const float inv_fx = static_cast<float>(1.0 / K.fx),
-              inv_fy = static_cast<float>(1.0 / K.fy);
-  const float cx = static_cast<float>(K.cx), cy = static_cast<float>(K.cy);
-  const std::uint64_t mask = kNormalSize - 1;
-
-  for (int v = 0; v < H; ++v) {
-    for (int u = 0; u < W; ++u) {
-      // lateral jitter: this pixel reports the depth of a nearby pixel
-      int su = u, sv = v;
-      if (lateral > 0) {
-        const std::uint64_t r = rng.Next();
-        su = std::clamp(
-            u + static_cast<int>(std::lround(lateral * normal[r & mask])), 0,
-            W - 1);
-        sv = std::clamp(v + static_cast<int>(std::lround(
-                                lateral * normal[(r >> 16) & mask])),
-                        0, H - 1);
-      }
-      const float z = clean.at(su, sv);
-      if (!(z > 0)) continue;
-      ++s.input_returns;
-      // 4-neighbours: a depth jump marks a silhouette (flying pixels there)
-      const int ul = std::max(su - 1, 0), ur = std::min(su + 1, W - 1);
-      const int vu = std::max(sv - 1, 0), vd = std::min(sv + 1, H - 1);
-      const float zl = clean.at(ul, sv), zr = clean.at(ur, sv);
-      const float zu = clean.at(su, vu), zd = clean.at(su, vd);
-      float zfar = z;
-      bool edge = false;
-      for (float zn : {zl, zr, zu, zd}) {
-        if (!(zn > 0) || std::abs(zn - z) > thresh) {
-          edge = true;
-          if (zn > zfar) zfar = zn;
-        }
-      }
-      float zo = z;
-      if (edge) {
-        if (p.drop_flying_pixels) {
-          ++s.flying_dropped;
-          continue;
-        }
-        // a mixed pixel: somewhere between the near and the far surface
-        // (towards the background when there is no far return)
-        const float far = zfar > z ? zfar : z + 4 * thresh;
-        zo = z + rng.Uniform() * (far - z);
-        ++s.flying_mixed;
-      }
-      // incidence angle from the surface normal of the neighbourhood
-      float theta = 0.0f;
-      if (!edge) {
-        const float xn = (su - cx) * inv_fx, yn = (sv - cy) * inv_fy;
-        const float dxl = (ul - cx) * inv_fx, dxr = (ur - cx) * inv_fx;
-        const float dyu = (vu - cy) * inv_fy, dyd = (vd - cy) * inv_fy;
-        // tangent vectors in O from the neighbours' back-projections
-        const float tx[3] = {zr * dxr - zl * dxl, zr * yn - zl * yn, zr - zl};
-        const float ty[3] = {zd * xn - zu * xn, zd * dyd - zu * dyu, zd - zu};
-        const float n[3] = {tx[1] * ty[2] - tx[2] * ty[1],
-                            tx[2] * ty[0] - tx[0] * ty[2],
-                            tx[0] * ty[1] - tx[1] * ty[0]};
-        const float ray[3] = {xn, yn, 1.0f};
-        const float nn = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-        const float rn = std::sqrt(xn * xn + yn * yn + 1.0f);
-        if (nn > 0) {
-          const float c =
-              std::abs(n[0] * ray[0] + n[1] * ray[1] + n[2] * ray[2]) /
-              (nn * rn);
-          if (c < cos_grazing) {
-            ++s.grazing_dropped;
-            continue;
-          }
-          theta = std::acos(std::min(c, 1.0f));
-        }
-      }
-      const float sigma = static_cast<float>(AxialSigma(p, zo, theta));
-      const std::uint64_t r = rng.Next();
-      zo += sigma * normal[r & mask];
-      // random dropout from the remaining bits
-      if (p.dropout > 0 &&
-          static_cast<double>(r >> 40) * (1.0 / 16777216.0) < p.dropout) {
-        ++s.random_dropped;
-        continue;
-      }
-      out.at(u, v) = zo > 0 ? zo : 0.0f;
-    }
+  models::DepthImage out(W, H);
+  // the jitter's pixel offsets: the Gaussian's 256 quantiles, rounded
+  std::int8_t lateral[256];
+  for (int i = 0; i < 256; ++i) {
+    const double o =
+        std::round(p.lateral_sigma_px * InverseNormalCdf((i + 0.5) / 256));
+    lateral[i] = static_cast<std::int8_t>(std::clamp(o, -100.0, 100.0));
   }
+  const double cg = std::cos(p.grazing_angle);
+  const Row row{&clean,
+                &out,
+                &p,
+                NormalTable().data(),
+                lateral,
+                static_cast<float>(1.0 / K.fx),
+                static_cast<float>(1.0 / K.fy),
+                static_cast<float>(K.cx),
+                static_cast<float>(K.cy),
+                static_cast<float>(p.flying_pixel_threshold),
+                static_cast<float>(cg * cg),
+                Mix(seed, frame)};
+  // two halves of the image on two threads (the machine has two cores)
+  NoiseSummary s2;
+  const int split = H / 2;
+  std::thread worker([&] {
+    for (int v = split; v < H; ++v) NoiseRow(row, v, &s2);
+  });
+  for (int v = 0; v < split; ++v) NoiseRow(row, v, &s);
+  worker.join();
+  s.input_returns += s2.input_returns;
+  s.grazing_dropped += s2.grazing_dropped;
+  s.flying_dropped += s2.flying_dropped;
+  s.flying_mixed += s2.flying_mixed;
+  s.random_dropped += s2.random_dropped;
   s.output_returns = out.ValidCount();
   if (summary) *summary = s;
   return out;

@@ -91,8 +91,10 @@ TEST(Truss, ShallowAngleOverlapBeyondTheLinkerRejected) {
   t.linkers.push_back({"l0", {0, 0, 0}, LinkerShape::kBox, {0.05, 0.05, 0.05}});
   const double a = 15.0 * M_PI / 180;
   t.members.push_back({"m0", {0.05, 0, 0}, {1.5, 0, 0}, 0.03});
-  t.members.push_back({"m1", {0.05 * std::cos(a), 0.05 * std::sin(a), 0},
-                       {1.5 * std::cos(a), 1.5 * std::sin(a), 0}, 0.03});
+  t.members.push_back({"m1",
+                       {0.05 * std::cos(a), 0.05 * std::sin(a), 0},
+                       {1.5 * std::cos(a), 1.5 * std::sin(a), 0},
+                       0.03});
   ExpectInvalid(t, "members 'm0' and 'm1' pass through each other");
   // at 60° they separate inside the zone (0.06 / sin 60° = 0.07 m)
   const double b = 60.0 * M_PI / 180;

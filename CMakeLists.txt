@@ -28,6 +28,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 find_library(LODEPNG_LIBRARY lodepng REQUIRED)
 find_path(LODEPNG_INCLUDE_DIR lodepng.h REQUIRED)
+find_package(PNG REQUIRED)
 
 enable_testing()
 find_package(GTest REQUIRED)

@@ -6,5 +6,8 @@ add_library(climb_sensors
 )
 target_include_directories(climb_sensors PUBLIC include PRIVATE src ${LODEPNG_INCLUDE_DIR})
 target_link_libraries(climb_sensors PUBLIC climb_sim climb_models
-  PRIVATE mujoco::mujoco PkgConfig::OSMESA ${LODEPNG_LIBRARY} fmt::fmt spdlog::spdlog
+  PRIVATE mujoco::mujoco PkgConfig::OSMESA ${LODEPNG_LIBRARY} PNG::PNG fmt::fmt spdlog::spdlog
   nlohmann_json::nlohmann_json)
+# no errno from sqrt and no FP traps (we never read either): lets the noise
+# model's per-pixel loops vectorise
+target_compile_options(climb_sensors PRIVATE -fno-math-errno -fno-trapping-math)

@@ -25,3 +25,4 @@ climb_test(sensors_test
   SOURCES sensors/renderer_test.cc sensors/noise_test.cc sensors/dataset_test.cc
     sensors/scan_test.cc
   LIBS climb_sensors climb_sim climb_models mujoco::mujoco)
+add_subdirectory(bench)

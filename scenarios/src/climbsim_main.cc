@@ -20,6 +20,9 @@
 #include "models/truss.h"
 #include "output_dir.h"
 #include "scenarios/scenario.h"
+#include "sensors/dataset.h"
+#include "sensors/renderer.h"
+#include "sensors/scan.h"
 #include "sim/scene.h"
 #include "sim/world.h"
 
@@ -98,6 +101,164 @@ int RunScene(const SceneArgs& args) {
              out.final_dir().string(), out.final_dir().string(), seconds);
   fmt::print("open it with: mujoco-simulate {}/scene.xml\n",
              out.final_dir().string());
+  return 0;
+}
+
+// ---------------------------------------------------------- dataset --
+
+struct DatasetArgs {
+  std::string scenario = kDefaultScenario;
+  std::string out;
+  int frames = -1;  // default: the scenario's
+  bool rgb = false;
+  bool masks = false;
+  std::string noise;  // default: the scenario's
+  long long seed = -1;
+};
+
+// A progress line that rewrites itself on a terminal and prints plain lines
+// (every 10%) otherwise.
+class Progress {
+ public:
+  explicit Progress(std::string label)
+      : label_(std::move(label)), tty_(isatty(2)) {}
+  void Update(int done, int total, double seconds) {
+    const double fps = seconds > 0 ? done / seconds : 0.0;
+    if (tty_) {
+      fmt::print(stderr, "\r{} {}/{} frames ({:.1f} frames/s)", label_, done,
+                 total, fps);
+      if (done == total) fmt::print(stderr, "\n");
+    } else if (done == total || done * 10 / total != (done - 1) * 10 / total) {
+      fmt::print(stderr, "{} {}/{} frames ({:.1f} frames/s)\n", label_, done,
+                 total, fps);
+    }
+  }
+
+ private:
+  std::string label_;
+  bool tty_;
+};
+
+int RunDataset(const DatasetArgs& args) {
+  scenarios::Scenario sc = Load(args.scenario);
+  sensors::ScanOptions scan;
+  scan.sensor = sc.sensor;
+  scan.seed = args.seed >= 0 ? static_cast<std::uint64_t>(args.seed) : sc.seed;
+  scan.rgb = args.rgb;
+  scan.masks = args.masks;
+  if (args.noise == "none") scan.sensor.noise.enabled = false;
+  if (args.noise == "kinect2") scan.sensor.noise.enabled = true;
+  // --frames replaces the trajectory's frame count (the first N of a pose list)
+  if (args.frames >= 0) {
+    if (args.frames < 1 || args.frames > 100000) {
+      throw UsageError(
+          fmt::format("--frames {}: expected 1..100000", args.frames));
+    }
+    auto& t = scan.sensor.trajectory;
+    if (t.type == "poses") {
+      if (args.frames > static_cast<int>(t.poses.size())) {
+        throw UsageError(
+            fmt::format("--frames {}: the scenario lists only {} poses",
+                        args.frames, t.poses.size()));
+      }
+      t.poses.resize(args.frames);
+    }
+    t.frames = args.frames;
+  }
+  sensors::ValidateCamera(scan.sensor.camera);
+  sensors::ValidateNoise(scan.sensor.noise);
+  const models::CameraIntrinsics K = sensors::Intrinsics(scan.sensor.camera);
+
+  // the true scene, with an off-screen buffer large enough for the camera
+  sim::SceneOptions scene_options;
+  scene_options.offscreen_width =
+      std::max(scene_options.offscreen_width, K.width);
+  scene_options.offscreen_height =
+      std::max(scene_options.offscreen_height, K.height);
+  sim::World world(sim::BuildScene(sc.truss, sc.start, scene_options),
+                   sc.source);
+  sensors::Renderer renderer(world);
+
+  scenarios::StagedOutputDir out(args.out);
+  sensors::DatasetWriter writer(out.staging(), K);
+  Progress progress("dataset:");
+  const auto t0 = std::chrono::steady_clock::now();
+  sensors::NoiseSummary noise_total;
+  const sensors::ScanSummary summary = sensors::Scan(
+      world, renderer, sc.truss, scan,
+      [&](const sensors::ScanFrame& f) {
+        writer.Add(f.timestamp, f.X_WO, f.depth, f.rgb ? &*f.rgb : nullptr,
+                   f.mask ? &*f.mask : nullptr);
+        noise_total.input_returns += f.noise.input_returns;
+        noise_total.grazing_dropped += f.noise.grazing_dropped;
+        noise_total.flying_dropped += f.noise.flying_dropped;
+        noise_total.flying_mixed += f.noise.flying_mixed;
+        noise_total.random_dropped += f.noise.random_dropped;
+      },
+      [&](int done, int total) {
+        progress.Update(
+            done, total,
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+                .count());
+      });
+
+  // meta.json: what made this dataset
+  const auto& n = scan.sensor.noise;
+  json meta;
+  meta["scenario"] = sc.name;
+  meta["scenario_file"] = sc.source;
+  meta["seed"] = scan.seed;
+  meta["frames"] = summary.frames;
+  meta["trajectory"] = scan.sensor.trajectory.type;
+  meta["camera"] = {{"width", K.width},
+                    {"height", K.height},
+                    {"fovy", scan.sensor.camera.fovy},
+                    {"min_range", scan.sensor.camera.min_range},
+                    {"max_range", scan.sensor.camera.max_range}};
+  meta["noise"] =
+      n.enabled ? json{{"model", n.model},
+                       {"axial_c0", n.axial_c0},
+                       {"axial_c1", n.axial_c1},
+                       {"axial_c2", n.axial_c2},
+                       {"axial_c3", n.axial_c3},
+                       {"lateral_sigma_px", n.lateral_sigma_px},
+                       {"grazing_angle", n.grazing_angle},
+                       {"drop_flying_pixels", n.drop_flying_pixels},
+                       {"flying_pixel_threshold", n.flying_pixel_threshold},
+                       {"dropout", n.dropout}}
+                : json("none");
+  meta["noise_counts"] = {{"returns_before_noise", noise_total.input_returns},
+                          {"grazing_dropped", noise_total.grazing_dropped},
+                          {"flying_dropped", noise_total.flying_dropped},
+                          {"flying_mixed", noise_total.flying_mixed},
+                          {"random_dropped", noise_total.random_dropped}};
+  meta["mask_legend"] = {{"0", "background"},
+                         {"1..9999", "member index + 1 (order of truss.json)"},
+                         {"10000+i", "linker i"},
+                         {"20000", "ground"},
+                         {"30000+b", "robot body b (MuJoCo body id)"}};
+  meta["warnings"] = summary.warnings;
+  json versions = Versions();
+  versions["gl_renderer"] = renderer.gl_renderer();
+  meta["versions"] = versions;
+  writer.Finish(sc.truss, Dump(meta));
+  out.Commit();
+
+  const double seconds = summary.wall_seconds;
+  fmt::print(
+      "dataset of '{}': {} frames ({}x{}, {} trajectory, noise {}) in {:.2f} "
+      "s, "
+      "{:.1f} frames/s, {:.1f} MB written\n",
+      sc.name, summary.frames, K.width, K.height, scan.sensor.trajectory.type,
+      n.enabled ? n.model : "none", seconds,
+      summary.frames / std::max(seconds, 1e-9), writer.bytes_written() / 1e6);
+  fmt::print("  time: render {:.2f} s, noise {:.2f} s, encode+write {:.2f} s\n",
+             summary.render_seconds, summary.noise_seconds,
+             summary.sink_seconds);
+  fmt::print("  {} of {} frames see the truss\n", summary.frames_seeing_truss,
+             summary.frames);
+  for (const auto& w : summary.warnings) fmt::print("  warning: {}\n", w);
+  fmt::print("wrote {}\n", out.final_dir().string());
   return 0;
 }
 
@@ -181,7 +342,6 @@ int RunRun(const RunArgs& args) {
 
   // pipeline order, for the report and the summary
   const std::vector<std::pair<std::string, std::string>> not_built = {
-      {"scan", "not built yet (issue 3: depth camera and datasets)"},
       {"map", "not built yet (issue 4: mapping)"},
       {"model", "not built yet (issue 4: initial modelling and TEM)"},
       {"plan", "not built yet (issue 5: climbing planner)"},
@@ -248,6 +408,37 @@ int main(int argc, char** argv) {
                    "output directory (scene.xml, truss.json)")
       ->required();
 
+  DatasetArgs dataset_args;
+  CLI::App* dataset =
+      app.add_subcommand("dataset",
+                         "render the scenario's sensor trajectory into a TUM "
+                         "RGB-D dataset (depth/, "
+                         "depth.txt, groundtruth.txt, intrinsics.json, "
+                         "truss.json, meta.json; rgb/ and "
+                         "mask/ on request)");
+  dataset
+      ->add_option("scenario", dataset_args.scenario,
+                   "scenario file or shipped scenario name")
+      ->capture_default_str();
+  dataset->add_option("--out", dataset_args.out, "output directory")
+      ->required();
+  dataset->add_option("--frames", dataset_args.frames,
+                      "number of frames (default: the scenario's trajectory)");
+  dataset->add_flag("--rgb", dataset_args.rgb,
+                    "also write RGB images (rgb/, rgb.txt)");
+  dataset->add_flag("--masks", dataset_args.masks,
+                    "also write 16-bit instance masks (mask/, mask.txt; legend "
+                    "in meta.json)");
+  dataset
+      ->add_option("--noise", dataset_args.noise,
+                   "depth noise: none (exact depth) or kinect2 (default: the "
+                   "scenario's)")
+      ->check(CLI::IsMember({"none", "kinect2"}));
+  dataset
+      ->add_option("--seed", dataset_args.seed,
+                   "noise seed (default: the scenario's seed)")
+      ->check(CLI::NonNegativeNumber);
+
   RunArgs run_args;
   CLI::App* run = app.add_subcommand(
       "run",
@@ -284,6 +475,7 @@ int main(int argc, char** argv) {
   try {
     if (scene->parsed()) return RunScene(scene_args);
     if (run->parsed()) return RunRun(run_args);
+    if (dataset->parsed()) return RunDataset(dataset_args);
   } catch (const scenarios::ScenarioError& e) {
     fmt::print(stderr, "error: {}\n", e.what());
     return kExitBadInput;
@@ -294,6 +486,9 @@ int main(int argc, char** argv) {
     fmt::print(stderr, "error: {}\n", e.what());
     return kExitBadInput;
   } catch (const std::invalid_argument& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return kExitBadInput;
+  } catch (const sensors::RenderError& e) {
     fmt::print(stderr, "error: {}\n", e.what());
     return kExitBadInput;
   } catch (const sim::MujocoError& e) {

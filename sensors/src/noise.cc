@@ -28,9 +28,10 @@ struct SplitMix64 {
 };
 
 // standard normal quantiles at (i + 0.5)/N: a standard normal sample is one
-// table lookup (variance 1 − 4e-5; tails cut at ±4.4σ)
-constexpr int kNormalBits = 16;
+// lookup in a table that stays in L1 (variance 1 − 5e-4; tails cut at ±3.5σ)
+constexpr int kNormalBits = 12;
 constexpr int kNormalSize = 1 << kNormalBits;
+constexpr std::uint64_t kNormalMask = kNormalSize - 1;
 
 double InverseNormalCdf(double p) {
   // Acklam's rational approximation, refined by one Halley step on erfc
@@ -141,23 +142,101 @@ size_t ApplyRangeLimits(models::DepthImage* depth, double min_range,
 namespace {
 
 // acos on [0, 1] (Abramowitz & Stegun 4.4.45, |error| < 7e-5 rad)
-inline float FastAcos(float x) {
+__attribute__((always_inline)) inline float FastAcos(float x) {
   return std::sqrt(1.0f - x) *
          (1.5707288f + x * (-0.2121144f + x * (0.0742610f - 0.0187293f * x)));
 }
 
+// what pass 1 knows about a source pixel: its axial σ (≥ 0), or one of these
+constexpr float kNoReturn = -1.0f;
+constexpr float kEdge = -2.0f;
+constexpr float kGrazing = -3.0f;
+
+struct Geometry {
+  float inv_fx, inv_fy, cx, cy, thresh, cos2_grazing;
+  float c0, c1, c2, c3;  // axial model, mm
+};
+
+// axial σ in metres at depth z with angular term θ²/(π/2 − θ)²
+__attribute__((always_inline)) inline float Sigma(const Geometry& g, float z,
+                                                  float angular) {
+  const float mm =
+      g.c0 + z * (g.c1 + g.c2 * z) + g.c3 * z * std::sqrt(z) * angular;
+  return std::max(mm, 0.0f) * 1e-3f;
+}
+
+// the axial σ (m, ≥ 0) of pixel (u, v), or a flag, from its 4-neighbours'
+// depths; branch-free so that the row loop vectorises
+__attribute__((always_inline)) inline float SurfaceTerm(
+    const Geometry& g, float z, float zl, float zr, float zu, float zd,
+    float xl, float xn, float xr, float yu, float yn, float yd) {
+  // a depth jump (or a hole) next to the pixel marks a silhouette
+  const bool edge =
+      (zl <= 0) | (zr <= 0) | (zu <= 0) | (zd <= 0) |
+      (std::fabs(zl - z) > g.thresh) | (std::fabs(zr - z) > g.thresh) |
+      (std::fabs(zu - z) > g.thresh) | (std::fabs(zd - z) > g.thresh);
+  // incidence angle from the normal of the neighbours' back-projections
+  const float tx0 = zr * xr - zl * xl, tx1 = (zr - zl) * yn, tx2 = zr - zl;
+  const float ty0 = (zd - zu) * xn, ty1 = zd * yd - zu * yu, ty2 = zd - zu;
+  const float n0 = tx1 * ty2 - tx2 * ty1, n1 = tx2 * ty0 - tx0 * ty2,
+              n2 = tx0 * ty1 - tx1 * ty0;
+  const float dot = n0 * xn + n1 * yn + n2;
+  const float nn = n0 * n0 + n1 * n1 + n2 * n2, rr = xn * xn + yn * yn + 1.0f;
+  const float c2n =
+      std::min(dot * dot / std::max(nn * rr, 1e-30f), 1.0f);  // cos²θ
+  const float theta = FastAcos(std::sqrt(c2n));
+  const float q = theta / std::max(static_cast<float>(M_PI / 2) - theta, 1e-3f);
+  float term = Sigma(g, std::max(z, 0.0f), q * q);
+  term = c2n < g.cos2_grazing ? kGrazing : term;
+  term = edge ? kEdge : term;
+  return z > 0 ? term : kNoReturn;
+}
+
+// pass 1 over one row: the interior loop is written so that it vectorises
+// (locals, restrict pointers, selects instead of branches)
+void SurfaceRow(const models::DepthImage& clean, const Geometry& g, int v,
+                float* term_row) {
+  const int W = clean.width, H = clean.height;
+  const float* __restrict z = clean.depth.data() + static_cast<size_t>(v) * W;
+  const float* __restrict zu =
+      clean.depth.data() + static_cast<size_t>(std::max(v - 1, 0)) * W;
+  const float* __restrict zd =
+      clean.depth.data() + static_cast<size_t>(std::min(v + 1, H - 1)) * W;
+  float* __restrict term = term_row;
+  const float yn = (v - g.cy) * g.inv_fy;
+  const float yu = (std::max(v - 1, 0) - g.cy) * g.inv_fy;
+  const float yd = (std::min(v + 1, H - 1) - g.cy) * g.inv_fy;
+  auto at = [&](int u) {
+    const int ul = std::max(u - 1, 0), ur = std::min(u + 1, W - 1);
+    return SurfaceTerm(g, z[u], z[ul], z[ur], zu[u], zd[u],
+                       (ul - g.cx) * g.inv_fx, (u - g.cx) * g.inv_fx,
+                       (ur - g.cx) * g.inv_fx, yu, yn, yd);
+  };
+  term[0] = at(0);
+  const Geometry local = g;
+  const float inv_fx = g.inv_fx, x0 = -g.cx * g.inv_fx;
+  for (int u = 1; u < W - 1; ++u) {
+    const float xn = x0 + static_cast<float>(u) * inv_fx;
+    term[u] = SurfaceTerm(local, z[u], z[u - 1], z[u + 1], zu[u], zd[u],
+                          xn - inv_fx, xn, xn + inv_fx, yu, yn, yd);
+  }
+  if (W > 1) term[W - 1] = at(W - 1);
+}
+
 struct Row {
+  const Geometry* g;
   const models::DepthImage* clean;
+  const std::vector<float>* term;  // pass 1's result, per pixel
   models::DepthImage* out;
   const NoiseParams* p;
   const float* normal;
   const std::int8_t* lateral;  // 256 pixel offsets with the jitter's law
-  float inv_fx, inv_fy, cx, cy, thresh, cos2_grazing;
+  float thresh;
   std::uint64_t seed;
 };
 
-// one image row; each row has its own generator, so the result does not
-// depend on how rows are split between threads
+// pass 2 over one row; each row has its own generator, so the result does
+// not depend on how rows are split between threads
 void NoiseRow(const Row& r, int v, NoiseSummary* s) {
   const models::DepthImage& clean = *r.clean;
   const NoiseParams& p = *r.p;
@@ -165,17 +244,13 @@ void NoiseRow(const Row& r, int v, NoiseSummary* s) {
   SplitMix64 rng{r.seed ^
                  (0xD1B54A32D192ED03ull * static_cast<std::uint64_t>(v + 1))};
   const bool jitter = p.lateral_sigma_px > 0;
-  const float c0 = static_cast<float>(p.axial_c0),
-              c1 = static_cast<float>(p.axial_c1);
-  const float c2 = static_cast<float>(p.axial_c2),
-              c3 = static_cast<float>(p.axial_c3);
-  const float half_pi = static_cast<float>(M_PI / 2);
   const std::uint32_t dropout =
       static_cast<std::uint32_t>(p.dropout * 16777216.0);
+  const float* term = r.term->data();
   float* dst = r.out->depth.data() + static_cast<size_t>(v) * W;
   for (int u = 0; u < W; ++u) {
     // bits: [0,16) axial normal, [16,24) u jitter, [24,32) v jitter,
-    // [40,64) dropout and mixing
+    // [40,64) dropout or mixing
     const std::uint64_t bits = rng.Next();
     // lateral jitter: this pixel reports the depth of a nearby pixel
     int su = u, sv = v;
@@ -183,67 +258,42 @@ void NoiseRow(const Row& r, int v, NoiseSummary* s) {
       su = std::clamp(u + r.lateral[(bits >> 16) & 0xff], 0, W - 1);
       sv = std::clamp(v + r.lateral[(bits >> 24) & 0xff], 0, H - 1);
     }
-    const float z = clean.at(su, sv);
-    if (!(z > 0)) continue;
+    const size_t src = static_cast<size_t>(sv) * W + su;
+    const float t = term[src];
+    if (t == kNoReturn) continue;
     ++s->input_returns;
-    // 4-neighbours: a depth jump marks a silhouette (flying pixels there)
-    const int ul = std::max(su - 1, 0), ur = std::min(su + 1, W - 1);
-    const int vu = std::max(sv - 1, 0), vd = std::min(sv + 1, H - 1);
-    const float zl = clean.at(ul, sv), zr = clean.at(ur, sv);
-    const float zu = clean.at(su, vu), zd = clean.at(su, vd);
-    float zfar = z;
-    bool edge = false;
-    for (float zn : {zl, zr, zu, zd}) {
-      if (!(zn > 0) || std::abs(zn - z) > r.thresh) {
-        edge = true;
-        if (zn > zfar) zfar = zn;
-      }
-    }
+    const float z = clean.depth[src];
     const std::uint32_t high = static_cast<std::uint32_t>(bits >> 40);
-    float zo = z;
-    float angular = 0.0f;
-    if (edge) {
+    float zo = z, sigma = t;
+    if (t == kGrazing) {
+      ++s->grazing_dropped;
+      continue;
+    }
+    if (t == kEdge) {
       if (p.drop_flying_pixels) {
         ++s->flying_dropped;
         continue;
       }
-      // a mixed pixel: somewhere between the near and the far surface
-      // (towards the background when there is no far return)
-      const float far = zfar > z ? zfar : z + 4 * r.thresh;
-      zo = z + (high * (1.0f / 16777216.0f)) * (far - z);
-      ++s->flying_mixed;
-    } else {
-      // incidence angle from the normal of the neighbours' back-projections
-      const float xn = (su - r.cx) * r.inv_fx, yn = (sv - r.cy) * r.inv_fy;
-      const float xl = (ul - r.cx) * r.inv_fx, xr = (ur - r.cx) * r.inv_fx;
-      const float yu = (vu - r.cy) * r.inv_fy, yd = (vd - r.cy) * r.inv_fy;
-      const float tx0 = zr * xr - zl * xl, tx1 = (zr - zl) * yn, tx2 = zr - zl;
-      const float ty0 = (zd - zu) * xn, ty1 = zd * yd - zu * yu, ty2 = zd - zu;
-      const float n0 = tx1 * ty2 - tx2 * ty1, n1 = tx2 * ty0 - tx0 * ty2,
-                  n2 = tx0 * ty1 - tx1 * ty0;
-      const float dot = n0 * xn + n1 * yn + n2;
-      const float nn = n0 * n0 + n1 * n1 + n2 * n2,
-                  rr = xn * xn + yn * yn + 1.0f;
-      if (nn > 0) {
-        const float c2n = dot * dot / (nn * rr);  // cos²θ
-        if (c2n < r.cos2_grazing) {
-          ++s->grazing_dropped;
-          continue;
-        }
-        const float theta = FastAcos(std::min(std::sqrt(c2n), 1.0f));
-        const float q = theta / std::max(half_pi - theta, 1e-3f);
-        angular = q * q;
+      // a mixed pixel: somewhere between the near and the farthest
+      // neighbour (towards the background when there is no return)
+      float zfar = z;
+      const int ul = std::max(su - 1, 0), ur = std::min(su + 1, W - 1);
+      const int vu = std::max(sv - 1, 0), vd = std::min(sv + 1, H - 1);
+      for (float zn : {clean.at(ul, sv), clean.at(ur, sv), clean.at(su, vu),
+                       clean.at(su, vd)}) {
+        zfar = std::max(zfar, zn);
       }
-    }
-    // axial noise, σ from the Fankhauser model
-    const float sigma_mm =
-        c0 + zo * (c1 + c2 * zo) + c3 * zo * std::sqrt(zo) * angular;
-    zo += std::max(sigma_mm, 0.0f) * 1e-3f * r.normal[bits & 0xffff];
-    // random dropout from the remaining bits
-    if (high < dropout && !edge) {
+      const float far = zfar > z + r.thresh ? zfar : z + 4 * r.thresh;
+      zo = z + (high * (1.0f / 16777216.0f)) * (far - z);
+      sigma = Sigma(*r.g, zo, 0.0f);
+      ++s->flying_mixed;
+    } else if (high < dropout) {
+      // random dropout from the remaining bits
       ++s->random_dropped;
       continue;
     }
+    // axial noise, σ from the Fankhauser model
+    zo += sigma * r.normal[bits & kNormalMask];
     dst[u] = zo > 0 ? zo : 0.0f;
   }
 }
@@ -254,14 +304,28 @@ models::DepthImage ApplyNoise(const models::DepthImage& clean,
                               const models::CameraIntrinsics& K,
                               const NoiseParams& p, std::uint64_t seed,
                               std::uint64_t frame, NoiseSummary* summary) {
+  models::DepthImage out;
+  ApplyNoise(clean, K, p, seed, frame, &out, summary);
+  return out;
+}
+
+void ApplyNoise(const models::DepthImage& clean,
+                const models::CameraIntrinsics& K, const NoiseParams& p,
+                std::uint64_t seed, std::uint64_t frame,
+                models::DepthImage* out, NoiseSummary* summary) {
   NoiseSummary s;
   const int W = clean.width, H = clean.height;
   if (!p.enabled) {
+    *out = clean;
     s.input_returns = s.output_returns = clean.ValidCount();
     if (summary) *summary = s;
-    return clean;
+    return;
   }
-  models::DepthImage out(W, H);
+  // reuse the caller's storage: fresh megabyte buffers per frame cost page
+  // faults that were 40% of the time on this (virtual) machine
+  out->width = W;
+  out->height = H;
+  out->depth.assign(static_cast<size_t>(W) * H, 0.0f);
   // the jitter's pixel offsets: the Gaussian's 256 quantiles, rounded
   std::int8_t lateral[256];
   for (int i = 0; i < 256; ++i) {
@@ -270,34 +334,46 @@ models::DepthImage ApplyNoise(const models::DepthImage& clean,
     lateral[i] = static_cast<std::int8_t>(std::clamp(o, -100.0, 100.0));
   }
   const double cg = std::cos(p.grazing_angle);
-  const Row row{&clean,
-                &out,
-                &p,
-                NormalTable().data(),
-                lateral,
-                static_cast<float>(1.0 / K.fx),
-                static_cast<float>(1.0 / K.fy),
-                static_cast<float>(K.cx),
-                static_cast<float>(K.cy),
-                static_cast<float>(p.flying_pixel_threshold),
-                static_cast<float>(cg * cg),
-                Mix(seed, frame)};
-  // two halves of the image on two threads (the machine has two cores)
-  NoiseSummary s2;
+  const Geometry g{static_cast<float>(1.0 / K.fx),
+                   static_cast<float>(1.0 / K.fy),
+                   static_cast<float>(K.cx),
+                   static_cast<float>(K.cy),
+                   static_cast<float>(p.flying_pixel_threshold),
+                   static_cast<float>(cg * cg),
+                   static_cast<float>(p.axial_c0),
+                   static_cast<float>(p.axial_c1),
+                   static_cast<float>(p.axial_c2),
+                   static_cast<float>(p.axial_c3)};
+  thread_local std::vector<float> term;
+  term.resize(static_cast<size_t>(W) * H);
+  const Row row{&g,      &clean,   &term,
+                out,     &p,       NormalTable().data(),
+                lateral, g.thresh, Mix(seed, frame)};
+  // the bottom half of the image on a second thread (two cores here); pass
+  // 2 of a row reads pass 1 of its neighbours, so both halves finish pass 1
+  // first. Rows have their own generators: the split changes no result.
+  float* term_data = term.data();
   const int split = H / 2;
+  NoiseSummary s2;
   std::thread worker([&] {
+    for (int v = split; v < H; ++v)
+      SurfaceRow(clean, g, v, term_data + size_t(v) * W);
+  });
+  for (int v = 0; v < split; ++v)
+    SurfaceRow(clean, g, v, term_data + size_t(v) * W);
+  worker.join();
+  std::thread worker2([&] {
     for (int v = split; v < H; ++v) NoiseRow(row, v, &s2);
   });
   for (int v = 0; v < split; ++v) NoiseRow(row, v, &s);
-  worker.join();
+  worker2.join();
   s.input_returns += s2.input_returns;
   s.grazing_dropped += s2.grazing_dropped;
   s.flying_dropped += s2.flying_dropped;
   s.flying_mixed += s2.flying_mixed;
   s.random_dropped += s2.random_dropped;
-  s.output_returns = out.ValidCount();
+  s.output_returns = out->ValidCount();
   if (summary) *summary = s;
-  return out;
 }
 
 }  // namespace climb::sensors

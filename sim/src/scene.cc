@@ -2,8 +2,11 @@
 
 #include <fmt/format.h>
 
+#include <array>
 #include <cmath>
+#include <map>
 #include <stdexcept>
+#include <vector>
 
 namespace climb::sim {
 namespace {
@@ -22,6 +25,47 @@ std::string LookAt(const Eigen::Vector3d& p_WC, const Eigen::Vector3d& p_WT) {
   const Eigen::Vector3d y = back.cross(x);
   return fmt::format("pos=\"{}\" xyaxes=\"{} {}\"", V(p_WC), V(x), V(y));
 }
+
+// vertices of an icosphere (3 subdivisions, 642 vertices): its hull lies
+// within 0.4% of the radius of the true sphere
+std::vector<Eigen::Vector3d> UnitIcosphere() {
+  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
+  std::vector<Eigen::Vector3d> v = {{-1, t, 0},  {1, t, 0},   {-1, -t, 0},
+                                    {1, -t, 0},  {0, -1, t},  {0, 1, t},
+                                    {0, -1, -t}, {0, 1, -t},  {t, 0, -1},
+                                    {t, 0, 1},   {-t, 0, -1}, {-t, 0, 1}};
+  std::vector<std::array<int, 3>> f = {
+      {0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+      {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+      {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+      {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
+  for (auto& p : v) p.normalize();
+  for (int level = 0; level < 3; ++level) {
+    std::map<std::pair<int, int>, int> midpoint;
+    auto mid = [&](int a, int b) {
+      const auto key = std::minmax(a, b);
+      auto it = midpoint.find(key);
+      if (it != midpoint.end()) return it->second;
+      v.push_back((v[a] + v[b]).normalized());
+      return midpoint[key] = static_cast<int>(v.size()) - 1;
+    };
+    std::vector<std::array<int, 3>> next;
+    for (const auto& tri : f) {
+      const int ab = mid(tri[0], tri[1]), bc = mid(tri[1], tri[2]),
+                ca = mid(tri[2], tri[0]);
+      next.push_back({tri[0], ab, ca});
+      next.push_back({tri[1], bc, ab});
+      next.push_back({tri[2], ca, bc});
+      next.push_back({ab, bc, ca});
+    }
+    f = next;
+  }
+  return v;
+}
+
+// The ground is drawn as a grid of quads this far apart (m); a fine grid
+// costs llvmpipe ~2 ms per frame and looks the same under the texture.
+constexpr double kGroundGridSpacing = 2.0;
 
 }  // namespace
 
@@ -109,7 +153,8 @@ std::string BuildScene(const models::Truss& truss,
   x += fmt::format(
       "<visual>\n<global offwidth=\"{}\" offheight=\"{}\"/>\n"
       "<map znear=\"{:.9g}\" zfar=\"{:.9g}\"/>\n"
-      "<quality shadowsize=\"2048\" offsamples=\"{}\" numslices=\"{}\"/>\n"
+      "<quality shadowsize=\"2048\" offsamples=\"{}\" numslices=\"{}\" "
+      "numstacks=\"1\"/>\n"
       "</visual>\n",
       options.offscreen_width, options.offscreen_height, options.znear,
       options.zfar, options.offscreen_samples, options.cylinder_slices);
@@ -117,8 +162,17 @@ std::string BuildScene(const models::Truss& truss,
        "<texture name=\"grid\" type=\"2d\" builtin=\"checker\" width=\"512\" "
        "height=\"512\" rgb1=\"0.55 0.58 0.6\" rgb2=\"0.45 0.48 0.5\"/>\n"
        "<material name=\"grid\" texture=\"grid\" texrepeat=\"8 8\" "
-       "reflectance=\"0\"/>\n"
-       "</asset>\n";
+       "reflectance=\"0\"/>\n";
+  for (const auto& l : truss.linkers) {
+    if (l.shape != models::LinkerShape::kSphere) continue;
+    std::string vertices;
+    for (const Eigen::Vector3d& v : UnitIcosphere()) {
+      vertices += (vertices.empty() ? "" : " ") + V(l.size.x() * v);
+    }
+    x += fmt::format("<mesh name=\"{}{}\" vertex=\"{}\"/>\n", kLinkerPrefix,
+                     l.id, vertices);
+  }
+  x += "</asset>\n";
 
   // truss geoms collide with the robot, never with each other
   models::ClimbotMjcf robot;
@@ -145,9 +199,9 @@ std::string BuildScene(const models::Truss& truss,
        "diffuse=\"0.3 0.3 0.3\" castshadow=\"false\"/>\n";
   x += fmt::format(
       "<geom name=\"{}\" class=\"truss\" type=\"plane\" pos=\"{} {} {:.9g}\" "
-      "size=\"{:.9g} {:.9g} 0.1\" material=\"grid\"/>\n",
+      "size=\"{:.9g} {:.9g} {:.9g}\" material=\"grid\"/>\n",
       kGroundName, centre.x(), centre.y(), truss.ground_height, span + 5.0,
-      span + 5.0);
+      span + 5.0, kGroundGridSpacing);
   x += fmt::format(
       "<camera name=\"overview\" {} fovy=\"60\"/>\n",
       LookAt(centre + Eigen::Vector3d(1.2, -1.6, 0.8) * span, centre));
@@ -163,10 +217,12 @@ std::string BuildScene(const models::Truss& truss,
   }
   for (const auto& l : truss.linkers) {
     if (l.shape == models::LinkerShape::kSphere) {
+      // spheres are convex icosphere meshes: with numstacks = 1 MuJoCo would
+      // draw a sphere primitive as a spindle
       x += fmt::format(
-          "<geom name=\"{}{}\" class=\"truss\" type=\"sphere\" pos=\"{}\" "
-          "size=\"{:.9g}\" rgba=\"0.3 0.3 0.35 1\"/>\n",
-          kLinkerPrefix, l.id, V(l.position), l.size.x());
+          "<geom name=\"{}{}\" class=\"truss\" type=\"mesh\" mesh=\"{}{}\" "
+          "pos=\"{}\" rgba=\"0.3 0.3 0.35 1\"/>\n",
+          kLinkerPrefix, l.id, kLinkerPrefix, l.id, V(l.position));
     } else {
       x += fmt::format(
           "<geom name=\"{}{}\" class=\"truss\" type=\"box\" pos=\"{}\" "

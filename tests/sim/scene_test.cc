@@ -47,7 +47,8 @@ TEST(BuildScene, MembersAndLinkersBecomeGeomsAtTheirPoses) {
   EXPECT_NEAR(m->geom_size[3 * g + 1], 0.5 * 1.29, 1e-9);
   const int s = mj_name2id(m, mjOBJ_GEOM, "linker:l1");
   ASSERT_GE(s, 0);
-  EXPECT_EQ(m->geom_type[s], mjGEOM_SPHERE);
+  // sphere linkers are icosphere meshes (see BuildScene)
+  EXPECT_EQ(m->geom_type[s], mjGEOM_MESH);
   const int ground = mj_name2id(m, mjOBJ_GEOM, "ground");
   EXPECT_NEAR(w.data()->geom_xpos[3 * ground + 2], -0.05, 1e-12);
   EXPECT_GE(mj_name2id(m, mjOBJ_CAMERA, "overview"), 0);

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "models/truss.h"
+#include "sensors/sensor_config.h"
 #include "sim/scene.h"
 
 namespace climb::scenarios {
@@ -42,53 +43,11 @@ struct GeneratorParams {
   int lifts{1};
 };
 
-/// Kinect-v2-like noise (sensors/ applies it; here it is parsed and checked).
-struct NoiseParams {
-  bool enabled{true};  // false for `noise: none`
-  std::string model{"kinect2"};
-  // axial σ_z[mm] = c0 + c1 z + c2 z² + c3 z^1.5 θ²/(π/2 − θ)² (Fankhauser
-  // 2015)
-  double axial_c0{1.5};
-  double axial_c1{-0.5};
-  double axial_c2{0.3};
-  double axial_c3{0.1};
-  double lateral_sigma_px{0.5};         // pixel-position jitter, pixels
-  double grazing_angle{1.396};          // rad (80°): no return beyond it
-  bool drop_flying_pixels{true};        // mixed pixels at depth discontinuities
-  double flying_pixel_threshold{0.05};  // m, depth jump that marks an edge
-  double dropout{0.002};                // fraction of pixels with no return
-};
-
-/// Depth camera intrinsics (default: Kinect v2 depth camera).
-struct CameraParams {
-  int width{512};
-  int height{424};
-  double fovy{1.0472};    // rad, vertical field of view (60°)
-  double min_range{0.5};  // m
-  double max_range{4.5};  // m
-};
-
-struct SensorTrajectory {
-  std::string type{"orbit"};  // "orbit", "poses", "eye_in_hand"
-  // orbit: an arc around `target` at `radius` (horizontal distance) and
-  // `height` (z of the camera), from `arc_start` over `arc` radians
-  Eigen::Vector3d target{Eigen::Vector3d::Zero()};
-  double radius{2.5};
-  double height{1.2};
-  double arc_start{-2.356};  // rad, angle of the first pose around z
-  double arc{1.571};         // rad
-  int frames{30};
-  // poses: explicit X_WO (position + look-at point), one per frame
-  std::vector<Eigen::Isometry3d> poses;
-  // eye_in_hand: camera on this gripper, looking along its approach axis
-  int gripper{1};
-};
-
-struct SensorConfig {
-  CameraParams camera;
-  SensorTrajectory trajectory;
-  NoiseParams noise;
-};
+// the sensor's parameters are the sensors module's own types
+using sensors::CameraParams;
+using sensors::NoiseParams;
+using sensors::SensorConfig;
+using sensors::SensorTrajectory;
 
 struct Goal {
   Eigen::Vector3d point{Eigen::Vector3d::Zero()};  // W

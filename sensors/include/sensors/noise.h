@@ -34,6 +34,12 @@ models::DepthImage ApplyNoise(const models::DepthImage& clean,
                               std::uint64_t frame,
                               NoiseSummary* summary = nullptr);
 
+/// Same, writing into `out` (its storage is reused between frames).
+void ApplyNoise(const models::DepthImage& clean,
+                const models::CameraIntrinsics& K, const NoiseParams& params,
+                std::uint64_t seed, std::uint64_t frame,
+                models::DepthImage* out, NoiseSummary* summary = nullptr);
+
 /// Sets depths outside [min_range, max_range] to 0 (no return); returns how
 /// many were cleared.
 size_t ApplyRangeLimits(models::DepthImage* depth, double min_range,

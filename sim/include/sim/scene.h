@@ -31,9 +31,10 @@ struct SceneOptions {
   /// Multisampling of the off-screen buffer (0 = none: exact depth at
   /// silhouettes and ~3x faster than MuJoCo's default of 4).
   int offscreen_samples{0};
-  /// Facets of rendered cylinders; the facet sag is r·(1 − cos(π/n)), 0.04 mm
-  /// for a 40 mm radius at 64.
-  int cylinder_slices{64};
+  /// Facets of rendered cylinders; the facet sag is r·(1 − cos(π/n)), at
+  /// most 0.19 mm for a 40 mm radius at 32. (Cylinders are drawn with one
+  /// stack: per-frame cost on llvmpipe falls from ~9 to ~2.4 ms.)
+  int cylinder_slices{32};
   bool include_robot{true};
   models::ClimbotParams robot;
 

@@ -1,0 +1,7 @@
+# Benchmarks (Google Benchmark, JSON with --benchmark_out). Not part of ctest:
+# timings belong here, never in tests.
+find_package(benchmark REQUIRED)
+add_executable(sensors_bench sensors_bench.cc)
+target_link_libraries(sensors_bench PRIVATE climb_scenarios climb_sensors climb_sim climb_models
+  benchmark::benchmark)
+target_compile_definitions(sensors_bench PRIVATE CLIMB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,5 +1,6 @@
 add_library(climb_models
   src/camera.cc
+  src/check.cc
   src/climbot.cc
   src/truss.cc
 )

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "models/check.h"
+
 namespace climb::models {
 
 CameraIntrinsics CameraIntrinsics::FromFovy(int width, int height,
@@ -28,13 +30,9 @@ double CameraIntrinsics::Fovx() const {
 }
 
 void CameraIntrinsics::Validate() const {
-  auto require = [](bool ok, const char* field, double value,
-                    const char* rule) {
-    if (!ok) {
-      throw std::invalid_argument(
-          fmt::format("camera intrinsics {} = {} is not allowed; expected {}",
-                      field, value, rule));
-    }
+  const auto require = [](bool ok, const char* field, double value,
+                          const char* rule) {
+    models::RequireField(ok, "CameraIntrinsics", field, value, rule);
   };
   require(width >= 1 && width <= 8192, "width", width, "1..8192 pixels");
   require(height >= 1 && height <= 8192, "height", height, "1..8192 pixels");

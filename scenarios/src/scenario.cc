@@ -16,6 +16,7 @@
 #include <sstream>
 #include <utility>
 
+#include "models/camera.h"
 #include "models/climbot.h"
 #include "scenarios/generators.h"
 
@@ -747,23 +748,6 @@ Eigen::Vector3d BoundsCentre(const models::Truss& truss) {
   return 0.5 * (lo + hi);
 }
 
-// X_WO of a camera at p_WC looking at p_WT: O's +z toward the target, +x to
-// the right, +y down (world z up; looking straight up or down, image up is +y)
-Eigen::Isometry3d LookAt(const Eigen::Vector3d& p_WC,
-                         const Eigen::Vector3d& p_WT) {
-  const Eigen::Vector3d z = (p_WT - p_WC).normalized();
-  const Eigen::Vector3d up = std::abs(z.z()) > 0.999 ? Eigen::Vector3d::UnitY()
-                                                     : Eigen::Vector3d::UnitZ();
-  const Eigen::Vector3d x = z.cross(up).normalized();
-  const Eigen::Vector3d y = z.cross(x);
-  Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
-  X_WO.linear().col(0) = x;
-  X_WO.linear().col(1) = y;
-  X_WO.linear().col(2) = z;
-  X_WO.translation() = p_WC;
-  return X_WO;
-}
-
 CameraParams ReadCamera(const Reader& r, const Item& item) {
   r.CheckMap(item, {"width", "height", "fovy", "min_range", "max_range"});
   CameraParams c;
@@ -834,7 +818,7 @@ SensorTrajectory ReadTrajectory(const Reader& r, const Item& item,
                                     "from the camera position",
                                     Vec(p_WT)));
       }
-      t.poses.push_back(LookAt(p_WC, p_WT));
+      t.poses.push_back(models::LookAtOptical(p_WC, p_WT));
     }
     const int n = static_cast<int>(t.poses.size());
     if (frames.Given() && t.frames != n) {

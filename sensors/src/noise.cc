@@ -8,6 +8,8 @@
 #include <thread>
 #include <vector>
 
+#include "models/check.h"
+
 namespace climb::sensors {
 namespace {
 
@@ -84,13 +86,9 @@ std::uint64_t Mix(std::uint64_t seed, std::uint64_t frame) {
 }  // namespace
 
 void ValidateNoise(const NoiseParams& p) {
-  auto require = [](bool ok, const char* field, double value,
-                    const char* rule) {
-    if (!ok) {
-      throw std::invalid_argument(
-          fmt::format("sensor.noise.{} = {} is not allowed; expected {}", field,
-                      value, rule));
-    }
+  const auto require = [](bool ok, const char* field, double value,
+                          const char* rule) {
+    models::RequireField(ok, "sensor.noise", field, value, rule);
   };
   if (p.model != "kinect2") {
     throw std::invalid_argument(fmt::format(

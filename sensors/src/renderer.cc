@@ -165,27 +165,43 @@ void Renderer::RenderRawDepth(sim::World& world, const Eigen::Isometry3d& X_WO,
 
 models::DepthImage Renderer::LinearizeDepth(const std::vector<float>& raw,
                                             int width, int height) const {
+  models::DepthImage out;
+  LinearizeDepth(raw, width, height, &out);
+  return out;
+}
+
+void Renderer::LinearizeDepth(const std::vector<float>& raw, int width,
+                              int height, models::DepthImage* out) const {
   // z = n / (1 − d (1 − n/f)) for GL depth d in [0, 1]; d = 1 is no hit.
   // Rows come back bottom-up: row v of the image is GL row height − 1 − v.
-  models::DepthImage out(width, height);
+  out->width = width;
+  out->height = height;
+  out->depth.resize(static_cast<size_t>(width) * height);
   const float n = static_cast<float>(options_.near);
   const float k = static_cast<float>(1.0 - options_.near / options_.far);
   for (int v = 0; v < height; ++v) {
     const float* src = raw.data() + static_cast<size_t>(height - 1 - v) * width;
-    float* dst = out.depth.data() + static_cast<size_t>(v) * width;
+    float* dst = out->depth.data() + static_cast<size_t>(v) * width;
     for (int u = 0; u < width; ++u) {
       const float d = src[u];
       dst[u] = d < 1.0f ? n / (1.0f - d * k) : 0.0f;
     }
   }
-  return out;
 }
 
 models::DepthImage Renderer::RenderDepth(sim::World& world,
                                          const Eigen::Isometry3d& X_WO,
                                          const models::CameraIntrinsics& K) {
+  models::DepthImage out;
+  RenderDepth(world, X_WO, K, &out);
+  return out;
+}
+
+void Renderer::RenderDepth(sim::World& world, const Eigen::Isometry3d& X_WO,
+                           const models::CameraIntrinsics& K,
+                           models::DepthImage* out) {
   RenderRawDepth(world, X_WO, K, &impl_->depth);
-  return LinearizeDepth(impl_->depth, K.width, K.height);
+  LinearizeDepth(impl_->depth, K.width, K.height, out);
 }
 
 models::RgbImage Renderer::RenderRgb(sim::World& world,

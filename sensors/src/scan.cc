@@ -6,6 +6,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "models/check.h"
+
 namespace climb::sensors {
 namespace {
 
@@ -17,13 +19,9 @@ double Since(Clock::time_point t) {
 }  // namespace
 
 void ValidateCamera(const CameraParams& c) {
-  auto require = [](bool ok, const char* field, double value,
-                    const char* rule) {
-    if (!ok) {
-      throw std::invalid_argument(
-          fmt::format("sensor.camera.{} = {} is not allowed; expected {}",
-                      field, value, rule));
-    }
+  const auto require = [](bool ok, const char* field, double value,
+                          const char* rule) {
+    models::RequireField(ok, "sensor.camera", field, value, rule);
   };
   require(c.width >= 16 && c.width <= 4096, "width", c.width,
           "16..4096 pixels");
@@ -163,6 +161,7 @@ ScanSummary Scan(sim::World& world, Renderer& renderer,
   }
 
   const double t0 = world.time();
+  models::DepthImage clean, noisy;  // reused: fresh buffers cost page faults
   for (int i = 0; i < n; ++i) {
     ScanFrame frame;
     frame.index = i;
@@ -187,7 +186,7 @@ ScanSummary Scan(sim::World& world, Renderer& renderer,
       ++summary.frames_seeing_truss;
     }
     auto t = Clock::now();
-    const models::DepthImage clean = renderer.RenderDepth(world, frame.X_WO, K);
+    renderer.RenderDepth(world, frame.X_WO, K, &clean);
     if (options.rgb) frame.rgb = renderer.RenderRgb(world, frame.X_WO, K);
     if (options.masks) frame.mask = renderer.RenderLabels(world, frame.X_WO, K);
     summary.render_seconds += Since(t);
@@ -198,6 +197,7 @@ ScanSummary Scan(sim::World& world, Renderer& renderer,
     summary.noise_seconds += Since(t);
     t = Clock::now();
     sink(frame);
+    noisy = std::move(frame.depth);  // its storage serves the next frame
     summary.sink_seconds += Since(t);
     ++summary.frames;
     if (progress) progress(i + 1, n);

@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include "models/check.h"
+
 namespace climb::sim {
 namespace {
 
@@ -70,13 +72,9 @@ constexpr double kGroundGridSpacing = 2.0;
 }  // namespace
 
 void SceneOptions::Validate() const {
-  auto require = [](bool ok, const char* field, double value,
-                    const char* rule) {
-    if (!ok) {
-      throw std::invalid_argument(
-          fmt::format("SceneOptions.{} = {} is not allowed; expected {}", field,
-                      value, rule));
-    }
+  const auto require = [](bool ok, const char* field, double value,
+                          const char* rule) {
+    models::RequireField(ok, "SceneOptions", field, value, rule);
   };
   require(std::isfinite(timestep) && timestep > 0 && timestep <= 0.01,
           "timestep", timestep, "0 < timestep <= 0.01 s");

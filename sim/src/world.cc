@@ -259,6 +259,16 @@ void World::DetectHeldMembers() {
   }
 }
 
+bool World::IsRobotKind(GeomKind k) {
+  return k == GeomKind::kRobot || k == GeomKind::kGripper1 ||
+         k == GeomKind::kGripper2;
+}
+
+bool World::IsTrussKind(GeomKind k) {
+  return k == GeomKind::kMember || k == GeomKind::kLinker ||
+         k == GeomKind::kGround;
+}
+
 World::GeomInfo World::Geom(int geom_id) const {
   GeomInfo info;
   if (geom_id < 0 || geom_id >= static_cast<int>(geom_kind_.size()))
@@ -408,16 +418,8 @@ bool World::WeldActive(int gripper) const {
 std::vector<RobotContact> World::RobotTrussContacts() const {
   const mjModel* m = model_.get();
   std::vector<RobotContact> out;
-  auto is_robot = [&](int g) {
-    const GeomKind k = geom_kind_[g];
-    return k == GeomKind::kRobot || k == GeomKind::kGripper1 ||
-           k == GeomKind::kGripper2;
-  };
-  auto is_truss = [&](int g) {
-    const GeomKind k = geom_kind_[g];
-    return k == GeomKind::kMember || k == GeomKind::kLinker ||
-           k == GeomKind::kGround;
-  };
+  auto is_robot = [&](int g) { return IsRobotKind(geom_kind_[g]); };
+  auto is_truss = [&](int g) { return IsTrussKind(geom_kind_[g]); };
   for (int i = 0; i < data_->ncon; ++i) {
     const mjContact& c = data_->contact[i];
     int r = c.geom1, t = c.geom2;
@@ -444,11 +446,7 @@ std::vector<RobotContact> World::RobotTrussContacts() const {
 
 std::vector<std::pair<std::string, std::string>> World::SelfContacts() const {
   std::vector<std::pair<std::string, std::string>> out;
-  auto is_robot = [&](int g) {
-    const GeomKind k = geom_kind_[g];
-    return k == GeomKind::kRobot || k == GeomKind::kGripper1 ||
-           k == GeomKind::kGripper2;
-  };
+  auto is_robot = [&](int g) { return IsRobotKind(geom_kind_[g]); };
   for (int i = 0; i < data_->ncon; ++i) {
     const mjContact& c = data_->contact[i];
     if (is_robot(c.geom1) && is_robot(c.geom2)) {

@@ -74,8 +74,25 @@ models::DepthImage Pipeline(Fixture& f, size_t i, std::vector<float>* raw) {
   return d;
 }
 
+// (b) without the noise model: render, read back, linearise, flip, range
+void BM_DepthPipelineNoNoise(benchmark::State& state) {
+  Fixture& f = Get();
+  std::vector<float> raw;
+  models::DepthImage clean;
+  size_t i = 0;
+  for (auto _ : state) {
+    f.renderer->RenderRawDepth(*f.world, f.Pose(i++), f.K, &raw);
+    f.renderer->LinearizeDepth(raw, f.K.width, f.K.height, &clean);
+    sensors::ApplyRangeLimits(&clean, f.scenario.sensor.camera.min_range,
+                              f.scenario.sensor.camera.max_range);
+    benchmark::DoNotOptimize(clean.depth.data());
+  }
+  state.counters["fps"] = benchmark::Counter(
+      static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+
 void PipelineAndWrite(Fixture& f, size_t i, std::vector<float>* raw) {
-  const models::DepthImage d = Pipeline(f, i, raw);
+  const models::DepthImage& d = Pipeline(f, i, raw);
   const std::vector<std::uint8_t> png = sensors::EncodeDepthPng(d);
   std::ofstream(f.out / "depth.png", std::ios::binary)
       .write(reinterpret_cast<const char*>(png.data()),
@@ -138,6 +155,10 @@ void BM_Compare(benchmark::State& state) {
 }
 
 BENCHMARK(BM_BareRenderReadback)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0)
+    ->UseRealTime();
+BENCHMARK(BM_DepthPipelineNoNoise)
     ->Unit(benchmark::kMillisecond)
     ->MinTime(2.0)
     ->UseRealTime();

@@ -56,6 +56,36 @@ expect_exit 2 "scene refuses a foreign folder" -- "$bin" scene exp1 --out "$work
 expect_text "refusal says why" "climbsim did not write"
 [ -f "$work/mine/notes.txt" ] && pass "foreign folder untouched" || fail "foreign folder changed"
 
+# dataset: a TUM RGB-D folder, deterministic for a seed
+expect_exit 0 "dataset exp1" -- "$bin" dataset exp1 --out "$work/ds" --frames 3 --masks
+expect_text "dataset summary" "3 frames"
+for f in depth.txt groundtruth.txt intrinsics.json truss.json meta.json mask.txt; do
+  [ -s "$work/ds/$f" ] && pass "dataset has $f" || fail "dataset lacks $f"
+done
+[ "$(grep -vc '^#' "$work/ds/depth.txt")" -eq 3 ] && pass "depth.txt lists 3 frames" \
+  || fail "depth.txt does not list 3 frames"
+[ "$(ls "$work/ds/depth" | wc -l)" -eq 3 ] && pass "3 depth PNGs" || fail "depth PNG count"
+expect_exit 0 "dataset exp1 again" -- "$bin" dataset exp1 --out "$work/ds2" --frames 3 --masks
+diff -r "$work/ds/depth" "$work/ds2/depth" > /dev/null && pass "same seed, same PNG bytes" \
+  || fail "depth PNGs differ between identical runs"
+expect_exit 0 "dataset other seed" -- "$bin" dataset exp1 --out "$work/ds3" --frames 3 --seed 99
+diff -r "$work/ds/depth" "$work/ds3/depth" > /dev/null && fail "another seed gave the same PNGs" \
+  || pass "another seed, other noise"
+expect_exit 2 "dataset --frames 0 is refused" -- "$bin" dataset exp1 --out "$work/ds4" --frames 0
+[ -e "$work/ds4" ] && fail "refused dataset left a folder" || pass "refused dataset left nothing"
+cat > "$work/blind.yaml" <<'Y'
+truss:
+  members:
+    - {id: m0, a: [0, 0, 0.1], b: [0, 0, 1.5], radius: 0.02}
+robot:
+  start: {member: m0, angle: 1.5708}
+goal: {point: [0, 0, 1]}
+sensor:
+  trajectory: {type: orbit, target: [40, 40, 1], radius: 2.0, frames: 2}
+Y
+expect_exit 0 "dataset that never sees the truss" -- "$bin" dataset "$work/blind.yaml" --out "$work/blind"
+expect_text "blind trajectory warns" "warning: the camera never sees the truss"
+
 # run: does what exists and says what is not built
 expect_exit 0 "run exp1" -- "$bin" run exp1 --out "$work/run" --hold 1
 expect_text "run names missing stages" "not built yet"

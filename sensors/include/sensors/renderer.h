@@ -77,6 +77,12 @@ class Renderer {
   /// order (flips rows, linearises, 0 for no hit).
   models::DepthImage LinearizeDepth(const std::vector<float>& raw, int width,
                                     int height) const;
+  /// Same, into `out` (its storage is reused between frames).
+  void LinearizeDepth(const std::vector<float>& raw, int width, int height,
+                      models::DepthImage* out) const;
+  /// RenderDepth into `out`, reusing its storage.
+  void RenderDepth(sim::World& world, const Eigen::Isometry3d& X_WO,
+                   const models::CameraIntrinsics& K, models::DepthImage* out);
 
   /// GL_RENDERER / GL_VERSION strings of the context, e.g. "llvmpipe ...".
   const std::string& gl_renderer() const { return gl_renderer_; }

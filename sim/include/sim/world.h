@@ -116,6 +116,8 @@ class World {
   };
   /// Classification of geom `geom_id`; kOther for an out-of-range id.
   GeomInfo Geom(int geom_id) const;
+  static bool IsRobotKind(GeomKind kind);  // robot body or either gripper
+  static bool IsTrussKind(GeomKind kind);  // member, linker or ground
 
  private:
   friend int ContactFilterTrampoline(const mjModel_*, mjData_*, int, int);

@@ -23,6 +23,6 @@ add_test(NAME cli.end_to_end
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 climb_test(sensors_test
   SOURCES sensors/renderer_test.cc sensors/noise_test.cc sensors/dataset_test.cc
-    sensors/scan_test.cc
-  LIBS climb_sensors climb_sim climb_models mujoco::mujoco)
+    sensors/scan_test.cc sensors/exp1_dataset_test.cc
+  LIBS climb_scenarios climb_sensors climb_sim climb_models mujoco::mujoco)
 add_subdirectory(bench)

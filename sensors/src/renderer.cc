@@ -43,7 +43,10 @@ struct Renderer::Impl {
   ~Impl() {
     if (context_made) mjr_freeContext(&context);
     if (scene_made) mjv_freeScene(&scene);
-    if (osmesa) OSMesaDestroyContext(osmesa);
+    if (osmesa) {
+      OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0);  // unbind before destroying
+      OSMesaDestroyContext(osmesa);
+    }
   }
 };
 

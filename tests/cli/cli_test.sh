@@ -25,6 +25,10 @@ expect_text() {
     fail "$name: output lacks '$text'"; sed 's/^/    /' "$work/out.txt" >&2; fi
 }
 
+# libEGL must never be linked in: MuJoCo's GL loader would prefer it and
+# fail to make its context (platform-notes)
+if readelf -d "$bin" | grep -q "libEGL"; then fail "climbsim links libEGL"; else pass "no libEGL in NEEDED"; fi
+
 # --help everywhere
 expect_exit 0 "help" -- "$bin" --help
 expect_text "help lists scene" "scene"

@@ -191,8 +191,12 @@ ScanSummary Scan(sim::World& world, Renderer& renderer,
     if (options.masks) frame.mask = renderer.RenderLabels(world, frame.X_WO, K);
     summary.render_seconds += Since(t);
     t = Clock::now();
-    frame.depth = ApplyNoise(clean, K, cfg.noise, options.seed,
-                             static_cast<std::uint64_t>(i), &frame.noise);
+    // beyond the range there is no return to add noise to; noise can push a
+    // depth across a limit, so the limits apply again after it
+    ApplyRangeLimits(&clean, cfg.camera.min_range, cfg.camera.max_range);
+    frame.depth = std::move(noisy);
+    ApplyNoise(clean, K, cfg.noise, options.seed, static_cast<std::uint64_t>(i),
+               &frame.depth, &frame.noise);
     ApplyRangeLimits(&frame.depth, cfg.camera.min_range, cfg.camera.max_range);
     summary.noise_seconds += Since(t);
     t = Clock::now();

@@ -64,14 +64,18 @@ void Bare(Fixture& f, size_t i, std::vector<float>* raw) {
   f.renderer->RenderRawDepth(*f.world, f.Pose(i), f.K, raw);
 }
 
-models::DepthImage Pipeline(Fixture& f, size_t i, std::vector<float>* raw) {
+// (b) as Scan does it, buffers reused from frame to frame: beyond the range
+// there is nothing to add noise to; noise may cross a limit, so it is applied
+// again after
+const models::DepthImage& Pipeline(Fixture& f, size_t i, std::vector<float>* raw) {
+  static models::DepthImage clean, noisy;
+  const auto& camera = f.scenario.sensor.camera;
   f.renderer->RenderRawDepth(*f.world, f.Pose(i), f.K, raw);
-  models::DepthImage d =
-      f.renderer->LinearizeDepth(*raw, f.K.width, f.K.height);
-  d = sensors::ApplyNoise(d, f.K, f.scenario.sensor.noise, 1, i);
-  sensors::ApplyRangeLimits(&d, f.scenario.sensor.camera.min_range,
-                            f.scenario.sensor.camera.max_range);
-  return d;
+  f.renderer->LinearizeDepth(*raw, f.K.width, f.K.height, &clean);
+  sensors::ApplyRangeLimits(&clean, camera.min_range, camera.max_range);
+  sensors::ApplyNoise(clean, f.K, f.scenario.sensor.noise, 1, i, &noisy);
+  sensors::ApplyRangeLimits(&noisy, camera.min_range, camera.max_range);
+  return noisy;
 }
 
 // (b) without the noise model: render, read back, linearise, flip, range

@@ -48,6 +48,17 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Errors a user causes with their input (files, options, scenes).
+bool IsBadInput(const std::exception& e) {
+  return dynamic_cast<const scenarios::ScenarioError*>(&e) ||
+         dynamic_cast<const models::TrussError*>(&e) ||
+         dynamic_cast<const UsageError*>(&e) ||
+         dynamic_cast<const std::invalid_argument*>(&e) ||
+         dynamic_cast<const sensors::RenderError*>(&e) ||
+         dynamic_cast<const sensors::DatasetError*>(&e) ||
+         dynamic_cast<const sim::MujocoError*>(&e);
+}
+
 // A scenario argument is a path, or the name of a shipped scenario ("exp1").
 std::string ResolveScenario(const std::string& arg) {
   if (fs::exists(arg)) return arg;
@@ -476,25 +487,12 @@ int main(int argc, char** argv) {
     if (scene->parsed()) return RunScene(scene_args);
     if (run->parsed()) return RunRun(run_args);
     if (dataset->parsed()) return RunDataset(dataset_args);
-  } catch (const scenarios::ScenarioError& e) {
-    fmt::print(stderr, "error: {}\n", e.what());
-    return kExitBadInput;
-  } catch (const models::TrussError& e) {
-    fmt::print(stderr, "error: {}\n", e.what());
-    return kExitBadInput;
-  } catch (const UsageError& e) {
-    fmt::print(stderr, "error: {}\n", e.what());
-    return kExitBadInput;
-  } catch (const std::invalid_argument& e) {
-    fmt::print(stderr, "error: {}\n", e.what());
-    return kExitBadInput;
-  } catch (const sensors::RenderError& e) {
-    fmt::print(stderr, "error: {}\n", e.what());
-    return kExitBadInput;
-  } catch (const sim::MujocoError& e) {
-    fmt::print(stderr, "error: {}\n", e.what());
-    return kExitBadInput;
   } catch (const std::exception& e) {
+    // what the user can fix exits 2; anything else is our bug
+    if (IsBadInput(e)) {
+      fmt::print(stderr, "error: {}\n", e.what());
+      return kExitBadInput;
+    }
     fmt::print(stderr, "internal error: {}\n", e.what());
     return 1;
   }

@@ -207,13 +207,17 @@ void Renderer::RenderDepth(sim::World& world, const Eigen::Isometry3d& X_WO,
   LinearizeDepth(impl_->depth, K.width, K.height, out);
 }
 
+void Renderer::ReadColour(const models::CameraIntrinsics& K) {
+  impl_->rgb.resize(static_cast<size_t>(K.width) * K.height * 3);
+  mjr_readPixels(impl_->rgb.data(), nullptr, mjrRect{0, 0, K.width, K.height},
+                 &impl_->context);
+}
+
 models::RgbImage Renderer::RenderRgb(sim::World& world,
                                      const Eigen::Isometry3d& X_WO,
                                      const models::CameraIntrinsics& K) {
   Prepare(world, X_WO, K, kRgb);
-  impl_->rgb.resize(static_cast<size_t>(K.width) * K.height * 3);
-  mjr_readPixels(impl_->rgb.data(), nullptr, mjrRect{0, 0, K.width, K.height},
-                 &impl_->context);
+  ReadColour(K);
   models::RgbImage out;
   out.width = K.width;
   out.height = K.height;
@@ -230,9 +234,7 @@ models::LabelImage Renderer::RenderLabels(sim::World& world,
                                           const Eigen::Isometry3d& X_WO,
                                           const models::CameraIntrinsics& K) {
   Prepare(world, X_WO, K, kLabels);
-  impl_->rgb.resize(static_cast<size_t>(K.width) * K.height * 3);
-  mjr_readPixels(impl_->rgb.data(), nullptr, mjrRect{0, 0, K.width, K.height},
-                 &impl_->context);
+  ReadColour(K);
   // segid + 1 is drawn as the colour r + 256 g + 65536 b; map each scene geom
   // to its label
   const mjvScene& scn = impl_->scene;

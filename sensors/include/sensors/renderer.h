@@ -93,6 +93,8 @@ class Renderer {
   struct Impl;
   void Prepare(sim::World& world, const Eigen::Isometry3d& X_WO,
                const models::CameraIntrinsics& K, int mode);
+  // reads the colour buffer (bottom-up) into the scratch buffer
+  void ReadColour(const models::CameraIntrinsics& K);
   std::unique_ptr<Impl> impl_;
   RendererOptions options_;
   std::string gl_renderer_;

@@ -67,7 +67,8 @@ void Bare(Fixture& f, size_t i, std::vector<float>* raw) {
 // (b) as Scan does it, buffers reused from frame to frame: beyond the range
 // there is nothing to add noise to; noise may cross a limit, so it is applied
 // again after
-const models::DepthImage& Pipeline(Fixture& f, size_t i, std::vector<float>* raw) {
+const models::DepthImage& Pipeline(Fixture& f, size_t i,
+                                   std::vector<float>* raw) {
   static models::DepthImage clean, noisy;
   const auto& camera = f.scenario.sensor.camera;
   f.renderer->RenderRawDepth(*f.world, f.Pose(i), f.K, raw);

@@ -10,9 +10,11 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
@@ -42,6 +44,19 @@ using nlohmann::json;
 constexpr int kExitBadInput = 2;
 constexpr const char* kDefaultScenario = "exp1";
 
+// SIGINT / SIGTERM: set by the handler, checked between frames and steps;
+// unwinding then removes the staging folder (nothing half-written is left)
+volatile std::sig_atomic_t g_signal = 0;
+extern "C" void OnSignal(int sig) { g_signal = sig; }
+
+struct Interrupted {
+  int signal;
+};
+
+void CheckInterrupted() {
+  if (g_signal != 0) throw Interrupted{g_signal};
+}
+
 /// Bad input from the user: reported as "error: ..." with exit code 2.
 class UsageError : public std::runtime_error {
  public:
@@ -57,6 +72,21 @@ bool IsBadInput(const std::exception& e) {
          dynamic_cast<const sensors::RenderError*>(&e) ||
          dynamic_cast<const sensors::DatasetError*>(&e) ||
          dynamic_cast<const sim::MujocoError*>(&e);
+}
+
+// A CLI11 validator for an integer option in [lo, hi], with a plain message.
+CLI::Validator IntegerIn(long long lo, long long hi, const std::string& what) {
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        try {
+          size_t used = 0;
+          const long long v = std::stoll(text, &used);
+          if (used == text.size() && v >= lo && v <= hi) return "";
+        } catch (const std::exception&) {
+        }
+        return fmt::format("'{}' is not allowed; expected {}", text, what);
+      },
+      what);
 }
 
 // A scenario argument is a path, or the name of a shipped scenario ("exp1").
@@ -134,6 +164,7 @@ class Progress {
   explicit Progress(std::string label)
       : label_(std::move(label)), tty_(isatty(2)) {}
   void Update(int done, int total, double seconds) {
+    CheckInterrupted();
     const double fps = seconds > 0 ? done / seconds : 0.0;
     if (tty_) {
       fmt::print(stderr, "\r{} {}/{} frames ({:.1f} frames/s)", label_, done,
@@ -330,6 +361,7 @@ int RunRun(const RunArgs& args) {
   const int steps =
       static_cast<int>(std::lround(args.hold_seconds / world.timestep()));
   for (int i = 0; i < steps; ++i) {
+    if (i % 100 == 0) CheckInterrupted();
     world.Step();
     drift = std::max(drift, (world.GraspPose(g).translation() - p0).norm());
     const auto contacts = world.RobotTrussContacts();
@@ -433,8 +465,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   dataset->add_option("--out", dataset_args.out, "output directory")
       ->required();
-  dataset->add_option("--frames", dataset_args.frames,
-                      "number of frames (default: the scenario's trajectory)");
+  dataset
+      ->add_option("--frames", dataset_args.frames,
+                   "number of frames (default: the scenario's trajectory)")
+      ->check(IntegerIn(1, 100000, "1..100000 frames"));
   dataset->add_flag("--rgb", dataset_args.rgb,
                     "also write RGB images (rgb/, rgb.txt)");
   dataset->add_flag("--masks", dataset_args.masks,
@@ -448,7 +482,8 @@ int main(int argc, char** argv) {
   dataset
       ->add_option("--seed", dataset_args.seed,
                    "noise seed (default: the scenario's seed)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(IntegerIn(0, std::numeric_limits<long long>::max(),
+                        "a non-negative integer"));
 
   RunArgs run_args;
   CLI::App* run = app.add_subcommand(
@@ -470,11 +505,27 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   run->add_option("--seed", run_args.seed,
                   "run seed (default: the scenario's seed)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(IntegerIn(0, std::numeric_limits<long long>::max(),
+                        "a non-negative integer"));
   run->add_option("--hold", run_args.hold_seconds,
                   "seconds of simulated hanging from the start grasp")
       ->capture_default_str();
 
+  // an unknown subcommand would otherwise read as "a subcommand is required"
+  if (argc > 1 && argv[1][0] != '-') {
+    const std::string first = argv[1];
+    bool known = false;
+    for (const CLI::App* sub : app.get_subcommands({}))
+      known |= sub->get_name() == first;
+    if (!known) {
+      fmt::print(stderr,
+                 "error: unknown subcommand '{}'; expected one of: scene, "
+                 "dataset, run\n",
+                 first);
+      return kExitBadInput;
+    }
+  }
+  for (int sig : {SIGINT, SIGTERM}) std::signal(sig, OnSignal);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -487,6 +538,12 @@ int main(int argc, char** argv) {
     if (scene->parsed()) return RunScene(scene_args);
     if (run->parsed()) return RunRun(run_args);
     if (dataset->parsed()) return RunDataset(dataset_args);
+  } catch (const Interrupted& i) {
+    fmt::print(stderr,
+               "\ninterrupted by signal {}: nothing was written under the "
+               "output name\n",
+               i.signal);
+    return 128 + i.signal;
   } catch (const std::exception& e) {
     // what the user can fix exits 2; anything else is our bug
     if (IsBadInput(e)) {

@@ -35,8 +35,14 @@ StagedOutputDir::StagedOutputDir(fs::path dir) : final_(std::move(dir)) {
   staging_ = parent / fmt::format(".{}.partial-{}", final_.filename().string(),
                                   ::getpid());
   fs::remove_all(staging_);
-  fs::create_directories(staging_);
-  WriteFile(kMarker, "written by climbsim\n");
+  try {
+    fs::create_directories(staging_);
+    WriteFile(kMarker, "written by climbsim\n");
+  } catch (...) {
+    std::error_code ec;
+    fs::remove_all(staging_, ec);  // a throwing constructor runs no destructor
+    throw;
+  }
 }
 
 StagedOutputDir::~StagedOutputDir() {

@@ -272,17 +272,22 @@ void NoiseRow(const Row& r, int v, NoiseSummary* s) {
         ++s->flying_dropped;
         continue;
       }
-      // a mixed pixel: somewhere between the near and the farthest
-      // neighbour (towards the background when there is no return)
-      float zfar = z;
+      // a mixed pixel: its depth blends with the neighbour across the
+      // discontinuity (the most different one with a return); an edge
+      // against no return mixes with nothing, so no point is invented
+      // behind the silhouette: the pixel is dropped
+      float zother = z;
       const int ul = std::max(su - 1, 0), ur = std::min(su + 1, W - 1);
       const int vu = std::max(sv - 1, 0), vd = std::min(sv + 1, H - 1);
       for (float zn : {clean.at(ul, sv), clean.at(ur, sv), clean.at(su, vu),
                        clean.at(su, vd)}) {
-        zfar = std::max(zfar, zn);
+        if (zn > 0 && std::fabs(zn - z) > std::fabs(zother - z)) zother = zn;
       }
-      const float far = zfar > z + r.thresh ? zfar : z + 4 * r.thresh;
-      zo = z + (high * (1.0f / 16777216.0f)) * (far - z);
+      if (!(std::fabs(zother - z) > r.thresh)) {
+        ++s->flying_dropped;
+        continue;
+      }
+      zo = z + (high * (1.0f / 16777216.0f)) * (zother - z);
       sigma = Sigma(*r.g, zo, 0.0f);
       ++s->flying_mixed;
     } else if (high < dropout) {

@@ -90,6 +90,38 @@ Y
 expect_exit 0 "dataset that never sees the truss" -- "$bin" dataset "$work/blind.yaml" --out "$work/blind"
 expect_text "blind trajectory warns" "warning: the camera never sees the truss"
 
+# progress: a self-rewriting line on a terminal, plain lines otherwise
+if command -v script > /dev/null; then
+  script -qec "$bin dataset exp1 --out $work/tty --frames 4 --noise none" /dev/null > "$work/tty.txt" 2>&1
+  grep -q $'\r' "$work/tty.txt" && pass "progress rewrites its line on a TTY" \
+    || fail "no carriage return in the TTY progress"
+fi
+"$bin" dataset exp1 --out "$work/notty" --frames 4 --noise none > /dev/null 2> "$work/notty.txt"
+grep -q $'\r' "$work/notty.txt" && fail "carriage returns without a TTY" \
+  || pass "plain progress lines without a TTY"
+grep -q "dataset: 4/4 frames" "$work/notty.txt" && pass "plain progress reaches 4/4" \
+  || fail "plain progress lacks 4/4"
+
+# an interrupted dataset leaves nothing: not the final name, not the staging folder
+"$bin" dataset exp2 --out "$work/killed" --frames 100000 > /dev/null 2>&1 &
+pid=$!
+sleep 2
+kill -TERM $pid
+wait $pid
+code=$?
+[ "$code" -eq 143 ] && pass "SIGTERM exits 143" || fail "SIGTERM exit $code, expected 143"
+if [ -e "$work/killed" ] || ls -a "$work" | grep -q "killed.partial"; then
+  fail "interrupted dataset left files behind"
+else pass "interrupted dataset left nothing"; fi
+
+# unknown subcommands and bad option values are usage errors
+expect_exit 2 "unknown subcommand" -- "$bin" frobnicate
+expect_text "unknown subcommand is named" "unknown subcommand 'frobnicate'"
+expect_exit 2 "negative --frames" -- "$bin" dataset exp1 --out "$work/neg" --frames -7
+expect_text "negative --frames explained" "expected 1..100000 frames"
+expect_exit 2 "negative --seed" -- "$bin" run exp1 --out "$work/neg" --seed -3
+expect_text "negative --seed explained" "expected a non-negative integer"
+
 # run: does what exists and says what is not built
 expect_exit 0 "run exp1" -- "$bin" run exp1 --out "$work/run" --hold 1
 expect_text "run names missing stages" "not built yet"
@@ -102,11 +134,13 @@ expect_exit 2 "run --model tem is refused until TEM exists" -- "$bin" run exp1 -
 bad() {  # bad NAME EXPECTED_TEXT <<< yaml
   local name="$1" text="$2"
   cat > "$work/$name.yaml"
-  expect_exit 2 "bad scenario: $name" -- "$bin" scene "$work/$name.yaml" --out "$work/out-$name"
-  expect_text "bad scenario $name names the place" "$text"
-  if [ -e "$work/out-$name" ] || ls -a "$work" | grep -q "out-$name.partial"; then
-    fail "bad scenario $name left output behind"
-  else pass "bad scenario $name left nothing"; fi
+  for sub in scene dataset run; do
+    expect_exit 2 "bad scenario: $name ($sub)" -- "$bin" $sub "$work/$name.yaml" --out "$work/out-$name"
+    expect_text "bad scenario $name names the place ($sub)" "$text"
+    if [ -e "$work/out-$name" ] || ls -a "$work" | grep -q "out-$name.partial"; then
+      fail "bad scenario $name left output behind ($sub)"
+    else pass "bad scenario $name left nothing ($sub)"; fi
+  done
 }
 bad syntax "syntax.yaml:4:6: YAML syntax error" <<'Y'
 truss:

@@ -114,6 +114,71 @@ TEST(ApplyNoise, FlyingPixelsAtASilhouetteAreDroppedOrMixed) {
   EXPECT_GT(between, kK.height * 8 / 10);
 }
 
+TEST(ApplyNoise, EdgeAgainstNoReturnIsDroppedNotInvented) {
+  // left half at 1 m, right half no return: mixing has nothing to blend with
+  DepthImage d(kK.width, kK.height);
+  for (int v = 0; v < kK.height; ++v)
+    for (int u = 0; u < kK.width; ++u) d.at(u, v) = u < 256 ? 1.0f : 0.0f;
+  NoiseParams p;
+  p.lateral_sigma_px = 0;
+  p.dropout = 0;
+  p.drop_flying_pixels = false;
+  NoiseSummary s;
+  const DepthImage out = ApplyNoise(d, kK, p, 1, 0, &s);
+  EXPECT_EQ(s.flying_mixed, 0u);
+  EXPECT_EQ(s.flying_dropped, static_cast<size_t>(kK.height));
+  for (int v = 0; v < kK.height; ++v) {
+    EXPECT_EQ(out.at(255, v), 0.0f);
+    EXPECT_EQ(out.at(300, v), 0.0f);  // nothing appears behind the edge
+  }
+}
+
+TEST(ApplyNoise, LateralJitterMovesPixelsByRoundedGaussianOffsets) {
+  // every pixel gets its own depth, so the output says which pixel it came
+  // from; axial noise, dropout, edges and grazing are switched off
+  DepthImage d(kK.width, kK.height);
+  for (int v = 0; v < kK.height; ++v)
+    for (int u = 0; u < kK.width; ++u)
+      d.at(u, v) = 1.0f + 1e-5f * static_cast<float>(u + kK.width * v);
+  NoiseParams p;
+  p.axial_c0 = p.axial_c1 = p.axial_c2 = p.axial_c3 = 0;
+  p.dropout = 0;
+  p.grazing_angle = M_PI / 2;
+  p.flying_pixel_threshold = 1.0;
+  p.lateral_sigma_px = 1.5;
+  const DepthImage out = ApplyNoise(d, kK, p, 3, 0);
+  double sum = 0, sum2 = 0;
+  size_t n = 0;
+  for (int v = 10; v < kK.height - 10; ++v) {
+    for (int u = 10; u < kK.width - 10; ++u) {
+      const long index = std::lround((out.at(u, v) - 1.0f) / 1e-5f);
+      const int du = static_cast<int>(index % kK.width) - u;
+      const int dv = static_cast<int>(index / kK.width) - v;
+      ASSERT_LE(std::abs(du), 10);
+      ASSERT_LE(std::abs(dv), 10);
+      sum += du;
+      sum2 += du * du;
+      ++n;
+    }
+  }
+  // the spread of round(σ n), n ~ N(0, 1): Σ k² P(k) with P(k) the normal
+  // mass of [(k − ½)/σ, (k + ½)/σ]
+  double expected2 = 0;
+  for (int k = -10; k <= 10; ++k) {
+    const double lo = (k - 0.5) / p.lateral_sigma_px,
+                 hi = (k + 0.5) / p.lateral_sigma_px;
+    expected2 +=
+        k * k * 0.5 *
+        (std::erf(hi / std::sqrt(2.0)) - std::erf(lo / std::sqrt(2.0)));
+  }
+  const double mean = sum / n;
+  // 2e5 offsets: the sample spread is within ~0.3% of the law; the
+  // 256-quantile table adds < 1%; 10% allows for both with margin
+  EXPECT_NEAR(std::sqrt(sum2 / n - mean * mean), std::sqrt(expected2),
+              0.1 * std::sqrt(expected2));
+  EXPECT_NEAR(mean, 0.0, 0.02);
+}
+
 TEST(ApplyNoise, DropoutRateIsAsConfigured) {
   NoiseParams p;
   p.dropout = 0.05;

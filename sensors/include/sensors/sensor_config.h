@@ -17,12 +17,15 @@ struct NoiseParams {
   double axial_c1{-0.5};
   double axial_c2{0.3};
   double axial_c3{0.1};
-  /// Pixel-position jitter (σ, pixels): a pixel reports a neighbour's depth.
+  /// Pixel-position jitter: a pixel reports the depth of the pixel at
+  /// round(σ·n) columns and rows away, n standard normal (whole pixels; at
+  /// σ = 0.5 the offsets' spread is 0.55 px, below σ ≈ 0.3 it is mostly 0).
   double lateral_sigma_px{0.5};
   /// No return beyond this incidence angle (rad; 80°).
   double grazing_angle{1.396};
   /// Mixed ("flying") pixels at depth discontinuities: dropped when true,
-  /// otherwise kept as a blend of the near and far depths.
+  /// otherwise kept at a depth uniformly between the near and the far
+  /// surface (an edge against no return is always dropped).
   bool drop_flying_pixels{true};
   /// Depth jump to a 4-neighbour that marks a discontinuity (m).
   double flying_pixel_threshold{0.05};

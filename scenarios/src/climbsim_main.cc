@@ -181,32 +181,18 @@ class Progress {
   bool tty_;
 };
 
-int RunDataset(const DatasetArgs& args) {
-  scenarios::Scenario sc = Load(args.scenario);
-  sensors::ScanOptions scan;
-  scan.sensor = sc.sensor;
-  scan.seed = args.seed >= 0 ? static_cast<std::uint64_t>(args.seed) : sc.seed;
-  scan.rgb = args.rgb;
-  scan.masks = args.masks;
-  if (args.noise == "none") scan.sensor.noise.enabled = false;
-  if (args.noise == "kinect2") scan.sensor.noise.enabled = true;
-  // --frames replaces the trajectory's frame count (the first N of a pose list)
-  if (args.frames >= 0) {
-    if (args.frames < 1 || args.frames > 100000) {
-      throw UsageError(
-          fmt::format("--frames {}: expected 1..100000", args.frames));
-    }
-    auto& t = scan.sensor.trajectory;
-    if (t.type == "poses") {
-      if (args.frames > static_cast<int>(t.poses.size())) {
-        throw UsageError(
-            fmt::format("--frames {}: the scenario lists only {} poses",
-                        args.frames, t.poses.size()));
-      }
-      t.poses.resize(args.frames);
-    }
-    t.frames = args.frames;
-  }
+struct ScanResult {
+  sensors::ScanSummary summary;
+  std::uint64_t bytes{0};
+  models::CameraIntrinsics K;
+};
+
+// Renders the scenario's sensor trajectory in the true scene (robot at its
+// start) and writes it as a TUM RGB-D dataset into `dir`.
+ScanResult WriteScan(const scenarios::Scenario& sc,
+                     const sensors::ScanOptions& scan,
+                     const std::filesystem::path& dir,
+                     const std::string& label) {
   sensors::ValidateCamera(scan.sensor.camera);
   sensors::ValidateNoise(scan.sensor.noise);
   const models::CameraIntrinsics K = sensors::Intrinsics(scan.sensor.camera);
@@ -221,9 +207,8 @@ int RunDataset(const DatasetArgs& args) {
                    sc.source);
   sensors::Renderer renderer(world);
 
-  scenarios::StagedOutputDir out(args.out);
-  sensors::DatasetWriter writer(out.staging(), K);
-  Progress progress("dataset:");
+  sensors::DatasetWriter writer(dir, K);
+  Progress progress(label);
   const auto t0 = std::chrono::steady_clock::now();
   sensors::NoiseSummary noise_total;
   const sensors::ScanSummary summary = sensors::Scan(
@@ -284,8 +269,41 @@ int RunDataset(const DatasetArgs& args) {
   versions["gl_renderer"] = renderer.gl_renderer();
   meta["versions"] = versions;
   writer.Finish(sc.truss, Dump(meta));
-  out.Commit();
+  return {summary, writer.bytes_written(), K};
+}
 
+int RunDataset(const DatasetArgs& args) {
+  scenarios::Scenario sc = Load(args.scenario);
+  sensors::ScanOptions scan;
+  scan.sensor = sc.sensor;
+  scan.seed = args.seed >= 0 ? static_cast<std::uint64_t>(args.seed) : sc.seed;
+  scan.rgb = args.rgb;
+  scan.masks = args.masks;
+  if (args.noise == "none") scan.sensor.noise.enabled = false;
+  if (args.noise == "kinect2") scan.sensor.noise.enabled = true;
+  // --frames replaces the trajectory's frame count (the first N of a pose list)
+  if (args.frames >= 0) {
+    if (args.frames < 1 || args.frames > 100000) {
+      throw UsageError(
+          fmt::format("--frames {}: expected 1..100000", args.frames));
+    }
+    auto& t = scan.sensor.trajectory;
+    if (t.type == "poses") {
+      if (args.frames > static_cast<int>(t.poses.size())) {
+        throw UsageError(
+            fmt::format("--frames {}: the scenario lists only {} poses",
+                        args.frames, t.poses.size()));
+      }
+      t.poses.resize(args.frames);
+    }
+    t.frames = args.frames;
+  }
+  scenarios::StagedOutputDir out(args.out);
+  const ScanResult result = WriteScan(sc, scan, out.staging(), "dataset:");
+  out.Commit();
+  const sensors::ScanSummary& summary = result.summary;
+  const models::CameraIntrinsics& K = result.K;
+  const auto& n = scan.sensor.noise;
   const double seconds = summary.wall_seconds;
   fmt::print(
       "dataset of '{}': {} frames ({}x{}, {} trajectory, noise {}) in {:.2f} "
@@ -293,7 +311,7 @@ int RunDataset(const DatasetArgs& args) {
       "{:.1f} frames/s, {:.1f} MB written\n",
       sc.name, summary.frames, K.width, K.height, scan.sensor.trajectory.type,
       n.enabled ? n.model : "none", seconds,
-      summary.frames / std::max(seconds, 1e-9), writer.bytes_written() / 1e6);
+      summary.frames / std::max(seconds, 1e-9), result.bytes / 1e6);
   fmt::print("  time: render {:.2f} s, noise {:.2f} s, encode+write {:.2f} s\n",
              summary.render_seconds, summary.noise_seconds,
              summary.sink_seconds);
@@ -389,15 +407,33 @@ int RunRun(const RunArgs& args) {
       {"model", "not built yet (issue 4: initial modelling and TEM)"},
       {"plan", "not built yet (issue 5: climbing planner)"},
       {"execute", "not built yet (issue 6: execution in the true truss)"}};
-  report["stages"] = {{"scene", {{"seconds", scene_seconds}}}, {"hold", hold}};
+  // scan: the scenario's sensor trajectory in the true scene, kept as a
+  // TUM RGB-D dataset under DIR/scan for the mapping stage
+  sensors::ScanOptions scan_options;
+  scan_options.sensor = sc.sensor;
+  scan_options.seed = seed;
+  const ScanResult scan =
+      WriteScan(sc, scan_options, out.staging() / "scan", "scan:");
+  const double scan_seconds = lap();
+  const json scan_report = {
+      {"dataset", "scan"},
+      {"frames", scan.summary.frames},
+      {"frames_seeing_truss", scan.summary.frames_seeing_truss},
+      {"seconds", scan_seconds},
+      {"bytes", scan.bytes},
+      {"warnings", scan.summary.warnings}};
+  report["stages"] = {{"scene", {{"seconds", scene_seconds}}},
+                      {"hold", hold},
+                      {"scan", scan_report}};
   report["stages_not_built"] = json::object();
   for (const auto& [stage, why] : not_built)
     report["stages_not_built"][stage] = why;
-  report["timings"] = {{"scene", scene_seconds}, {"hold", sim_seconds}};
+  report["timings"] = {
+      {"scene", scene_seconds}, {"hold", sim_seconds}, {"scan", scan_seconds}};
   report["outcome"] = "incomplete";
   report["failure_reason"] =
-      "the climb was not attempted: scan, map, model, plan and execute are not "
-      "built yet";
+      "the climb was not attempted: map, model, plan and execute are not built "
+      "yet";
   out.WriteFile("report.json", Dump(report));
   out.Commit();
 
@@ -411,6 +447,12 @@ int RunRun(const RunArgs& args) {
       "drifted {:.2f} mm, joint sag {:.4f} rad, {} unplanned contact pairs\n",
       world.time(), sim_seconds, world.time() / std::max(sim_seconds, 1e-9), g,
       world.HeldMember(g).value_or("?"), drift * 1e3, sag, touched.size());
+  fmt::print(
+      "  scan     {} frames in {:.2f} s ({} see the truss), dataset in {}\n",
+      scan.summary.frames, scan_seconds, scan.summary.frames_seeing_truss,
+      (out.final_dir() / "scan").string());
+  for (const auto& w : scan.summary.warnings)
+    fmt::print("           warning: {}\n", w);
   for (const auto& [stage, why] : not_built)
     fmt::print("  {:<8} {}\n", stage, why);
   fmt::print("report: {}\n", (out.final_dir() / "report.json").string());

@@ -125,6 +125,8 @@ expect_text "negative --seed explained" "expected a non-negative integer"
 # run: does what exists and says what is not built
 expect_exit 0 "run exp1" -- "$bin" run exp1 --out "$work/run" --hold 1
 expect_text "run names missing stages" "not built yet"
+[ -s "$work/run/scan/depth.txt" ] && pass "run keeps its scan as a dataset" || fail "run wrote no scan/depth.txt"
+grep -q '"scan"' "$work/run/report.json" && pass "report has the scan stage" || fail "report lacks the scan stage"
 expect_text "run prints the report path" "report: $work/run/report.json"
 grep -q '"outcome": "incomplete"' "$work/run/report.json" && pass "report outcome" \
   || fail "report.json lacks the outcome"

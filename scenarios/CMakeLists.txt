@@ -3,10 +3,12 @@ add_library(climb_scenarios
   src/scenario.cc
 )
 target_include_directories(climb_scenarios PUBLIC include PRIVATE src)
-target_link_libraries(climb_scenarios PUBLIC climb_models climb_sim climb_sensors PRIVATE yaml-cpp fmt::fmt)
+target_link_libraries(climb_scenarios PUBLIC climb_models climb_sim climb_sensors climb_tem PRIVATE yaml-cpp fmt::fmt)
 
 add_executable(climbsim
   src/climbsim_main.cc
+  src/cli_common.cc
+  src/model_command.cc
   src/output_dir.cc
 )
 target_include_directories(climbsim PRIVATE src ${CLI11_INCLUDE_DIR})

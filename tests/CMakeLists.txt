@@ -26,3 +26,7 @@ climb_test(sensors_test
     sensors/scan_test.cc sensors/exp1_dataset_test.cc
   LIBS climb_scenarios climb_sensors climb_sim climb_models mujoco::mujoco)
 add_subdirectory(bench)
+climb_test(tem_test
+  SOURCES tem/gaps_test.cc tem/modelling_test.cc tem/mapping_test.cc
+    tem/evaluation_test.cc tem/cloud_io_test.cc
+  LIBS climb_tem climb_models)

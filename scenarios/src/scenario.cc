@@ -883,6 +883,142 @@ SensorConfig ReadSensor(const Reader& r, const Item& root,
   return sensor;
 }
 
+// --------------------------------------------------------- modelling ----
+
+// one numeric option: its key, where it goes and what is allowed
+struct NumberField {
+  const char* key;
+  double* value;
+  Range range;
+};
+struct IntField {
+  const char* key;
+  int* value;
+  int lo, hi;
+};
+
+void ReadFields(const Reader& r, const Item& item,
+                const std::vector<NumberField>& numbers,
+                const std::vector<IntField>& ints,
+                const std::vector<std::pair<const char*, bool*>>& bools,
+                const std::vector<std::string>& extra_keys = {}) {
+  std::vector<std::string> keys = extra_keys;
+  for (const auto& f : numbers) keys.push_back(f.key);
+  for (const auto& f : ints) keys.push_back(f.key);
+  for (const auto& f : bools) keys.push_back(f.first);
+  std::sort(keys.begin(), keys.end());
+  r.CheckMap(item, keys);
+  for (const auto& f : numbers)
+    *f.value = r.Number(r.Child(item, f.key), f.range, *f.value);
+  for (const auto& f : ints)
+    *f.value = r.Int(r.Child(item, f.key), f.lo, f.hi, *f.value);
+  for (const auto& f : bools)
+    *f.second = r.Bool(r.Child(item, f.first), *f.second);
+}
+
+Range Between(double lo, double hi, std::string unit, bool lo_open = false) {
+  return Range{lo, hi, lo_open, false, std::move(unit)};
+}
+
+ModellingConfig ReadModelling(const Reader& r, const Item& item) {
+  ModellingConfig c;
+  r.CheckMap(item, {"evaluation", "initial", "mapping", "tem"});
+  constexpr int kMax = std::numeric_limits<int>::max();
+  {
+    tem::MappingOptions& o = c.mapping;
+    const Item m = r.Child(item, "mapping");
+    ReadFields(r, m,
+               {{"leaf", &o.leaf, Between(0.0005, 0.5, "m")},
+                {"min_range", &o.min_range, Between(0, kInf, "m")},
+                {"max_range", &o.max_range, Positive("m")},
+                {"outlier_stddev", &o.outlier_stddev, Positive("")},
+                {"icp_max_distance", &o.icp_max_distance, Positive("m")},
+                {"icp_leaf", &o.icp_leaf, Between(0.0005, 0.5, "m")}},
+               {{"outlier_neighbours", &o.outlier_neighbours, 0, 1000},
+                {"icp_iterations", &o.icp_iterations, 1, 1000}},
+               {{"icp", &o.icp}}, {"drift", "poses", "seed"});
+    o.poses = r.Choice(r.Child(m, "poses"), {"truth", "odometry"},
+                       tem::ToString(o.poses)) == "truth"
+                  ? tem::PoseSource::kTruth
+                  : tem::PoseSource::kOdometry;
+    o.seed = r.Seed(r.Child(m, "seed"), o.seed);
+    ReadFields(r, r.Child(m, "drift"),
+               {{"translation_per_metre", &o.drift.translation_per_metre,
+                 Between(0, 1, "m/m")},
+                {"rotation_per_metre", &o.drift.rotation_per_metre,
+                 Between(0, 1, "rad/m")},
+                {"rotation_per_radian", &o.drift.rotation_per_radian,
+                 Between(0, 1, "rad/rad")}},
+               {}, {});
+    if (o.max_range <= o.min_range) {
+      r.Fail(r.Child(m, "max_range"),
+             fmt::format("{:g} is not allowed; expected a number > min_range "
+                         "({:g})",
+                         o.max_range, o.min_range));
+    }
+  }
+  {
+    tem::InitialOptions& o = c.initial;
+    const Item m = r.Child(item, "initial");
+    ReadFields(
+        r, m,
+        {{"leaf", &o.leaf, Between(0, 0.5, "m")},
+         {"run_bin", &o.run_bin, Positive("m")},
+         {"run_density", &o.run_density, Between(0, 1, "")},
+         {"plane_threshold", &o.plane_threshold, Positive("m")},
+         {"plane_min_fill", &o.plane_min_fill, Between(0, 1, "")},
+         {"plane_min_share", &o.plane_min_share, Between(0, 1, "", true)},
+         {"cylinder_threshold", &o.cylinder_threshold, Positive("m")},
+         {"cylinder_normal_weight", &o.cylinder_normal_weight,
+          Between(0, 1, "")},
+         {"radius_min", &o.radius_min, Positive("m")},
+         {"radius_max", &o.radius_max, Positive("m")},
+         {"run_gap", &o.run_gap, Positive("m")},
+         {"min_run_length", &o.min_run_length, Between(0, kInf, "m")}},
+        {{"plane_iterations", &o.plane_iterations, 1, kMax},
+         {"max_planes", &o.max_planes, 0, 100},
+         {"normal_neighbours", &o.normal_neighbours, 3, 1000},
+         {"cylinder_iterations", &o.cylinder_iterations, 1, kMax},
+         {"min_cylinder_points", &o.min_cylinder_points, 3, kMax},
+         {"max_cylinders", &o.max_cylinders, 0, 10000},
+         {"max_rejected", &o.max_rejected, 1, kMax},
+         {"min_run_points", &o.min_run_points, 2, kMax}},
+        {});
+    if (o.radius_max <= o.radius_min) {
+      r.Fail(r.Child(m, "radius_max"),
+             fmt::format("{:g} is not allowed; expected a number > "
+                         "radius_min ({:g})",
+                         o.radius_max, o.radius_min));
+    }
+  }
+  {
+    tem::TemOptions& o = c.tem;
+    ReadFields(r, r.Child(item, "tem"),
+               {{"lambda", &o.lambda, Between(1, 20, "", true)},
+                {"epsilon", &o.epsilon, Between(0, 1, "", true)},
+                {"min_gap", &o.min_gap, Positive("m")},
+                {"box_margin", &o.box_margin, Between(0, kInf, "m")},
+                {"surface_tolerance", &o.surface_tolerance, Positive("m")},
+                {"density_bin", &o.density_bin, Positive("m")},
+                {"min_density", &o.min_density, Between(0, 1, "")},
+                {"merge_distance", &o.merge_distance, Between(0, kInf, "m")},
+                {"merge_gap", &o.merge_gap, Between(0, kInf, "m")}},
+               {{"max_slides", &o.max_slides, 0, 10000}},
+               {{"repeat_gap_rule", &o.repeat_gap_rule}});
+  }
+  {
+    tem::EvaluationOptions& o = c.evaluation;
+    ReadFields(r, r.Child(item, "evaluation"),
+               {{"max_angle", &o.max_angle, Between(0, M_PI / 2, "rad", true)},
+                {"max_distance", &o.max_distance, Positive("m")},
+                {"min_coverage", &o.min_coverage, Between(0, 1, "", true)},
+                {"visible_distance", &o.visible_distance,
+                 Between(0, kInf, "m")}},
+               {{"min_visible_points", &o.min_visible_points, 1, kMax}}, {});
+  }
+  return c;
+}
+
 // the document's root; an empty file is an empty mapping
 Item LoadRoot(const std::string& yaml, const std::string& source) {
   try {
@@ -903,7 +1039,8 @@ Item LoadRoot(const std::string& yaml, const std::string& source) {
 Scenario ParseScenario(const std::string& yaml, const std::string& source) {
   const Item root = LoadRoot(yaml, source);
   const Reader r(source);
-  r.CheckMap(root, {"name", "seed", "truss", "robot", "goal", "sensor"});
+  r.CheckMap(root,
+             {"name", "seed", "truss", "robot", "goal", "sensor", "modelling"});
 
   try {
     Scenario sc;
@@ -918,6 +1055,7 @@ Scenario ParseScenario(const std::string& yaml, const std::string& source) {
     sc.start = ReadStart(r, root, parsed);
     sc.goal = ReadGoal(r, root, parsed, sc.start);
     sc.sensor = ReadSensor(r, root, sc.truss);
+    sc.modelling = ReadModelling(r, r.Child(root, "modelling"));
     return sc;
   } catch (const YAML::Exception& e) {
     // conversions are checked before they run; this is a safety net
@@ -928,15 +1066,34 @@ Scenario ParseScenario(const std::string& yaml, const std::string& source) {
   }
 }
 
-Scenario LoadScenario(const std::string& path) {
+namespace {
+
+std::string ReadText(const std::string& path, const char* what) {
   std::error_code ec;
   std::ifstream in(path);
   if (!std::filesystem::is_regular_file(path, ec) || !in) {
-    throw ScenarioError(fmt::format("cannot open scenario file '{}'", path));
+    throw ScenarioError(fmt::format("cannot open {} file '{}'", what, path));
   }
   std::stringstream text;
   text << in.rdbuf();
-  return ParseScenario(text.str(), path);
+  return text.str();
+}
+
+}  // namespace
+
+Scenario LoadScenario(const std::string& path) {
+  return ParseScenario(ReadText(path, "scenario"), path);
+}
+
+ModellingConfig ParseModellingConfig(const std::string& yaml,
+                                     const std::string& source) {
+  const Item root = LoadRoot(yaml, source);
+  const Reader r(source);
+  return ReadModelling(r, root);
+}
+
+ModellingConfig LoadModellingConfig(const std::string& path) {
+  return ParseModellingConfig(ReadText(path, "modelling config"), path);
 }
 
 }  // namespace climb::scenarios

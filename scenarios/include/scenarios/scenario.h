@@ -9,6 +9,9 @@
 #include "models/truss.h"
 #include "sensors/sensor_config.h"
 #include "sim/scene.h"
+#include "tem/evaluation.h"
+#include "tem/mapping.h"
+#include "tem/modelling.h"
 
 namespace climb::scenarios {
 
@@ -54,6 +57,15 @@ struct Goal {
   double tolerance{0.15};                          // m
 };
 
+/// Parameters of mapping, initial modelling, TEM and evaluation (scenario
+/// key `modelling`, or a `--config` file with the same four sections).
+struct ModellingConfig {
+  tem::MappingOptions mapping;
+  tem::InitialOptions initial;
+  tem::TemOptions tem;
+  tem::EvaluationOptions evaluation;
+};
+
 /// A loaded, validated scenario.
 struct Scenario {
   std::string name;    // file stem unless `name:` is given
@@ -65,7 +77,15 @@ struct Scenario {
   sim::RobotPlacement start;
   Goal goal;
   SensorConfig sensor;
+  ModellingConfig modelling;
 };
+
+/// Reads a modelling config: a mapping with the optional sections mapping,
+/// initial, tem and evaluation (the fields of the tem options structs).
+/// Throws ScenarioError ("file:line:col: key.path: ...").
+ModellingConfig ParseModellingConfig(const std::string& yaml,
+                                     const std::string& source);
+ModellingConfig LoadModellingConfig(const std::string& path);
 
 /// Reads and validates a scenario file. Throws ScenarioError.
 Scenario LoadScenario(const std::string& path);

@@ -1,0 +1,23 @@
+# PCL stays inside this library: its public headers speak models types and
+# Eigen. PCL translation units are slow (4-18 s each), so PCL is included
+# only by pcl_io.cc, mapping.cc, initial.cc and completion.cc.
+find_package(PCL 1.13 REQUIRED COMPONENTS common io filters features kdtree search
+  sample_consensus segmentation registration)
+add_library(climb_tem
+  src/completion.cc
+  src/evaluation.cc
+  src/gaps.cc
+  src/initial.cc
+  src/mapping.cc
+  src/options.cc
+  src/pcl_io.cc
+  src/synthetic.cc
+)
+target_include_directories(climb_tem PUBLIC include PRIVATE src)
+target_include_directories(climb_tem SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(climb_tem PRIVATE ${PCL_DEFINITIONS})
+target_link_libraries(climb_tem PUBLIC climb_models Eigen3::Eigen
+  PRIVATE ${PCL_LIBRARIES} fmt::fmt)
+# Eigen's umeyama (inside PCL's ICP) trips GCC 12's -Warray-bounds on a
+# dynamic block of a 4x4 matrix: a false positive in third-party code
+set_source_files_properties(src/mapping.cc PROPERTIES COMPILE_OPTIONS -Wno-array-bounds)

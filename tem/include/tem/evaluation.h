@@ -1,0 +1,67 @@
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "models/truss.h"
+#include "tem/point_cloud.h"
+
+namespace climb::tem {
+
+struct EvaluationOptions {
+  double max_angle{0.1745};      // rad (10°): axes further apart never match
+  double max_distance{0.05};     // m: modelled midpoint to the true axis
+  double min_coverage{0.5};      // a modelled member covering this share of
+                                 // two true members has merged them
+  double visible_distance{0.01};  // m beyond the radius: a point on a member
+  int min_visible_points{30};    // points that make a true member visible
+
+  /// Throws std::invalid_argument naming the field, value and allowed range.
+  void Validate() const;
+};
+
+/// The paper's errors for one true member and the modelled member matched
+/// to it (the longest piece when it is split).
+struct MemberError {
+  std::string true_id;
+  bool visible{true};
+  std::vector<std::string> matched;  // modelled ids, longest first
+  double true_length{0};
+  double model_length{0};
+  double length_error{0};           // |L_model − L_true|, m
+  double relative_length_error{0};  // length_error / L_true
+  double midpoint_distance{0};      // m
+  double axis_angle{0};             // rad
+  double radius_error{0};           // |r_model − r_true|, m
+};
+
+struct Evaluation {
+  std::vector<MemberError> members;  // one per true member, in truth order
+  size_t true_members{0};
+  size_t visible_members{0};
+  size_t found{0};            // visible true members with a match
+  size_t model_members{0};
+  size_t real{0};             // modelled members that match a true one
+  size_t split{0};            // true members matched by several pieces
+  size_t merged{0};           // modelled members covering several true ones
+  double recall{0};           // found / visible_members
+  double precision{0};        // real / model_members (1 for no members)
+  std::vector<std::string> unmatched;  // modelled ids that match nothing
+  // means over the matched true members (0 when none)
+  double mean_length_error{0};
+  double mean_relative_length_error{0};
+  double mean_midpoint_distance{0};
+  double mean_axis_angle{0};
+  double mean_radius_error{0};
+};
+
+/// Matches `model` to `truth` and computes the paper's metrics. A true
+/// member is visible when `cloud` (if given) has min_visible_points points
+/// within radius + visible_distance of its axis; without a cloud every true
+/// member counts as visible.
+Evaluation Evaluate(const models::Truss& truth,
+                    const std::vector<models::Member>& model,
+                    const PointCloud* cloud, const EvaluationOptions& options);
+
+}  // namespace climb::tem

@@ -1,0 +1,216 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "models/truss.h"
+#include "tem/point_cloud.h"
+
+namespace climb::tem {
+
+// ------------------------------------------------- initial modelling ----
+
+/// The earlier system's method (TPEA): planes out, normals, cylinders one
+/// after another, each cylinder's inliers split into runs along its axis.
+struct InitialOptions {
+  /// working resolution: the cloud is voxel-downsampled to this leaf (m)
+  /// first (0: as given); RANSAC's cost grows with the point count
+  double leaf{0.01};
+  // planes: RANSAC (SACMODEL_PLANE), repeated while a plane holds at
+  // least `plane_min_share` of the remaining points. A plane's inliers must
+  // also fill `plane_min_fill` of the 5 cm cells of their bounding
+  // rectangle in the plane: the ground or a wall does, the coplanar front
+  // strips of several members (a truss face) do not
+  double plane_threshold{0.02};  // m: the ground at grazing incidence and
+                                 // 4 m is noisy (Kinect σ ≈ 1 cm there)
+  int plane_iterations{200};
+  double plane_min_share{0.15};
+  double plane_min_fill{0.3};
+  int max_planes{4};
+  // normals: k nearest neighbours (k = 30 after a 5 mm voxel grid)
+  int normal_neighbours{30};
+  // cylinders (SACSegmentationFromNormals, RANSAC), removed one by one;
+  // radius limits default to the gripper's pole range (40-80 mm diameter)
+  // widened by 5 mm so that ungraspable members are still found
+  double cylinder_threshold{0.01};  // m, about 5 σ of Kinect noise at 2.5 m
+  double cylinder_normal_weight{0.05};
+  int cylinder_iterations{1000};
+  double radius_min{0.015};  // m
+  double radius_max{0.045};  // m
+  int min_cylinder_points{150};
+  int max_cylinders{60};
+  int max_rejected{5};  // stop after this many fits in a row gave no member
+  // runs: the inliers' projections onto the axis are binned (run_bin); bins
+  // with fewer than run_density × the median bin count are sparse (stray
+  // inliers on linker faces and crossing members) and dropped; the rest is
+  // split where consecutive projections are more than `run_gap` apart, and
+  // shorter or sparser runs are dropped. The points of an accepted run, and
+  // all pool points within 2 × cylinder_threshold of its surface, leave the
+  // pool
+  double run_bin{0.02};      // m
+  double run_density{0.25};
+  double run_gap{0.03};      // m
+  double min_run_length{0.15};   // m: shorter runs are mostly junction debris
+  int min_run_points{40};
+
+  /// Throws std::invalid_argument naming the field, value and allowed range.
+  void Validate() const;
+};
+
+/// One plane removed.
+struct PlaneInfo {
+  Eigen::Vector4d coefficients{Eigen::Vector4d::Zero()};  // n·p + d = 0
+  size_t inliers{0};
+  double fill{0};  // share of its extent's 5 cm cells holding inliers
+};
+
+/// One accepted RANSAC cylinder.
+struct CylinderInfo {
+  Eigen::Vector3d point{Eigen::Vector3d::Zero()};  // on the axis
+  Eigen::Vector3d direction{Eigen::Vector3d::UnitZ()};
+  double radius{0};
+  size_t inliers{0};
+  size_t runs{0};  // members made from it
+};
+
+struct InitialResult {
+  /// Members, ids "i0", "i1", ... in extraction order.
+  std::vector<models::Member> members;
+  /// The cloud without the removed planes: TEM crops from it.
+  PointCloud cloud;
+  /// For each member, the indices into `cloud` of its points.
+  std::vector<std::vector<int>> member_points;
+  std::vector<PlaneInfo> planes;
+  std::vector<CylinderInfo> cylinders;
+  std::string stop_reason;  // why cylinder extraction stopped
+  size_t points_in{0};
+  size_t points_working{0};  // after the working-resolution voxel grid
+  size_t points_after_planes{0};
+  size_t points_unexplained{0};  // in no member
+  double seconds_planes{0};
+  double seconds_normals{0};
+  double seconds_cylinders{0};
+  double seconds_total{0};
+};
+
+/// Runs the initial modelling on a world cloud. An empty cloud, or one
+/// without cylinders, gives no members and says why in `stop_reason`.
+/// Throws std::invalid_argument for bad options.
+InitialResult ModelInitial(const PointCloud& cloud,
+                           const InitialOptions& options);
+
+// ------------------------------------------------------------- TEM ------
+
+/// Truss environment modelling: sliding bounding boxes, gap endpoints,
+/// merging (section III, Algorithm 1 of the paper).
+struct TemOptions {
+  double lambda{2.5};   // Eq. 2: each slid box reaches λ·L/2 past the end
+  /// Eq. 4 threshold: a gap ends the member when G_j/G_min ≥
+  /// (G_max/G_min)·ε, i.e. G_j ≥ ε·G_max. 0.5: a member's end leaves the
+  /// largest gap in its box, while an occlusion or a sparse strip inside
+  /// the member leaves gaps under half of it (tests/tem/gaps_test.cc).
+  double epsilon{0.5};
+  /// gaps shorter than this are point spacing, never an end (m): two
+  /// leaves of the initial modelling's working resolution
+  double min_gap{0.02};
+  /// apply Eq. 4 again before the end it found (FindGapEndpoint)
+  bool repeat_gap_rule{true};
+  double box_margin{0.005};  // m, Θ grows by this around the member's points
+  /// of the points in a slid box, those on the member's surface count:
+  /// |distance from the axis − radius| ≤ surface_tolerance (m). Members
+  /// meeting at a linker reach into each other's boxes; their points lie
+  /// off this surface.
+  double surface_tolerance{0.01};
+  /// of those, only the ones in `density_bin` stretches of the axis holding
+  /// at least min_density × the member's density count (its own initial
+  /// points per bin, or the box's median bin count when higher): a linker
+  /// face or a crossing member leaves a few stray points on the surface, the
+  /// member itself a dense band
+  double density_bin{0.02};  // m
+  double min_density{0.25};
+  int max_slides{40};        // per end
+  /// merging: two members whose axes lie within `merge_distance` of each
+  /// other (every end within it of the other's axis line) and whose spans
+  /// overlap or leave at most `merge_gap` between them become one
+  double merge_distance{0.02};  // m
+  double merge_gap{0.08};  // m, below the narrowest linker here (0.1 m)
+
+  /// Throws std::invalid_argument naming the field, value and allowed range.
+  void Validate() const;
+};
+
+/// What TEM did to one initial member.
+struct CompletionInfo {
+  std::string initial_id;
+  int slides_a{0};  // boxes slid past a (towards n, Eq. 2) and past b
+  int slides_b{0};
+  double extended_a{0};  // m added at each end
+  double extended_b{0};
+  size_t points_collected{0};  // points in the slid boxes up to the new ends
+};
+
+struct TemResult {
+  /// Completed and merged members, ids "m0", "m1", ...
+  std::vector<models::Member> members;
+  std::vector<CompletionInfo> completions;  // one per initial member
+  /// for each member of `members`, the initial ids merged into it
+  std::vector<std::vector<std::string>> merged_from;
+  double seconds_sliding{0};
+  double seconds_merging{0};
+};
+
+/// Completes the initial members with sliding boxes over `cloud` (the
+/// cloud without planes) and merges pieces of one member. `member_points`
+/// holds each initial member's point indices into `cloud`.
+TemResult CompleteMembers(const PointCloud& cloud,
+                          const std::vector<models::Member>& initial,
+                          const std::vector<std::vector<int>>& member_points,
+                          const TemOptions& options);
+
+/// Where a member ends inside one slid box (Eq. 3-4). `projections` are
+/// the distances D_j ≥ 0 along the axis from the current end e of the
+/// points in the box, in any order (sorted here); e itself is D_0 = 0.
+struct GapEndpoint {
+  double distance{0};           // the new end, metres past e
+  bool reached_box_end{false};  // no gap found and points run to the end
+  double g_max{0};              // the largest gap, metres
+  double g_min{0};              // the smallest non-zero gap (0 if none)
+};
+/// Gaps G_j = D_j − D_{j−1}; the first j with G_j/G_min ≥ (G_max/G_min)·ε
+/// (Eq. 4 with the gaps normalised by the smallest non-zero gap, so that
+/// duplicate projections, G_min = 0, are harmless; it reads G_j ≥ ε·G_max)
+/// and G_j ≥ min_gap puts the end at D_{j−1}. With `repeat`, the rule is
+/// applied again to the projections before that end, with their own G_max,
+/// until no gap qualifies (a sparse trail of other members' points before a
+/// far object is then cut too). Without such a gap the end is the last
+/// point, and `reached_box_end` says whether it lies within min_gap of
+/// `box_length`, i.e. the member may go on in the next box.
+GapEndpoint FindGapEndpoint(std::vector<double> projections, double epsilon,
+                            double min_gap, double box_length,
+                            bool repeat = true);
+
+/// The projections `d` (any order) that fall in bins [k·bin, (k+1)·bin)
+/// holding at least `min_count` of them, sorted.
+std::vector<double> KeepDense(std::vector<double> d, double bin,
+                              double min_count);
+
+/// Merges members whose axes coincide (TemOptions::merge_distance,
+/// merge_gap) until no pair is left; the result spans the union of the
+/// pieces on their length-weighted mean axis. Idempotent. `merged_from`
+/// (optional) receives the input indices of each output member.
+std::vector<models::Member> MergeMembers(
+    const std::vector<models::Member>& members, const TemOptions& options,
+    std::vector<std::vector<size_t>>* merged_from = nullptr);
+
+/// Indices of the points inside the box [min, max] given in box frame B,
+/// whose pose in W is X_WB (PCL CropBox).
+std::vector<int> CropOrientedBox(const PointCloud& cloud,
+                                 const Eigen::Isometry3d& X_WB,
+                                 const Eigen::Vector3d& min,
+                                 const Eigen::Vector3d& max);
+
+/// A right-handed frame M for a member: origin at a, z along a → b.
+Eigen::Isometry3d MemberFrame(const models::Member& member);
+
+}  // namespace climb::tem

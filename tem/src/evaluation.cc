@@ -1,0 +1,147 @@
+// Evaluation of a modelled truss against ground truth (the paper's errors).
+#include "tem/evaluation.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace climb::tem {
+namespace {
+
+double AxisAngle(const models::Member& p, const models::Member& q) {
+  const double c = std::abs(p.Direction().dot(q.Direction()));
+  return std::acos(std::min(1.0, c));
+}
+
+Eigen::Vector3d Midpoint(const models::Member& m) { return 0.5 * (m.a + m.b); }
+
+double PointSegmentDistance(const Eigen::Vector3d& p,
+                            const models::Member& m) {
+  return models::SegmentDistance(p, p, m.a, m.b);
+}
+
+// the share of the true member's axis (21 samples) within max_distance of
+// the modelled member's axis segment
+double Coverage(const models::Member& model, const models::Member& truth,
+                double max_distance) {
+  constexpr int kSamples = 21;
+  int near = 0;
+  for (int k = 0; k < kSamples; ++k) {
+    const Eigen::Vector3d p =
+        truth.a + (truth.b - truth.a) * (k / double(kSamples - 1));
+    near += PointSegmentDistance(p, model) <= max_distance ? 1 : 0;
+  }
+  return near / double(kSamples);
+}
+
+bool Visible(const models::Member& m, const PointCloud& cloud,
+             const EvaluationOptions& o) {
+  const double reach = m.radius + o.visible_distance;
+  const Eigen::Vector3d u = m.Direction();
+  const double length = m.Length();
+  int count = 0;
+  for (const Eigen::Vector3f& q : cloud.points) {
+    const Eigen::Vector3d d = q.cast<double>() - m.a;
+    const double s = d.dot(u);
+    if (s < 0 || s > length) continue;
+    if ((d - s * u).squaredNorm() <= reach * reach &&
+        ++count >= o.min_visible_points) {
+      return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+Evaluation Evaluate(const models::Truss& truth,
+                    const std::vector<models::Member>& model,
+                    const PointCloud* cloud, const EvaluationOptions& options) {
+  options.Validate();
+  Evaluation ev;
+  ev.true_members = truth.members.size();
+  ev.model_members = model.size();
+
+  // each modelled member matches the nearest true member within the angle
+  // and midpoint-to-axis limits
+  std::vector<int> match(model.size(), -1);
+  for (size_t k = 0; k < model.size(); ++k) {
+    double best = options.max_distance;
+    for (size_t t = 0; t < truth.members.size(); ++t) {
+      if (AxisAngle(model[k], truth.members[t]) > options.max_angle) continue;
+      const double d =
+          PointSegmentDistance(Midpoint(model[k]), truth.members[t]);
+      if (d <= best) {
+        best = d;
+        match[k] = static_cast<int>(t);
+      }
+    }
+    if (match[k] < 0) {
+      ev.unmatched.push_back(model[k].id);
+    } else {
+      ++ev.real;
+    }
+    // merged: one modelled member along several true ones
+    int covered = 0;
+    for (const models::Member& t : truth.members) {
+      covered += AxisAngle(model[k], t) <= options.max_angle &&
+                         Coverage(model[k], t, options.max_distance) >=
+                             options.min_coverage
+                     ? 1
+                     : 0;
+    }
+    ev.merged += covered >= 2 ? 1 : 0;
+  }
+
+  size_t matched_members = 0;
+  for (size_t t = 0; t < truth.members.size(); ++t) {
+    const models::Member& tm = truth.members[t];
+    MemberError e;
+    e.true_id = tm.id;
+    e.true_length = tm.Length();
+    e.visible = cloud == nullptr || Visible(tm, *cloud, options);
+    std::vector<size_t> pieces;
+    for (size_t k = 0; k < model.size(); ++k) {
+      if (match[k] == static_cast<int>(t)) pieces.push_back(k);
+    }
+    std::stable_sort(pieces.begin(), pieces.end(), [&](size_t p, size_t q) {
+      return model[p].Length() > model[q].Length();
+    });
+    for (size_t k : pieces) e.matched.push_back(model[k].id);
+    ev.visible_members += e.visible ? 1 : 0;
+    if (!pieces.empty()) {
+      // a member with no visible surface that is still found counts too
+      ev.found += e.visible ? 1 : 0;
+      ev.split += pieces.size() > 1 ? 1 : 0;
+      const models::Member& mm = model[pieces.front()];
+      e.model_length = mm.Length();
+      e.length_error = std::abs(e.model_length - e.true_length);
+      e.relative_length_error = e.length_error / e.true_length;
+      e.midpoint_distance = (Midpoint(mm) - Midpoint(tm)).norm();
+      e.axis_angle = AxisAngle(mm, tm);
+      e.radius_error = std::abs(mm.radius - tm.radius);
+      ev.mean_length_error += e.length_error;
+      ev.mean_relative_length_error += e.relative_length_error;
+      ev.mean_midpoint_distance += e.midpoint_distance;
+      ev.mean_axis_angle += e.axis_angle;
+      ev.mean_radius_error += e.radius_error;
+      ++matched_members;
+    }
+    ev.members.push_back(e);
+  }
+  if (matched_members > 0) {
+    const double n = static_cast<double>(matched_members);
+    ev.mean_length_error /= n;
+    ev.mean_relative_length_error /= n;
+    ev.mean_midpoint_distance /= n;
+    ev.mean_axis_angle /= n;
+    ev.mean_radius_error /= n;
+  }
+  ev.recall = ev.visible_members == 0
+                  ? 1.0
+                  : double(ev.found) / double(ev.visible_members);
+  ev.precision =
+      ev.model_members == 0 ? 1.0 : double(ev.real) / double(ev.model_members);
+  return ev;
+}
+
+}  // namespace climb::tem

@@ -1,0 +1,308 @@
+// Initial modelling (TPEA): RANSAC planes out, normals, RANSAC cylinders one
+// after another, each cylinder's inliers split into runs along its axis.
+#include <fmt/format.h>
+#include <pcl/features/normal_3d_omp.h>
+#include <pcl/filters/extract_indices.h>
+#include <pcl/search/kdtree.h>
+#include <pcl/segmentation/sac_segmentation.h>
+
+#include <algorithm>
+#include <climits>
+#include <limits>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+
+#include "pcl_conversions.h"
+#include "voxel.h"
+#include "tem/modelling.h"
+
+namespace climb::tem {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using PclCloud = pcl::PointCloud<pcl::PointXYZ>;
+using Normals = pcl::PointCloud<pcl::Normal>;
+
+double Seconds(Clock::time_point since) {
+  return std::chrono::duration<double>(Clock::now() - since).count();
+}
+
+bool FiniteNormal(const pcl::Normal& n) {
+  return std::isfinite(n.normal_x) && std::isfinite(n.normal_y) &&
+         std::isfinite(n.normal_z);
+}
+
+// the indices of `pool` not in `drop` (both sorted)
+std::vector<int> Without(const std::vector<int>& pool,
+                         std::vector<int> drop) {
+  std::sort(drop.begin(), drop.end());
+  std::vector<int> out;
+  out.reserve(pool.size());
+  std::set_difference(pool.begin(), pool.end(), drop.begin(), drop.end(),
+                      std::back_inserter(out));
+  return out;
+}
+
+// the share of the 5 cm cells of the inliers' bounding rectangle (in the
+// plane) that hold an inlier
+double PlaneFill(const PclCloud& cloud, const std::vector<int>& inliers,
+                 const Eigen::Vector4d& plane) {
+  constexpr double kCell = 0.05;
+  if (inliers.empty()) return 0.0;
+  const Eigen::Vector3d n = plane.head<3>().normalized();
+  const Eigen::Vector3d e1 = n.unitOrthogonal(), e2 = n.cross(e1);
+  std::vector<std::pair<long, long>> cells;
+  cells.reserve(inliers.size());
+  long u0 = LONG_MAX, u1 = LONG_MIN, v0 = LONG_MAX, v1 = LONG_MIN;
+  for (int i : inliers) {
+    const Eigen::Vector3d p = cloud.points[i].getVector3fMap().cast<double>();
+    const long u = std::lround(std::floor(p.dot(e1) / kCell));
+    const long v = std::lround(std::floor(p.dot(e2) / kCell));
+    cells.emplace_back(u, v);
+    u0 = std::min(u0, u);
+    u1 = std::max(u1, u);
+    v0 = std::min(v0, v);
+    v1 = std::max(v1, v);
+  }
+  std::sort(cells.begin(), cells.end());
+  const double occupied = static_cast<double>(
+      std::unique(cells.begin(), cells.end()) - cells.begin());
+  return occupied / (double(u1 - u0 + 1) * double(v1 - v0 + 1));
+}
+
+struct Run {
+  std::vector<int> indices;
+  double lo{0}, hi{0};
+};
+
+// the inliers' projections onto the axis without sparse bins, split where
+// consecutive ones are more than run_gap apart
+std::vector<Run> SplitRuns(const PclCloud& cloud, const std::vector<int>& idx,
+                           const Eigen::Vector3d& p0, const Eigen::Vector3d& u,
+                           const InitialOptions& o) {
+  std::vector<std::pair<double, int>> t;
+  t.reserve(idx.size());
+  for (int i : idx) {
+    const Eigen::Vector3d p = cloud.points[i].getVector3fMap().cast<double>();
+    t.emplace_back((p - p0).dot(u), i);
+  }
+  std::sort(t.begin(), t.end());
+  // bin counts and their median over the non-empty bins
+  std::vector<std::pair<size_t, size_t>> bins;  // [begin, end) into t
+  for (size_t i = 0; i < t.size();) {
+    const double k = std::floor(t[i].first / o.run_bin);
+    size_t j = i;
+    while (j < t.size() && std::floor(t[j].first / o.run_bin) == k) ++j;
+    bins.emplace_back(i, j);
+    i = j;
+  }
+  std::vector<size_t> counts;
+  for (const auto& [b, e] : bins) counts.push_back(e - b);
+  std::vector<Run> runs;
+  if (counts.empty()) return runs;
+  std::nth_element(counts.begin(), counts.begin() + counts.size() / 2,
+                   counts.end());
+  const double min_count = o.run_density * double(counts[counts.size() / 2]);
+  double last = -std::numeric_limits<double>::infinity();
+  for (const auto& [b, e] : bins) {
+    if (double(e - b) < min_count) continue;
+    for (size_t k = b; k < e; ++k) {
+      if (t[k].first - last > o.run_gap) {
+        runs.push_back(Run{{}, t[k].first, t[k].first});
+      }
+      runs.back().indices.push_back(t[k].second);
+      runs.back().hi = last = t[k].first;
+    }
+  }
+  return runs;
+}
+
+// pool points on the surface band of an accepted run (|ρ − r| ≤ band,
+// projection within the run's extent)
+std::vector<int> OnSurface(const PclCloud& cloud, const std::vector<int>& pool,
+                           const models::Member& m, double band) {
+  std::vector<int> out;
+  const Eigen::Vector3d u = m.Direction();
+  const double length = m.Length();
+  for (int i : pool) {
+    const Eigen::Vector3d d =
+        cloud.points[i].getVector3fMap().cast<double>() - m.a;
+    const double s = d.dot(u);
+    if (s < 0 || s > length) continue;
+    if (std::abs((d - s * u).norm() - m.radius) <= band) out.push_back(i);
+  }
+  return out;
+}
+
+}  // namespace
+
+InitialResult ModelInitial(const PointCloud& input,
+                           const InitialOptions& options) {
+  options.Validate();
+  const auto start = Clock::now();
+  InitialResult result;
+  result.points_in = input.size();
+  if (input.empty()) {
+    result.stop_reason = "the cloud is empty";
+    return result;
+  }
+  PclCloud::Ptr cloud = internal::ToPcl(input.points);
+  // the working resolution
+  if (options.leaf > 0) cloud = internal::VoxelDownsample(*cloud, options.leaf);
+  result.points_working = cloud->size();
+
+  // planes: RANSAC, while one holds a large share of the points and fills
+  // its extent like a surface
+  auto t0 = Clock::now();
+  std::vector<int> remaining(cloud->size());
+  std::iota(remaining.begin(), remaining.end(), 0);
+  for (int k = 0; k < options.max_planes && remaining.size() >= 3; ++k) {
+    pcl::SACSegmentation<pcl::PointXYZ> seg;
+    seg.setModelType(pcl::SACMODEL_PLANE);
+    seg.setMethodType(pcl::SAC_RANSAC);
+    seg.setDistanceThreshold(options.plane_threshold);
+    seg.setMaxIterations(options.plane_iterations);
+    seg.setOptimizeCoefficients(true);
+    seg.setInputCloud(cloud);
+    seg.setIndices(pcl::make_shared<pcl::Indices>(remaining));
+    pcl::PointIndices inliers;
+    pcl::ModelCoefficients coefficients;
+    seg.segment(inliers, coefficients);
+    if (coefficients.values.size() != 4 ||
+        static_cast<double>(inliers.indices.size()) <
+            options.plane_min_share * static_cast<double>(remaining.size())) {
+      break;
+    }
+    PlaneInfo plane;
+    for (int c = 0; c < 4; ++c) plane.coefficients[c] = coefficients.values[c];
+    plane.fill = PlaneFill(*cloud, inliers.indices, plane.coefficients);
+    if (plane.fill < options.plane_min_fill) break;
+    plane.inliers = inliers.indices.size();
+    result.planes.push_back(plane);
+    remaining = Without(remaining, inliers.indices);
+  }
+  result.seconds_planes = Seconds(t0);
+
+  // the cloud without planes (TEM crops from it) and its normals
+  auto rest = pcl::make_shared<PclCloud>();
+  for (int i : remaining) rest->push_back(cloud->points[i]);
+  result.points_after_planes = rest->size();
+  result.cloud.points = internal::FromPcl(*rest);
+  t0 = Clock::now();
+  auto rest_normals = pcl::make_shared<Normals>();
+  if (!rest->empty()) {
+    pcl::NormalEstimationOMP<pcl::PointXYZ, pcl::Normal> estimation(2);
+    estimation.setInputCloud(rest);
+    estimation.setSearchMethod(
+        pcl::make_shared<pcl::search::KdTree<pcl::PointXYZ>>());
+    estimation.setKSearch(
+        std::min<int>(options.normal_neighbours, static_cast<int>(rest->size())));
+    estimation.compute(*rest_normals);
+  }
+  result.seconds_normals = Seconds(t0);
+
+  // cylinders one after another; the points of accepted runs leave the pool
+  t0 = Clock::now();
+  // points without a normal (too few neighbours) never enter RANSAC
+  std::vector<int> pool;
+  pool.reserve(rest->size());
+  for (size_t i = 0; i < rest->size(); ++i) {
+    if (FiniteNormal(rest_normals->points[i])) pool.push_back(int(i));
+  }
+  int rejected_in_a_row = 0;
+  while (true) {
+    if (rejected_in_a_row >= options.max_rejected) {
+      result.stop_reason = fmt::format(
+          "{} fits in a row gave no member (max_rejected)", rejected_in_a_row);
+      break;
+    }
+    if (static_cast<int>(result.cylinders.size()) >= options.max_cylinders) {
+      result.stop_reason = fmt::format("max_cylinders ({}) reached",
+                                       options.max_cylinders);
+      break;
+    }
+    if (pool.size() < static_cast<size_t>(options.min_cylinder_points)) {
+      result.stop_reason = fmt::format(
+          "{} points left, fewer than min_cylinder_points ({})", pool.size(),
+          options.min_cylinder_points);
+      break;
+    }
+    pcl::SACSegmentationFromNormals<pcl::PointXYZ, pcl::Normal> seg;
+    seg.setModelType(pcl::SACMODEL_CYLINDER);
+    seg.setMethodType(pcl::SAC_RANSAC);
+    seg.setDistanceThreshold(options.cylinder_threshold);
+    seg.setNormalDistanceWeight(options.cylinder_normal_weight);
+    seg.setMaxIterations(options.cylinder_iterations);
+    seg.setRadiusLimits(options.radius_min, options.radius_max);
+    seg.setOptimizeCoefficients(true);
+    seg.setInputCloud(rest);
+    seg.setInputNormals(rest_normals);
+    seg.setIndices(pcl::make_shared<pcl::Indices>(pool));
+    pcl::PointIndices inliers;
+    pcl::ModelCoefficients c;
+    seg.segment(inliers, c);
+    if (inliers.indices.size() <
+            static_cast<size_t>(options.min_cylinder_points) ||
+        c.values.size() != 7) {
+      result.stop_reason = fmt::format(
+          "RANSAC found no cylinder with min_cylinder_points ({}) inliers "
+          "among the {} points left",
+          options.min_cylinder_points, pool.size());
+      break;
+    }
+    // PCL 1.13's optimisation can leave a radius outside the limits or
+    // negative (platform-notes): such a fit is rejected, its inliers dropped
+    const Eigen::Vector3d p0(c.values[0], c.values[1], c.values[2]);
+    Eigen::Vector3d u(c.values[3], c.values[4], c.values[5]);
+    const double radius = c.values[6];
+    const bool valid = p0.allFinite() && u.allFinite() && u.norm() > 1e-9 &&
+                       std::isfinite(radius) &&
+                       radius >= options.radius_min * 0.999 &&
+                       radius <= options.radius_max * 1.001;
+    std::vector<int> taken;
+    CylinderInfo info;
+    if (valid) {
+      u.normalize();
+      info.point = p0;
+      info.direction = u;
+      info.radius = radius;
+      info.inliers = inliers.indices.size();
+      for (Run& run : SplitRuns(*rest, inliers.indices, p0, u, options)) {
+        if (static_cast<int>(run.indices.size()) < options.min_run_points ||
+            run.hi - run.lo < options.min_run_length) {
+          continue;
+        }
+        models::Member m;
+        m.id = fmt::format("i{}", result.members.size());
+        m.a = p0 + run.lo * u;
+        m.b = p0 + run.hi * u;
+        m.radius = radius;
+        result.members.push_back(m);
+        taken.insert(taken.end(), run.indices.begin(), run.indices.end());
+        const std::vector<int> band =
+            OnSurface(*rest, pool, m, 2 * options.cylinder_threshold);
+        taken.insert(taken.end(), band.begin(), band.end());
+        std::sort(run.indices.begin(), run.indices.end());
+        result.member_points.push_back(std::move(run.indices));
+        ++info.runs;
+      }
+    }
+    // a fit without accepted runs still gives up its inliers, so that the
+    // loop ends
+    if (taken.empty()) taken = inliers.indices;
+    if (info.runs > 0) {
+      result.cylinders.push_back(info);
+      rejected_in_a_row = 0;
+    } else {
+      ++rejected_in_a_row;
+    }
+    pool = Without(pool, taken);
+  }
+  result.seconds_cylinders = Seconds(t0);
+  result.points_unexplained = pool.size();
+  result.seconds_total = Seconds(start);
+  return result;
+}
+
+}  // namespace climb::tem

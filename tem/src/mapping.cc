@@ -1,0 +1,267 @@
+// Mapping: depth frames → one world cloud (PCL voxel grid, statistical
+// outlier removal, ICP).
+#include "tem/mapping.h"
+
+#include <fmt/format.h>
+#include <pcl/filters/statistical_outlier_removal.h>
+#include <pcl/filters/voxel_grid.h>
+#include <pcl/registration/icp.h>
+
+#include <chrono>
+#include <climits>
+#include <cmath>
+#include <random>
+#include <stdexcept>
+
+#include "pcl_conversions.h"
+#include "voxel.h"
+
+namespace climb::tem {
+namespace internal {
+
+pcl::PointCloud<pcl::PointXYZ>::Ptr VoxelDownsample(
+    const pcl::PointCloud<pcl::PointXYZ>& cloud, double leaf) {
+  auto out = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  if (cloud.empty()) return out;
+  Eigen::Array3f lo = cloud.points[0].getArray3fMap(), hi = lo;
+  for (const auto& p : cloud.points) {
+    lo = lo.min(p.getArray3fMap());
+    hi = hi.max(p.getArray3fMap());
+  }
+  const Eigen::Array3d cells =
+      ((hi - lo).cast<double>() / leaf).floor() + 2.0;
+  // VoxelGrid refuses grids of more than INT_MAX cells; keep a margin
+  const double limit = 0.5 * static_cast<double>(INT_MAX);
+  const double per_x = cells.y() * cells.z();
+  const auto filter = [leaf](const pcl::PointCloud<pcl::PointXYZ>::Ptr& in,
+                             pcl::PointCloud<pcl::PointXYZ>& result) {
+    pcl::VoxelGrid<pcl::PointXYZ> grid;
+    const float l = static_cast<float>(leaf);
+    grid.setLeafSize(l, l, l);
+    grid.setInputCloud(in);
+    grid.filter(result);
+  };
+  if (cells.x() * per_x <= limit) {
+    filter(pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>(cloud), *out);
+    return out;
+  }
+  // slabs of whole cells along x (VoxelGrid's cell index is floor(x/leaf))
+  const double slab_cells = std::max(1.0, std::floor(limit / per_x));
+  const double slab = slab_cells * leaf;
+  const double x0 = std::floor(lo.x() / leaf) * leaf;
+  const size_t slabs = static_cast<size_t>((hi.x() - x0) / slab) + 1;
+  std::vector<pcl::PointCloud<pcl::PointXYZ>::Ptr> parts(slabs);
+  for (auto& part : parts) {
+    part = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  }
+  for (const auto& p : cloud.points) {
+    const size_t k = std::min(
+        slabs - 1, static_cast<size_t>(std::max(0.0, (p.x - x0) / slab)));
+    parts[k]->push_back(p);
+  }
+  for (const auto& part : parts) {
+    if (part->empty()) continue;
+    pcl::PointCloud<pcl::PointXYZ> filtered;
+    filter(part, filtered);
+    *out += filtered;
+  }
+  return out;
+}
+
+}  // namespace internal
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using PclCloud = pcl::PointCloud<pcl::PointXYZ>;
+
+double Seconds(Clock::time_point since) {
+  return std::chrono::duration<double>(Clock::now() - since).count();
+}
+
+// the accumulated map is re-fused when it grows past this many points
+constexpr size_t kRefuseAt = 4'000'000;
+
+}  // namespace
+
+std::vector<Eigen::Vector3f> BackProject(const models::DepthImage& depth,
+                                         const models::CameraIntrinsics& K,
+                                         const Eigen::Isometry3d& X_WO,
+                                         double min_range, double max_range) {
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(depth.ValidCount());
+  const Eigen::Matrix3f R = X_WO.linear().cast<float>();
+  const Eigen::Vector3f t = X_WO.translation().cast<float>();
+  const float inv_fx = static_cast<float>(1.0 / K.fx);
+  const float inv_fy = static_cast<float>(1.0 / K.fy);
+  const float cx = static_cast<float>(K.cx), cy = static_cast<float>(K.cy);
+  for (int v = 0; v < depth.height; ++v) {
+    for (int u = 0; u < depth.width; ++u) {
+      const float z = depth.at(u, v);
+      if (!(z > 0) || z < min_range || z > max_range) continue;
+      const Eigen::Vector3f p_OQ((u - cx) * inv_fx * z, (v - cy) * inv_fy * z,
+                                 z);
+      out.push_back(R * p_OQ + t);
+    }
+  }
+  return out;
+}
+
+struct Mapper::Impl {
+  models::CameraIntrinsics K;
+  MappingOptions options;
+  std::mt19937_64 rng;
+  PclCloud::Ptr map = pcl::make_shared<PclCloud>();      // fused at leaf
+  PclCloud::Ptr icp_map = pcl::make_shared<PclCloud>();  // at icp_leaf
+  std::vector<Eigen::Isometry3d> truth, estimate;
+  Eigen::Isometry3d odometry_step = Eigen::Isometry3d::Identity();
+  MappingSummary summary;
+  bool finished{false};
+
+  // one frame-to-frame motion with the drift's random error applied
+  Eigen::Isometry3d DriftingStep(const Eigen::Isometry3d& delta) {
+    const double metres = delta.translation().norm();
+    const double radians = Eigen::AngleAxisd(delta.linear()).angle();
+    const double sigma_t = options.drift.translation_per_metre * metres;
+    const double sigma_r = options.drift.rotation_per_metre * metres +
+                           options.drift.rotation_per_radian * radians;
+    std::normal_distribution<double> unit(0.0, 1.0);
+    Eigen::Vector3d dt, dr;
+    for (int i = 0; i < 3; ++i) dt[i] = sigma_t * unit(rng);
+    for (int i = 0; i < 3; ++i) dr[i] = sigma_r * unit(rng);
+    Eigen::Isometry3d error = Eigen::Isometry3d::Identity();
+    if (dr.norm() > 0) {
+      error.linear() = Eigen::AngleAxisd(dr.norm(), dr.normalized()).matrix();
+    }
+    error.translation() = dt;
+    return delta * error;
+  }
+};
+
+Mapper::Mapper(const models::CameraIntrinsics& K, const MappingOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  K.Validate();
+  options.Validate();
+  impl_->K = K;
+  impl_->options = options;
+  impl_->rng.seed(options.seed);
+}
+
+Mapper::~Mapper() = default;
+
+void Mapper::Add(const models::DepthImage& depth,
+                 const Eigen::Isometry3d& X_WO_true) {
+  Impl& s = *impl_;
+  if (s.finished) throw std::logic_error("Mapper::Add after Finish");
+  if (depth.width != s.K.width || depth.height != s.K.height) {
+    throw std::invalid_argument(fmt::format(
+        "depth frame {} is {}x{} but the intrinsics are {}x{}",
+        s.summary.frames, depth.width, depth.height, s.K.width, s.K.height));
+  }
+  const MappingOptions& o = s.options;
+  // the pose estimate: the truth, or odometry (from the previous estimate,
+  // the true motion with drift)
+  Eigen::Isometry3d X_WO = X_WO_true;
+  if (o.poses == PoseSource::kOdometry && !s.truth.empty()) {
+    const Eigen::Isometry3d delta = s.truth.back().inverse() * X_WO_true;
+    X_WO = s.estimate.back() * s.DriftingStep(delta);
+  }
+  auto t0 = Clock::now();
+  std::vector<Eigen::Vector3f> points =
+      BackProject(depth, s.K, X_WO, o.min_range, o.max_range);
+  s.summary.points_back_projected += points.size();
+  s.summary.seconds_back_projection += Seconds(t0);
+
+  PclCloud::Ptr frame = internal::ToPcl(points);
+  // registration of the frame against the map built so far
+  if (o.icp && !s.icp_map->empty() && !frame->empty()) {
+    t0 = Clock::now();
+    PclCloud::Ptr source = internal::VoxelDownsample(*frame, o.icp_leaf);
+    pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
+    icp.setMaxCorrespondenceDistance(o.icp_max_distance);
+    icp.setMaximumIterations(o.icp_iterations);
+    icp.setTransformationEpsilon(1e-10);
+    icp.setInputSource(source);
+    icp.setInputTarget(s.icp_map);
+    PclCloud aligned;
+    icp.align(aligned);
+    if (icp.hasConverged()) {
+      const Eigen::Matrix4d T = icp.getFinalTransformation().cast<double>();
+      Eigen::Isometry3d correction(T);
+      // re-orthonormalise the float rotation
+      correction.linear() =
+          Eigen::Quaterniond(correction.linear()).normalized().matrix();
+      X_WO = correction * X_WO;
+      const Eigen::Matrix3f R = correction.linear().cast<float>();
+      const Eigen::Vector3f t = correction.translation().cast<float>();
+      for (auto& p : frame->points) {
+        p.getVector3fMap() = R * p.getVector3fMap() + t;
+      }
+      ++s.summary.icp_converged;
+    }
+    s.summary.seconds_icp += Seconds(t0);
+  }
+  s.truth.push_back(X_WO_true);
+  s.estimate.push_back(X_WO);
+
+  // fusion: the frame's voxel grid joins the map
+  t0 = Clock::now();
+  PclCloud::Ptr fused = internal::VoxelDownsample(*frame, o.leaf);
+  *s.map += *fused;
+  if (s.map->size() > kRefuseAt) s.map = internal::VoxelDownsample(*s.map, o.leaf);
+  s.summary.seconds_fusion += Seconds(t0);
+  if (o.icp) {
+    t0 = Clock::now();
+    *s.icp_map += *internal::VoxelDownsample(*fused, o.icp_leaf);
+    s.icp_map = internal::VoxelDownsample(*s.icp_map, o.icp_leaf);
+    s.summary.seconds_icp += Seconds(t0);
+  }
+  ++s.summary.frames;
+}
+
+MapResult Mapper::Finish() {
+  Impl& s = *impl_;
+  if (s.finished) throw std::logic_error("Mapper::Finish called twice");
+  s.finished = true;
+  const MappingOptions& o = s.options;
+  MapResult result;
+  result.summary = s.summary;
+  MappingSummary& summary = result.summary;
+
+  auto t0 = Clock::now();
+  PclCloud::Ptr map = internal::VoxelDownsample(*s.map, o.leaf);
+  summary.points_fused = map->size();
+  summary.seconds_fusion += Seconds(t0);
+
+  t0 = Clock::now();
+  if (o.outlier_neighbours > 0 &&
+      map->size() > static_cast<size_t>(o.outlier_neighbours)) {
+    pcl::StatisticalOutlierRemoval<pcl::PointXYZ> sor;
+    sor.setMeanK(o.outlier_neighbours);
+    sor.setStddevMulThresh(o.outlier_stddev);
+    sor.setInputCloud(map);
+    PclCloud kept;
+    sor.filter(kept);
+    map = pcl::make_shared<PclCloud>(std::move(kept));
+  }
+  summary.points_kept = map->size();
+  summary.seconds_outliers = Seconds(t0);
+  result.cloud.points = internal::FromPcl(*map);
+
+  // absolute trajectory error, no alignment (frame 0 starts at the truth)
+  summary.poses = s.estimate;
+  if (!s.truth.empty()) {
+    double sum = 0, worst = 0;
+    for (size_t i = 0; i < s.truth.size(); ++i) {
+      const double e =
+          (s.estimate[i].translation() - s.truth[i].translation()).norm();
+      sum += e * e;
+      worst = std::max(worst, e);
+    }
+    summary.ate_rmse = std::sqrt(sum / static_cast<double>(s.truth.size()));
+    summary.ate_max = worst;
+  }
+  return result;
+}
+
+}  // namespace climb::tem

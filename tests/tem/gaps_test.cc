@@ -1,0 +1,192 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+
+#include "tem/modelling.h"
+
+namespace climb::tem {
+namespace {
+
+// projections every `step` metres from `from` to `to` (inclusive)
+std::vector<double> Uniform(double from, double to, double step) {
+  std::vector<double> d;
+  for (double x = from; x <= to + 1e-12; x += step) d.push_back(x);
+  return d;
+}
+
+constexpr double kEps = 0.5, kMinGap = 0.01;
+
+TEST(GapEndpoint, UniformPointsToTheBoxEndGoOn) {
+  // a member that fills the whole 1 m box: no gap, the end is the last
+  // point and the next box must be slid
+  const GapEndpoint e = FindGapEndpoint(Uniform(0.005, 1.0, 0.005), kEps,
+                                        kMinGap, 1.0);
+  EXPECT_NEAR(e.distance, 1.0, 1e-9);
+  EXPECT_TRUE(e.reached_box_end);
+}
+
+TEST(GapEndpoint, UniformPointsEndingInsideTheBoxStop) {
+  const GapEndpoint e = FindGapEndpoint(Uniform(0.005, 0.4, 0.005), kEps,
+                                        kMinGap, 1.0);
+  EXPECT_NEAR(e.distance, 0.4, 1e-9);
+  EXPECT_FALSE(e.reached_box_end);
+  EXPECT_NEAR(e.g_max, 0.005, 1e-9);
+}
+
+TEST(GapEndpoint, OneGapEndsTheMember) {
+  // member to 0.3 m, 0.25 m of nothing, then another object to 1 m
+  std::vector<double> d = Uniform(0.005, 0.3, 0.005);
+  for (double x : Uniform(0.55, 1.0, 0.005)) d.push_back(x);
+  const GapEndpoint e = FindGapEndpoint(d, kEps, kMinGap, 1.0);
+  EXPECT_NEAR(e.distance, 0.3, 1e-9);
+  EXPECT_FALSE(e.reached_box_end);
+  EXPECT_NEAR(e.g_max, 0.25, 1e-9);
+  EXPECT_NEAR(e.g_min, 0.005, 1e-9);
+}
+
+TEST(GapEndpoint, SeveralGaps) {
+  // gaps of 0.06 (occlusion), 0.3 (the end) and 0.2
+  std::vector<double> d = Uniform(0.005, 0.2, 0.005);
+  for (double x : Uniform(0.26, 0.5, 0.005)) d.push_back(x);
+  for (double x : Uniform(0.8, 0.9, 0.005)) d.push_back(x);
+  for (double x : Uniform(1.1, 1.2, 0.005)) d.push_back(x);
+  // once: with ε = 0.5 the threshold is 0.15, the occlusion is bridged and
+  // the end is before the largest gap, at 0.5
+  const GapEndpoint once = FindGapEndpoint(d, kEps, kMinGap, 1.2, false);
+  EXPECT_NEAR(once.distance, 0.5, 1e-9);
+  EXPECT_NEAR(once.g_max, 0.3, 1e-9);
+  // a small ε (threshold 0.03) stops at the occlusion
+  EXPECT_NEAR(FindGapEndpoint(d, 0.1, kMinGap, 1.2, false).distance, 0.2,
+              1e-9);
+  // repeated, the rule cuts again before 0.5 (G_max 0.06 there)
+  EXPECT_NEAR(FindGapEndpoint(d, kEps, kMinGap, 1.2, true).distance, 0.2,
+              1e-9);
+}
+
+TEST(GapEndpoint, SparseTrailBeforeAFarObject) {
+  // the member to 0.3, a trail of points 15 mm apart to 0.42, then 0.4 m
+  // of nothing and an object: once, the trail is bridged (threshold 0.2);
+  // repeated, the trail's first 15 mm gap ends the member
+  std::vector<double> d = Uniform(0.001, 0.3, 0.001);
+  for (double x : Uniform(0.315, 0.42, 0.015)) d.push_back(x);
+  for (double x : Uniform(0.82, 1.0, 0.005)) d.push_back(x);
+  EXPECT_NEAR(FindGapEndpoint(d, kEps, kMinGap, 1.0, false).distance, 0.42,
+              1e-9);
+  EXPECT_NEAR(FindGapEndpoint(d, kEps, kMinGap, 1.0, true).distance, 0.3,
+              1e-9);
+}
+
+TEST(GapEndpoint, AGapRightAtTheEndKeepsTheEnd) {
+  // the first point is 0.5 m past e: the member ended at e
+  const GapEndpoint e = FindGapEndpoint(Uniform(0.5, 0.6, 0.005), kEps,
+                                        kMinGap, 1.0);
+  EXPECT_DOUBLE_EQ(e.distance, 0.0);
+  EXPECT_FALSE(e.reached_box_end);
+}
+
+TEST(GapEndpoint, DuplicatesAndUnsortedInputAreHandled) {
+  // every projection twice (G_min would be 0), shuffled
+  std::vector<double> d = Uniform(0.005, 0.3, 0.005);
+  const std::vector<double> copy = d;
+  d.insert(d.end(), copy.begin(), copy.end());
+  std::mt19937 rng(3);
+  std::shuffle(d.begin(), d.end(), rng);
+  const GapEndpoint e = FindGapEndpoint(d, kEps, kMinGap, 1.0);
+  EXPECT_NEAR(e.distance, 0.3, 1e-9);
+  EXPECT_NEAR(e.g_min, 0.005, 1e-9);  // the smallest non-zero gap
+  // all points at e: G_min has no non-zero value; nothing to extend
+  const GapEndpoint z = FindGapEndpoint({0, 0, 0}, kEps, kMinGap, 1.0);
+  EXPECT_DOUBLE_EQ(z.distance, 0.0);
+  EXPECT_FALSE(z.reached_box_end);
+  EXPECT_DOUBLE_EQ(z.g_min, 0.0);
+}
+
+TEST(GapEndpoint, EmptyBoxKeepsTheEnd) {
+  const GapEndpoint e = FindGapEndpoint({}, kEps, kMinGap, 1.0);
+  EXPECT_DOUBLE_EQ(e.distance, 0.0);
+  EXPECT_FALSE(e.reached_box_end);
+}
+
+TEST(GapEndpoint, SpacingJitterIsNeverAnEnd) {
+  // random spacing up to 8 mm (< min_gap) over the whole box
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> step(0.0, 0.008);
+  std::vector<double> d;
+  for (double x = 0; x < 1.0;) {
+    x += step(rng);
+    if (x <= 1.0) d.push_back(x);
+  }
+  const GapEndpoint e = FindGapEndpoint(d, kEps, kMinGap, 1.0);
+  EXPECT_GT(e.distance, 0.99);
+  EXPECT_TRUE(e.reached_box_end);
+}
+
+models::Member M(const std::string& id, Eigen::Vector3d a, Eigen::Vector3d b,
+                 double r = 0.03) {
+  models::Member m;
+  m.id = id;
+  m.a = a;
+  m.b = b;
+  m.radius = r;
+  return m;
+}
+
+TEST(MergeMembers, PiecesOnOneAxisBecomeOne) {
+  TemOptions o;
+  // two overlapping pieces and one 3 cm further on, along x, 5 mm apart
+  const std::vector<models::Member> pieces = {
+      M("p", {0, 0, 1}, {0.6, 0, 1}), M("q", {0.5, 0.005, 1}, {1.0, 0.005, 1}),
+      M("r", {1.03, 0, 1}, {1.5, 0, 1})};
+  std::vector<std::vector<size_t>> from;
+  const auto merged = MergeMembers(pieces, o, &from);
+  ASSERT_EQ(merged.size(), 1u);
+  EXPECT_EQ(from[0], (std::vector<size_t>{0, 1, 2}));
+  // the union spans 0 .. 1.5 m (endpoints within the 5 mm offset)
+  EXPECT_NEAR(merged[0].Length(), 1.5, 1e-3);
+  EXPECT_NEAR(std::min(merged[0].a.x(), merged[0].b.x()), 0.0, 1e-3);
+}
+
+TEST(MergeMembers, CollinearMembersAcrossALinkerStayApart) {
+  TemOptions o;
+  // a 10 cm linker between them: the gap is above merge_gap (8 cm)
+  const std::vector<models::Member> rails = {M("p", {0, 0, 0}, {0, 0, 1}),
+                                             M("q", {0, 0, 1.1}, {0, 0, 2})};
+  EXPECT_EQ(MergeMembers(rails, o).size(), 2u);
+  // parallel members 10 cm apart and crossing members never merge
+  const std::vector<models::Member> others = {
+      M("p", {0, 0, 0}, {1, 0, 0}), M("q", {0, 0.1, 0}, {1, 0.1, 0}),
+      M("r", {0.5, -0.5, 0}, {0.5, 0.5, 0})};
+  EXPECT_EQ(MergeMembers(others, o).size(), 3u);
+}
+
+TEST(MergeMembers, IsIdempotent) {
+  TemOptions o;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-0.01, 0.01);
+  // pieces of three members, in shuffled order, with small offsets
+  std::vector<models::Member> pieces;
+  for (int k = 0; k < 3; ++k) {
+    for (int j = 0; j < 4; ++j) {
+      const Eigen::Vector3d dir = Eigen::Vector3d::Unit(k);
+      const Eigen::Vector3d off = Eigen::Vector3d(u(rng), u(rng), u(rng)) * 0.5;
+      pieces.push_back(M("x", 0.5 * Eigen::Vector3d::Unit((k + 1) % 3) +
+                                  dir * (0.3 * j) + off,
+                         0.5 * Eigen::Vector3d::Unit((k + 1) % 3) +
+                             dir * (0.3 * j + 0.32) + off));
+    }
+  }
+  std::shuffle(pieces.begin(), pieces.end(), rng);
+  const auto once = MergeMembers(pieces, o);
+  const auto twice = MergeMembers(once, o);
+  ASSERT_EQ(once.size(), 3u);
+  ASSERT_EQ(twice.size(), once.size());
+  for (size_t i = 0; i < once.size(); ++i) {
+    EXPECT_TRUE(once[i].a.isApprox(twice[i].a, 1e-12));
+    EXPECT_TRUE(once[i].b.isApprox(twice[i].b, 1e-12));
+    EXPECT_DOUBLE_EQ(once[i].radius, twice[i].radius);
+  }
+}
+
+}  // namespace
+}  // namespace climb::tem

@@ -1,0 +1,164 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "tem/mapping.h"
+
+namespace climb::tem {
+namespace {
+
+// Depth images ray-cast analytically against a corner of three planes
+// (ground z = 0, walls x = 2 and y = 2) and a ball: enough structure for
+// ICP to constrain all six degrees of freedom.
+struct Scene {
+  Eigen::Vector3d ball{1.0, 1.0, 0.5};
+  double ball_radius{0.3};
+
+  // distance along the unit ray from p, or +inf
+  double Cast(const Eigen::Vector3d& p, const Eigen::Vector3d& d) const {
+    double best = std::numeric_limits<double>::infinity();
+    const auto plane = [&](int axis, double at) {
+      if (std::abs(d[axis]) < 1e-12) return;
+      const double t = (at - p[axis]) / d[axis];
+      if (t > 0) best = std::min(best, t);
+    };
+    plane(2, 0.0);
+    plane(0, 2.0);
+    plane(1, 2.0);
+    const Eigen::Vector3d f = p - ball;
+    const double b = f.dot(d), c = f.squaredNorm() - ball_radius * ball_radius;
+    const double disc = b * b - c;
+    if (disc >= 0) {
+      const double t = -b - std::sqrt(disc);
+      if (t > 0) best = std::min(best, t);
+    }
+    return best;
+  }
+
+  models::DepthImage Render(const models::CameraIntrinsics& K,
+                            const Eigen::Isometry3d& X_WO) const {
+    models::DepthImage depth(K.width, K.height);
+    for (int v = 0; v < K.height; ++v) {
+      for (int u = 0; u < K.width; ++u) {
+        const Eigen::Vector3d ray_O = K.Ray(u, v);
+        const Eigen::Vector3d d_W = (X_WO.linear() * ray_O).normalized();
+        const double t = Cast(X_WO.translation(), d_W);
+        // depth is z in O: range · cos(angle to the optical axis)
+        if (std::isfinite(t)) depth.at(u, v) = float(t / ray_O.norm());
+      }
+    }
+    return depth;
+  }
+};
+
+models::CameraIntrinsics SmallCamera() {
+  return models::CameraIntrinsics::FromFovy(128, 106, 1.0472);
+}
+
+// poses on an arc around the ball, looking at it
+std::vector<Eigen::Isometry3d> Arc(int n) {
+  std::vector<Eigen::Isometry3d> poses;
+  for (int i = 0; i < n; ++i) {
+    const double a = -2.6 + 0.8 * i / double(n - 1);
+    const Eigen::Vector3d eye(1.0 + 2.2 * std::cos(a), 1.0 + 2.2 * std::sin(a),
+                              1.4);
+    poses.push_back(models::LookAtOptical(eye, {1.0, 1.0, 0.5}));
+  }
+  return poses;
+}
+
+TEST(BackProject, PlaneAtKnownDistance) {
+  // camera 1.5 m above the ground looking straight down
+  const models::CameraIntrinsics K = SmallCamera();
+  Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
+  X_WO.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal();
+  X_WO.translation() = Eigen::Vector3d(0.3, 0.2, 1.5);
+  models::DepthImage depth(K.width, K.height);
+  for (float& z : depth.depth) z = 1.5f;
+  depth.at(3, 4) = 0.0f;   // no return
+  depth.at(5, 6) = 0.2f;   // below min_range
+  const auto points = BackProject(depth, K, X_WO, 0.5, 4.5);
+  EXPECT_EQ(points.size(), size_t(K.width * K.height - 2));
+  for (const auto& p : points) EXPECT_NEAR(p.z(), 0.0, 1e-6);
+  // pixel (cx, cy) lands right below the camera; row 0 is at the image
+  // top, which for this pose is world −y... +y flips: O's +y is W's −y
+  const auto first = points.front();  // pixel (0, 0)
+  EXPECT_NEAR(first.x(), 0.3 + (0 - K.cx) / K.fx * 1.5, 1e-5);
+  EXPECT_NEAR(first.y(), 0.2 - (0 - K.cy) / K.fy * 1.5, 1e-5);
+}
+
+TEST(Mapper, FusesFramesOntoTheSurfacesAtTheLeaf) {
+  const models::CameraIntrinsics K = SmallCamera();
+  const Scene scene;
+  MappingOptions o;
+  o.leaf = 0.02;
+  Mapper mapper(K, o);
+  for (const auto& X_WO : Arc(5)) mapper.Add(scene.Render(K, X_WO), X_WO);
+  const MapResult map = mapper.Finish();
+  ASSERT_GT(map.cloud.size(), 1000u);
+  EXPECT_EQ(map.summary.frames, 5u);
+  EXPECT_LE(map.summary.points_kept, map.summary.points_fused);
+  EXPECT_LT(map.summary.points_fused, map.summary.points_back_projected);
+  // every fused point is a voxel centroid of surface points: within the
+  // leaf's half-diagonal of a surface (exact depth, no noise)
+  for (const auto& p : map.cloud.points) {
+    const Eigen::Vector3d q = p.cast<double>();
+    const double d = std::min({std::abs(q.z()), std::abs(q.x() - 2.0),
+                               std::abs(q.y() - 2.0),
+                               std::abs((q - scene.ball).norm() - scene.ball_radius)});
+    ASSERT_LT(d, 0.5 * std::sqrt(3.0) * o.leaf);
+  }
+  // no two points share a voxel
+  ASSERT_TRUE(map.summary.ate_rmse.has_value());
+  EXPECT_DOUBLE_EQ(*map.summary.ate_rmse, 0.0);
+}
+
+TEST(Mapper, OdometryDriftsDeterministicallyAndIcpCorrectsIt) {
+  const models::CameraIntrinsics K = SmallCamera();
+  const Scene scene;
+  const auto poses = Arc(8);
+  std::vector<models::DepthImage> frames;
+  for (const auto& X : poses) frames.push_back(scene.Render(K, X));
+  const auto run = [&](bool icp, std::uint64_t seed) {
+    MappingOptions o;
+    o.leaf = 0.01;
+    o.poses = PoseSource::kOdometry;
+    o.drift.translation_per_metre = 0.05;
+    o.drift.rotation_per_metre = 0.02;
+    o.seed = seed;
+    o.icp = icp;
+    Mapper mapper(K, o);
+    for (size_t i = 0; i < poses.size(); ++i) mapper.Add(frames[i], poses[i]);
+    return mapper.Finish();
+  };
+  const MapResult drift = run(false, 3), again = run(false, 3);
+  const MapResult corrected = run(true, 3);
+  ASSERT_TRUE(drift.summary.ate_rmse && corrected.summary.ate_rmse);
+  EXPECT_EQ(*drift.summary.ate_rmse, *again.summary.ate_rmse);
+  EXPECT_EQ(drift.cloud.points, again.cloud.points);
+  // 8 steps of ~0.25 m with 5 %/m drift: centimetres of error
+  EXPECT_GT(*drift.summary.ate_rmse, 0.005);
+  EXPECT_LT(*corrected.summary.ate_rmse, 0.5 * *drift.summary.ate_rmse);
+  EXPECT_GE(corrected.summary.icp_converged, 6u);
+}
+
+TEST(Mapper, RejectsBadOptionsAndMismatchedFrames) {
+  MappingOptions o;
+  o.leaf = 0;
+  try {
+    Mapper m(SmallCamera(), o);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("mapping.leaf = 0"), std::string::npos)
+        << e.what();
+  }
+  Mapper m(SmallCamera(), MappingOptions{});
+  EXPECT_THROW(m.Add(models::DepthImage(10, 10), Eigen::Isometry3d::Identity()),
+               std::invalid_argument);
+  // no frames: an empty map
+  EXPECT_TRUE(m.Finish().cloud.empty());
+}
+
+}  // namespace
+}  // namespace climb::tem

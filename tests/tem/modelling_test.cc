@@ -1,0 +1,179 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "tem/evaluation.h"
+#include "tem/modelling.h"
+#include "tem/synthetic.h"
+
+namespace climb::tem {
+namespace {
+
+// A square frame of four members between box linkers plus one diagonal,
+// in the plane y = 0, members ending on the linkers' surfaces.
+models::Truss Frame() {
+  models::Truss t;
+  const double h = 0.05;  // linker half size
+  const auto linker = [&](const std::string& id, Eigen::Vector3d p) {
+    models::Linker l;
+    l.id = id;
+    l.position = p;
+    l.size = Eigen::Vector3d::Constant(h);
+    t.linkers.push_back(l);
+    return l;
+  };
+  const models::Linker A = linker("A", {-0.8, 0, 0.4});
+  const models::Linker B = linker("B", {0.8, 0, 0.4});
+  const models::Linker C = linker("C", {-0.8, 0, 1.9});
+  const models::Linker D = linker("D", {0.8, 0, 1.9});
+  const auto member = [&](const std::string& id, const models::Linker& p,
+                          const models::Linker& q, double r) {
+    models::Member m;
+    m.id = id;
+    const Eigen::Vector3d u = (q.position - p.position).normalized();
+    m.a = p.SurfacePoint(u);
+    m.b = q.SurfacePoint(-u);
+    m.radius = r;
+    t.members.push_back(m);
+  };
+  member("bottom", A, B, 0.025);
+  member("left", A, C, 0.030);
+  member("right", B, D, 0.030);
+  member("top", C, D, 0.025);
+  member("diagonal", B, C, 0.035);
+  return t;
+}
+
+// the cloud of a one-sided scan from −y with 2 mm noise, occlusion gaps cut
+// into three members
+PointCloud FrameCloud(const models::Truss& truss) {
+  SyntheticOptions o;
+  o.noise = 0.002;
+  o.gaps = {{0, 0.55, 0.61},   // bottom: 6 cm
+            {1, 0.70, 0.76},   // left: 6 cm
+            {4, 1.00, 1.04}};  // diagonal: 4 cm
+  return SampleTrussCloud(truss, o);
+}
+
+TEST(Modelling, InitialModelIsIncompleteAndTemRestoresLengths) {
+  const models::Truss truth = Frame();
+  const PointCloud cloud = FrameCloud(truth);
+  const InitialResult initial = ModelInitial(cloud, InitialOptions{});
+  ASSERT_EQ(initial.planes.size(), 1u);  // the ground
+  EXPECT_NEAR(std::abs(initial.planes[0].coefficients[2]), 1.0, 1e-3);
+  ASSERT_EQ(initial.members.size(), initial.member_points.size());
+
+  EvaluationOptions eo;
+  const Evaluation before = Evaluate(truth, initial.members, &cloud, eo);
+  // the occlusion gaps split three members into pieces: the initial model
+  // is incomplete (its longest pieces are well short)
+  EXPECT_GE(before.split, 3u);
+  EXPECT_GT(before.mean_relative_length_error, 0.1);
+
+  const TemResult tem = CompleteMembers(initial.cloud, initial.members,
+                                        initial.member_points, TemOptions{});
+  const Evaluation after = Evaluate(truth, tem.members, &cloud, eo);
+  if (getenv("DBG")) {
+    for (const auto& m : initial.members) printf("I %s a=(%.3f %.3f %.3f) b=(%.3f %.3f %.3f) r=%.4f L=%.3f\n", m.id.c_str(), m.a.x(), m.a.y(), m.a.z(), m.b.x(), m.b.y(), m.b.z(), m.radius, m.Length());
+    for (const auto& c : tem.completions) printf("C %s slides %d %d ext %.3f %.3f pts %zu\n", c.initial_id.c_str(), c.slides_a, c.slides_b, c.extended_a, c.extended_b, c.points_collected);
+    for (const auto& m : tem.members) printf("T %s a=(%.3f %.3f %.3f) b=(%.3f %.3f %.3f) r=%.4f L=%.3f\n", m.id.c_str(), m.a.x(), m.a.y(), m.a.z(), m.b.x(), m.b.y(), m.b.z(), m.radius, m.Length());
+    for (const auto& m : truth.members) printf("G %s a=(%.3f %.3f %.3f) b=(%.3f %.3f %.3f) r=%.4f L=%.3f\n", m.id.c_str(), m.a.x(), m.a.y(), m.a.z(), m.b.x(), m.b.y(), m.b.z(), m.radius, m.Length());
+    printf("times normals %.2f planes %.2f cyl %.2f; %s\n", initial.seconds_normals, initial.seconds_planes, initial.seconds_cylinders, initial.stop_reason.c_str());
+  }
+  EXPECT_EQ(after.recall, 1.0);
+  EXPECT_EQ(after.precision, 1.0);
+  EXPECT_EQ(after.split, 0u);
+  EXPECT_EQ(after.merged, 0u);
+  for (const MemberError& e : after.members) {
+    SCOPED_TRACE(e.true_id);
+    // lengths within 1% (the target); the ends come from points
+    // with 2 mm noise on a surface sampled every ~5 mm
+    EXPECT_LT(e.relative_length_error, 0.01);
+    // the axis from RANSAC on a half cylinder: within 1° and 1 cm
+    EXPECT_LT(e.axis_angle, 1.0 * M_PI / 180);
+    EXPECT_LT(e.midpoint_distance, 0.01);
+    EXPECT_LT(e.radius_error, 0.005);
+  }
+  EXPECT_LT(after.mean_relative_length_error,
+            before.mean_relative_length_error / 5);
+}
+
+TEST(Modelling, IsDeterministic) {
+  const models::Truss truth = Frame();
+  const PointCloud cloud = FrameCloud(truth);
+  const InitialResult a = ModelInitial(cloud, InitialOptions{});
+  const InitialResult b = ModelInitial(cloud, InitialOptions{});
+  ASSERT_EQ(a.members.size(), b.members.size());
+  for (size_t i = 0; i < a.members.size(); ++i) {
+    EXPECT_EQ(a.members[i].a, b.members[i].a);
+    EXPECT_EQ(a.members[i].b, b.members[i].b);
+  }
+}
+
+TEST(Modelling, EmptyCloudGivesNoMembersWithAReason) {
+  const InitialResult r = ModelInitial(PointCloud{}, InitialOptions{});
+  EXPECT_TRUE(r.members.empty());
+  EXPECT_EQ(r.stop_reason, "the cloud is empty");
+  const TemResult t = CompleteMembers(r.cloud, r.members, r.member_points,
+                                      TemOptions{});
+  EXPECT_TRUE(t.members.empty());
+}
+
+TEST(Modelling, CloudWithoutCylindersGivesNoMembers) {
+  // only a ground patch and a box: planes, no cylinder
+  models::Truss t = Frame();
+  t.members.clear();
+  t.members.push_back(models::Member{"dummy", {0, 0, 0.5}, {0.01, 0, 0.5}, 0.001});
+  SyntheticOptions o;
+  o.view = Eigen::Vector3d::Zero();
+  PointCloud cloud = SampleTrussCloud(t, o);
+  const InitialResult r = ModelInitial(cloud, InitialOptions{});
+  EXPECT_TRUE(r.members.empty());
+  EXPECT_FALSE(r.stop_reason.empty());
+}
+
+TEST(Modelling, BadOptionsNameTheField) {
+  InitialOptions o;
+  o.radius_max = 0.01;  // below radius_min
+  try {
+    ModelInitial(PointCloud{}, o);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("initial.radius_max = 0.01"),
+              std::string::npos)
+        << e.what();
+  }
+  TemOptions t;
+  t.lambda = 0.5;
+  EXPECT_THROW(CompleteMembers(PointCloud{}, {}, {}, t), std::invalid_argument);
+}
+
+TEST(CropOrientedBox, SelectsThePointsOfARotatedBox) {
+  // a grid of points; a box 0.2 × 0.1 × 0.6 rotated 30° about z and 20°
+  // about x, away from the origin
+  PointCloud cloud;
+  for (int i = -20; i <= 20; ++i)
+    for (int j = -20; j <= 20; ++j)
+      for (int k = -20; k <= 20; ++k)
+        cloud.points.emplace_back(0.05f * i, 0.05f * j, 0.05f * k);
+  Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
+  X_WB.linear() = (Eigen::AngleAxisd(0.5236, Eigen::Vector3d::UnitZ()) *
+                   Eigen::AngleAxisd(0.3491, Eigen::Vector3d::UnitX()))
+                      .matrix();
+  X_WB.translation() = Eigen::Vector3d(0.2, -0.1, 0.3);
+  const Eigen::Vector3d lo(-0.1, -0.05, -0.3), hi(0.1, 0.05, 0.3);
+  const std::vector<int> inside = CropOrientedBox(cloud, X_WB, lo, hi);
+  // the same test by hand in the box frame
+  std::vector<int> expected;
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const Eigen::Vector3d p_B =
+        X_WB.inverse() * cloud.points[i].cast<double>();
+    if ((p_B.array() >= lo.array()).all() && (p_B.array() <= hi.array()).all())
+      expected.push_back(static_cast<int>(i));
+  }
+  ASSERT_GT(expected.size(), 50u);
+  EXPECT_EQ(inside, expected);
+}
+
+}  // namespace
+}  // namespace climb::tem

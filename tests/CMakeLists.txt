@@ -26,3 +26,6 @@ climb_test(sensors_test
     sensors/scan_test.cc sensors/exp1_dataset_test.cc
   LIBS climb_scenarios climb_sensors climb_sim climb_models mujoco::mujoco)
 add_subdirectory(bench)
+climb_test(planner_test
+  SOURCES planner/kinematics_test.cc planner/grasps_test.cc planner/planner_test.cc
+  LIBS climb_planner climb_scenarios climb_sim climb_models)

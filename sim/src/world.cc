@@ -199,6 +199,14 @@ void World::Classify() {
     }
   }
   robot_.finger_stroke = params.finger_stroke;
+  robot_.root_qpos = -1;
+  if (robot_.present) {
+    const int body = robot_.gripper_body[0];
+    if (m->body_jntnum[body] == 1 &&
+        m->jnt_type[m->body_jntadr[body]] == mjJNT_FREE) {
+      robot_.root_qpos = m->jnt_qposadr[m->body_jntadr[body]];
+    }
+  }
 
   // which geoms are truss, which are each gripper, which the rest of the robot
   geom_kind_.assign(m->ngeom, GeomKind::kOther);
@@ -327,6 +335,28 @@ void World::SetJointPositions(const models::JointVector& q) {
   }
 }
 
+void World::SetRootPose(const Eigen::Isometry3d& X_WG1) {
+  if (robot_.root_qpos < 0) {
+    throw std::invalid_argument(
+        "World::SetRootPose: the scene has no robot with a free root joint");
+  }
+  // MuJoCo's free joint: position, then a w-first quaternion
+  const Eigen::Quaterniond q(X_WG1.rotation());
+  mjtNum* qpos = data_->qpos + robot_.root_qpos;
+  for (int i = 0; i < 3; ++i) qpos[i] = X_WG1.translation()[i];
+  qpos[3] = q.w();
+  qpos[4] = q.x();
+  qpos[5] = q.y();
+  qpos[6] = q.z();
+  const int dof = model_->jnt_dofadr[model_->body_jntadr[robot_.gripper_body[0]]];
+  for (int i = 0; i < 6; ++i) data_->qvel[dof + i] = 0.0;
+}
+
+void World::UpdateCollisions() {
+  mj_kinematics(model_.get(), data_.get());
+  mj_collision(model_.get(), data_.get());
+}
+
 void World::SetJointTargets(const models::JointVector& q) {
   for (int j = 0; j < 5; ++j) data_->ctrl[robot_.actuator[j]] = q[j];
 }
@@ -439,6 +469,8 @@ std::vector<RobotContact> World::RobotTrussContacts() const {
     }
     rc.p_W = Eigen::Vector3d(c.pos[0], c.pos[1], c.pos[2]);
     rc.penetration = -c.dist;
+    if (geom_kind_[r] == GeomKind::kGripper1) rc.gripper = 1;
+    if (geom_kind_[r] == GeomKind::kGripper2) rc.gripper = 2;
     out.push_back(rc);
   }
   return out;

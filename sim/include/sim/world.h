@@ -28,6 +28,8 @@ struct RobotContact {
   bool is_member{false};
   Eigen::Vector3d p_W{Eigen::Vector3d::Zero()};  // contact point
   double penetration{0.0};  // metres, > 0 when the geoms overlap
+  /// 1 or 2 when robot_geom is part of that gripper (fingers included), else 0.
+  int gripper{0};
 };
 
 /// Owns a compiled scene (mjModel) and its state (mjData). Built from MJCF
@@ -63,6 +65,14 @@ class World {
   /// Sets the joint positions (and zero velocities) directly, e.g. for
   /// kinematics checks; call Forward() to update poses.
   void SetJointPositions(const models::JointVector& q);
+  /// Places the robot's root (gripper 1's body, whose origin and axes are its
+  /// grasp frame) at X_WG1 with zero velocity, e.g. to check a configuration
+  /// held by gripper 2; call Forward() or UpdateCollisions() afterwards.
+  void SetRootPose(const Eigen::Isometry3d& X_WG1);
+  /// Recomputes poses and contacts only (mj_kinematics + mj_collision, no
+  /// dynamics): the cheap update for collision queries such as
+  /// RobotTrussContacts() and SelfContacts() at a set configuration.
+  void UpdateCollisions();
   /// Position-actuator targets of the five joints.
   void SetJointTargets(const models::JointVector& q);
   models::JointVector JointTargets() const;
@@ -144,6 +154,7 @@ class World {
     std::array<int, 2> gripper_body{};
     std::array<int, 2> grasp_site{};
     std::array<int, 2> weld{};
+    int root_qpos{-1};  // qpos address of the free joint of g1, if any
     double finger_stroke{0.04};
   } robot_;
   std::vector<GeomKind> geom_kind_;

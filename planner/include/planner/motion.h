@@ -1,0 +1,138 @@
+#pragma once
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "models/climbot.h"
+#include "models/truss.h"
+
+namespace climb::planner {
+
+struct MotionOptions {
+  /// Straight retreat of the swing gripper out along its approach axis (its
+  /// z, away from the member) at the start of a step (m; 0 = none).
+  double retreat_distance{0.06};
+  /// Straight approach along the target grasp's axis at the end (m).
+  double approach_distance{0.06};
+  /// The swing gripper may touch the member it leaves or the member it
+  /// grasps while its grasp centre is within this distance of that grasp
+  /// (m): the last centimetres of the approach, the first of the retreat.
+  double contact_zone{0.03};
+  /// Spacing of the IK samples on the straight retreat and approach (m).
+  double cartesian_step{0.005};
+  /// The largest distance any point of the robot may move between two
+  /// validity checks (m). With `lever` it sets OMPL's state validity
+  /// resolution: a joint step δq moves no point farther than
+  /// lever·|δq|₁ ≤ lever·√5·|δq|₂. 0.02 m is under half the 56 mm a 16 mm
+  /// finger must travel through a 40 mm member, so no member is jumped.
+  double max_point_step{0.02};
+  /// Bound on the distance of any robot point from any joint axis (m): the
+  /// far gripper is at most d + a2 + a3 ≈ 0.93 m from a T axis, plus ~0.06 m
+  /// of fingers.
+  double lever{1.1};
+  /// Time limit of one OMPL call (s) and its iteration limit (the iteration
+  /// limit makes a failure reproducible; the time limit bounds it).
+  double planning_time{0.5};
+  int max_iterations{20000};
+  /// OMPL planner: rrtconnect (default), rrt, kpiece1, bkpiece1, lbkpiece1,
+  /// est, sbl, prm.
+  std::string planner{"rrtconnect"};
+  /// Shortcut and vertex reduction of the planned path.
+  bool simplify{true};
+  /// Waypoint timing: joints move at most this fraction of their speed
+  /// limit; consecutive waypoints are at least min_dt apart (s).
+  double speed_fraction{0.5};
+  double min_dt{0.01};
+
+  /// Throws std::invalid_argument naming the field, value and allowed range.
+  void Validate() const;
+};
+
+/// One step: gripper `base` holds `base_member` at X_WB and stays put; the
+/// other gripper (the swing gripper) moves from the joint vector q_start to
+/// q_goal, which puts it on `target_member`.
+struct StepRequest {
+  int base{1};
+  Eigen::Isometry3d X_WB{Eigen::Isometry3d::Identity()};
+  std::string base_member;
+  /// The member the swing gripper holds at q_start ("" when it holds none:
+  /// then there is no retreat).
+  std::string from_member;
+  std::string target_member;
+  models::JointVector q_start{models::JointVector::Zero()};
+  models::JointVector q_goal{models::JointVector::Zero()};
+};
+
+struct StepMotion {
+  bool found{false};
+  /// Why no motion was found ("" when found).
+  std::string failure;
+  /// Joint waypoints (i1, t1, t2, t3, i2) from q_start to q_goal and their
+  /// times from the step's start (s); linear interpolation between them is
+  /// collision-free at the validity resolution.
+  std::vector<double> t;
+  std::vector<models::JointVector> q;
+  double ompl_seconds{0};      // the OMPL call (planning + simplification)
+  double total_seconds{0};     // the whole step
+  int ompl_states{0};          // path states before simplification
+  int validity_checks{0};      // configurations checked in this step
+};
+
+/// Plans single steps in a MuJoCo scene of the given truss (collision
+/// queries only, no dynamics). A configuration is valid when the robot
+/// touches neither itself, nor the ground, nor a linker, nor a member --
+/// except the base gripper on the base member, and the swing gripper on the
+/// member it leaves or the target member while within
+/// MotionOptions::contact_zone of that grasp. Not thread-safe.
+class MotionPlanner {
+ public:
+  /// Throws std::invalid_argument for bad options or a truss without
+  /// members, sim::MujocoError if the scene does not compile.
+  MotionPlanner(const models::Truss& truss,
+                const models::ClimbotParams& params,
+                const MotionOptions& options = {});
+  ~MotionPlanner();
+  MotionPlanner(const MotionPlanner&) = delete;
+  MotionPlanner& operator=(const MotionPlanner&) = delete;
+
+  /// Retreat, OMPL in joint space, approach. `seed` seeds this call's
+  /// sampler, planner and simplifier, so the result depends only on the
+  /// request and the seed (unless the time limit cuts the search).
+  StepMotion Plan(const StepRequest& request, std::uint32_t seed);
+
+  /// The validity rule above for one configuration of `request`'s step;
+  /// when invalid, `why` (if given) names the contact.
+  bool Valid(const StepRequest& request, const models::JointVector& q,
+             std::string* why = nullptr);
+
+  /// The joint-space step (Euclidean, rad) between validity checks.
+  double Resolution() const;
+  const MotionOptions& options() const;
+  /// Configurations checked since construction.
+  long long validity_checks() const;
+
+  /// Runs OMPL's benchmark on the joint-space part of `request`'s step
+  /// (between the end of the retreat and the start of the approach) with
+  /// each planner of `planners` (names as MotionOptions::planner), `runs`
+  /// runs of at most `max_time` s each, and writes OMPL's benchmark log
+  /// (readable by ompl_benchmark_statistics) to `log_path`. Returns false
+  /// when the straight parts fail (nothing to benchmark).
+  bool BenchmarkStep(const StepRequest& request,
+                     const std::vector<std::string>& planners, int runs,
+                     double max_time, const std::string& experiment,
+                     const std::string& log_path);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Seeds OMPL's process-wide generator once (the first call wins; later
+/// calls return false), and sets OMPL's log level to warnings. Call before
+/// any OMPL object exists (platform-notes).
+bool SeedOmpl(std::uint32_t seed);
+
+}  // namespace climb::planner

@@ -1,0 +1,99 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "models/climbot.h"
+#include "models/truss.h"
+#include "planner/grasps.h"
+#include "planner/motion.h"
+#include "sim/scene.h"
+
+namespace climb::planner {
+
+struct PlannerOptions {
+  GraspOptions grasps;
+  MotionOptions motion;
+  /// Wall-clock limit of the whole search, motion planning included (s).
+  double time_limit{10.0};
+  /// A step moves the swing gripper at least this far (m).
+  double min_step{0.05};
+  /// Cost of a step: 1 + motion_cost × |Δq|₂ (rad), so the search finds the
+  /// fewest steps and, among those, the least joint motion.
+  double motion_cost{0.02};
+  /// Seeds the per-step OMPL calls (with the step's index in the search).
+  std::uint64_t seed{1};
+
+  /// Throws std::invalid_argument naming the field, value and allowed range.
+  void Validate() const;
+};
+
+/// One step of a plan: gripper `swing` leaves its grasp (or, in the first
+/// step from a straight start, the air) and grasps `target` while `base`
+/// holds. Waypoints are joint vectors (i1, t1, t2, t3, i2) at times t (s
+/// from the start of the step).
+struct PlanStep {
+  int swing{2};
+  Grasp base;
+  Grasp target;
+  std::vector<double> t;
+  std::vector<models::JointVector> q;
+  double ompl_seconds{0};
+  double seconds{0};
+  int validity_checks{0};
+};
+
+struct PlanStatistics {
+  int grasp_candidates{0};
+  int graph_nodes{0};       // grasp pairs reached (start included)
+  int graph_edges{0};       // candidate steps generated (IK-reachable)
+  int expansions{0};        // nodes whose successors were generated
+  int edges_validated{0};   // steps that motion planning confirmed
+  int edges_failed{0};      // steps removed after motion planning failed
+  int ompl_calls{0};
+  std::vector<double> ompl_seconds;  // per call, in call order
+  long long validity_checks{0};
+  double candidates_seconds{0};
+  double search_seconds{0};
+  double total_seconds{0};
+  std::uint64_t seed{1};
+};
+
+struct PlanResult {
+  bool found{false};
+  /// Why there is no plan ("" when found).
+  std::string reason;
+  /// The grasps in order, the first being the start grasp.
+  std::vector<Grasp> grasps;
+  std::vector<PlanStep> steps;
+  PlanStatistics statistics;
+  std::vector<MemberGraspInfo> members;
+  /// Up to 20 failed steps ("swing 2 m1@0.45 → m3@0.20: <why>").
+  std::vector<std::string> failed_steps;
+};
+
+/// Plans a climb on `truss` from `start` (one gripper holding, the robot
+/// straight) until a gripper holds a point within `goal_tolerance` of
+/// `goal`: grasp candidates, then a lazy A* over grasp pairs whose edges
+/// are IK-reachable single steps (inchworm along a member or transfers,
+/// either gripper as base), each edge checked by MotionPlanner only when the
+/// search reaches it; a failed edge is dropped and the search goes on. The
+/// heuristic is the number of reach-limited hops from the nearer gripper to
+/// the goal over the candidates (admissible: a step moves the nearer
+/// gripper's hop count down by at most one). No plan is a result (found =
+/// false, reason set), not an error. Throws std::invalid_argument for bad
+/// options or a start that does not fit the truss.
+PlanResult PlanClimb(const models::Truss& truss,
+                     const sim::RobotPlacement& start,
+                     const Eigen::Vector3d& goal, double goal_tolerance,
+                     const models::ClimbotParams& params = {},
+                     const PlannerOptions& options = {});
+
+/// plan.json (see scenarios/README.md): {"found", "reason", "grasps":
+/// [{gripper, member, s, angle}], "steps": [{swing_gripper, base, target,
+/// waypoints: [{t, q}]}], "statistics", "seed", "members"}.
+std::string PlanToJson(const PlanResult& result);
+
+}  // namespace climb::planner

@@ -1,0 +1,498 @@
+#include "planner/motion.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <mutex>
+#include <ompl/base/PlannerTerminationCondition.h>
+#include <ompl/base/ProblemDefinition.h>
+#include <ompl/base/SpaceInformation.h>
+#include <ompl/base/samplers/UniformValidStateSampler.h>
+#include <ompl/base/spaces/RealVectorStateSpace.h>
+#include <ompl/geometric/PathGeometric.h>
+#include <ompl/geometric/PathSimplifier.h>
+#include <ompl/geometric/SimpleSetup.h>
+#include <ompl/geometric/planners/est/EST.h>
+#include <ompl/geometric/planners/kpiece/BKPIECE1.h>
+#include <ompl/geometric/planners/kpiece/KPIECE1.h>
+#include <ompl/geometric/planners/kpiece/LBKPIECE1.h>
+#include <ompl/geometric/planners/prm/PRM.h>
+#include <ompl/geometric/planners/rrt/RRT.h>
+#include <ompl/geometric/planners/rrt/RRTConnect.h>
+#include <ompl/geometric/planners/sbl/SBL.h>
+#include <ompl/tools/benchmark/Benchmark.h>
+#include <ompl/util/Console.h>
+#include <ompl/util/RandomNumbers.h>
+
+#include "models/check.h"
+#include "planner/kinematics.h"
+#include "sim/scene.h"
+#include "sim/world.h"
+
+namespace climb::planner {
+
+namespace ob = ompl::base;
+namespace og = ompl::geometric;
+using models::JointVector;
+
+namespace {
+
+constexpr const char* kScope = "planner.motion";
+// the largest joint jump (rad) allowed between neighbouring IK samples of a
+// straight segment: a larger one means the line crosses a singularity or a
+// limit and the branch does not continue
+constexpr double kMaxStraightJump = 0.3;
+
+double Seconds(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+      .count();
+}
+
+// one boundary conversion: OMPL's real-vector state ↔ JointVector
+JointVector ToJoints(const ob::State* s) {
+  const double* v = s->as<ob::RealVectorStateSpace::StateType>()->values;
+  JointVector q;
+  for (int j = 0; j < 5; ++j) q[j] = v[j];
+  return q;
+}
+void FromJoints(const JointVector& q, ob::State* s) {
+  double* v = s->as<ob::RealVectorStateSpace::StateType>()->values;
+  for (int j = 0; j < 5; ++j) v[j] = q[j];
+}
+
+// samplers, planners and the simplifier with a per-call seed (OMPL seeds
+// them from one process-wide generator otherwise)
+class SeededSampler : public ob::RealVectorStateSampler {
+ public:
+  SeededSampler(const ob::StateSpace* space, std::uint32_t seed)
+      : ob::RealVectorStateSampler(space) {
+    rng_.setLocalSeed(seed);
+  }
+};
+template <class P>
+class Seeded : public P {
+ public:
+  Seeded(const ob::SpaceInformationPtr& si, std::uint32_t seed) : P(si) {
+    this->rng_.setLocalSeed(seed);
+  }
+};
+class SeededSimplifier : public og::PathSimplifier {
+ public:
+  SeededSimplifier(const ob::SpaceInformationPtr& si, std::uint32_t seed)
+      : og::PathSimplifier(si) {
+    rng_.setLocalSeed(seed);
+  }
+};
+
+const std::vector<std::string>& PlannerNames() {
+  static const std::vector<std::string> names = {
+      "rrtconnect", "rrt", "kpiece1", "bkpiece1", "lbkpiece1", "est", "sbl",
+      "prm"};
+  return names;
+}
+
+ob::PlannerPtr MakePlanner(const std::string& name,
+                           const ob::SpaceInformationPtr& si,
+                           std::uint32_t seed) {
+  if (name == "rrtconnect")
+    return std::make_shared<Seeded<og::RRTConnect>>(si, seed);
+  if (name == "rrt") return std::make_shared<Seeded<og::RRT>>(si, seed);
+  if (name == "kpiece1") return std::make_shared<og::KPIECE1>(si);
+  if (name == "bkpiece1") return std::make_shared<og::BKPIECE1>(si);
+  if (name == "lbkpiece1") return std::make_shared<og::LBKPIECE1>(si);
+  if (name == "est") return std::make_shared<og::EST>(si);
+  if (name == "sbl") return std::make_shared<og::SBL>(si);
+  if (name == "prm") return std::make_shared<og::PRM>(si);
+  throw std::invalid_argument(fmt::format(
+      "planner.motion.planner = '{}' is not allowed; expected one of: {}",
+      name, fmt::join(PlannerNames(), ", ")));
+}
+
+}  // namespace
+
+bool SeedOmpl(std::uint32_t seed) {
+  static std::once_flag once;
+  bool first = false;
+  std::call_once(once, [&] {
+    ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
+    ompl::RNG::setSeed(seed);
+    first = true;
+  });
+  return first;
+}
+
+void MotionOptions::Validate() const {
+  models::RequireField(retreat_distance >= 0 && retreat_distance <= 0.5,
+                       kScope, "retreat_distance", retreat_distance,
+                       "0 <= metres <= 0.5");
+  models::RequireField(approach_distance >= 0 && approach_distance <= 0.5,
+                       kScope, "approach_distance", approach_distance,
+                       "0 <= metres <= 0.5");
+  models::RequireField(contact_zone >= 0 && contact_zone <= 0.5, kScope,
+                       "contact_zone", contact_zone, "0 <= metres <= 0.5");
+  models::RequireField(cartesian_step > 0 && cartesian_step <= 0.1, kScope,
+                       "cartesian_step", cartesian_step, "0 < metres <= 0.1");
+  models::RequireField(max_point_step > 0 && max_point_step <= 0.1, kScope,
+                       "max_point_step", max_point_step, "0 < metres <= 0.1");
+  models::RequireField(lever > 0 && lever <= 10, kScope, "lever", lever,
+                       "0 < metres <= 10");
+  models::RequireField(planning_time > 0 && planning_time <= 600, kScope,
+                       "planning_time", planning_time, "0 < seconds <= 600");
+  models::RequireField(max_iterations >= 1, kScope, "max_iterations",
+                       max_iterations, "at least 1");
+  models::RequireField(speed_fraction > 0 && speed_fraction <= 1, kScope,
+                       "speed_fraction", speed_fraction, "0 < fraction <= 1");
+  models::RequireField(min_dt > 0 && min_dt <= 10, kScope, "min_dt", min_dt,
+                       "0 < seconds <= 10");
+  if (std::find(PlannerNames().begin(), PlannerNames().end(), planner) ==
+      PlannerNames().end()) {
+    throw std::invalid_argument(fmt::format(
+        "planner.motion.planner = '{}' is not allowed; expected one of: {}",
+        planner, fmt::join(PlannerNames(), ", ")));
+  }
+}
+
+// ------------------------------------------------------------------ Impl --
+
+struct MotionPlanner::Impl {
+  models::ClimbotParams params;
+  MotionOptions options;
+  sim::World world;
+  std::shared_ptr<ob::RealVectorStateSpace> space;
+  ob::SpaceInformationPtr si;
+  double resolution{0};  // rad between checks
+  long long checks{0};
+  std::uint32_t sampler_seed{1};
+
+  // the step being planned, for the validity checker
+  struct Context {
+    const StepRequest* request{nullptr};
+    Eigen::Vector3d p_target{Eigen::Vector3d::Zero()};
+    Eigen::Vector3d p_from{Eigen::Vector3d::Zero()};
+    int step_checks{0};
+  } ctx;
+
+  Impl(const models::Truss& truss, const models::ClimbotParams& p,
+       const MotionOptions& o)
+      : params(p), options(o), world(SceneFor(truss, p), "planner scene") {
+    // the planner's scene holds nothing: which contacts count is decided
+    // per step by Valid()
+    world.Release(1);
+    world.Release(2);
+    space = std::make_shared<ob::RealVectorStateSpace>(5);
+    ob::RealVectorBounds bounds(5);
+    for (int j = 0; j < 5; ++j) {
+      bounds.setLow(j, p.limits[j].lower);
+      bounds.setHigh(j, p.limits[j].upper);
+    }
+    space->setBounds(bounds);
+    space->setStateSamplerAllocator([this](const ob::StateSpace* s) {
+      return std::make_shared<SeededSampler>(s, sampler_seed++);
+    });
+    si = std::make_shared<ob::SpaceInformation>(space);
+    si->setStateValidityChecker([this](const ob::State* s) {
+      return ctx.request != nullptr && Check(*ctx.request, ToJoints(s));
+    });
+    // a joint step δq moves no robot point farther than lever·√5·|δq|₂
+    resolution = options.max_point_step / (options.lever * std::sqrt(5.0));
+    si->setStateValidityCheckingResolution(resolution /
+                                           space->getMaximumExtent());
+    si->setup();
+  }
+
+  static std::string SceneFor(const models::Truss& truss,
+                              const models::ClimbotParams& p) {
+    if (truss.members.empty()) {
+      throw std::invalid_argument(
+          "MotionPlanner: the truss has no members; give a truss with at "
+          "least one member");
+    }
+    sim::RobotPlacement placement;
+    placement.member = truss.members.front().id;
+    placement.s = 0.5 * truss.members.front().Length();
+    sim::SceneOptions options;
+    options.robot = p;
+    options.offscreen_width = 64;
+    options.offscreen_height = 64;
+    return sim::BuildScene(truss, placement, options);
+  }
+
+  void SetContext(const StepRequest& r) {
+    ctx.request = &r;
+    ctx.p_target = SwingPose(params, r.base, r.X_WB, r.q_goal).translation();
+    ctx.p_from = SwingPose(params, r.base, r.X_WB, r.q_start).translation();
+  }
+
+  bool Check(const StepRequest& r, const JointVector& q,
+             std::string* why = nullptr) {
+    ++checks;
+    ++ctx.step_checks;
+    const Eigen::Isometry3d X_G1G2 = models::ForwardKinematics(params, q);
+    const Eigen::Isometry3d X_WG1 =
+        r.base == 1 ? r.X_WB : r.X_WB * X_G1G2.inverse();
+    const Eigen::Vector3d p_S =
+        (r.base == 1 ? X_WG1 * X_G1G2 : X_WG1).translation();
+    world.SetRootPose(X_WG1);
+    world.SetJointPositions(q);
+    world.UpdateCollisions();
+    const auto self = world.SelfContacts();
+    if (!self.empty()) {
+      if (why)
+        *why = fmt::format("self contact {} ~ {}", self.front().first,
+                           self.front().second);
+      return false;
+    }
+    const int swing = 3 - r.base;
+    const double zone = options.contact_zone;
+    for (const sim::RobotContact& c : world.RobotTrussContacts()) {
+      if (c.is_member && c.gripper == r.base && c.truss_object == r.base_member)
+        continue;
+      if (c.is_member && c.gripper == swing) {
+        if (c.truss_object == r.target_member &&
+            (p_S - ctx.p_target).norm() <= zone)
+          continue;
+        if (!r.from_member.empty() && c.truss_object == r.from_member &&
+            (p_S - ctx.p_from).norm() <= zone)
+          continue;
+      }
+      if (why)
+        *why = fmt::format("{} touches {} ({:.1f} mm deep)", c.robot_geom,
+                           c.truss_object, c.penetration * 1e3);
+      return false;
+    }
+    return true;
+  }
+
+  // every configuration on the joint-space segment qa → qb at the resolution
+  bool CheckSegment(const StepRequest& r, const JointVector& qa,
+                    const JointVector& qb, std::string* why) {
+    const int n = std::max(
+        1, static_cast<int>(std::ceil((qb - qa).norm() / resolution)));
+    for (int i = 1; i <= n; ++i) {
+      if (!Check(r, qa + (static_cast<double>(i) / n) * (qb - qa), why))
+        return false;
+    }
+    return true;
+  }
+
+  // IK samples along the swing gripper's z from its pose at q0 out to
+  // `distance`, following q0's branch; appends them to *out
+  bool Straight(const StepRequest& r, const JointVector& q0, double distance,
+                std::vector<JointVector>* out, std::string* why) {
+    if (distance <= 0) return true;
+    const Eigen::Isometry3d X_WS0 = SwingPose(params, r.base, r.X_WB, q0);
+    const int n = std::max(
+        1, static_cast<int>(std::ceil(distance / options.cartesian_step)));
+    JointVector prev = q0;
+    for (int k = 1; k <= n; ++k) {
+      const double d = distance * k / n;
+      const Eigen::Isometry3d X_WS =
+          X_WS0 * Eigen::Translation3d(0, 0, d);
+      const auto sols =
+          InverseKinematics(params, RelativePose(r.base, r.X_WB, X_WS));
+      const IkSolution* best = nullptr;
+      double best_jump = 0;
+      for (const IkSolution& s : sols) {
+        const double jump = (s.q - prev).cwiseAbs().maxCoeff();
+        if (!best || jump < best_jump) {
+          best = &s;
+          best_jump = jump;
+        }
+      }
+      if (!best || best_jump > kMaxStraightJump) {
+        if (why)
+          *why = fmt::format("the straight line leaves the reach at {:.3f} m",
+                             d);
+        return false;
+      }
+      if (!CheckSegment(r, prev, best->q, why)) {
+        if (why) *why = fmt::format("at {:.3f} m: {}", d, *why);
+        return false;
+      }
+      out->push_back(best->q);
+      prev = best->q;
+    }
+    return true;
+  }
+
+  // joint-space path from qa to qb (both valid); fills *path with states
+  // after qa up to qb
+  bool Ompl(const JointVector& qa, const JointVector& qb, std::uint32_t seed,
+            std::vector<JointVector>* path, int* raw_states,
+            std::string* why) {
+    sampler_seed = seed * 7919u + 17u;
+    ob::ScopedState<> start(space), goal(space);
+    FromJoints(qa, start.get());
+    FromJoints(qb, goal.get());
+    auto pdef = std::make_shared<ob::ProblemDefinition>(si);
+    pdef->setStartAndGoalStates(start, goal);
+    ob::PlannerPtr planner = MakePlanner(options.planner, si, seed);
+    planner->setProblemDefinition(pdef);
+    planner->setup();
+    int iterations = 0;
+    const int max_iterations = options.max_iterations;
+    const ob::PlannerTerminationCondition ptc =
+        ob::plannerOrTerminationCondition(
+            ob::timedPlannerTerminationCondition(options.planning_time),
+            ob::PlannerTerminationCondition(
+                [&] { return ++iterations > max_iterations; }));
+    const ob::PlannerStatus status = planner->solve(ptc);
+    if (status != ob::PlannerStatus::EXACT_SOLUTION) {
+      if (why)
+        *why = fmt::format("OMPL {} found no joint path ({}, {} iterations)",
+                           options.planner, status.asString(), iterations);
+      return false;
+    }
+    og::PathGeometric& p =
+        *pdef->getSolutionPath()->as<og::PathGeometric>();
+    *raw_states = static_cast<int>(p.getStateCount());
+    if (options.simplify) {
+      SeededSimplifier simplifier(si, seed ^ 0x9e3779b9u);
+      simplifier.reduceVertices(p);
+      simplifier.shortcutPath(p);
+      simplifier.reduceVertices(p);
+      simplifier.collapseCloseVertices(p);
+    }
+    for (size_t i = 1; i < p.getStateCount(); ++i)
+      path->push_back(ToJoints(p.getState(i)));
+    // OMPL's goal test is within ε of the goal: end exactly on it
+    if (!path->empty()) path->back() = qb;
+    return true;
+  }
+
+  std::vector<double> Times(const std::vector<JointVector>& q) const {
+    std::vector<double> t(q.size(), 0.0);
+    for (size_t i = 1; i < q.size(); ++i) {
+      double dt = options.min_dt;
+      for (int j = 0; j < 5; ++j) {
+        const double v = options.speed_fraction * params.limits[j].max_speed;
+        if (v > 0) dt = std::max(dt, std::abs(q[i][j] - q[i - 1][j]) / v);
+      }
+      t[i] = t[i - 1] + dt;
+    }
+    return t;
+  }
+
+  // the retreat and the approach of a step; false with *why if either fails
+  bool Ends(const StepRequest& r, std::vector<JointVector>* retreat,
+            std::vector<JointVector>* approach, std::string* why) {
+    std::string w;
+    if (!Check(r, r.q_start, &w)) {
+      *why = "the start configuration is in collision: " + w;
+      return false;
+    }
+    if (!Check(r, r.q_goal, &w)) {
+      *why = "the target configuration is in collision: " + w;
+      return false;
+    }
+    retreat->push_back(r.q_start);
+    if (!r.from_member.empty() &&
+        !Straight(r, r.q_start, options.retreat_distance, retreat, &w)) {
+      *why = "straight retreat failed: " + w;
+      return false;
+    }
+    // the approach is planned backwards from the grasp
+    approach->push_back(r.q_goal);
+    if (!Straight(r, r.q_goal, options.approach_distance, approach, &w)) {
+      *why = "straight approach failed: " + w;
+      return false;
+    }
+    std::reverse(approach->begin(), approach->end());
+    return true;
+  }
+};
+
+// ---------------------------------------------------------- MotionPlanner --
+
+MotionPlanner::MotionPlanner(const models::Truss& truss,
+                             const models::ClimbotParams& params,
+                             const MotionOptions& options) {
+  options.Validate();
+  SeedOmpl(1);  // no-op when the caller seeded first
+  impl_ = std::make_unique<Impl>(truss, params, options);
+}
+
+MotionPlanner::~MotionPlanner() = default;
+
+double MotionPlanner::Resolution() const { return impl_->resolution; }
+const MotionOptions& MotionPlanner::options() const { return impl_->options; }
+long long MotionPlanner::validity_checks() const { return impl_->checks; }
+
+bool MotionPlanner::Valid(const StepRequest& request,
+                          const models::JointVector& q, std::string* why) {
+  impl_->SetContext(request);
+  const bool ok = impl_->Check(request, q, why);
+  impl_->ctx.request = nullptr;
+  return ok;
+}
+
+StepMotion MotionPlanner::Plan(const StepRequest& r, std::uint32_t seed) {
+  const auto t0 = std::chrono::steady_clock::now();
+  Impl& im = *impl_;
+  im.SetContext(r);
+  im.ctx.step_checks = 0;
+  StepMotion out;
+  auto finish = [&](std::string failure) {
+    out.failure = std::move(failure);
+    out.found = out.failure.empty();
+    out.total_seconds = Seconds(t0);
+    out.validity_checks = im.ctx.step_checks;
+    im.ctx.request = nullptr;
+    return out;
+  };
+  std::vector<JointVector> retreat, approach;
+  std::string why;
+  if (!im.Ends(r, &retreat, &approach, &why)) return finish(why);
+
+  // the free motion between the end of the retreat and the approach
+  std::vector<JointVector> middle;
+  const auto t_ompl = std::chrono::steady_clock::now();
+  const bool ok = im.Ompl(retreat.back(), approach.front(), seed, &middle,
+                          &out.ompl_states, &why);
+  out.ompl_seconds = Seconds(t_ompl);
+  if (!ok) return finish(why);
+
+  out.q = retreat;
+  out.q.insert(out.q.end(), middle.begin(), middle.end());
+  out.q.insert(out.q.end(), approach.begin() + 1, approach.end());
+  out.t = im.Times(out.q);
+  return finish("");
+}
+
+bool MotionPlanner::BenchmarkStep(const StepRequest& r,
+                                  const std::vector<std::string>& planners,
+                                  int runs, double max_time,
+                                  const std::string& experiment,
+                                  const std::string& log_path) {
+  Impl& im = *impl_;
+  im.SetContext(r);
+  std::vector<JointVector> retreat, approach;
+  std::string why;
+  if (!im.Ends(r, &retreat, &approach, &why)) {
+    im.ctx.request = nullptr;
+    return false;
+  }
+  og::SimpleSetup ss(im.si);
+  ob::ScopedState<> start(im.space), goal(im.space);
+  FromJoints(retreat.back(), start.get());
+  FromJoints(approach.front(), goal.get());
+  ss.setStartAndGoalStates(start, goal);
+  ompl::tools::Benchmark benchmark(ss, experiment);
+  std::uint32_t seed = 1;
+  for (const std::string& name : planners) {
+    benchmark.addPlanner(MakePlanner(name, im.si, seed++));
+  }
+  const ompl::tools::Benchmark::Request request(
+      max_time, 1024.0, static_cast<unsigned>(runs), 0.05,
+      /*displayProgress=*/false, /*saveConsoleOutput=*/false,
+      /*simplify=*/true);
+  benchmark.benchmark(request);
+  const bool saved = benchmark.saveResultsToFile(log_path.c_str());
+  im.ctx.request = nullptr;
+  return saved;
+}
+
+}  // namespace climb::planner

@@ -281,7 +281,8 @@ struct MotionPlanner::Impl {
   // IK samples along the swing gripper's z from its pose at q0 out to
   // `distance`, following q0's branch; appends them to *out
   bool Straight(const StepRequest& r, const JointVector& q0, double distance,
-                std::vector<JointVector>* out, std::string* why) {
+                std::vector<JointVector>* out, std::string* why,
+                bool check_collisions = true) {
     if (distance <= 0) return true;
     const Eigen::Isometry3d X_WS0 = SwingPose(params, r.base, r.X_WB, q0);
     const int n = std::max(
@@ -308,7 +309,7 @@ struct MotionPlanner::Impl {
                              d);
         return false;
       }
-      if (!CheckSegment(r, prev, best->q, why)) {
+      if (check_collisions && !CheckSegment(r, prev, best->q, why)) {
         if (why) *why = fmt::format("at {:.3f} m: {}", d, *why);
         return false;
       }
@@ -427,6 +428,26 @@ bool MotionPlanner::Valid(const StepRequest& request,
   const bool ok = impl_->Check(request, q, why);
   impl_->ctx.request = nullptr;
   return ok;
+}
+
+bool MotionPlanner::RetreatValid(const StepRequest& r, std::string* why) {
+  Impl& im = *impl_;
+  im.SetContext(r);
+  std::vector<JointVector> q;
+  std::string w;
+  const bool ok =
+      r.from_member.empty() ||
+      im.Straight(r, r.q_start, im.options.retreat_distance, &q, &w);
+  if (!ok && why) *why = "straight retreat failed: " + w;
+  im.ctx.request = nullptr;
+  return ok;
+}
+
+bool MotionPlanner::ApproachReachable(const StepRequest& r) {
+  Impl& im = *impl_;
+  std::vector<JointVector> q;
+  return im.Straight(r, r.q_goal, im.options.approach_distance, &q, nullptr,
+                     /*check_collisions=*/false);
 }
 
 StepMotion MotionPlanner::Plan(const StepRequest& r, std::uint32_t seed) {

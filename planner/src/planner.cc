@@ -39,37 +39,32 @@ struct Hold {
   Eigen::Vector3d p_W{Eigen::Vector3d::Zero()};
 };
 
-// a node of the search: both grippers and the robot's configuration
+// a node of the search graph: both grippers and the robot's configuration
+// (one node per IK branch: the next steps start from this q)
 struct Node {
   std::array<Hold, 2> hold;
   Eigen::Isometry3d X_WG1{Eigen::Isometry3d::Identity()};
   JointVector q{JointVector::Zero()};
   int moved{0};  // the gripper the last step moved (0 at the start)
-  int parent{-1};
-  double g{0};
-  PlanStep step;  // from the parent
+  int h{0};      // heuristic: reach-limited hops to the goal
+  bool expanded{false};
+  std::vector<int> out;  // edges
 };
 
-// a candidate step, validated by motion planning when popped
-struct Entry {
-  double f{0};
-  double g{0};
-  long long order{0};
-  int parent{0};
+// a single step between nodes; its motion is planned only when a shortest
+// path of the search uses it
+enum class EdgeStatus : unsigned char { kUnknown, kValid, kInvalid };
+struct Edge {
+  int from{0};
+  int to{0};
   int swing{2};
-  Hold target;
-  JointVector q{JointVector::Zero()};
-};
-struct EntryAfter {
-  bool operator()(const Entry& a, const Entry& b) const {
-    if (a.f != b.f) return a.f > b.f;
-    if (a.g != b.g) return a.g < b.g;  // deeper first among equals
-    return a.order > b.order;
-  }
+  double cost{1};
+  EdgeStatus status{EdgeStatus::kUnknown};
+  PlanStep step;
 };
 
 using HoldKey = std::tuple<int, long long, long long>;
-using NodeKey = std::pair<HoldKey, HoldKey>;
+using NodeKey = std::tuple<HoldKey, HoldKey, std::array<long long, 5>>;
 
 HoldKey KeyOf(const Hold& h) {
   if (!h.holding) return {-1, 0, 0};
@@ -77,8 +72,11 @@ HoldKey KeyOf(const Hold& h) {
   return {static_cast<int>(h.member), std::llround(h.s * 1e3),
           std::llround(WrapAngle(h.angle) * 180 / M_PI) % 360};
 }
-NodeKey KeyOf(const std::array<Hold, 2>& h) {
-  return {KeyOf(h[0]), KeyOf(h[1])};
+// configurations closer than 1 mrad per joint are the same node
+NodeKey KeyOf(const std::array<Hold, 2>& h, const JointVector& q) {
+  std::array<long long, 5> k;
+  for (int j = 0; j < 5; ++j) k[j] = std::llround(q[j] * 1e3);
+  return {KeyOf(h[0]), KeyOf(h[1]), k};
 }
 
 Grasp ToGrasp(const models::Truss& truss, const Hold& h, int gripper) {
@@ -99,6 +97,9 @@ void PlannerOptions::Validate() const {
                        "time_limit", time_limit, "0 < seconds <= 3600");
   models::RequireField(min_step >= 0 && min_step <= 2, kScope, "min_step",
                        min_step, "0 <= metres <= 2");
+  models::RequireField(heuristic_weight >= 1 && heuristic_weight <= 100,
+                       kScope, "heuristic_weight", heuristic_weight,
+                       "1 <= weight <= 100");
   models::RequireField(motion_cost >= 0 && motion_cost <= 0.1, kScope,
                        "motion_cost", motion_cost,
                        "0 <= cost per radian <= 0.1 (a step costs 1)");
@@ -226,20 +227,37 @@ PlanResult PlanClimb(const models::Truss& truss,
   };
 
   std::vector<Node> nodes;
-  std::map<NodeKey, int> closed;
-  std::priority_queue<Entry, std::vector<Entry>, EntryAfter> open;
-  long long order = 0;
+  std::vector<Edge> edges;
+  std::map<NodeKey, int> index;
+  auto add_node = [&](Node node) {
+    const NodeKey key = KeyOf(node.hold, node.q);
+    auto it = index.find(key);
+    if (it != index.end()) return it->second;
+    const int id = static_cast<int>(nodes.size());
+    node.h = heuristic(node.hold);
+    nodes.push_back(std::move(node));
+    index[key] = id;
+    return id;
+  };
 
-  // successors of a node: every IK-reachable grasp of every candidate for
-  // the gripper that did not move last
+  // successors of a node: every IK-reachable, collision-free grasp of every
+  // candidate for the gripper that did not move last
   auto expand = [&](int id) {
     ++stats.expansions;
+    nodes[id].expanded = true;
     const Node node = nodes[id];
     for (int swing = 1; swing <= 2; ++swing) {
       const int base = 3 - swing;
       if (swing == node.moved || !node.hold[base - 1].holding) continue;
       const Eigen::Isometry3d X_WB = base_pose(node, base);
       const Hold& old = node.hold[swing - 1];
+      // one straight retreat serves every target of this swing
+      {
+        Hold any;
+        any.member = old.holding ? old.member : node.hold[base - 1].member;
+        if (!motion.RetreatValid(request_for(node, swing, any, node.q)))
+          continue;
+      }
       for (size_t c = 0; c < n; ++c) {
         const GraspCandidate& cand = cands[c];
         if ((cand.p_W - X_WB.translation()).norm() > reach) continue;
@@ -252,31 +270,112 @@ PlanResult PlanClimb(const models::Truss& truss,
         target.s = cand.s;
         target.p_W = cand.p_W;
         const models::Member& m = truss.members[cand.member];
-        for (const GraspIkSolution& sol : GraspInverseKinematics(
-                 params, base, X_WB, m, cand.s, options.grasps.angle_step)) {
+        // per grasp angle, the IK solution (branch, jaw orientation) with
+        // the least joint motion whose grasp is collision-free: one step per
+        // target grasp keeps the graph small (the other branches only add
+        // longer motions to the same grasp)
+        std::vector<GraspIkSolution> sols = GraspInverseKinematics(
+            params, base, X_WB, m, cand.s, options.grasps.angle_step);
+        std::stable_sort(sols.begin(), sols.end(),
+                         [&](const GraspIkSolution& a, const GraspIkSolution& b) {
+                           return (a.q - node.q).norm() < (b.q - node.q).norm();
+                         });
+        std::vector<double> angles_done;
+        for (const GraspIkSolution& sol : sols) {
           if (!cand.AngleOpen(sol.angle)) continue;
+          const bool seen = std::any_of(
+              angles_done.begin(), angles_done.end(), [&](double a) {
+                return std::abs(WrapAngle(a - sol.angle)) < 1e-6;
+              });
+          if (seen) continue;
           target.angle = sol.angle;
-          std::array<Hold, 2> next = node.hold;
-          next[swing - 1] = target;
-          if (closed.count(KeyOf(next))) continue;
-          // the grasp itself must be collision-free (cheap, before OMPL)
-          if (!motion.Valid(request_for(node, swing, target, sol.q), sol.q))
+          Node next;
+          next.hold = node.hold;
+          next.hold[swing - 1] = target;
+          if (heuristic(next.hold) == kUnreachable) break;
+          // the grasp itself must be collision-free and its straight approach
+          // within reach (cheap, before OMPL)
+          const StepRequest r = request_for(node, swing, target, sol.q);
+          if (!motion.Valid(r, sol.q) || !motion.ApproachReachable(r))
             continue;
-          const int h = heuristic(next);
-          if (h == kUnreachable) continue;
-          Entry e;
-          e.g = node.g + 1 + options.motion_cost * (sol.q - node.q).norm();
-          e.f = e.g + h;
-          e.order = order++;
-          e.parent = id;
+          angles_done.push_back(sol.angle);
+          next.q = sol.q;
+          next.X_WG1 = base == 1 ? X_WB
+                                 : X_WB * models::ForwardKinematics(params, sol.q)
+                                              .inverse();
+          next.moved = swing;
+          const int to = add_node(std::move(next));
+          Edge e;
+          e.from = id;
+          e.to = to;
           e.swing = swing;
-          e.target = target;
-          e.q = sol.q;
-          open.push(e);
+          e.cost = 1 + options.motion_cost * (sol.q - node.q).norm();
+          edges.push_back(std::move(e));
+          nodes[id].out.push_back(static_cast<int>(edges.size()) - 1);
           ++stats.graph_edges;
         }
       }
     }
+  };
+
+  // A* over the graph with unknown edges taken as valid; the path as edges
+  struct Open {
+    double f, g;
+    long long order;
+    int node;
+  };
+  struct OpenAfter {
+    bool operator()(const Open& a, const Open& b) const {
+      if (a.f != b.f) return a.f > b.f;
+      if (a.g != b.g) return a.g < b.g;  // deeper first among equals
+      return a.order > b.order;
+    }
+  };
+  bool timed_out = false;
+  auto shortest_path = [&](std::vector<int>* path) {
+    std::vector<double> g(nodes.size(), std::numeric_limits<double>::infinity());
+    std::vector<int> via(nodes.size(), -1);
+    std::vector<char> done(nodes.size(), 0);
+    std::priority_queue<Open, std::vector<Open>, OpenAfter> open;
+    long long order = 0;
+    g[0] = 0;
+    const double w = options.heuristic_weight;
+    open.push({w * nodes[0].h, 0.0, order++, 0});
+    while (!open.empty()) {
+      if (Seconds(t0) > options.time_limit) {
+        timed_out = true;
+        return false;
+      }
+      const Open o = open.top();
+      open.pop();
+      if (done[o.node]) continue;
+      done[o.node] = 1;
+      if (is_goal(nodes[o.node].hold)) {
+        path->clear();
+        for (int v = o.node; v != 0; v = edges[via[v]].from)
+          path->push_back(via[v]);
+        std::reverse(path->begin(), path->end());
+        return true;
+      }
+      if (!nodes[o.node].expanded) expand(o.node);
+      // expansion may add nodes
+      if (g.size() < nodes.size()) {
+        g.resize(nodes.size(), std::numeric_limits<double>::infinity());
+        via.resize(nodes.size(), -1);
+        done.resize(nodes.size(), 0);
+      }
+      for (const int eid : nodes[o.node].out) {
+        const Edge& e = edges[eid];
+        if (e.status == EdgeStatus::kInvalid || done[e.to]) continue;
+        const double ng = o.g + e.cost;
+        if (ng < g[e.to]) {
+          g[e.to] = ng;
+          via[e.to] = eid;
+          open.push({ng + w * nodes[e.to].h, ng, order++, e.to});
+        }
+      }
+    }
+    return false;
   };
 
   // the start must be free of contacts
@@ -291,100 +390,98 @@ PlanResult PlanClimb(const models::Truss& truss,
       return finish("the start configuration is in collision: " + why);
     }
   }
-  nodes.push_back(root);
-  closed[KeyOf(root.hold)] = 0;
-  stats.graph_nodes = 1;
-  int goal_node = is_goal(root.hold) ? 0 : -1;
-  if (goal_node < 0) expand(0);
-  std::string stop;
-  while (goal_node < 0) {
-    if (open.empty()) {
-      stop = fmt::format(
-          "no plan: the search tried every step it could reach ({} "
-          "expansions, {} candidate steps, {} failed in motion planning){}",
-          stats.expansions, stats.graph_edges, stats.edges_failed,
-          result.failed_steps.empty()
-              ? ""
-              : "; last failed step: " + result.failed_steps.back());
-      break;
-    }
-    if (Seconds(t0) > options.time_limit) {
-      stop = fmt::format(
-          "no plan: the time limit of {:.1f} s was reached after {} "
-          "expansions ({} steps validated, {} failed){}",
-          options.time_limit, stats.expansions, stats.edges_validated,
-          stats.edges_failed,
-          result.failed_steps.empty()
-              ? ""
-              : "; last failed step: " + result.failed_steps.back());
-      break;
-    }
-    const Entry e = open.top();
-    open.pop();
-    const Node& parent = nodes[e.parent];
-    std::array<Hold, 2> next = parent.hold;
-    next[e.swing - 1] = e.target;
-    const NodeKey key = KeyOf(next);
-    if (closed.count(key)) continue;
+  add_node(root);
 
-    // lazy edge validation: plan the step's motion now
-    const StepRequest r = request_for(parent, e.swing, e.target, e.q);
-    const std::uint32_t seed = static_cast<std::uint32_t>(
-        options.seed * 2654435761ull + static_cast<std::uint64_t>(stats.ompl_calls) * 40503ull + 1);
-    const StepMotion m = motion.Plan(r, seed);
-    ++stats.ompl_calls;
-    stats.ompl_seconds.push_back(m.ompl_seconds);
-    if (!m.found) {
-      ++stats.edges_failed;
-      if (result.failed_steps.size() < kMaxFailedSteps) {
-        result.failed_steps.push_back(fmt::format(
-            "swing {} {} -> {}: {}", e.swing,
-            Describe(truss, parent.hold[e.swing - 1]),
-            Describe(truss, e.target), m.failure));
+  auto last_failure = [&]() -> std::string {
+    return result.failed_steps.empty()
+               ? ""
+               : "; last failed step: " + result.failed_steps.back();
+  };
+  auto time_limit_reason = [&] {
+    return fmt::format(
+        "no plan: the time limit of {:.1f} s was reached after {} expansions "
+        "({} steps validated, {} failed){}",
+        options.time_limit, stats.expansions, stats.edges_validated,
+        stats.edges_failed, last_failure());
+  };
+
+  // lazy search: plan the motions of the current shortest path's steps in
+  // order; a failed step is removed and the search runs again
+  std::vector<int> path;
+  std::string stop;
+  bool solved = false;
+  while (!solved) {
+    if (!shortest_path(&path)) {
+      if (timed_out) {
+        stop = time_limit_reason();
+      } else {
+        stop = fmt::format(
+            "no plan: every sequence of steps the search could reach failed "
+            "({} expansions, {} candidate steps, {} failed in motion "
+            "planning){}",
+            stats.expansions, stats.graph_edges, stats.edges_failed,
+            last_failure());
       }
-      continue;
-    }
-    ++stats.edges_validated;
-    Node child;
-    child.hold = next;
-    child.q = e.q;
-    child.X_WG1 =
-        r.base == 1 ? r.X_WB
-                    : r.X_WB * models::ForwardKinematics(params, e.q).inverse();
-    child.moved = e.swing;
-    child.parent = e.parent;
-    child.g = e.g;
-    PlanStep& step = child.step;
-    step.swing = e.swing;
-    step.base = ToGrasp(truss, parent.hold[r.base - 1], r.base);
-    step.target = ToGrasp(truss, e.target, e.swing);
-    step.t = m.t;
-    step.q = m.q;
-    step.ompl_seconds = m.ompl_seconds;
-    step.seconds = m.total_seconds;
-    step.validity_checks = m.validity_checks;
-    const int id = static_cast<int>(nodes.size());
-    nodes.push_back(std::move(child));
-    closed[key] = id;
-    ++stats.graph_nodes;
-    if (is_goal(next)) {
-      goal_node = id;
       break;
     }
-    expand(id);
+    solved = true;
+    for (const int eid : path) {
+      Edge& e = edges[eid];
+      if (e.status == EdgeStatus::kValid) continue;
+      if (Seconds(t0) > options.time_limit) {
+        timed_out = true;
+        break;
+      }
+      const Node& from = nodes[e.from];
+      const Node& to = nodes[e.to];
+      const StepRequest r =
+          request_for(from, e.swing, to.hold[e.swing - 1], to.q);
+      const std::uint32_t seed = static_cast<std::uint32_t>(
+          options.seed * 2654435761ull +
+          static_cast<std::uint64_t>(stats.ompl_calls) * 40503ull + 1);
+      const StepMotion m = motion.Plan(r, seed);
+      ++stats.ompl_calls;
+      stats.ompl_seconds.push_back(m.ompl_seconds);
+      if (!m.found) {
+        e.status = EdgeStatus::kInvalid;
+        ++stats.edges_failed;
+        if (result.failed_steps.size() < kMaxFailedSteps) {
+          result.failed_steps.push_back(fmt::format(
+              "swing {} {} -> {}: {}", e.swing,
+              Describe(truss, from.hold[e.swing - 1]),
+              Describe(truss, to.hold[e.swing - 1]), m.failure));
+        }
+        solved = false;
+        break;
+      }
+      e.status = EdgeStatus::kValid;
+      ++stats.edges_validated;
+      PlanStep& step = e.step;
+      step.swing = e.swing;
+      step.base = ToGrasp(truss, from.hold[r.base - 1], r.base);
+      step.target = ToGrasp(truss, to.hold[e.swing - 1], e.swing);
+      step.t = m.t;
+      step.q = m.q;
+      step.ompl_seconds = m.ompl_seconds;
+      step.seconds = m.total_seconds;
+      step.validity_checks = m.validity_checks;
+    }
+    if (timed_out) {
+      stop = time_limit_reason();
+      solved = false;
+      break;
+    }
   }
+  stats.graph_nodes = static_cast<int>(nodes.size());
   stats.validity_checks = motion.validity_checks();
   stats.search_seconds = Seconds(t0) - stats.candidates_seconds;
-  if (goal_node < 0) return finish(stop);
+  if (!solved) return finish(stop);
 
   // the plan: the start grasp, then each step's target
-  std::vector<int> chain;
-  for (int id = goal_node; id > 0; id = nodes[id].parent) chain.push_back(id);
-  std::reverse(chain.begin(), chain.end());
   result.grasps.push_back(ToGrasp(truss, h0, start.gripper));
-  for (int id : chain) {
-    result.steps.push_back(nodes[id].step);
-    result.grasps.push_back(nodes[id].step.target);
+  for (const int eid : path) {
+    result.steps.push_back(edges[eid].step);
+    result.grasps.push_back(edges[eid].step.target);
   }
   result.found = true;
   return finish("");

@@ -108,6 +108,14 @@ class MotionPlanner {
   bool Valid(const StepRequest& request, const models::JointVector& q,
              std::string* why = nullptr);
 
+  /// Cheap parts of Plan() that the grasp search runs before an edge enters
+  /// its graph: the straight retreat of `request` with its collision checks
+  /// (it depends only on the start and the swing gripper, so one call serves
+  /// every target), and the straight approach's kinematics alone (IK along
+  /// the line, no collision checks).
+  bool RetreatValid(const StepRequest& request, std::string* why = nullptr);
+  bool ApproachReachable(const StepRequest& request);
+
   /// The joint-space step (Euclidean, rad) between validity checks.
   double Resolution() const;
   const MotionOptions& options() const;

@@ -23,6 +23,10 @@ struct PlannerOptions {
   /// Cost of a step: 1 + motion_cost × |Δq|₂ (rad), so the search finds the
   /// fewest steps and, among those, the least joint motion.
   double motion_cost{0.02};
+  /// A* weight on the heuristic: 1 finds the fewest steps (the heuristic is
+  /// admissible); larger weights search greedily toward the goal and find
+  /// plans at most `heuristic_weight` times longer, much faster.
+  double heuristic_weight{3.0};
   /// Seeds the per-step OMPL calls (with the step's index in the search).
   std::uint64_t seed{1};
 

@@ -29,3 +29,6 @@ add_subdirectory(bench)
 climb_test(planner_test
   SOURCES planner/kinematics_test.cc planner/grasps_test.cc planner/planner_test.cc
   LIBS climb_planner climb_scenarios climb_sim climb_models)
+add_test(NAME cli.plan
+  COMMAND bash ${PROJECT_SOURCE_DIR}/tests/cli/plan_cli_test.sh $<TARGET_FILE:climbsim>
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

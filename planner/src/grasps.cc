@@ -14,7 +14,8 @@ namespace {
 constexpr const char* kScope = "planner.grasps";
 
 // distance from a point to the surface of a member (negative inside)
-double MemberSurfaceDistance(const models::Member& m, const Eigen::Vector3d& p) {
+double MemberSurfaceDistance(const models::Member& m,
+                             const Eigen::Vector3d& p) {
   return models::SegmentDistance(p, p, m.a, m.b) - m.radius;
 }
 
@@ -109,7 +110,8 @@ GraspCandidates FindGraspCandidates(const models::Truss& truss,
                                     const GraspOptions& o) {
   o.Validate();
   GraspCandidates out;
-  const int bins = std::max(1, static_cast<int>(std::lround(2 * M_PI / o.angle_step)));
+  const int bins =
+      std::max(1, static_cast<int>(std::lround(2 * M_PI / o.angle_step)));
   const double step = 2 * M_PI / bins;
   for (size_t i = 0; i < truss.members.size(); ++i) {
     const models::Member& m = truss.members[i];

@@ -129,7 +129,8 @@ Eigen::Isometry3d GripperPose(const models::Member& member, double s,
                               double angle, bool flipped) {
   Eigen::Isometry3d X = models::GraspFrame(member, s, angle);
   if (flipped) {
-    X = X * Eigen::Isometry3d(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()));
+    X = X *
+        Eigen::Isometry3d(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()));
   }
   return X;
 }
@@ -174,8 +175,8 @@ std::vector<GraspIkSolution> GraspInverseKinematics(
     const double a = std::atan2(-n0, n1);
     angles = {WrapAngle(a), WrapAngle(a + M_PI)};
   } else {
-    const int k = std::max(1, static_cast<int>(std::lround(
-                                  2 * M_PI / degenerate_angle_step)));
+    const int k = std::max(
+        1, static_cast<int>(std::lround(2 * M_PI / degenerate_angle_step)));
     for (int i = 0; i < k; ++i) angles.push_back(WrapAngle(i * 2 * M_PI / k));
   }
   for (const double angle : angles) {

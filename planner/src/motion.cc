@@ -1,17 +1,12 @@
 #include "planner/motion.h"
 
 #include <fmt/format.h>
-
-#include <algorithm>
-#include <chrono>
-#include <cmath>
-#include <functional>
-#include <mutex>
 #include <ompl/base/PlannerTerminationCondition.h>
 #include <ompl/base/ProblemDefinition.h>
 #include <ompl/base/SpaceInformation.h>
 #include <ompl/base/samplers/UniformValidStateSampler.h>
 #include <ompl/base/spaces/RealVectorStateSpace.h>
+#include <ompl/config.h>
 #include <ompl/geometric/PathGeometric.h>
 #include <ompl/geometric/PathSimplifier.h>
 #include <ompl/geometric/SimpleSetup.h>
@@ -26,6 +21,12 @@
 #include <ompl/tools/benchmark/Benchmark.h>
 #include <ompl/util/Console.h>
 #include <ompl/util/RandomNumbers.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <mutex>
 
 #include "models/check.h"
 #include "planner/kinematics.h"
@@ -89,8 +90,8 @@ class SeededSimplifier : public og::PathSimplifier {
 
 const std::vector<std::string>& PlannerNames() {
   static const std::vector<std::string> names = {
-      "rrtconnect", "rrt", "kpiece1", "bkpiece1", "lbkpiece1", "est", "sbl",
-      "prm"};
+      "rrtconnect", "rrt", "kpiece1", "bkpiece1",
+      "lbkpiece1",  "est", "sbl",     "prm"};
   return names;
 }
 
@@ -107,8 +108,8 @@ ob::PlannerPtr MakePlanner(const std::string& name,
   if (name == "sbl") return std::make_shared<og::SBL>(si);
   if (name == "prm") return std::make_shared<og::PRM>(si);
   throw std::invalid_argument(fmt::format(
-      "planner.motion.planner = '{}' is not allowed; expected one of: {}",
-      name, fmt::join(PlannerNames(), ", ")));
+      "planner.motion.planner = '{}' is not allowed; expected one of: {}", name,
+      fmt::join(PlannerNames(), ", ")));
 }
 
 }  // namespace
@@ -124,9 +125,14 @@ bool SeedOmpl(std::uint32_t seed) {
   return first;
 }
 
+std::string OmplVersion() {
+  return fmt::format("{}.{}.{}", OMPL_MAJOR_VERSION, OMPL_MINOR_VERSION,
+                     OMPL_PATCH_VERSION);
+}
+
 void MotionOptions::Validate() const {
-  models::RequireField(retreat_distance >= 0 && retreat_distance <= 0.5,
-                       kScope, "retreat_distance", retreat_distance,
+  models::RequireField(retreat_distance >= 0 && retreat_distance <= 0.5, kScope,
+                       "retreat_distance", retreat_distance,
                        "0 <= metres <= 0.5");
   models::RequireField(approach_distance >= 0 && approach_distance <= 0.5,
                        kScope, "approach_distance", approach_distance,
@@ -269,8 +275,8 @@ struct MotionPlanner::Impl {
   // every configuration on the joint-space segment qa → qb at the resolution
   bool CheckSegment(const StepRequest& r, const JointVector& qa,
                     const JointVector& qb, std::string* why) {
-    const int n = std::max(
-        1, static_cast<int>(std::ceil((qb - qa).norm() / resolution)));
+    const int n =
+        std::max(1, static_cast<int>(std::ceil((qb - qa).norm() / resolution)));
     for (int i = 1; i <= n; ++i) {
       if (!Check(r, qa + (static_cast<double>(i) / n) * (qb - qa), why))
         return false;
@@ -290,8 +296,7 @@ struct MotionPlanner::Impl {
     JointVector prev = q0;
     for (int k = 1; k <= n; ++k) {
       const double d = distance * k / n;
-      const Eigen::Isometry3d X_WS =
-          X_WS0 * Eigen::Translation3d(0, 0, d);
+      const Eigen::Isometry3d X_WS = X_WS0 * Eigen::Translation3d(0, 0, d);
       const auto sols =
           InverseKinematics(params, RelativePose(r.base, r.X_WB, X_WS));
       const IkSolution* best = nullptr;
@@ -305,8 +310,8 @@ struct MotionPlanner::Impl {
       }
       if (!best || best_jump > kMaxStraightJump) {
         if (why)
-          *why = fmt::format("the straight line leaves the reach at {:.3f} m",
-                             d);
+          *why =
+              fmt::format("the straight line leaves the reach at {:.3f} m", d);
         return false;
       }
       if (check_collisions && !CheckSegment(r, prev, best->q, why)) {
@@ -322,8 +327,7 @@ struct MotionPlanner::Impl {
   // joint-space path from qa to qb (both valid); fills *path with states
   // after qa up to qb
   bool Ompl(const JointVector& qa, const JointVector& qb, std::uint32_t seed,
-            std::vector<JointVector>* path, int* raw_states,
-            std::string* why) {
+            std::vector<JointVector>* path, int* raw_states, std::string* why) {
     sampler_seed = seed * 7919u + 17u;
     ob::ScopedState<> start(space), goal(space);
     FromJoints(qa, start.get());
@@ -347,8 +351,7 @@ struct MotionPlanner::Impl {
                            options.planner, status.asString(), iterations);
       return false;
     }
-    og::PathGeometric& p =
-        *pdef->getSolutionPath()->as<og::PathGeometric>();
+    og::PathGeometric& p = *pdef->getSolutionPath()->as<og::PathGeometric>();
     *raw_states = static_cast<int>(p.getStateCount());
     if (options.simplify) {
       SeededSimplifier simplifier(si, seed ^ 0x9e3779b9u);

@@ -97,8 +97,8 @@ void PlannerOptions::Validate() const {
                        "time_limit", time_limit, "0 < seconds <= 3600");
   models::RequireField(min_step >= 0 && min_step <= 2, kScope, "min_step",
                        min_step, "0 <= metres <= 2");
-  models::RequireField(heuristic_weight >= 1 && heuristic_weight <= 100,
-                       kScope, "heuristic_weight", heuristic_weight,
+  models::RequireField(heuristic_weight >= 1 && heuristic_weight <= 100, kScope,
+                       "heuristic_weight", heuristic_weight,
                        "1 <= weight <= 100");
   models::RequireField(motion_cost >= 0 && motion_cost <= 0.1, kScope,
                        "motion_cost", motion_cost,
@@ -138,7 +138,8 @@ PlanResult PlanClimb(const models::Truss& truss,
   h0.p_W = truss.members[start_member].PointAt(start.s);
 
   // grasp candidates and the hop-count heuristic over them
-  const GraspCandidates found = FindGraspCandidates(truss, params, options.grasps);
+  const GraspCandidates found =
+      FindGraspCandidates(truss, params, options.grasps);
   const std::vector<GraspCandidate>& cands = found.candidates;
   result.members = found.members;
   stats.grasp_candidates = static_cast<int>(cands.size());
@@ -173,7 +174,8 @@ PlanResult PlanClimb(const models::Truss& truss,
     const size_t i = queue.front();
     queue.pop_front();
     for (size_t j = 0; j < n; ++j) {
-      if (hops[j] == kUnreachable && (cands[i].p_W - cands[j].p_W).norm() <= reach) {
+      if (hops[j] == kUnreachable &&
+          (cands[i].p_W - cands[j].p_W).norm() <= reach) {
         hops[j] = hops[i] + 1;
         queue.push_back(j);
       }
@@ -276,10 +278,11 @@ PlanResult PlanClimb(const models::Truss& truss,
         // longer motions to the same grasp)
         std::vector<GraspIkSolution> sols = GraspInverseKinematics(
             params, base, X_WB, m, cand.s, options.grasps.angle_step);
-        std::stable_sort(sols.begin(), sols.end(),
-                         [&](const GraspIkSolution& a, const GraspIkSolution& b) {
-                           return (a.q - node.q).norm() < (b.q - node.q).norm();
-                         });
+        std::stable_sort(
+            sols.begin(), sols.end(),
+            [&](const GraspIkSolution& a, const GraspIkSolution& b) {
+              return (a.q - node.q).norm() < (b.q - node.q).norm();
+            });
         std::vector<double> angles_done;
         for (const GraspIkSolution& sol : sols) {
           if (!cand.AngleOpen(sol.angle)) continue;
@@ -296,13 +299,13 @@ PlanResult PlanClimb(const models::Truss& truss,
           // the grasp itself must be collision-free and its straight approach
           // within reach (cheap, before OMPL)
           const StepRequest r = request_for(node, swing, target, sol.q);
-          if (!motion.Valid(r, sol.q) || !motion.ApproachReachable(r))
-            continue;
+          if (!motion.Valid(r, sol.q) || !motion.ApproachReachable(r)) continue;
           angles_done.push_back(sol.angle);
           next.q = sol.q;
-          next.X_WG1 = base == 1 ? X_WB
-                                 : X_WB * models::ForwardKinematics(params, sol.q)
-                                              .inverse();
+          next.X_WG1 =
+              base == 1
+                  ? X_WB
+                  : X_WB * models::ForwardKinematics(params, sol.q).inverse();
           next.moved = swing;
           const int to = add_node(std::move(next));
           Edge e;
@@ -333,7 +336,8 @@ PlanResult PlanClimb(const models::Truss& truss,
   };
   bool timed_out = false;
   auto shortest_path = [&](std::vector<int>* path) {
-    std::vector<double> g(nodes.size(), std::numeric_limits<double>::infinity());
+    std::vector<double> g(nodes.size(),
+                          std::numeric_limits<double>::infinity());
     std::vector<int> via(nodes.size(), -1);
     std::vector<char> done(nodes.size(), 0);
     std::priority_queue<Open, std::vector<Open>, OpenAfter> open;
@@ -446,10 +450,10 @@ PlanResult PlanClimb(const models::Truss& truss,
         e.status = EdgeStatus::kInvalid;
         ++stats.edges_failed;
         if (result.failed_steps.size() < kMaxFailedSteps) {
-          result.failed_steps.push_back(fmt::format(
-              "swing {} {} -> {}: {}", e.swing,
-              Describe(truss, from.hold[e.swing - 1]),
-              Describe(truss, to.hold[e.swing - 1]), m.failure));
+          result.failed_steps.push_back(
+              fmt::format("swing {} {} -> {}: {}", e.swing,
+                          Describe(truss, from.hold[e.swing - 1]),
+                          Describe(truss, to.hold[e.swing - 1]), m.failure));
         }
         solved = false;
         break;

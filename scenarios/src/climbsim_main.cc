@@ -19,8 +19,10 @@
 #include <set>
 #include <string>
 
+#include "cli_common.h"
 #include "models/truss.h"
 #include "output_dir.h"
+#include "plan_command.h"
 #include "scenarios/scenario.h"
 #include "sensors/dataset.h"
 #include "sensors/renderer.h"
@@ -41,8 +43,13 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-constexpr int kExitBadInput = 2;
-constexpr const char* kDefaultScenario = "exp1";
+using cli::IntegerIn;
+using cli::IsBadInput;
+using cli::kDefaultScenario;
+using cli::kExitBadInput;
+using cli::Load;
+using cli::UsageError;
+using cli::Versions;
 
 // SIGINT / SIGTERM: set by the handler, checked between frames and steps;
 // unwinding then removes the staging folder (nothing half-written is left)
@@ -55,61 +62,6 @@ struct Interrupted {
 
 void CheckInterrupted() {
   if (g_signal != 0) throw Interrupted{g_signal};
-}
-
-/// Bad input from the user: reported as "error: ..." with exit code 2.
-class UsageError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
-
-// Errors a user causes with their input (files, options, scenes).
-bool IsBadInput(const std::exception& e) {
-  return dynamic_cast<const scenarios::ScenarioError*>(&e) ||
-         dynamic_cast<const models::TrussError*>(&e) ||
-         dynamic_cast<const UsageError*>(&e) ||
-         dynamic_cast<const std::invalid_argument*>(&e) ||
-         dynamic_cast<const sensors::RenderError*>(&e) ||
-         dynamic_cast<const sensors::DatasetError*>(&e) ||
-         dynamic_cast<const sim::MujocoError*>(&e);
-}
-
-// A CLI11 validator for an integer option in [lo, hi], with a plain message.
-CLI::Validator IntegerIn(long long lo, long long hi, const std::string& what) {
-  return CLI::Validator(
-      [=](std::string& text) -> std::string {
-        try {
-          size_t used = 0;
-          const long long v = std::stoll(text, &used);
-          if (used == text.size() && v >= lo && v <= hi) return "";
-        } catch (const std::exception&) {
-        }
-        return fmt::format("'{}' is not allowed; expected {}", text, what);
-      },
-      what);
-}
-
-// A scenario argument is a path, or the name of a shipped scenario ("exp1").
-std::string ResolveScenario(const std::string& arg) {
-  if (fs::exists(arg)) return arg;
-  const fs::path shipped = fs::path(CLIMB_SCENARIO_DIR) / (arg + ".yaml");
-  if (arg.find('/') == std::string::npos && fs::exists(shipped))
-    return shipped.string();
-  throw UsageError(fmt::format(
-      "scenario '{}' not found: give a path to a .yaml file or the name of a "
-      "shipped scenario in {}",
-      arg, CLIMB_SCENARIO_DIR));
-}
-
-scenarios::Scenario Load(const std::string& arg) {
-  const std::string path = ResolveScenario(arg);
-  return scenarios::LoadScenario(path);
-}
-
-json Versions() {
-  return {{"climbsim", CLIMBSIM_VERSION},
-          {"mujoco", fmt::format("{}.{}.{}", mj_version() / 100,
-                                 mj_version() / 10 % 10, mj_version() % 10)}};
 }
 
 std::string Dump(const json& j) { return j.dump(2) + "\n"; }
@@ -553,6 +505,9 @@ int main(int argc, char** argv) {
                   "seconds of simulated hanging from the start grasp")
       ->capture_default_str();
 
+  cli::PlanArgs plan_args;
+  CLI::App* plan = cli::AddPlanCommand(app, &plan_args);
+
   // an unknown subcommand would otherwise read as "a subcommand is required"
   if (argc > 1 && argv[1][0] != '-') {
     const std::string first = argv[1];
@@ -562,7 +517,7 @@ int main(int argc, char** argv) {
     if (!known) {
       fmt::print(stderr,
                  "error: unknown subcommand '{}'; expected one of: scene, "
-                 "dataset, run\n",
+                 "dataset, plan, run\n",
                  first);
       return kExitBadInput;
     }
@@ -580,6 +535,7 @@ int main(int argc, char** argv) {
     if (scene->parsed()) return RunScene(scene_args);
     if (run->parsed()) return RunRun(run_args);
     if (dataset->parsed()) return RunDataset(dataset_args);
+    if (plan->parsed()) return cli::RunPlan(plan_args);
   } catch (const Interrupted& i) {
     fmt::print(stderr,
                "\ninterrupted by signal {}: nothing was written under the "

@@ -348,7 +348,8 @@ void World::SetRootPose(const Eigen::Isometry3d& X_WG1) {
   qpos[4] = q.x();
   qpos[5] = q.y();
   qpos[6] = q.z();
-  const int dof = model_->jnt_dofadr[model_->body_jntadr[robot_.gripper_body[0]]];
+  const int dof =
+      model_->jnt_dofadr[model_->body_jntadr[robot_.gripper_body[0]]];
   for (int i = 0; i < 6; ++i) data_->qvel[dof + i] = 0.0;
 }
 

@@ -31,8 +31,7 @@ JointVector RandomQ(std::mt19937& rng, const ClimbotParams& p) {
 
 double AngleDistance(const JointVector& a, const JointVector& b) {
   double d = 0;
-  for (int j = 0; j < 5; ++j)
-    d = std::max(d, std::abs(WrapAngle(a[j] - b[j])));
+  for (int j = 0; j < 5; ++j) d = std::max(d, std::abs(WrapAngle(a[j] - b[j])));
   return d;
 }
 
@@ -155,9 +154,8 @@ TEST(GraspInverseKinematics, SolutionsHoldTheMemberOnItsAxis) {
     const int base = trial % 2 == 0 ? 1 : 2;
     // a base pose, and a member through a point the chain reaches
     const JointVector q0 = RandomQ(rng, p);
-    const Eigen::Isometry3d X_WB(
-        Eigen::AngleAxisd(u(rng) * M_PI, Eigen::Vector3d(u(rng), u(rng), 1)
-                                             .normalized()));
+    const Eigen::Isometry3d X_WB(Eigen::AngleAxisd(
+        u(rng) * M_PI, Eigen::Vector3d(u(rng), u(rng), 1).normalized()));
     const Eigen::Vector3d p_WS = SwingPose(p, base, X_WB, q0).translation();
     const Eigen::Vector3d axis =
         Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized();
@@ -166,8 +164,8 @@ TEST(GraspInverseKinematics, SolutionsHoldTheMemberOnItsAxis) {
       ++solved;
       const Eigen::Isometry3d X_WS = SwingPose(p, base, X_WB, sol.q);
       EXPECT_LT(PoseError(X_WS, sol.X_WS), 1e-6);
-      EXPECT_LT(
-          PoseError(X_WS, GripperPose(m, 0.7, sol.angle, sol.flipped)), 1e-6);
+      EXPECT_LT(PoseError(X_WS, GripperPose(m, 0.7, sol.angle, sol.flipped)),
+                1e-6);
       EXPECT_LT((X_WS.translation() - p_WS).norm(), 1e-6);
     }
   }

@@ -10,21 +10,202 @@
 namespace climb::planner {
 namespace {
 
+using models::JointVector;
+
 scenarios::Scenario Shipped(const std::string& name) {
-  return scenarios::LoadScenario(std::string(CLIMB_SOURCE_DIR) +
-                                 "/scenarios/" + name + ".yaml");
+  return scenarios::LoadScenario(std::string(CLIMB_SOURCE_DIR) + "/scenarios/" +
+                                 name + ".yaml");
 }
 
-PlanResult Plan(const scenarios::Scenario& sc, const PlannerOptions& o = {}) {
-  return PlanClimb(sc.truss, sc.start, sc.goal.point, sc.goal.tolerance, {},
-                   o);
+PlannerOptions TestOptions() {
+  PlannerOptions o;
+  o.time_limit = 60;  // generous on a loaded 2-core machine
+  return o;
 }
 
-TEST(PlanClimb, Exp1) {
+PlanResult Plan(const scenarios::Scenario& sc,
+                const PlannerOptions& o = TestOptions()) {
+  return PlanClimb(sc.truss, sc.start, sc.goal.point, sc.goal.tolerance, {}, o);
+}
+
+// Every grasp lies on its member's axis within the extent, clear of the
+// linkers, on a member the gripper can hold; every step starts where the
+// last ended and ends on its target grasp; every joint path is
+// collision-free when re-checked ten times finer than the planner's
+// resolution against the same truss.
+void CheckPlan(const scenarios::Scenario& sc, const PlanResult& r) {
+  const models::ClimbotParams params;
+  const PlannerOptions o = TestOptions();
+  const models::Truss& truss = sc.truss;
+  ASSERT_EQ(r.grasps.size(), r.steps.size() + 1);
+  EXPECT_EQ(r.grasps.front().member, sc.start.member);
+  EXPECT_EQ(r.grasps.front().gripper, sc.start.gripper);
+  for (size_t i = 1; i < r.grasps.size(); ++i) {
+    const Grasp& g = r.grasps[i];
+    const auto m = truss.FindMember(g.member);
+    ASSERT_TRUE(m.has_value()) << g.member;
+    const models::Member& member = truss.members[*m];
+    EXPECT_GE(g.s, 0.0);
+    EXPECT_LE(g.s, member.Length());
+    std::string why;
+    EXPECT_TRUE(GraspPositionAllowed(truss, *m, g.s, params, o.grasps, &why))
+        << g.member << " at " << g.s << ": " << why;
+    const Eigen::Vector3d p = member.PointAt(g.s);
+    for (const models::Linker& l : truss.linkers)
+      EXPECT_GE((p - l.position).norm() - l.BoundingRadius(),
+                o.grasps.linker_clearance - 1e-9);
+    EXPECT_GE(2 * member.radius, params.min_pole_diameter - 1e-12);
+    EXPECT_LE(2 * member.radius, params.max_pole_diameter + 1e-12);
+  }
+
+  // replay the poses of both grippers through the steps
+  std::array<Eigen::Isometry3d, 2> X_W;
+  const Eigen::Isometry3d X_WG1 = sim::PlacementPose(truss, sc.start, params);
+  X_W[0] = X_WG1;
+  X_W[1] = X_WG1 * models::ForwardKinematics(params, JointVector::Zero());
+  std::array<std::string, 2> held;
+  held[sc.start.gripper - 1] = sc.start.member;
+  MotionPlanner checker(truss, params, o.motion);
+  JointVector q_prev = JointVector::Zero();
+  for (size_t k = 0; k < r.steps.size(); ++k) {
+    const PlanStep& step = r.steps[k];
+    const int base = 3 - step.swing;
+    ASSERT_GE(step.q.size(), 2u);
+    ASSERT_EQ(step.t.size(), step.q.size());
+    // continuity: a step starts at the previous step's end (1e-12: copied)
+    EXPECT_LT((step.q.front() - q_prev).cwiseAbs().maxCoeff(), 1e-12)
+        << "step " << k;
+    EXPECT_EQ(step.base.member, held[base - 1]);
+    StepRequest req;
+    req.base = base;
+    req.X_WB = X_W[base - 1];
+    req.base_member = held[base - 1];
+    req.from_member = held[step.swing - 1];
+    req.target_member = step.target.member;
+    req.q_start = step.q.front();
+    req.q_goal = step.q.back();
+    for (size_t i = 1; i < step.q.size(); ++i) {
+      EXPECT_GT(step.t[i], step.t[i - 1]);
+      const JointVector& a = step.q[i - 1];
+      const JointVector& b = step.q[i];
+      const int n =
+          std::max(1, static_cast<int>(std::ceil((b - a).norm() /
+                                                 (checker.Resolution() / 10))));
+      for (int j = 0; j <= n; ++j) {
+        const JointVector q = a + (static_cast<double>(j) / n) * (b - a);
+        std::string why;
+        ASSERT_TRUE(checker.Valid(req, q, &why))
+            << "step " << k << " segment " << i << " at " << j << "/" << n
+            << ": " << why;
+      }
+    }
+    // the swing gripper ends on its target grasp: its centre on the axis at
+    // s and its approach axis at the grasp angle (1e-6: the IK residual)
+    const Eigen::Isometry3d X_WS =
+        SwingPose(params, base, req.X_WB, step.q.back());
+    const models::Member& target = truss.MemberById(step.target.member);
+    const Eigen::Isometry3d X_WT =
+        models::GraspFrame(target, step.target.s, step.target.angle);
+    EXPECT_LT((X_WS.translation() - X_WT.translation()).norm(), 1e-6);
+    EXPECT_LT((X_WS.linear().col(2) - X_WT.linear().col(2)).norm(), 1e-6);
+    EXPECT_LT(std::abs(X_WS.linear().col(0).dot(target.Direction())) - 1, 1e-6);
+    X_W[step.swing - 1] = X_WS;
+    held[step.swing - 1] = step.target.member;
+    q_prev = step.q.back();
+  }
+}
+
+TEST(PlanClimb, Exp1TrueTruss) {
   const auto sc = Shipped("exp1");
   const PlanResult r = Plan(sc);
   ASSERT_TRUE(r.found) << r.reason;
-  std::cerr << PlanToJson(r).substr(0, 3000) << "\n";
+  CheckPlan(sc, r);
+  EXPECT_LE(
+      (sc.truss.MemberById(r.grasps.back().member).PointAt(r.grasps.back().s) -
+       sc.goal.point)
+          .norm(),
+      sc.goal.tolerance);
+  EXPECT_GT(r.statistics.ompl_calls, 0);
+  EXPECT_EQ(static_cast<int>(r.statistics.ompl_seconds.size()),
+            r.statistics.ompl_calls);
+}
+
+TEST(PlanClimb, ShippedScenariosWithReachableGoals) {
+  for (const char* name : {"ladder", "random", "exp2"}) {
+    const auto sc = Shipped(name);
+    const PlanResult r = Plan(sc);
+    ASSERT_TRUE(r.found) << name << ": " << r.reason;
+    CheckPlan(sc, r);
+  }
+}
+
+TEST(PlanClimb, SameSeedSamePlan) {
+  const auto sc = Shipped("ladder");
+  PlannerOptions o = TestOptions();
+  o.seed = 5;
+  const PlanResult a = Plan(sc, o);
+  const PlanResult b = Plan(sc, o);
+  ASSERT_TRUE(a.found) << a.reason;
+  ASSERT_EQ(a.steps.size(), b.steps.size());
+  for (size_t k = 0; k < a.steps.size(); ++k) {
+    ASSERT_EQ(a.steps[k].q.size(), b.steps[k].q.size());
+    for (size_t i = 0; i < a.steps[k].q.size(); ++i)
+      EXPECT_EQ(a.steps[k].q[i], b.steps[k].q[i]);  // bit-identical
+    EXPECT_EQ(a.steps[k].target.member, b.steps[k].target.member);
+    EXPECT_EQ(a.steps[k].target.s, b.steps[k].target.s);
+  }
+}
+
+TEST(PlanClimb, GoalFarFromEveryMemberIsNoPlanWithAReason) {
+  const auto sc = Shipped("exp1");
+  const PlanResult r = PlanClimb(sc.truss, sc.start, {5, 5, 5}, 0.15);
+  EXPECT_FALSE(r.found);
+  EXPECT_NE(r.reason.find("goal unreachable from any member"),
+            std::string::npos)
+      << r.reason;
+  EXPECT_TRUE(r.steps.empty());
+}
+
+TEST(PlanClimb, GoalOnAMemberOutOfReachIsNoPlanWithAReason) {
+  // a second truss 3 m away: graspable, but no chain of grasps leads there
+  auto sc = Shipped("exp1");
+  sc.truss.members.push_back({"far", {4, 0, 0.5}, {4, 0, 1.5}, 0.03});
+  const PlanResult r = PlanClimb(sc.truss, sc.start, {4, 0, 1.0}, 0.15);
+  EXPECT_FALSE(r.found);
+  EXPECT_NE(r.reason.find("no chain of graspable positions"), std::string::npos)
+      << r.reason;
+}
+
+TEST(PlanClimb, TimeLimitEndsTheSearchWithAReason) {
+  const auto sc = Shipped("exp1");
+  PlannerOptions o;
+  o.time_limit = 0.3;
+  const auto t0 = std::chrono::steady_clock::now();
+  const PlanResult r = Plan(sc, o);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+          .count();
+  EXPECT_FALSE(r.found);
+  EXPECT_NE(r.reason.find("time limit of 0.3 s"), std::string::npos)
+      << r.reason;
+  // the limit is checked between expansions and before each OMPL call
+  // (each at most planning_time = 0.5 s): 0.3 + 0.5 s plus slack for a
+  // loaded machine
+  EXPECT_LT(seconds, 2.0);
+}
+
+TEST(PlanClimb, BadOptionsNameTheField) {
+  const auto sc = Shipped("exp1");
+  PlannerOptions o;
+  o.motion.planner = "magic";
+  try {
+    Plan(sc, o);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("planner.motion.planner = 'magic'"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

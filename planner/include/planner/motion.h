@@ -75,10 +75,10 @@ struct StepMotion {
   /// collision-free at the validity resolution.
   std::vector<double> t;
   std::vector<models::JointVector> q;
-  double ompl_seconds{0};      // the OMPL call (planning + simplification)
-  double total_seconds{0};     // the whole step
-  int ompl_states{0};          // path states before simplification
-  int validity_checks{0};      // configurations checked in this step
+  double ompl_seconds{0};   // the OMPL call (planning + simplification)
+  double total_seconds{0};  // the whole step
+  int ompl_states{0};       // path states before simplification
+  int validity_checks{0};   // configurations checked in this step
 };
 
 /// Plans single steps in a MuJoCo scene of the given truss (collision
@@ -91,8 +91,7 @@ class MotionPlanner {
  public:
   /// Throws std::invalid_argument for bad options or a truss without
   /// members, sim::MujocoError if the scene does not compile.
-  MotionPlanner(const models::Truss& truss,
-                const models::ClimbotParams& params,
+  MotionPlanner(const models::Truss& truss, const models::ClimbotParams& params,
                 const MotionOptions& options = {});
   ~MotionPlanner();
   MotionPlanner(const MotionPlanner&) = delete;
@@ -142,5 +141,8 @@ class MotionPlanner {
 /// calls return false), and sets OMPL's log level to warnings. Call before
 /// any OMPL object exists (platform-notes).
 bool SeedOmpl(std::uint32_t seed);
+
+/// OMPL's version, "major.minor.patch".
+std::string OmplVersion();
 
 }  // namespace climb::planner

@@ -51,11 +51,11 @@ struct PlanStep {
 
 struct PlanStatistics {
   int grasp_candidates{0};
-  int graph_nodes{0};       // grasp pairs reached (start included)
-  int graph_edges{0};       // candidate steps generated (IK-reachable)
-  int expansions{0};        // nodes whose successors were generated
-  int edges_validated{0};   // steps that motion planning confirmed
-  int edges_failed{0};      // steps removed after motion planning failed
+  int graph_nodes{0};      // grasp pairs reached (start included)
+  int graph_edges{0};      // candidate steps generated (IK-reachable)
+  int expansions{0};       // nodes whose successors were generated
+  int edges_validated{0};  // steps that motion planning confirmed
+  int edges_failed{0};     // steps removed after motion planning failed
   int ompl_calls{0};
   std::vector<double> ompl_seconds;  // per call, in call order
   long long validity_checks{0};

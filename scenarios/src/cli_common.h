@@ -1,0 +1,39 @@
+#pragma once
+
+// Helpers shared by the climbsim subcommands (climbsim_main.cc and the
+// subcommands in their own files, e.g. plan_command.cc).
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <string>
+
+#include "scenarios/scenario.h"
+
+namespace climb::cli {
+
+inline constexpr int kExitBadInput = 2;
+inline constexpr const char* kDefaultScenario = "exp1";
+
+/// Bad input from the user: reported as "error: ..." with exit code 2.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Errors a user causes with their input (files, options, scenes).
+bool IsBadInput(const std::exception& e);
+
+/// A scenario argument is a path, or the name of a shipped scenario
+/// ("exp1"). Throws UsageError when neither exists.
+std::string ResolveScenario(const std::string& arg);
+scenarios::Scenario Load(const std::string& arg);
+
+/// A CLI11 validator for an integer option in [lo, hi], with a plain
+/// message ("'x' is not allowed; expected <what>").
+CLI::Validator IntegerIn(long long lo, long long hi, const std::string& what);
+
+/// {"climbsim": version, "mujoco": version}
+nlohmann::json Versions();
+
+}  // namespace climb::cli

@@ -1,0 +1,105 @@
+#include "plan_command.h"
+
+#include <fmt/format.h>
+
+#include <limits>
+#include <nlohmann/json.hpp>
+
+#include "cli_common.h"
+#include "models/truss.h"
+#include "output_dir.h"
+#include "planner/motion.h"
+#include "planner/planner.h"
+
+namespace climb::cli {
+
+using nlohmann::json;
+
+CLI::App* AddPlanCommand(CLI::App& app, PlanArgs* args) {
+  CLI::App* plan = app.add_subcommand(
+      "plan",
+      "plan a climb from the scenario's start to its goal on a truss model "
+      "(grasp sequence + collision-free joint waypoints) and write plan.json; "
+      "no plan is a result (exit 0, the reason in plan.json)");
+  plan->add_option("scenario", args->scenario,
+                   "scenario file or shipped scenario name")
+      ->capture_default_str();
+  plan->add_option("--members", args->members,
+                   "truss model to plan on (truss.json schema; default: the "
+                   "scenario's true truss)");
+  plan->add_option("--out", args->out, "output directory (plan.json)")
+      ->required();
+  plan->add_option("--seed", args->seed,
+                   "planner seed (default: the scenario's seed)")
+      ->check(IntegerIn(0, std::numeric_limits<std::uint32_t>::max(),
+                        "an integer in 0..4294967295"));
+  plan->add_option("--time-limit", args->time_limit,
+                   "seconds for the whole search")
+      ->capture_default_str();
+  return plan;
+}
+
+int RunPlan(const PlanArgs& args) {
+  if (!(args.time_limit > 0 && args.time_limit <= 3600)) {
+    throw UsageError(fmt::format(
+        "--time-limit {}: expected 0 < seconds <= 3600", args.time_limit));
+  }
+  const scenarios::Scenario sc = Load(args.scenario);
+  const models::Truss truss =
+      args.members.empty() ? sc.truss : models::ReadTrussFile(args.members);
+  const std::uint64_t seed =
+      args.seed >= 0 ? static_cast<std::uint64_t>(args.seed) : sc.seed;
+  // one OMPL seed per process, before any OMPL object exists
+  planner::SeedOmpl(static_cast<std::uint32_t>(seed));
+  scenarios::StagedOutputDir out(args.out);
+
+  planner::PlannerOptions options;
+  options.seed = seed;
+  options.time_limit = args.time_limit;
+  planner::PlanResult result;
+  if (!truss.FindMember(sc.start.member)) {
+    // a modelled truss may lack the start member: a result, not bad input
+    result.reason = fmt::format(
+        "no plan: the start member '{}' is not in the truss model{}",
+        sc.start.member, args.members.empty() ? "" : " " + args.members);
+    result.statistics.seed = seed;
+  } else {
+    result = planner::PlanClimb(truss, sc.start, sc.goal.point,
+                                sc.goal.tolerance, {}, options);
+  }
+
+  json plan = json::parse(planner::PlanToJson(result));
+  plan["scenario"] = sc.name;
+  plan["scenario_file"] = sc.source;
+  plan["model_source"] = args.members.empty() ? "truth" : args.members;
+  plan["goal"] = {
+      {"point", {sc.goal.point.x(), sc.goal.point.y(), sc.goal.point.z()}},
+      {"tolerance", sc.goal.tolerance}};
+  json versions = Versions();
+  versions["ompl"] = planner::OmplVersion();
+  plan["versions"] = versions;
+  out.WriteFile("plan.json", plan.dump(2) + "\n");
+  out.Commit();
+
+  const auto& st = result.statistics;
+  if (result.found) {
+    fmt::print("plan for '{}' (seed {}): {} steps over {} grasps in {:.3f} s\n",
+               sc.name, seed, result.steps.size(), result.grasps.size(),
+               st.total_seconds);
+    for (const auto& g : result.grasps)
+      fmt::print("  gripper {} on {} at s = {:.3f} m, angle {:.3f} rad\n",
+                 g.gripper, g.member, g.s, g.angle);
+  } else {
+    fmt::print("no plan for '{}' (seed {}) after {:.3f} s: {}\n", sc.name, seed,
+               st.total_seconds, result.reason);
+  }
+  fmt::print(
+      "  search: {} grasp candidates, {} nodes, {} edges, {} OMPL calls ({} "
+      "failed)\n",
+      st.grasp_candidates, st.graph_nodes, st.graph_edges, st.ompl_calls,
+      st.edges_failed);
+  fmt::print("wrote {}\n", (out.final_dir() / "plan.json").string());
+  return 0;
+}
+
+}  // namespace climb::cli

@@ -5,3 +5,8 @@ add_executable(sensors_bench sensors_bench.cc)
 target_link_libraries(sensors_bench PRIVATE climb_scenarios climb_sensors climb_sim climb_models
   benchmark::benchmark)
 target_compile_definitions(sensors_bench PRIVATE CLIMB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(planner_bench planner_bench.cc)
+target_link_libraries(planner_bench PRIVATE climb_planner climb_scenarios climb_sim climb_models
+  benchmark::benchmark fmt::fmt)
+target_compile_definitions(planner_bench PRIVATE CLIMB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

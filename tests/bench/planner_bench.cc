@@ -1,0 +1,262 @@
+// Climbing-planner benchmarks (issue 5):
+//   BM_PlanShipped/<scenario>  whole plans on the true truss of the shipped
+//                              scenarios, one seed per repetition
+//   BM_PlanRandom/<members>    plans on random trusses (scenario generator,
+//                              one truss seed per repetition) from a clear
+//                              start to the farthest member's midpoint
+//   BM_StepMotion              one step's motion (retreat, OMPL RRTConnect +
+//                              simplification, approach) for the steps of
+//                              exp1's plan, a new seed per iteration
+//   BM_OmplComparison          OMPL's benchmark (RRTConnect, RRT, KPIECE1,
+//                              BKPIECE1) on exp1's steps, written as OMPL
+//                              benchmark logs for ompl_benchmark_statistics
+// Repetitions report mean, median, p90 (and stddev); counters give step
+// counts, members visited, OMPL calls and the per-call OMPL median.
+//
+//   build/tests/bench/planner_bench --benchmark_out=planner_bench.json
+//     --benchmark_out_format=json
+//   CLIMB_BENCH_REPS=10 (default 5) sets the repetitions;
+//   CLIMB_OMPL_LOG_DIR (default the working directory) gets
+//   ompl_step<k>.log; read them with
+//   ompl_benchmark_statistics ompl_step*.log -d planner.db
+
+#include <benchmark/benchmark.h>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <set>
+
+#include "planner/kinematics.h"
+#include "planner/motion.h"
+#include "planner/planner.h"
+#include "scenarios/scenario.h"
+
+namespace climb {
+namespace {
+
+int Repetitions() {
+  const char* env = std::getenv("CLIMB_BENCH_REPS");
+  return env ? std::max(1, std::atoi(env)) : 5;
+}
+
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const double pos = q * (v.size() - 1);
+  const size_t i = static_cast<size_t>(pos);
+  const double f = pos - i;
+  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
+}
+double P90(const std::vector<double>& v) { return Quantile(v, 0.9); }
+
+scenarios::Scenario Shipped(const std::string& name) {
+  return scenarios::LoadScenario(std::string(CLIMB_SOURCE_DIR) + "/scenarios/" +
+                                 name + ".yaml");
+}
+
+void Report(benchmark::State& state, const planner::PlanResult& r) {
+  std::set<std::string> members;
+  for (const auto& g : r.grasps) members.insert(g.member);
+  state.counters["found"] = r.found;
+  state.counters["steps"] = static_cast<double>(r.steps.size());
+  state.counters["members_visited"] = static_cast<double>(members.size());
+  state.counters["ompl_calls"] = r.statistics.ompl_calls;
+  state.counters["ompl_failed"] = r.statistics.edges_failed;
+  state.counters["graph_nodes"] = r.statistics.graph_nodes;
+  state.counters["ompl_median_ms"] =
+      1e3 * Quantile(r.statistics.ompl_seconds, 0.5);
+  state.counters["plan_s"] = r.statistics.total_seconds;
+}
+
+// ------------------------------------------------------------- shipped --
+
+void BM_PlanShipped(benchmark::State& state, const std::string& name) {
+  const scenarios::Scenario sc = Shipped(name);
+  static std::map<std::string, std::uint64_t> seeds;
+  for (auto _ : state) {
+    planner::PlannerOptions o;
+    o.seed = ++seeds[name];
+    o.time_limit = 30;
+    const planner::PlanResult r = planner::PlanClimb(
+        sc.truss, sc.start, sc.goal.point, sc.goal.tolerance, {}, o);
+    Report(state, r);
+  }
+}
+
+// -------------------------------------------------------------- random --
+
+// a random truss and a start whose straight robot is collision-free
+struct RandomCase {
+  scenarios::Scenario sc;
+  bool ok{false};
+};
+
+RandomCase MakeRandom(int members, std::uint64_t seed) {
+  RandomCase c;
+  const models::ClimbotParams params;
+  // the generator through a scenario, so the goal defaults like the shipped
+  // random.yaml (the farthest member's midpoint)
+  for (int m = 0; m < members && !c.ok; ++m) {
+    for (int a = 0; a < 8 && !c.ok; ++a) {
+      const std::string yaml = fmt::format(
+          "truss:\n  generator: {{type: random, seed: {}, members: {}}}\n"
+          "robot:\n  start: {{member: m{}, angle: {}}}\n",
+          seed, members, m, a * M_PI / 4);
+      scenarios::Scenario sc;
+      try {
+        sc = scenarios::ParseScenario(yaml, "random");
+      } catch (const std::exception&) {
+        continue;
+      }
+      planner::MotionPlanner check(sc.truss, params);
+      planner::StepRequest r;
+      r.base = 1;
+      r.X_WB = sim::PlacementPose(sc.truss, sc.start, params);
+      r.base_member = sc.start.member;
+      r.target_member = sc.start.member;
+      if (check.Valid(r, models::JointVector::Zero())) {
+        c.sc = sc;
+        c.ok = true;
+      }
+    }
+  }
+  return c;
+}
+
+void BM_PlanRandom(benchmark::State& state) {
+  const int members = static_cast<int>(state.range(0));
+  static std::map<int, std::uint64_t> seeds;
+  for (auto _ : state) {
+    state.PauseTiming();
+    const RandomCase c = MakeRandom(members, ++seeds[members]);
+    state.ResumeTiming();
+    if (!c.ok) {
+      state.SkipWithError("no clear start on this random truss");
+      break;
+    }
+    planner::PlannerOptions o;
+    o.seed = seeds[members];
+    const planner::PlanResult r = planner::PlanClimb(
+        c.sc.truss, c.sc.start, c.sc.goal.point, c.sc.goal.tolerance, {}, o);
+    Report(state, r);
+  }
+}
+
+// ----------------------------------------------------- per-step motion --
+
+// exp1's plan (seed 1) replayed as step requests
+struct Exp1Steps {
+  scenarios::Scenario sc;
+  std::vector<planner::StepRequest> requests;
+  Exp1Steps() {
+    sc = Shipped("exp1");
+    const models::ClimbotParams params;
+    const planner::PlanResult r = planner::PlanClimb(
+        sc.truss, sc.start, sc.goal.point, sc.goal.tolerance, params, {});
+    std::array<Eigen::Isometry3d, 2> X_W;
+    X_W[0] = sim::PlacementPose(sc.truss, sc.start, params);
+    X_W[1] = X_W[0] * models::ForwardKinematics(params, {});
+    std::array<std::string, 2> held;
+    held[sc.start.gripper - 1] = sc.start.member;
+    for (const planner::PlanStep& s : r.steps) {
+      planner::StepRequest q;
+      q.base = 3 - s.swing;
+      q.X_WB = X_W[q.base - 1];
+      q.base_member = held[q.base - 1];
+      q.from_member = held[s.swing - 1];
+      q.target_member = s.target.member;
+      q.q_start = s.q.front();
+      q.q_goal = s.q.back();
+      requests.push_back(q);
+      X_W[s.swing - 1] = planner::SwingPose(params, q.base, q.X_WB, q.q_goal);
+      held[s.swing - 1] = s.target.member;
+    }
+  }
+};
+
+Exp1Steps& Steps() {
+  static Exp1Steps s;
+  return s;
+}
+
+void BM_StepMotion(benchmark::State& state) {
+  Exp1Steps& steps = Steps();
+  planner::MotionPlanner motion(steps.sc.truss, {});
+  std::vector<double> ompl, total;
+  std::uint32_t seed = 0;
+  int failed = 0;
+  for (auto _ : state) {
+    const auto& req = steps.requests[seed % steps.requests.size()];
+    const planner::StepMotion m = motion.Plan(req, ++seed);
+    failed += !m.found;
+    ompl.push_back(m.ompl_seconds);
+    total.push_back(m.total_seconds);
+  }
+  state.counters["steps"] = static_cast<double>(steps.requests.size());
+  state.counters["failed"] = failed;
+  state.counters["ompl_median_ms"] = 1e3 * Quantile(ompl, 0.5);
+  state.counters["ompl_p90_ms"] = 1e3 * Quantile(ompl, 0.9);
+  state.counters["step_median_ms"] = 1e3 * Quantile(total, 0.5);
+  state.counters["step_p90_ms"] = 1e3 * Quantile(total, 0.9);
+}
+
+void BM_OmplComparison(benchmark::State& state) {
+  Exp1Steps& steps = Steps();
+  planner::MotionPlanner motion(steps.sc.truss, {});
+  const char* dir_env = std::getenv("CLIMB_OMPL_LOG_DIR");
+  const std::filesystem::path dir = dir_env ? dir_env : ".";
+  int written = 0;
+  for (auto _ : state) {
+    for (size_t k = 0; k < steps.requests.size(); ++k) {
+      const std::string log =
+          (dir / fmt::format("ompl_step{}.log", k)).string();
+      written += motion.BenchmarkStep(
+          steps.requests[k], {"rrtconnect", "rrt", "kpiece1", "bkpiece1"},
+          /*runs=*/10, /*max_time=*/1.0, fmt::format("exp1_step{}", k), log);
+    }
+  }
+  state.counters["logs_written"] = written;
+}
+
+}  // namespace
+}  // namespace climb
+
+int main(int argc, char** argv) {
+  using namespace climb;
+  planner::SeedOmpl(1);
+  const int reps = Repetitions();
+  for (const char* name : {"exp1", "exp2", "ladder", "random"}) {
+    benchmark::RegisterBenchmark(
+        (std::string("BM_PlanShipped/") + name).c_str(),
+        [name](benchmark::State& s) { BM_PlanShipped(s, name); })
+        ->Iterations(1)
+        ->Repetitions(reps)
+        ->ComputeStatistics("p90", P90)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+  }
+  benchmark::RegisterBenchmark("BM_PlanRandom", BM_PlanRandom)
+      ->Arg(10)
+      ->Arg(30)
+      ->Iterations(1)
+      ->Repetitions(reps)
+      ->ComputeStatistics("p90", P90)
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
+  benchmark::RegisterBenchmark("BM_StepMotion", BM_StepMotion)
+      ->Iterations(8 * 10)
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
+  benchmark::RegisterBenchmark("BM_OmplComparison", BM_OmplComparison)
+      ->Iterations(1)
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

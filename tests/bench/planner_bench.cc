@@ -216,7 +216,7 @@ void BM_OmplComparison(benchmark::State& state) {
           (dir / fmt::format("ompl_step{}.log", k)).string();
       written += motion.BenchmarkStep(
           steps.requests[k], {"rrtconnect", "rrt", "kpiece1", "bkpiece1"},
-          /*runs=*/10, /*max_time=*/1.0, fmt::format("exp1_step{}", k), log);
+          /*runs=*/5, /*max_time=*/0.5, fmt::format("exp1_step{}", k), log);
     }
   }
   state.counters["logs_written"] = written;

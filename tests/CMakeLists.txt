@@ -30,3 +30,9 @@ climb_test(tem_test
   SOURCES tem/gaps_test.cc tem/modelling_test.cc tem/mapping_test.cc
     tem/evaluation_test.cc tem/cloud_io_test.cc
   LIBS climb_tem climb_models)
+climb_test(planner_test
+  SOURCES planner/kinematics_test.cc planner/grasps_test.cc planner/planner_test.cc
+  LIBS climb_planner climb_scenarios climb_sim climb_models)
+add_test(NAME cli.plan
+  COMMAND bash ${PROJECT_SOURCE_DIR}/tests/cli/plan_cli_test.sh $<TARGET_FILE:climbsim>
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

@@ -23,6 +23,7 @@
 #include "model_command.h"
 #include "models/truss.h"
 #include "output_dir.h"
+#include "plan_command.h"
 #include "scenarios/scenario.h"
 #include "sensors/dataset.h"
 #include "sensors/renderer.h"
@@ -519,6 +520,8 @@ int main(int argc, char** argv) {
       "cylinders) and TEM (sliding boxes, gap endpoints, merging); --truth "
       "adds the error report and figures");
   cli::AddModelOptions(model, &model_args);
+  cli::PlanArgs plan_args;
+  CLI::App* plan = cli::AddPlanCommand(app, &plan_args);
 
   // an unknown subcommand would otherwise read as "a subcommand is required"
   if (argc > 1 && argv[1][0] != '-') {
@@ -529,7 +532,7 @@ int main(int argc, char** argv) {
     if (!known) {
       fmt::print(stderr,
                  "error: unknown subcommand '{}'; expected one of: scene, "
-                 "dataset, map, model, run\n",
+                 "dataset, map, model, plan, run\n",
                  first);
       return kExitBadInput;
     }
@@ -558,6 +561,7 @@ int main(int argc, char** argv) {
       });
     }
     if (model->parsed()) return cli::RunModel(model_args);
+    if (plan->parsed()) return cli::RunPlan(plan_args);
   } catch (const Interrupted& i) {
     fmt::print(stderr,
                "\ninterrupted by signal {}: nothing was written under the "

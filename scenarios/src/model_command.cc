@@ -10,6 +10,7 @@
 
 #include "cli_common.h"
 #include "output_dir.h"
+#include "sensors/renderer.h"
 #include "tem/point_cloud.h"
 
 namespace climb::cli {
@@ -44,62 +45,62 @@ json ParametersJson(const scenarios::ModellingConfig& c) {
   const tem::InitialOptions& i = c.initial;
   const tem::TemOptions& t = c.tem;
   const tem::EvaluationOptions& e = c.evaluation;
-  return {
-      {"mapping",
-       {{"leaf", m.leaf},
-        {"min_range", m.min_range},
-        {"max_range", m.max_range},
-        {"outlier_neighbours", m.outlier_neighbours},
-        {"outlier_stddev", m.outlier_stddev},
-        {"poses", tem::ToString(m.poses)},
-        {"drift",
-         {{"translation_per_metre", m.drift.translation_per_metre},
-          {"rotation_per_metre", m.drift.rotation_per_metre},
-          {"rotation_per_radian", m.drift.rotation_per_radian}}},
-        {"seed", m.seed},
-        {"icp", m.icp},
-        {"icp_max_distance", m.icp_max_distance},
-        {"icp_iterations", m.icp_iterations},
-        {"icp_leaf", m.icp_leaf}}},
-      {"initial",
-       {{"leaf", i.leaf},
-        {"run_bin", i.run_bin},
-        {"run_density", i.run_density},
-        {"plane_threshold", i.plane_threshold},
-        {"plane_min_fill", i.plane_min_fill},
-        {"plane_iterations", i.plane_iterations},
-        {"plane_min_share", i.plane_min_share},
-        {"max_planes", i.max_planes},
-        {"normal_neighbours", i.normal_neighbours},
-        {"cylinder_threshold", i.cylinder_threshold},
-        {"cylinder_normal_weight", i.cylinder_normal_weight},
-        {"cylinder_iterations", i.cylinder_iterations},
-        {"radius_min", i.radius_min},
-        {"radius_max", i.radius_max},
-        {"min_cylinder_points", i.min_cylinder_points},
-        {"max_cylinders", i.max_cylinders},
-        {"max_rejected", i.max_rejected},
-        {"run_gap", i.run_gap},
-        {"min_run_length", i.min_run_length},
-        {"min_run_points", i.min_run_points}}},
-      {"tem",
-       {{"lambda", t.lambda},
-        {"epsilon", t.epsilon},
-        {"min_gap", t.min_gap},
-        {"repeat_gap_rule", t.repeat_gap_rule},
-        {"box_margin", t.box_margin},
-        {"surface_tolerance", t.surface_tolerance},
-        {"density_bin", t.density_bin},
-        {"min_density", t.min_density},
-        {"max_slides", t.max_slides},
-        {"merge_distance", t.merge_distance},
-        {"merge_gap", t.merge_gap}}},
-      {"evaluation",
-       {{"max_angle", e.max_angle},
-        {"max_distance", e.max_distance},
-        {"min_coverage", e.min_coverage},
-        {"visible_distance", e.visible_distance},
-        {"min_visible_points", e.min_visible_points}}}};
+  return {{"mapping",
+           {{"leaf", m.leaf},
+            {"min_range", m.min_range},
+            {"max_range", m.max_range},
+            {"outlier_neighbours", m.outlier_neighbours},
+            {"outlier_stddev", m.outlier_stddev},
+            {"poses", tem::ToString(m.poses)},
+            {"drift",
+             {{"translation_per_metre", m.drift.translation_per_metre},
+              {"rotation_per_metre", m.drift.rotation_per_metre},
+              {"rotation_per_radian", m.drift.rotation_per_radian}}},
+            {"seed", m.seed},
+            {"icp", m.icp},
+            {"icp_max_distance", m.icp_max_distance},
+            {"icp_iterations", m.icp_iterations},
+            {"icp_leaf", m.icp_leaf}}},
+          {"initial",
+           {{"leaf", i.leaf},
+            {"run_bin", i.run_bin},
+            {"run_density", i.run_density},
+            {"plane_threshold", i.plane_threshold},
+            {"plane_min_fill", i.plane_min_fill},
+            {"plane_iterations", i.plane_iterations},
+            {"plane_min_share", i.plane_min_share},
+            {"max_planes", i.max_planes},
+            {"normal_neighbours", i.normal_neighbours},
+            {"cylinder_threshold", i.cylinder_threshold},
+            {"cylinder_normal_weight", i.cylinder_normal_weight},
+            {"cylinder_iterations", i.cylinder_iterations},
+            {"radius_min", i.radius_min},
+            {"radius_max", i.radius_max},
+            {"min_cylinder_points", i.min_cylinder_points},
+            {"max_cylinders", i.max_cylinders},
+            {"max_rejected", i.max_rejected},
+            {"run_gap", i.run_gap},
+            {"min_run_length", i.min_run_length},
+            {"min_run_points", i.min_run_points}}},
+          {"tem",
+           {{"lambda", t.lambda},
+            {"epsilon", t.epsilon},
+            {"min_gap", t.min_gap},
+            {"repeat_gap_rule", t.repeat_gap_rule},
+            {"box_margin", t.box_margin},
+            {"surface_tolerance", t.surface_tolerance},
+            {"density_bin", t.density_bin},
+            {"normal_tolerance", t.normal_tolerance},
+            {"min_density", t.min_density},
+            {"max_slides", t.max_slides},
+            {"merge_distance", t.merge_distance},
+            {"merge_gap", t.merge_gap}}},
+          {"evaluation",
+           {{"max_angle", e.max_angle},
+            {"max_distance", e.max_distance},
+            {"min_coverage", e.min_coverage},
+            {"visible_distance", e.visible_distance},
+            {"min_visible_points", e.min_visible_points}}}};
 }
 
 json EvaluationJson(const tem::Evaluation& ev) {
@@ -273,7 +274,7 @@ json WriteFigures(const fs::path& dir, const tem::Evaluation& initial,
 // ---------------------------------------------------------------- map --
 
 tem::MapResult MapDataset(const sensors::Dataset& dataset,
-                          const tem::MappingOptions& options,
+                          const tem::MappingOptions& options, bool remove_robot,
                           const ProgressFn& progress) {
   for (size_t i = 0; i < dataset.frames.size(); ++i) {
     if (!dataset.frames[i].X_WO) {
@@ -287,7 +288,20 @@ tem::MapResult MapDataset(const sensors::Dataset& dataset,
   tem::Mapper mapper(dataset.K, options);
   const int total = static_cast<int>(dataset.frames.size());
   for (int i = 0; i < total; ++i) {
-    mapper.Add(dataset.LoadDepth(i), *dataset.frames[i].X_WO);
+    models::DepthImage depth = dataset.LoadDepth(i);
+    // robot self-filtering: the robot's own body is not truss (the
+    // simulated Climbot knows where it is; the masks say which pixels)
+    if (remove_robot && !dataset.frames[i].mask_file.empty()) {
+      const models::LabelImage mask = dataset.LoadMask(i);
+      for (size_t p = 0; p < depth.depth.size(); ++p) {
+        const int label = mask.label[p];
+        if (label >= sensors::kLabelRobotBase &&
+            label < sensors::kLabelRobotBase + 10000) {
+          depth.depth[p] = 0.0f;
+        }
+      }
+    }
+    mapper.Add(depth, *dataset.frames[i].X_WO);
     if (progress) progress(i + 1, total);
   }
   return mapper.Finish();
@@ -326,12 +340,16 @@ void AddMapOptions(CLI::App* app, MapArgs* a) {
       ->check(CLI::IsMember({"truth", "odometry"}));
   app->add_flag("--icp", a->icp,
                 "register each frame to the map so far (PCL ICP)");
-  app->add_option("--leaf", a->leaf, "voxel-grid leaf in metres (default 0.005)");
+  app->add_option("--leaf", a->leaf,
+                  "voxel-grid leaf in metres (default 0.005)");
   app->add_option("--seed", a->seed, "seed of the odometry drift")
       ->check(IntegerIn(0, std::numeric_limits<long long>::max(),
                         "a non-negative integer"));
   app->add_option("--config", a->config,
                   "modelling config (YAML with a mapping: section)");
+  app->add_flag("--keep-robot", a->keep_robot,
+                "keep the robot's pixels (by default frames with masks drop "
+                "them: robot self-filtering)");
 }
 
 int RunMap(const MapArgs& a, const ProgressFn& progress) {
@@ -345,8 +363,8 @@ int RunMap(const MapArgs& a, const ProgressFn& progress) {
     }
     const fs::path parent = out.parent_path().empty() ? "." : out.parent_path();
     if (!fs::is_directory(parent)) {
-      throw UsageError(fmt::format("--out {}: folder {} does not exist",
-                                   a.out, parent.string()));
+      throw UsageError(fmt::format("--out {}: folder {} does not exist", a.out,
+                                   parent.string()));
     }
   }
   scenarios::ModellingConfig config;
@@ -358,23 +376,21 @@ int RunMap(const MapArgs& a, const ProgressFn& progress) {
   if (a.seed >= 0) o.seed = static_cast<std::uint64_t>(a.seed);
   o.Validate();
   if (!fs::is_directory(a.dataset)) {
-    throw UsageError(
-        fmt::format("dataset '{}' is not a folder", a.dataset));
+    throw UsageError(fmt::format("dataset '{}' is not a folder", a.dataset));
   }
   const sensors::Dataset dataset = sensors::ReadDataset(a.dataset);
   if (dataset.frames.empty()) {
-    throw UsageError(
-        fmt::format("{}: depth.txt lists no frames", a.dataset));
+    throw UsageError(fmt::format("{}: depth.txt lists no frames", a.dataset));
   }
   const auto t0 = Clock::now();
-  const tem::MapResult map = MapDataset(dataset, o, progress);
+  const tem::MapResult map = MapDataset(dataset, o, !a.keep_robot, progress);
   tem::WriteCloud(map.cloud, out);
   const tem::MappingSummary& s = map.summary;
   fmt::print(
       "map of {}: {} frames, {} points back-projected, {} after the {:g} mm "
       "voxel grid, {} after outlier removal, in {:.2f} s\n",
-      a.dataset, s.frames, s.points_back_projected, s.points_fused, o.leaf * 1e3,
-      s.points_kept, Seconds(t0));
+      a.dataset, s.frames, s.points_back_projected, s.points_fused,
+      o.leaf * 1e3, s.points_kept, Seconds(t0));
   fmt::print("  poses {}{}; trajectory error (ATE RMSE) {}\n",
              tem::ToString(o.poses), o.icp ? " + ICP" : "",
              s.ate_rmse ? fmt::format("{:.1f} mm (max {:.1f} mm)",
@@ -398,12 +414,14 @@ json ModelCloud(const tem::PointCloud& cloud,
   m.initial = tem::ModelInitial(cloud, config.initial);
   const auto t0 = Clock::now();
   m.tem = tem::CompleteMembers(m.initial.cloud, m.initial.members,
-                               m.initial.member_points, config.tem);
+                               m.initial.member_points, config.tem,
+                               m.initial.normals);
   const double tem_seconds = Seconds(t0);
   if (truth) {
     m.initial_eval =
         tem::Evaluate(*truth, m.initial.members, &cloud, config.evaluation);
-    m.tem_eval = tem::Evaluate(*truth, m.tem.members, &cloud, config.evaluation);
+    m.tem_eval =
+        tem::Evaluate(*truth, m.tem.members, &cloud, config.evaluation);
   }
 
   WriteText(dir, "initial.json", MembersJson(m.initial.members));
@@ -419,8 +437,8 @@ json ModelCloud(const tem::PointCloud& cloud,
   json planes = json::array();
   for (const auto& p : m.initial.planes) {
     planes.push_back({{"coefficients",
-                       {p.coefficients[0], p.coefficients[1],
-                        p.coefficients[2], p.coefficients[3]}},
+                       {p.coefficients[0], p.coefficients[1], p.coefficients[2],
+                        p.coefficients[3]}},
                       {"inliers", p.inliers},
                       {"fill", p.fill}});
   }
@@ -481,10 +499,10 @@ std::string ModelSummary(const Modelled& m) {
       m.initial.members.size(), m.initial.points_in, m.initial.seconds_total,
       m.initial.seconds_normals, m.initial.seconds_planes,
       m.initial.seconds_cylinders);
-  s += fmt::format("  tem      {} members in {:.2f} s (sliding {:.2f}, merging {:.3f})\n",
-                   m.tem.members.size(),
-                   m.tem.seconds_sliding + m.tem.seconds_merging,
-                   m.tem.seconds_sliding, m.tem.seconds_merging);
+  s += fmt::format(
+      "  tem      {} members in {:.2f} s (sliding {:.2f}, merging {:.3f})\n",
+      m.tem.members.size(), m.tem.seconds_sliding + m.tem.seconds_merging,
+      m.tem.seconds_sliding, m.tem.seconds_merging);
   if (m.initial.members.empty()) {
     s += fmt::format("  empty model: {}\n", m.initial.stop_reason);
   }
@@ -496,8 +514,8 @@ std::string ModelSummary(const Modelled& m) {
           "{:.0f}%, {} split, {} merged\n",
           name, 100 * e.mean_relative_length_error, 1e3 * e.mean_length_error,
           1e3 * e.mean_midpoint_distance, e.mean_axis_angle * 180 / M_PI,
-          1e3 * e.mean_radius_error, 100 * e.recall, 100 * e.precision,
-          e.split, e.merged);
+          1e3 * e.mean_radius_error, 100 * e.recall, 100 * e.precision, e.split,
+          e.merged);
     };
     s += line("initial", *m.initial_eval);
     s += line("TEM", *m.tem_eval);

@@ -25,11 +25,12 @@ using ProgressFn = std::function<void(int, int)>;
 struct MapArgs {
   std::string dataset;
   std::string out;
-  std::string poses;   // default: the config's (truth)
+  std::string poses;  // default: the config's (truth)
   bool icp{false};
   double leaf{-1};     // default: the config's (5 mm)
   long long seed{-1};  // default: the config's
   std::string config;  // a modelling config (tem.yaml)
+  bool keep_robot{false};
 };
 void AddMapOptions(CLI::App* app, MapArgs* args);
 int RunMap(const MapArgs& args, const ProgressFn& progress);
@@ -43,10 +44,11 @@ struct ModelArgs {
 void AddModelOptions(CLI::App* app, ModelArgs* args);
 int RunModel(const ModelArgs& args);
 
-/// Fuses every frame of `dataset` (which needs a pose for each frame).
-/// Throws UsageError when a frame has no pose.
+/// Fuses every frame of `dataset` (which needs a pose for each frame);
+/// with `remove_robot`, pixels that a frame's mask labels as robot are
+/// dropped first. Throws UsageError when a frame has no pose.
 tem::MapResult MapDataset(const sensors::Dataset& dataset,
-                          const tem::MappingOptions& options,
+                          const tem::MappingOptions& options, bool remove_robot,
                           const ProgressFn& progress);
 nlohmann::json MappingJson(const tem::MappingSummary& summary,
                            const tem::MappingOptions& options);

@@ -1000,6 +1000,8 @@ ModellingConfig ReadModelling(const Reader& r, const Item& item) {
                 {"box_margin", &o.box_margin, Between(0, kInf, "m")},
                 {"surface_tolerance", &o.surface_tolerance, Positive("m")},
                 {"density_bin", &o.density_bin, Positive("m")},
+                {"normal_tolerance", &o.normal_tolerance,
+                 Between(0, M_PI / 2, "rad", true)},
                 {"min_density", &o.min_density, Between(0, 1, "")},
                 {"merge_distance", &o.merge_distance, Between(0, kInf, "m")},
                 {"merge_gap", &o.merge_gap, Between(0, kInf, "m")}},
@@ -1008,13 +1010,13 @@ ModellingConfig ReadModelling(const Reader& r, const Item& item) {
   }
   {
     tem::EvaluationOptions& o = c.evaluation;
-    ReadFields(r, r.Child(item, "evaluation"),
-               {{"max_angle", &o.max_angle, Between(0, M_PI / 2, "rad", true)},
-                {"max_distance", &o.max_distance, Positive("m")},
-                {"min_coverage", &o.min_coverage, Between(0, 1, "", true)},
-                {"visible_distance", &o.visible_distance,
-                 Between(0, kInf, "m")}},
-               {{"min_visible_points", &o.min_visible_points, 1, kMax}}, {});
+    ReadFields(
+        r, r.Child(item, "evaluation"),
+        {{"max_angle", &o.max_angle, Between(0, M_PI / 2, "rad", true)},
+         {"max_distance", &o.max_distance, Positive("m")},
+         {"min_coverage", &o.min_coverage, Between(0, 1, "", true)},
+         {"visible_distance", &o.visible_distance, Between(0, kInf, "m")}},
+        {{"min_visible_points", &o.min_visible_points, 1, kMax}}, {});
   }
   return c;
 }

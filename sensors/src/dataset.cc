@@ -279,6 +279,21 @@ models::DepthImage Dataset::LoadDepth(size_t i) const {
   return d;
 }
 
+models::LabelImage Dataset::LoadMask(size_t i) const {
+  if (frames.at(i).mask_file.empty()) {
+    throw DatasetError(
+        fmt::format("{}: depth frame {} has no mask", dir.string(), i));
+  }
+  const fs::path path = dir / frames[i].mask_file;
+  models::LabelImage m = DecodeLabelPng(ReadBytes(path), path.string());
+  if (m.width != K.width || m.height != K.height) {
+    throw DatasetError(
+        fmt::format("{}: mask is {}x{} but intrinsics.json says {}x{}",
+                    path.string(), m.width, m.height, K.width, K.height));
+  }
+  return m;
+}
+
 Dataset ReadDataset(const fs::path& dir, double max_pose_gap) {
   Dataset ds;
   ds.dir = dir;

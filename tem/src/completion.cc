@@ -4,8 +4,8 @@
 #include <pcl/filters/crop_box.h>
 
 #include <algorithm>
-#include <cmath>
 #include <chrono>
+#include <cmath>
 #include <limits>
 
 #include "pcl_conversions.h"
@@ -91,18 +91,39 @@ std::vector<int> CropOrientedBox(const PointCloud& cloud,
 TemResult CompleteMembers(const PointCloud& cloud,
                           const std::vector<models::Member>& initial,
                           const std::vector<std::vector<int>>& member_points,
-                          const TemOptions& options) {
+                          const TemOptions& options,
+                          const std::vector<Eigen::Vector3f>& normals) {
   options.Validate();
+  if (!normals.empty() && normals.size() != cloud.size()) {
+    throw std::invalid_argument(
+        fmt::format("CompleteMembers: {} normals for {} points", normals.size(),
+                    cloud.size()));
+  }
+  const double max_axial = std::sin(options.normal_tolerance);
   if (member_points.size() != initial.size()) {
-    throw std::invalid_argument(fmt::format(
-        "CompleteMembers: {} point lists for {} members", member_points.size(),
-        initial.size()));
+    throw std::invalid_argument(
+        fmt::format("CompleteMembers: {} point lists for {} members",
+                    member_points.size(), initial.size()));
   }
   TemResult result;
   auto t0 = Clock::now();
   const PclCloud::ConstPtr pcl_cloud = internal::ToPcl(cloud.points);
+  // which initial member owns each point (−1: none)
+  std::vector<int> owner(cloud.size(), -1);
+  for (size_t i = 0; i < member_points.size(); ++i) {
+    for (int j : member_points[i]) {
+      if (j >= 0 && static_cast<size_t>(j) < owner.size()) owner[j] = int(i);
+    }
+  }
   std::vector<models::Member> completed;
   for (size_t i = 0; i < initial.size(); ++i) {
+    // the initial members whose points may continue this one: itself and
+    // the pieces on its axis
+    std::vector<bool> same(initial.size(), false);
+    for (size_t k = 0; k < initial.size(); ++k) {
+      same[k] = k == i ||
+                AxesCoincide(initial[i], initial[k], options.merge_distance);
+    }
     const models::Member& m = initial[i];
     CompletionInfo info;
     info.initial_id = m.id;
@@ -113,9 +134,9 @@ TemResult CompleteMembers(const PointCloud& cloud,
       continue;
     }
     const Eigen::Isometry3d X_WM = MemberFrame(m);
-    const Section section = CrossSection(*pcl_cloud, member_points[i],
-                                         X_WM.inverse(), m.radius,
-                                         options.box_margin);
+    const Section section =
+        CrossSection(*pcl_cloud, member_points[i], X_WM.inverse(), m.radius,
+                     options.box_margin);
     // Eq. 2, m = λb − a and n = λa − b, read in the member's frame with its
     // origin at the midpoint of a and b (the only reading that does not
     // depend on where W's origin is): m − c = (λ + 1)(b − c), so each slid
@@ -138,11 +159,19 @@ TemResult CompleteMembers(const PointCloud& cloud,
         d.reserve(box.size());
         const Eigen::Isometry3d X_MW = X_WM.inverse();
         for (int j : box) {
+          if (owner[j] >= 0 && !same[owner[j]]) continue;
           const Eigen::Vector3d p_M =
               X_MW * pcl_cloud->points[j].getVector3fMap().cast<double>();
           if (std::abs(p_M.head<2>().norm() - m.radius) >
               options.surface_tolerance) {
             continue;
+          }
+          if (!normals.empty()) {
+            const Eigen::Vector3f& n = normals[j];
+            if (n.allFinite() && std::abs(n.cast<double>().dot(
+                                     X_WM.linear().col(2))) > max_axial) {
+              continue;
+            }
           }
           d.push_back(std::max(0.0, sign * (p_M.z() - s)));
         }
@@ -150,19 +179,13 @@ TemResult CompleteMembers(const PointCloud& cloud,
         // own density (from its initial points, or from this box's median
         // bin when that is higher: the initial run of a member seen at a
         // grazing angle is sparser than its continuation)
-        d = KeepDense(std::move(d), options.density_bin,
-                      options.min_density *
-                          std::max(own_per_bin,
-                                   MedianBinCount(d, options.density_bin)));
+        d = KeepDense(
+            std::move(d), options.density_bin,
+            options.min_density *
+                std::max(own_per_bin, MedianBinCount(d, options.density_bin)));
         const GapEndpoint end =
             FindGapEndpoint(d, options.epsilon, options.min_gap, reach,
                             options.repeat_gap_rule);
-        if (getenv("DBG_TEM") && m.id == getenv("DBG_TEM")) {
-          std::vector<double> ds = d; std::sort(ds.begin(), ds.end());
-          fprintf(stderr, "%s sign %g n=%zu end=%.3f gmax=%.3f:", m.id.c_str(), sign, ds.size(), end.distance, end.g_max);
-          for (size_t q = 0; q < ds.size() && q < 80; ++q) fprintf(stderr, " %.3f", ds[q]);
-          fprintf(stderr, "\n");
-        }
         ++*slides;
         for (double dj : d) *collected += dj <= end.distance ? 1 : 0;
         // step 7: the new end is marked as e and the next box starts there
@@ -171,7 +194,8 @@ TemResult CompleteMembers(const PointCloud& cloud,
       }
       return s;
     };
-    const double s_b = slide(length, +1.0, &info.slides_b, &info.points_collected);
+    const double s_b =
+        slide(length, +1.0, &info.slides_b, &info.points_collected);
     const double s_a = slide(0.0, -1.0, &info.slides_a, &info.points_collected);
     info.extended_a = -s_a;
     info.extended_b = s_b - length;

@@ -14,8 +14,7 @@ double AxisAngle(const models::Member& p, const models::Member& q) {
 
 Eigen::Vector3d Midpoint(const models::Member& m) { return 0.5 * (m.a + m.b); }
 
-double PointSegmentDistance(const Eigen::Vector3d& p,
-                            const models::Member& m) {
+double PointSegmentDistance(const Eigen::Vector3d& p, const models::Member& m) {
   return models::SegmentDistance(p, p, m.a, m.b);
 }
 

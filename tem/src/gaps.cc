@@ -21,9 +21,7 @@ double LineDistance(const Eigen::Vector3d& p, const models::Member& m) {
 // keeps collinear members on either side of a linker apart
 bool ShouldMerge(const models::Member& p, const models::Member& q,
                  const TemOptions& options) {
-  const double d = std::max({LineDistance(q.a, p), LineDistance(q.b, p),
-                             LineDistance(p.a, q), LineDistance(p.b, q)});
-  if (d > options.merge_distance) return false;
+  if (!AxesCoincide(p, q, options.merge_distance)) return false;
   const Eigen::Vector3d u = p.Direction();
   const double s1 = (q.a - p.a).dot(u), s2 = (q.b - p.a).dot(u);
   const double lo = std::min(s1, s2), hi = std::max(s1, s2);
@@ -54,6 +52,12 @@ models::Member Union(const models::Member& p, const models::Member& q) {
 }
 
 }  // namespace
+
+bool AxesCoincide(const models::Member& p, const models::Member& q,
+                  double distance) {
+  return std::max({LineDistance(q.a, p), LineDistance(q.b, p),
+                   LineDistance(p.a, q), LineDistance(p.b, q)}) <= distance;
+}
 
 GapEndpoint FindGapEndpoint(std::vector<double> projections, double epsilon,
                             double min_gap, double box_length, bool repeat) {

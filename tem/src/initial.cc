@@ -7,15 +7,15 @@
 #include <pcl/segmentation/sac_segmentation.h>
 
 #include <algorithm>
-#include <climits>
-#include <limits>
 #include <chrono>
+#include <climits>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include "pcl_conversions.h"
-#include "voxel.h"
 #include "tem/modelling.h"
+#include "voxel.h"
 
 namespace climb::tem {
 namespace {
@@ -34,8 +34,7 @@ bool FiniteNormal(const pcl::Normal& n) {
 }
 
 // the indices of `pool` not in `drop` (both sorted)
-std::vector<int> Without(const std::vector<int>& pool,
-                         std::vector<int> drop) {
+std::vector<int> Without(const std::vector<int>& pool, std::vector<int> drop) {
   std::sort(drop.begin(), drop.end());
   std::vector<int> out;
   out.reserve(pool.size());
@@ -196,11 +195,15 @@ InitialResult ModelInitial(const PointCloud& input,
     estimation.setInputCloud(rest);
     estimation.setSearchMethod(
         pcl::make_shared<pcl::search::KdTree<pcl::PointXYZ>>());
-    estimation.setKSearch(
-        std::min<int>(options.normal_neighbours, static_cast<int>(rest->size())));
+    estimation.setKSearch(std::min<int>(options.normal_neighbours,
+                                        static_cast<int>(rest->size())));
     estimation.compute(*rest_normals);
   }
   result.seconds_normals = Seconds(t0);
+  result.normals.reserve(rest_normals->size());
+  for (const pcl::Normal& n : rest_normals->points) {
+    result.normals.emplace_back(n.normal_x, n.normal_y, n.normal_z);
+  }
 
   // cylinders one after another; the points of accepted runs leave the pool
   t0 = Clock::now();
@@ -218,14 +221,14 @@ InitialResult ModelInitial(const PointCloud& input,
       break;
     }
     if (static_cast<int>(result.cylinders.size()) >= options.max_cylinders) {
-      result.stop_reason = fmt::format("max_cylinders ({}) reached",
-                                       options.max_cylinders);
+      result.stop_reason =
+          fmt::format("max_cylinders ({}) reached", options.max_cylinders);
       break;
     }
     if (pool.size() < static_cast<size_t>(options.min_cylinder_points)) {
-      result.stop_reason = fmt::format(
-          "{} points left, fewer than min_cylinder_points ({})", pool.size(),
-          options.min_cylinder_points);
+      result.stop_reason =
+          fmt::format("{} points left, fewer than min_cylinder_points ({})",
+                      pool.size(), options.min_cylinder_points);
       break;
     }
     pcl::SACSegmentationFromNormals<pcl::PointXYZ, pcl::Normal> seg;

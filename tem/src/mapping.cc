@@ -28,8 +28,7 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr VoxelDownsample(
     lo = lo.min(p.getArray3fMap());
     hi = hi.max(p.getArray3fMap());
   }
-  const Eigen::Array3d cells =
-      ((hi - lo).cast<double>() / leaf).floor() + 2.0;
+  const Eigen::Array3d cells = ((hi - lo).cast<double>() / leaf).floor() + 2.0;
   // VoxelGrid refuses grids of more than INT_MAX cells; keep a margin
   const double limit = 0.5 * static_cast<double>(INT_MAX);
   const double per_x = cells.y() * cells.z();
@@ -208,7 +207,8 @@ void Mapper::Add(const models::DepthImage& depth,
   t0 = Clock::now();
   PclCloud::Ptr fused = internal::VoxelDownsample(*frame, o.leaf);
   *s.map += *fused;
-  if (s.map->size() > kRefuseAt) s.map = internal::VoxelDownsample(*s.map, o.leaf);
+  if (s.map->size() > kRefuseAt)
+    s.map = internal::VoxelDownsample(*s.map, o.leaf);
   s.summary.seconds_fusion += Seconds(t0);
   if (o.icp) {
     t0 = Clock::now();

@@ -57,7 +57,8 @@ void MappingOptions::Validate() const {
                s, "drift.rotation_per_radian", drift.rotation_per_radian,
                "0 <= rotation_per_radian <= 1");
   RequireField(Finite(icp_max_distance) && icp_max_distance > 0, s,
-               "icp_max_distance", icp_max_distance, "icp_max_distance > 0 (m)");
+               "icp_max_distance", icp_max_distance,
+               "icp_max_distance > 0 (m)");
   RequireField(icp_iterations >= 1 && icp_iterations <= 1000, s,
                "icp_iterations", icp_iterations, "1 <= icp_iterations <= 1000");
   RequireField(Finite(icp_leaf) && icp_leaf >= leaf && icp_leaf <= 0.5, s,
@@ -68,15 +69,14 @@ void InitialOptions::Validate() const {
   const std::string s = "initial";
   RequireField(Finite(plane_threshold) && plane_threshold > 0, s,
                "plane_threshold", plane_threshold, "plane_threshold > 0 (m)");
-  RequireField(Finite(plane_min_fill) && plane_min_fill >= 0 &&
-                   plane_min_fill <= 1,
-               s, "plane_min_fill", plane_min_fill, "0 <= plane_min_fill <= 1");
+  RequireField(
+      Finite(plane_min_fill) && plane_min_fill >= 0 && plane_min_fill <= 1, s,
+      "plane_min_fill", plane_min_fill, "0 <= plane_min_fill <= 1");
   RequireField(plane_iterations >= 1, s, "plane_iterations", plane_iterations,
                "plane_iterations >= 1");
-  RequireField(Finite(plane_min_share) && plane_min_share > 0 &&
-                   plane_min_share <= 1,
-               s, "plane_min_share", plane_min_share,
-               "0 < plane_min_share <= 1");
+  RequireField(
+      Finite(plane_min_share) && plane_min_share > 0 && plane_min_share <= 1, s,
+      "plane_min_share", plane_min_share, "0 < plane_min_share <= 1");
   RequireField(max_planes >= 0 && max_planes <= 100, s, "max_planes",
                max_planes, "0 <= max_planes <= 100");
   RequireField(normal_neighbours >= 3 && normal_neighbours <= 1000, s,
@@ -97,16 +97,16 @@ void InitialOptions::Validate() const {
                radius_max, "radius_max > radius_min (m)");
   RequireField(min_cylinder_points >= 3, s, "min_cylinder_points",
                min_cylinder_points, "min_cylinder_points >= 3");
-  RequireField(max_cylinders >= 0 && max_cylinders <= 10000, s,
-               "max_cylinders", max_cylinders, "0 <= max_cylinders <= 10000");
+  RequireField(max_cylinders >= 0 && max_cylinders <= 10000, s, "max_cylinders",
+               max_cylinders, "0 <= max_cylinders <= 10000");
   RequireField(max_rejected >= 1, s, "max_rejected", max_rejected,
                "max_rejected >= 1");
   RequireField(Finite(leaf) && leaf >= 0 && leaf <= 0.5, s, "leaf", leaf,
                "0 (off) <= leaf <= 0.5 (m)");
   RequireField(Finite(run_bin) && run_bin > 0, s, "run_bin", run_bin,
                "run_bin > 0 (m)");
-  RequireField(Finite(run_density) && run_density >= 0 && run_density <= 1,
-               s, "run_density", run_density, "0 <= run_density <= 1");
+  RequireField(Finite(run_density) && run_density >= 0 && run_density <= 1, s,
+               "run_density", run_density, "0 <= run_density <= 1");
   RequireField(Finite(run_gap) && run_gap > 0, s, "run_gap", run_gap,
                "run_gap > 0 (m)");
   RequireField(Finite(min_run_length) && min_run_length >= 0, s,
@@ -128,10 +128,14 @@ void TemOptions::Validate() const {
   RequireField(Finite(surface_tolerance) && surface_tolerance > 0, s,
                "surface_tolerance", surface_tolerance,
                "surface_tolerance > 0 (m)");
+  RequireField(Finite(normal_tolerance) && normal_tolerance > 0 &&
+                   normal_tolerance <= M_PI / 2,
+               s, "normal_tolerance", normal_tolerance,
+               "0 < normal_tolerance <= pi/2 (rad)");
   RequireField(Finite(density_bin) && density_bin > 0, s, "density_bin",
                density_bin, "density_bin > 0 (m)");
-  RequireField(Finite(min_density) && min_density >= 0 && min_density <= 1,
-               s, "min_density", min_density, "0 <= min_density <= 1");
+  RequireField(Finite(min_density) && min_density >= 0 && min_density <= 1, s,
+               "min_density", min_density, "0 <= min_density <= 1");
   RequireField(max_slides >= 0 && max_slides <= 10000, s, "max_slides",
                max_slides, "0 <= max_slides <= 10000");
   RequireField(Finite(merge_distance) && merge_distance >= 0, s,
@@ -146,8 +150,8 @@ void EvaluationOptions::Validate() const {
                "max_angle", max_angle, "0 < max_angle <= pi/2 (rad)");
   RequireField(Finite(max_distance) && max_distance > 0, s, "max_distance",
                max_distance, "max_distance > 0 (m)");
-  RequireField(Finite(min_coverage) && min_coverage > 0 && min_coverage <= 1,
-               s, "min_coverage", min_coverage, "0 < min_coverage <= 1");
+  RequireField(Finite(min_coverage) && min_coverage > 0 && min_coverage <= 1, s,
+               "min_coverage", min_coverage, "0 < min_coverage <= 1");
   RequireField(Finite(visible_distance) && visible_distance >= 0, s,
                "visible_distance", visible_distance,
                "visible_distance >= 0 (m)");

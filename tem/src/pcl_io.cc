@@ -55,9 +55,9 @@ PointCloud ReadCloud(const std::filesystem::path& path, CloudReadInfo* info) {
     unsigned int data_idx = 0;
     if (reader.readHeader(path.string(), header, origin, orientation, version,
                           data_type, data_idx) < 0) {
-      throw CloudError(fmt::format(
-          "{}: not a PCD file (its header could not be parsed)",
-          path.string()));
+      throw CloudError(
+          fmt::format("{}: not a PCD file (its header could not be parsed)",
+                      path.string()));
     }
     bool has_xyz = false;
     for (const auto& f : header.fields) has_xyz |= f.name == "x";
@@ -139,8 +139,8 @@ void WriteCloud(const PointCloud& cloud, const std::filesystem::path& path) {
   std::filesystem::rename(tmp, path, ec);
   if (ec) {
     std::filesystem::remove(tmp, ec);
-    throw CloudError(fmt::format("{}: could not be written ({})",
-                                 path.string(), ec.message()));
+    throw CloudError(fmt::format("{}: could not be written ({})", path.string(),
+                                 ec.message()));
   }
 }
 

@@ -31,9 +31,9 @@ PointCloud SampleTrussCloud(const models::Truss& truss,
   const Eigen::Vector3d view =
       o.view.norm() > 0 ? o.view.normalized() : Eigen::Vector3d::Zero();
   const auto jitter = [&](const Eigen::Vector3d& p) {
-    return Eigen::Vector3f((p + Eigen::Vector3d(noise(rng), noise(rng),
-                                                noise(rng)))
-                               .cast<float>());
+    return Eigen::Vector3f(
+        (p + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)))
+            .cast<float>());
   };
   const auto seen = [&](const Eigen::Vector3d& normal) {
     return view.isZero() || normal.dot(view) > 0;

@@ -13,9 +13,11 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path TempDir() {
-  const fs::path d = fs::temp_directory_path() /
-                     ("climb_cloud_io_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
-                      "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  const fs::path d =
+      fs::temp_directory_path() /
+      ("climb_cloud_io_" +
+       std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
+       ::testing::UnitTest::GetInstance()->current_test_info()->name());
   fs::remove_all(d);
   fs::create_directories(d);
   return d;
@@ -46,7 +48,8 @@ TEST(CloudIo, PcdAndPlyRoundTripExactly) {
     const PointCloud back = ReadCloud(d / name, &info);
     ASSERT_EQ(back.size(), c.size()) << name;
     EXPECT_EQ(info.points_in_file, c.size());
-    for (size_t i = 0; i < c.size(); ++i) EXPECT_EQ(back.points[i], c.points[i]);
+    for (size_t i = 0; i < c.size(); ++i)
+      EXPECT_EQ(back.points[i], c.points[i]);
   }
   // no temporary file is left behind
   size_t files = 0;
@@ -100,8 +103,9 @@ TEST(CloudIo, BadFilesGiveClearErrors) {
                                   "element vertex 100\nproperty float x\n"
                                   "property float y\nproperty float z\n"
                                   "end_header\n1234";
-  EXPECT_NE(ErrorOf(d / "cut.ply").find("cut.ply: the PLY file could not be read"),
-            std::string::npos)
+  EXPECT_NE(
+      ErrorOf(d / "cut.ply").find("cut.ply: the PLY file could not be read"),
+      std::string::npos)
       << ErrorOf(d / "cut.ply");
 }
 

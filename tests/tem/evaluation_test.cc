@@ -1,8 +1,8 @@
+#include "tem/evaluation.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
-
-#include "tem/evaluation.h"
 
 namespace climb::tem {
 namespace {
@@ -44,7 +44,8 @@ TEST(Evaluate, KnownErrors) {
 
 TEST(Evaluate, SplitMergedMissingAndFalseMembers) {
   models::Truss truth;
-  truth.members = {M("x", {0, 0, 1}, {2, 0, 1}), M("x2", {2.1, 0, 1}, {3.1, 0, 1}),
+  truth.members = {M("x", {0, 0, 1}, {2, 0, 1}),
+                   M("x2", {2.1, 0, 1}, {3.1, 0, 1}),
                    M("z", {4, 0, 0}, {4, 0, 2})};
   const std::vector<models::Member> model = {
       // one member along x and x2 (through the linker between them)

@@ -20,15 +20,15 @@ constexpr double kEps = 0.5, kMinGap = 0.01;
 TEST(GapEndpoint, UniformPointsToTheBoxEndGoOn) {
   // a member that fills the whole 1 m box: no gap, the end is the last
   // point and the next box must be slid
-  const GapEndpoint e = FindGapEndpoint(Uniform(0.005, 1.0, 0.005), kEps,
-                                        kMinGap, 1.0);
+  const GapEndpoint e =
+      FindGapEndpoint(Uniform(0.005, 1.0, 0.005), kEps, kMinGap, 1.0);
   EXPECT_NEAR(e.distance, 1.0, 1e-9);
   EXPECT_TRUE(e.reached_box_end);
 }
 
 TEST(GapEndpoint, UniformPointsEndingInsideTheBoxStop) {
-  const GapEndpoint e = FindGapEndpoint(Uniform(0.005, 0.4, 0.005), kEps,
-                                        kMinGap, 1.0);
+  const GapEndpoint e =
+      FindGapEndpoint(Uniform(0.005, 0.4, 0.005), kEps, kMinGap, 1.0);
   EXPECT_NEAR(e.distance, 0.4, 1e-9);
   EXPECT_FALSE(e.reached_box_end);
   EXPECT_NEAR(e.g_max, 0.005, 1e-9);
@@ -57,11 +57,9 @@ TEST(GapEndpoint, SeveralGaps) {
   EXPECT_NEAR(once.distance, 0.5, 1e-9);
   EXPECT_NEAR(once.g_max, 0.3, 1e-9);
   // a small ε (threshold 0.03) stops at the occlusion
-  EXPECT_NEAR(FindGapEndpoint(d, 0.1, kMinGap, 1.2, false).distance, 0.2,
-              1e-9);
+  EXPECT_NEAR(FindGapEndpoint(d, 0.1, kMinGap, 1.2, false).distance, 0.2, 1e-9);
   // repeated, the rule cuts again before 0.5 (G_max 0.06 there)
-  EXPECT_NEAR(FindGapEndpoint(d, kEps, kMinGap, 1.2, true).distance, 0.2,
-              1e-9);
+  EXPECT_NEAR(FindGapEndpoint(d, kEps, kMinGap, 1.2, true).distance, 0.2, 1e-9);
 }
 
 TEST(GapEndpoint, SparseTrailBeforeAFarObject) {
@@ -73,14 +71,13 @@ TEST(GapEndpoint, SparseTrailBeforeAFarObject) {
   for (double x : Uniform(0.82, 1.0, 0.005)) d.push_back(x);
   EXPECT_NEAR(FindGapEndpoint(d, kEps, kMinGap, 1.0, false).distance, 0.42,
               1e-9);
-  EXPECT_NEAR(FindGapEndpoint(d, kEps, kMinGap, 1.0, true).distance, 0.3,
-              1e-9);
+  EXPECT_NEAR(FindGapEndpoint(d, kEps, kMinGap, 1.0, true).distance, 0.3, 1e-9);
 }
 
 TEST(GapEndpoint, AGapRightAtTheEndKeepsTheEnd) {
   // the first point is 0.5 m past e: the member ended at e
-  const GapEndpoint e = FindGapEndpoint(Uniform(0.5, 0.6, 0.005), kEps,
-                                        kMinGap, 1.0);
+  const GapEndpoint e =
+      FindGapEndpoint(Uniform(0.5, 0.6, 0.005), kEps, kMinGap, 1.0);
   EXPECT_DOUBLE_EQ(e.distance, 0.0);
   EXPECT_FALSE(e.reached_box_end);
 }
@@ -170,10 +167,10 @@ TEST(MergeMembers, IsIdempotent) {
     for (int j = 0; j < 4; ++j) {
       const Eigen::Vector3d dir = Eigen::Vector3d::Unit(k);
       const Eigen::Vector3d off = Eigen::Vector3d(u(rng), u(rng), u(rng)) * 0.5;
-      pieces.push_back(M("x", 0.5 * Eigen::Vector3d::Unit((k + 1) % 3) +
-                                  dir * (0.3 * j) + off,
-                         0.5 * Eigen::Vector3d::Unit((k + 1) % 3) +
-                             dir * (0.3 * j + 0.32) + off));
+      pieces.push_back(M(
+          "x", 0.5 * Eigen::Vector3d::Unit((k + 1) % 3) + dir * (0.3 * j) + off,
+          0.5 * Eigen::Vector3d::Unit((k + 1) % 3) + dir * (0.3 * j + 0.32) +
+              off));
     }
   }
   std::shuffle(pieces.begin(), pieces.end(), rng);

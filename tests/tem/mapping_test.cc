@@ -1,9 +1,9 @@
+#include "tem/mapping.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
-
-#include "tem/mapping.h"
 
 namespace climb::tem {
 namespace {
@@ -76,8 +76,8 @@ TEST(BackProject, PlaneAtKnownDistance) {
   X_WO.translation() = Eigen::Vector3d(0.3, 0.2, 1.5);
   models::DepthImage depth(K.width, K.height);
   for (float& z : depth.depth) z = 1.5f;
-  depth.at(3, 4) = 0.0f;   // no return
-  depth.at(5, 6) = 0.2f;   // below min_range
+  depth.at(3, 4) = 0.0f;  // no return
+  depth.at(5, 6) = 0.2f;  // below min_range
   const auto points = BackProject(depth, K, X_WO, 0.5, 4.5);
   EXPECT_EQ(points.size(), size_t(K.width * K.height - 2));
   for (const auto& p : points) EXPECT_NEAR(p.z(), 0.0, 1e-6);
@@ -104,9 +104,9 @@ TEST(Mapper, FusesFramesOntoTheSurfacesAtTheLeaf) {
   // leaf's half-diagonal of a surface (exact depth, no noise)
   for (const auto& p : map.cloud.points) {
     const Eigen::Vector3d q = p.cast<double>();
-    const double d = std::min({std::abs(q.z()), std::abs(q.x() - 2.0),
-                               std::abs(q.y() - 2.0),
-                               std::abs((q - scene.ball).norm() - scene.ball_radius)});
+    const double d =
+        std::min({std::abs(q.z()), std::abs(q.x() - 2.0), std::abs(q.y() - 2.0),
+                  std::abs((q - scene.ball).norm() - scene.ball_radius)});
     ASSERT_LT(d, 0.5 * std::sqrt(3.0) * o.leaf);
   }
   // no two points share a voxel

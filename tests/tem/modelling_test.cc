@@ -1,9 +1,10 @@
+#include "tem/modelling.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "tem/evaluation.h"
-#include "tem/modelling.h"
 #include "tem/synthetic.h"
 
 namespace climb::tem {
@@ -55,31 +56,36 @@ PointCloud FrameCloud(const models::Truss& truss) {
   return SampleTrussCloud(truss, o);
 }
 
+// Initial modelling then TEM on FrameCloud at a working leaf; returns both
+// evaluations.
+std::pair<Evaluation, Evaluation> InitialAndTem(const models::Truss& truth,
+                                                const PointCloud& cloud,
+                                                double leaf) {
+  InitialOptions io;
+  io.leaf = leaf;
+  const InitialResult initial = ModelInitial(cloud, io);
+  EXPECT_EQ(initial.planes.size(), 1u);  // the ground
+  if (!initial.planes.empty()) {
+    EXPECT_NEAR(std::abs(initial.planes[0].coefficients[2]), 1.0, 1e-3);
+  }
+  EXPECT_EQ(initial.members.size(), initial.member_points.size());
+  const TemResult tem =
+      CompleteMembers(initial.cloud, initial.members, initial.member_points,
+                      TemOptions{}, initial.normals);
+  const EvaluationOptions eo;
+  return {Evaluate(truth, initial.members, &cloud, eo),
+          Evaluate(truth, tem.members, &cloud, eo)};
+}
+
 TEST(Modelling, InitialModelIsIncompleteAndTemRestoresLengths) {
   const models::Truss truth = Frame();
   const PointCloud cloud = FrameCloud(truth);
-  const InitialResult initial = ModelInitial(cloud, InitialOptions{});
-  ASSERT_EQ(initial.planes.size(), 1u);  // the ground
-  EXPECT_NEAR(std::abs(initial.planes[0].coefficients[2]), 1.0, 1e-3);
-  ASSERT_EQ(initial.members.size(), initial.member_points.size());
-
-  EvaluationOptions eo;
-  const Evaluation before = Evaluate(truth, initial.members, &cloud, eo);
+  // at the cloud's own ~5 mm spacing: every length within 1%
+  const auto [before, after] = InitialAndTem(truth, cloud, 0.005);
   // the occlusion gaps split three members into pieces: the initial model
   // is incomplete (its longest pieces are well short)
   EXPECT_GE(before.split, 3u);
   EXPECT_GT(before.mean_relative_length_error, 0.1);
-
-  const TemResult tem = CompleteMembers(initial.cloud, initial.members,
-                                        initial.member_points, TemOptions{});
-  const Evaluation after = Evaluate(truth, tem.members, &cloud, eo);
-  if (getenv("DBG")) {
-    for (const auto& m : initial.members) printf("I %s a=(%.3f %.3f %.3f) b=(%.3f %.3f %.3f) r=%.4f L=%.3f\n", m.id.c_str(), m.a.x(), m.a.y(), m.a.z(), m.b.x(), m.b.y(), m.b.z(), m.radius, m.Length());
-    for (const auto& c : tem.completions) printf("C %s slides %d %d ext %.3f %.3f pts %zu\n", c.initial_id.c_str(), c.slides_a, c.slides_b, c.extended_a, c.extended_b, c.points_collected);
-    for (const auto& m : tem.members) printf("T %s a=(%.3f %.3f %.3f) b=(%.3f %.3f %.3f) r=%.4f L=%.3f\n", m.id.c_str(), m.a.x(), m.a.y(), m.a.z(), m.b.x(), m.b.y(), m.b.z(), m.radius, m.Length());
-    for (const auto& m : truth.members) printf("G %s a=(%.3f %.3f %.3f) b=(%.3f %.3f %.3f) r=%.4f L=%.3f\n", m.id.c_str(), m.a.x(), m.a.y(), m.a.z(), m.b.x(), m.b.y(), m.b.z(), m.radius, m.Length());
-    printf("times normals %.2f planes %.2f cyl %.2f; %s\n", initial.seconds_normals, initial.seconds_planes, initial.seconds_cylinders, initial.stop_reason.c_str());
-  }
   EXPECT_EQ(after.recall, 1.0);
   EXPECT_EQ(after.precision, 1.0);
   EXPECT_EQ(after.split, 0u);
@@ -96,6 +102,19 @@ TEST(Modelling, InitialModelIsIncompleteAndTemRestoresLengths) {
   }
   EXPECT_LT(after.mean_relative_length_error,
             before.mean_relative_length_error / 5);
+
+  // at the default 1 cm working leaf, voxels that straddle a member and the
+  // linker it meets at 43° (the diagonal) put centroids on both surfaces:
+  // up to ~2 cm more at each such end, so 2.5% there and 1% elsewhere
+  const auto [before10, after10] =
+      InitialAndTem(truth, cloud, InitialOptions{}.leaf);
+  EXPECT_EQ(after10.recall, 1.0);
+  EXPECT_EQ(after10.precision, 1.0);
+  EXPECT_EQ(after10.split, 0u);
+  for (const MemberError& e : after10.members) {
+    SCOPED_TRACE(e.true_id);
+    EXPECT_LT(e.relative_length_error, e.true_id == "diagonal" ? 0.025 : 0.01);
+  }
 }
 
 TEST(Modelling, IsDeterministic) {
@@ -114,8 +133,8 @@ TEST(Modelling, EmptyCloudGivesNoMembersWithAReason) {
   const InitialResult r = ModelInitial(PointCloud{}, InitialOptions{});
   EXPECT_TRUE(r.members.empty());
   EXPECT_EQ(r.stop_reason, "the cloud is empty");
-  const TemResult t = CompleteMembers(r.cloud, r.members, r.member_points,
-                                      TemOptions{});
+  const TemResult t =
+      CompleteMembers(r.cloud, r.members, r.member_points, TemOptions{});
   EXPECT_TRUE(t.members.empty());
 }
 
@@ -123,7 +142,8 @@ TEST(Modelling, CloudWithoutCylindersGivesNoMembers) {
   // only a ground patch and a box: planes, no cylinder
   models::Truss t = Frame();
   t.members.clear();
-  t.members.push_back(models::Member{"dummy", {0, 0, 0.5}, {0.01, 0, 0.5}, 0.001});
+  t.members.push_back(
+      models::Member{"dummy", {0, 0, 0.5}, {0.01, 0, 0.5}, 0.001});
   SyntheticOptions o;
   o.view = Eigen::Vector3d::Zero();
   PointCloud cloud = SampleTrussCloud(t, o);
@@ -166,8 +186,7 @@ TEST(CropOrientedBox, SelectsThePointsOfARotatedBox) {
   // the same test by hand in the box frame
   std::vector<int> expected;
   for (size_t i = 0; i < cloud.size(); ++i) {
-    const Eigen::Vector3d p_B =
-        X_WB.inverse() * cloud.points[i].cast<double>();
+    const Eigen::Vector3d p_B = X_WB.inverse() * cloud.points[i].cast<double>();
     if ((p_B.array() >= lo.array()).all() && (p_B.array() <= hi.array()).all())
       expected.push_back(static_cast<int>(i));
   }

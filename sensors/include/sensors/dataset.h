@@ -74,6 +74,8 @@ struct Dataset {
   std::optional<models::Truss> truth;  // truss.json, when present
 
   models::DepthImage LoadDepth(size_t i) const;
+  /// The instance mask of frame i; throws DatasetError when it has none.
+  models::LabelImage LoadMask(size_t i) const;
 };
 
 /// Reads `dir`: intrinsics.json (fx, fy, cx, cy, width, height), depth.txt,

@@ -10,12 +10,12 @@
 namespace climb::tem {
 
 struct EvaluationOptions {
-  double max_angle{0.1745};      // rad (10°): axes further apart never match
-  double max_distance{0.05};     // m: modelled midpoint to the true axis
-  double min_coverage{0.5};      // a modelled member covering this share of
-                                 // two true members has merged them
+  double max_angle{0.1745};       // rad (10°): axes further apart never match
+  double max_distance{0.05};      // m: modelled midpoint to the true axis
+  double min_coverage{0.5};       // a modelled member covering this share of
+                                  // two true members has merged them
   double visible_distance{0.01};  // m beyond the radius: a point on a member
-  int min_visible_points{30};    // points that make a true member visible
+  int min_visible_points{30};     // points that make a true member visible
 
   /// Throws std::invalid_argument naming the field, value and allowed range.
   void Validate() const;
@@ -40,13 +40,13 @@ struct Evaluation {
   std::vector<MemberError> members;  // one per true member, in truth order
   size_t true_members{0};
   size_t visible_members{0};
-  size_t found{0};            // visible true members with a match
+  size_t found{0};  // visible true members with a match
   size_t model_members{0};
-  size_t real{0};             // modelled members that match a true one
-  size_t split{0};            // true members matched by several pieces
-  size_t merged{0};           // modelled members covering several true ones
-  double recall{0};           // found / visible_members
-  double precision{0};        // real / model_members (1 for no members)
+  size_t real{0};       // modelled members that match a true one
+  size_t split{0};      // true members matched by several pieces
+  size_t merged{0};     // modelled members covering several true ones
+  double recall{0};     // found / visible_members
+  double precision{0};  // real / model_members (1 for no members)
   std::vector<std::string> unmatched;  // modelled ids that match nothing
   // means over the matched true members (0 when none)
   double mean_length_error{0};

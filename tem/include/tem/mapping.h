@@ -32,18 +32,18 @@ struct OdometryDrift {
 };
 
 struct MappingOptions {
-  double leaf{0.005};            // voxel-grid leaf (m) of the fused map
-  double min_range{0.5};         // depth kept in [min_range, max_range] (m)
+  double leaf{0.005};     // voxel-grid leaf (m) of the fused map
+  double min_range{0.5};  // depth kept in [min_range, max_range] (m)
   double max_range{4.5};
-  int outlier_neighbours{20};    // statistical outlier removal: k (0 = off)
-  double outlier_stddev{2.0};    // keep mean distance < μ + stddev·σ
+  int outlier_neighbours{20};  // statistical outlier removal: k (0 = off)
+  double outlier_stddev{2.0};  // keep mean distance < μ + stddev·σ
   PoseSource poses{PoseSource::kTruth};
   OdometryDrift drift;
-  std::uint64_t seed{1};         // of the odometry drift
-  bool icp{false};               // register each frame to the map so far
+  std::uint64_t seed{1};          // of the odometry drift
+  bool icp{false};                // register each frame to the map so far
   double icp_max_distance{0.05};  // m, correspondence rejection distance
   int icp_iterations{30};
-  double icp_leaf{0.02};          // m, frames are downsampled for ICP
+  double icp_leaf{0.02};  // m, frames are downsampled for ICP
 
   /// Throws std::invalid_argument naming the field, value and allowed range.
   void Validate() const;

@@ -26,10 +26,11 @@ struct InitialOptions {
                                  // 4 m is noisy (Kinect σ ≈ 1 cm there)
   int plane_iterations{200};
   double plane_min_share{0.15};
-  double plane_min_fill{0.3};
+  double plane_min_fill{0.5};  // measured: ground 0.67-0.71, a frame face 0.31
   int max_planes{4};
-  // normals: k nearest neighbours (k = 30 after a 5 mm voxel grid)
-  int normal_neighbours{30};
+  // normals: k nearest neighbours (20 at the 1 cm working leaf: more
+  // smear the normals of 40 mm poles and RANSAC then underestimates r)
+  int normal_neighbours{20};
   // cylinders (SACSegmentationFromNormals, RANSAC), removed one by one;
   // radius limits default to the gripper's pole range (40-80 mm diameter)
   // widened by 5 mm so that ungraspable members are still found
@@ -48,10 +49,10 @@ struct InitialOptions {
   // shorter or sparser runs are dropped. The points of an accepted run, and
   // all pool points within 2 × cylinder_threshold of its surface, leave the
   // pool
-  double run_bin{0.02};      // m
+  double run_bin{0.02};  // m
   double run_density{0.25};
-  double run_gap{0.03};      // m
-  double min_run_length{0.15};   // m: shorter runs are mostly junction debris
+  double run_gap{0.03};         // m
+  double min_run_length{0.15};  // m: shorter runs are mostly junction debris
   int min_run_points{40};
 
   /// Throws std::invalid_argument naming the field, value and allowed range.
@@ -79,6 +80,8 @@ struct InitialResult {
   std::vector<models::Member> members;
   /// The cloud without the removed planes: TEM crops from it.
   PointCloud cloud;
+  /// Unit normals of `cloud`'s points (NaN where too few neighbours).
+  std::vector<Eigen::Vector3f> normals;
   /// For each member, the indices into `cloud` of its points.
   std::vector<std::vector<int>> member_points;
   std::vector<PlaneInfo> planes;
@@ -105,7 +108,7 @@ InitialResult ModelInitial(const PointCloud& cloud,
 /// Truss environment modelling: sliding bounding boxes, gap endpoints,
 /// merging (section III, Algorithm 1 of the paper).
 struct TemOptions {
-  double lambda{2.5};   // Eq. 2: each slid box reaches λ·L/2 past the end
+  double lambda{2.5};  // Eq. 2: each slid box reaches λ·L/2 past the end
   /// Eq. 4 threshold: a gap ends the member when G_j/G_min ≥
   /// (G_max/G_min)·ε, i.e. G_j ≥ ε·G_max. 0.5: a member's end leaves the
   /// largest gap in its box, while an occlusion or a sparse strip inside
@@ -122,19 +125,25 @@ struct TemOptions {
   /// meeting at a linker reach into each other's boxes; their points lie
   /// off this surface.
   double surface_tolerance{0.01};
+  /// and that are no other initial member's, unless that member's axis
+  /// coincides with this one's (a piece of the same member),
+  /// and, when normals are given, whose normal is within this angle (rad)
+  /// of perpendicular to the axis: the ends of members that meet this one
+  /// at a linker lie near its surface but face along its axis
+  double normal_tolerance{0.35};
   /// of those, only the ones in `density_bin` stretches of the axis holding
   /// at least min_density × the member's density count (its own initial
   /// points per bin, or the box's median bin count when higher): a linker
   /// face or a crossing member leaves a few stray points on the surface, the
   /// member itself a dense band
   double density_bin{0.02};  // m
-  double min_density{0.25};
-  int max_slides{40};        // per end
+  double min_density{0.35};
+  int max_slides{40};  // per end
   /// merging: two members whose axes lie within `merge_distance` of each
   /// other (every end within it of the other's axis line) and whose spans
   /// overlap or leave at most `merge_gap` between them become one
   double merge_distance{0.02};  // m
-  double merge_gap{0.08};  // m, below the narrowest linker here (0.1 m)
+  double merge_gap{0.08};       // m, below the narrowest linker here (0.1 m)
 
   /// Throws std::invalid_argument naming the field, value and allowed range.
   void Validate() const;
@@ -162,11 +171,13 @@ struct TemResult {
 
 /// Completes the initial members with sliding boxes over `cloud` (the
 /// cloud without planes) and merges pieces of one member. `member_points`
-/// holds each initial member's point indices into `cloud`.
+/// holds each initial member's point indices into `cloud`; `normals` (one
+/// per point of `cloud`, or empty for none) sharpen the surface test.
 TemResult CompleteMembers(const PointCloud& cloud,
                           const std::vector<models::Member>& initial,
                           const std::vector<std::vector<int>>& member_points,
-                          const TemOptions& options);
+                          const TemOptions& options,
+                          const std::vector<Eigen::Vector3f>& normals = {});
 
 /// Where a member ends inside one slid box (Eq. 3-4). `projections` are
 /// the distances D_j ≥ 0 along the axis from the current end e of the
@@ -194,6 +205,11 @@ GapEndpoint FindGapEndpoint(std::vector<double> projections, double epsilon,
 /// holding at least `min_count` of them, sorted.
 std::vector<double> KeepDense(std::vector<double> d, double bin,
                               double min_count);
+
+/// The paper's Euclidean criterion: p's and q's axes coincide when every
+/// end of each lies within `distance` of the other's axis line.
+bool AxesCoincide(const models::Member& p, const models::Member& q,
+                  double distance);
 
 /// Merges members whose axes coincide (TemOptions::merge_distance,
 /// merge_gap) until no pair is left; the result spans the union of the

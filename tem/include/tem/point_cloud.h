@@ -25,7 +25,7 @@ struct PointCloud {
 
 /// What ReadCloud found besides the points.
 struct CloudReadInfo {
-  size_t points_in_file{0};    // as the header says (width × height)
+  size_t points_in_file{0};     // as the header says (width × height)
   size_t dropped_nonfinite{0};  // NaN or infinite points removed
 };
 

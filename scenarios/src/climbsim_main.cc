@@ -356,15 +356,14 @@ int RunRun(const RunArgs& args) {
 
   // pipeline order, for the report and the summary
   const std::vector<std::pair<std::string, std::string>> not_built = {
-      {"map", "not built yet (issue 4: mapping)"},
-      {"model", "not built yet (issue 4: initial modelling and TEM)"},
-      {"plan", "not built yet (issue 5: climbing planner)"},
+      {"plan", "not part of run yet (issue 6; climbsim plan plans on its own)"},
       {"execute", "not built yet (issue 6: execution in the true truss)"}};
   // scan: the scenario's sensor trajectory in the true scene, kept as a
   // TUM RGB-D dataset under DIR/scan for the mapping stage
   sensors::ScanOptions scan_options;
   scan_options.sensor = sc.sensor;
   scan_options.seed = seed;
+  scan_options.masks = true;  // for robot self-filtering in the map
   const ScanResult scan =
       WriteScan(sc, scan_options, out.staging() / "scan", "scan:");
   const double scan_seconds = lap();
@@ -375,17 +374,71 @@ int RunRun(const RunArgs& args) {
       {"seconds", scan_seconds},
       {"bytes", scan.bytes},
       {"warnings", scan.summary.warnings}};
+
+  // map: the scan fused into one cloud (robot pixels filtered out)
+  const sensors::Dataset dataset = sensors::ReadDataset(out.staging() / "scan");
+  Progress map_progress("map:");
+  const auto map_t0 = std::chrono::steady_clock::now();
+  const tem::MapResult map = cli::MapDataset(
+      dataset, sc.modelling.mapping, true, [&](int done, int total) {
+        map_progress.Update(done, total,
+                            std::chrono::duration<double>(
+                                std::chrono::steady_clock::now() - map_t0)
+                                .count());
+      });
+  tem::WriteCloud(map.cloud, out.staging() / "cloud.pcd");
+  const double map_seconds = lap();
+  json map_report = cli::MappingJson(map.summary, sc.modelling.mapping);
+  map_report["cloud"] = "cloud.pcd";
+  map_report["wall_seconds"] = map_seconds;
+
+  // model: initial modelling and TEM on the map, evaluated against the
+  // true truss, into DIR/model
+  fs::create_directories(out.staging() / "model");
+  cli::Modelled modelled;
+  const json model_report = cli::ModelCloud(
+      map.cloud, sc.modelling, &sc.truss, out.staging() / "model",
+      {{"file", "cloud.pcd"}, {"points", map.cloud.size()}}, &modelled);
+  const double model_seconds = lap();
+  json model_summary = {
+      {"dir", "model"},
+      {"wall_seconds", model_seconds},
+      {"initial_members", modelled.initial.members.size()},
+      {"tem_members", modelled.tem.members.size()},
+      {"timings", model_report["timings"]},
+      {"evaluation",
+       {{"initial",
+         {{"mean_relative_length_error",
+           modelled.initial_eval->mean_relative_length_error},
+          {"mean_midpoint_distance",
+           modelled.initial_eval->mean_midpoint_distance},
+          {"recall", modelled.initial_eval->recall},
+          {"precision", modelled.initial_eval->precision},
+          {"split", modelled.initial_eval->split}}},
+        {"tem",
+         {{"mean_relative_length_error",
+           modelled.tem_eval->mean_relative_length_error},
+          {"mean_midpoint_distance", modelled.tem_eval->mean_midpoint_distance},
+          {"recall", modelled.tem_eval->recall},
+          {"precision", modelled.tem_eval->precision},
+          {"split", modelled.tem_eval->split}}}}}};
+
   report["stages"] = {{"scene", {{"seconds", scene_seconds}}},
                       {"hold", hold},
-                      {"scan", scan_report}};
+                      {"scan", scan_report},
+                      {"map", map_report},
+                      {"model", model_summary}};
   report["stages_not_built"] = json::object();
   for (const auto& [stage, why] : not_built)
     report["stages_not_built"][stage] = why;
-  report["timings"] = {
-      {"scene", scene_seconds}, {"hold", sim_seconds}, {"scan", scan_seconds}};
+  report["timings"] = {{"scene", scene_seconds},
+                       {"hold", sim_seconds},
+                       {"scan", scan_seconds},
+                       {"map", map_seconds},
+                       {"model", model_seconds}};
   report["outcome"] = "incomplete";
   report["failure_reason"] =
-      "the climb was not attempted: map, model, plan and execute are not built "
+      "the climb was not attempted: plan and execute are not part of run "
       "yet";
   out.WriteFile("report.json", Dump(report));
   out.Commit();
@@ -406,6 +459,11 @@ int RunRun(const RunArgs& args) {
       (out.final_dir() / "scan").string());
   for (const auto& w : scan.summary.warnings)
     fmt::print("           warning: {}\n", w);
+  fmt::print(
+      "  map      {} frames fused into {} points in {:.2f} s, {}\n",
+      map.summary.frames, map.cloud.size(), map_seconds,
+      (out.final_dir() / "cloud.pcd").string());
+  fmt::print("{}", cli::ModelSummary(modelled));
   for (const auto& [stage, why] : not_built)
     fmt::print("  {:<8} {}\n", stage, why);
   fmt::print("report: {}\n", (out.final_dir() / "report.json").string());

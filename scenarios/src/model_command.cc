@@ -240,13 +240,13 @@ json WriteFigures(const fs::path& dir, const tem::Evaluation& initial,
         f.name, f.title, f.ylabel);
     if (f.has_truth) {
       script += fmt::format(
-          "plot '../metrics.csv' using 2:xtic(1) title 'true' lc rgb "
+          "plot '../metrics.csv' every ::1 using 2:xtic(1) title 'true' lc rgb "
           "'#444444', '' using {} title 'initial' lc rgb '#e08030', '' using "
           "{} title 'TEM' lc rgb '#3070c0'\n",
           initial_col, initial_col + 1);
     } else {
       script += fmt::format(
-          "plot '../metrics.csv' using {}:xtic(1) title 'initial' lc rgb "
+          "plot '../metrics.csv' every ::1 using {}:xtic(1) title 'initial' lc rgb "
           "'#e08030', '' using {} title 'TEM' lc rgb '#3070c0'\n",
           initial_col, initial_col + 1);
     }

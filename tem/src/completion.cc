@@ -99,7 +99,7 @@ TemResult CompleteMembers(const PointCloud& cloud,
         fmt::format("CompleteMembers: {} normals for {} points", normals.size(),
                     cloud.size()));
   }
-  const double max_axial = std::sin(options.normal_tolerance);
+  const double min_radial = std::cos(options.normal_tolerance);
   if (member_points.size() != initial.size()) {
     throw std::invalid_argument(
         fmt::format("CompleteMembers: {} point lists for {} members",
@@ -168,8 +168,12 @@ TemResult CompleteMembers(const PointCloud& cloud,
           }
           if (!normals.empty()) {
             const Eigen::Vector3f& n = normals[j];
-            if (n.allFinite() && std::abs(n.cast<double>().dot(
-                                     X_WM.linear().col(2))) > max_axial) {
+            // the normal of a point on this member's surface is radial
+            const Eigen::Vector3d radial_W =
+                X_WM.linear() *
+                Eigen::Vector3d(p_M.x(), p_M.y(), 0.0).normalized();
+            if (n.allFinite() &&
+                std::abs(n.cast<double>().dot(radial_W)) < min_radial) {
               continue;
             }
           }

@@ -10,3 +10,8 @@ add_executable(planner_bench planner_bench.cc)
 target_link_libraries(planner_bench PRIVATE climb_planner climb_scenarios climb_sim climb_models
   benchmark::benchmark fmt::fmt)
 target_compile_definitions(planner_bench PRIVATE CLIMB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(tem_bench tem_bench.cc)
+target_link_libraries(tem_bench PRIVATE climb_tem climb_scenarios climb_sensors climb_sim
+  climb_models benchmark::benchmark)
+target_compile_definitions(tem_bench PRIVATE CLIMB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -124,13 +124,64 @@ expect_text "negative --seed explained" "expected a non-negative integer"
 
 # run: does what exists and says what is not built
 expect_exit 0 "run exp1" -- "$bin" run exp1 --out "$work/run" --hold 1
+cp "$work/out.txt" "$work/run/stdout.txt"
 expect_text "run names missing stages" "not built yet"
 [ -s "$work/run/scan/depth.txt" ] && pass "run keeps its scan as a dataset" || fail "run wrote no scan/depth.txt"
 grep -q '"scan"' "$work/run/report.json" && pass "report has the scan stage" || fail "report lacks the scan stage"
 expect_text "run prints the report path" "report: $work/run/report.json"
 grep -q '"outcome": "incomplete"' "$work/run/report.json" && pass "report outcome" \
   || fail "report.json lacks the outcome"
-expect_exit 2 "run --model tem is refused until TEM exists" -- "$bin" run exp1 --out "$work/r2" --model tem
+expect_exit 2 "run --model tem is refused until run plans" -- "$bin" run exp1 --out "$work/r2" --model tem
+[ -s "$work/run/cloud.pcd" ] && pass "run writes the map" || fail "run wrote no cloud.pcd"
+[ -s "$work/run/model/members.json" ] && pass "run writes the TEM model" || fail "run wrote no model/members.json"
+grep -q '"model"' "$work/run/report.json" && pass "report has the model stage" || fail "report lacks the model stage"
+grep -q "TEM      length error" "$work/run/stdout.txt" && pass "run prints the TEM errors" || fail "run summary lacks TEM"
+
+# map: a dataset fused into a cloud
+expect_exit 0 "map exp1 dataset" -- "$bin" map "$work/ds" --out "$work/c.pcd"
+expect_text "map summary" "3 frames"
+[ -s "$work/c.pcd" ] && pass "map writes the PCD" || fail "map wrote no c.pcd"
+expect_exit 0 "map again" -- "$bin" map "$work/ds" --out "$work/c2.pcd"
+cmp -s "$work/c.pcd" "$work/c2.pcd" && pass "map is deterministic" || fail "map output differs between runs"
+expect_exit 0 "map with drifting odometry and ICP" -- "$bin" map "$work/ds" --out "$work/c3.ply" --poses odometry --icp
+expect_text "map reports the trajectory error" "ATE RMSE"
+expect_exit 2 "map --out must be .pcd or .ply" -- "$bin" map "$work/ds" --out "$work/c.txt"
+expect_text "map --out explained" "ending in .pcd or .ply"
+expect_exit 2 "map of a missing folder" -- "$bin" map "$work/nope" --out "$work/c4.pcd"
+mkdir -p "$work/nogt" && cp -r "$work/ds/." "$work/nogt/" && rm "$work/nogt/groundtruth.txt"
+expect_exit 2 "map needs poses" -- "$bin" map "$work/nogt" --out "$work/c5.pcd"
+expect_text "map names the frame without a pose" "depth frame 0"
+[ -e "$work/c5.pcd" ] && fail "failed map left a cloud" || pass "failed map left nothing"
+
+# model: initial + TEM on a cloud, with the error report and figures
+expect_exit 0 "model the map" -- "$bin" model "$work/run/cloud.pcd" --truth "$work/run/truss.json" --out "$work/model"
+for f in initial.json members.json report.json metrics.csv figures/length.png figures/axis_angle.png; do
+  [ -s "$work/model/$f" ] && pass "model writes $f" || fail "model wrote no $f"
+done
+expect_text "model summary has TEM" "TEM      length error"
+grep -q '"mean_relative_length_error"' "$work/model/report.json" && pass "report has the metrics" \
+  || fail "report lacks the metrics"
+expect_exit 0 "model without truth" -- "$bin" model "$work/c.pcd" --out "$work/model2"
+grep -q '"evaluation_skipped"' "$work/model2/report.json" && pass "no truth: evaluation skipped with a reason" \
+  || fail "report lacks evaluation_skipped"
+# bad clouds and configs
+head -c 300 "$work/run/cloud.pcd" > "$work/cut.pcd"
+expect_exit 2 "truncated PCD" -- "$bin" model "$work/cut.pcd" --out "$work/m3"
+expect_text "truncated PCD explained" "truncated"
+[ -e "$work/m3" ] && fail "truncated PCD left output" || pass "truncated PCD left nothing"
+printf 'VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\nDATA ascii\nnan nan nan\n1 2 3\n' > "$work/nan.pcd"
+expect_exit 0 "NaN cloud gives an empty model" -- "$bin" model "$work/nan.pcd" --out "$work/m4"
+expect_text "NaN points are counted" "1 NaN/inf points dropped"
+expect_text "empty model says why" "empty model:"
+expect_exit 2 "model of a missing cloud" -- "$bin" model "$work/none.pcd" --out "$work/m5"
+expect_text "missing cloud named" "none.pcd: no such file"
+printf 'tem:\n  lambda: 2.5\n  epsilom: 0.5\n' > "$work/tem.yaml"
+expect_exit 2 "unknown config key" -- "$bin" model "$work/c.pcd" --out "$work/m6" --config "$work/tem.yaml"
+expect_text "unknown config key named with its line" "tem.yaml:3:3: tem.epsilom: unknown key"
+printf 'tem:\n  lambda: 0.5\n' > "$work/tem2.yaml"
+expect_exit 2 "lambda out of range" -- "$bin" model "$work/c.pcd" --out "$work/m7" --config "$work/tem2.yaml"
+expect_text "lambda range explained" "tem.lambda: 0.5 is not allowed"
+[ -e "$work/m7" ] && fail "bad config left output" || pass "bad config left nothing"
 
 # bad scenarios: message names file:line and key, exit 2, nothing written
 bad() {  # bad NAME EXPECTED_TEXT <<< yaml

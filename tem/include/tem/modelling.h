@@ -128,8 +128,9 @@ struct TemOptions {
   /// and that are no other initial member's, unless that member's axis
   /// coincides with this one's (a piece of the same member),
   /// and, when normals are given, whose normal is within this angle (rad)
-  /// of perpendicular to the axis: the ends of members that meet this one
-  /// at a linker lie near its surface but face along its axis
+  /// of the radial direction from the axis: the ends of members that meet
+  /// this one at a linker, and the faces of the linker, lie near its
+  /// surface but face elsewhere
   double normal_tolerance{0.35};
   /// of those, only the ones in `density_bin` stretches of the axis holding
   /// at least min_density × the member's density count (its own initial
@@ -141,8 +142,11 @@ struct TemOptions {
   int max_slides{40};  // per end
   /// merging: two members whose axes lie within `merge_distance` of each
   /// other (every end within it of the other's axis line) and whose spans
-  /// overlap or leave at most `merge_gap` between them become one
-  double merge_distance{0.02};  // m
+  /// overlap or leave at most `merge_gap` between them become one. Two
+  /// distinct members cannot have axes closer than the sum of their radii
+  /// (≥ 40 mm for graspable poles) away from a linker, while pieces of one
+  /// long member fitted separately differ by 20-30 mm at their far ends
+  double merge_distance{0.04};  // m
   double merge_gap{0.08};       // m, below the narrowest linker here (0.1 m)
 
   /// Throws std::invalid_argument naming the field, value and allowed range.

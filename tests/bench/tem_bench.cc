@@ -1,0 +1,116 @@
+// Truss-modelling benchmarks on a real map: exp2 scanned along its default
+// orbit with Kinect v2 noise (robot pixels filtered out, as in climbsim
+// run) and fused at 5 mm, ~1.2M points ("1M"), and the same map cropped to
+// the truss's bounding box grown by 0.3 m ("200k"). Each iteration runs the
+// initial modelling (planes, normals, cylinders) and TEM (sliding boxes,
+// merging) on the same cloud; the counters give every stage's seconds and
+// the cost of TEM relative to the initial modelling measured in the same
+// run.
+//
+//   build/tests/bench/tem_bench --benchmark_out=tem.json
+//   --benchmark_out_format=json
+
+#include <benchmark/benchmark.h>
+
+#include <memory>
+
+#include "scenarios/scenario.h"
+#include "sensors/renderer.h"
+#include "sensors/scan.h"
+#include "sim/scene.h"
+#include "tem/mapping.h"
+#include "tem/modelling.h"
+
+namespace climb {
+namespace {
+
+struct Maps {
+  tem::PointCloud full, cropped;
+  double map_seconds{0};
+
+  Maps() {
+    const scenarios::Scenario sc = scenarios::LoadScenario(
+        std::string(CLIMB_SOURCE_DIR) + "/scenarios/exp2.yaml");
+    sim::World world(sim::BuildScene(sc.truss, sc.start));
+    sensors::Renderer renderer(world);
+    sensors::ScanOptions scan;
+    scan.sensor = sc.sensor;
+    scan.seed = sc.seed;
+    scan.masks = true;
+    tem::Mapper mapper(sensors::Intrinsics(sc.sensor.camera),
+                       sc.modelling.mapping);
+    sensors::Scan(world, renderer, sc.truss, scan,
+                  [&](const sensors::ScanFrame& f) {
+                    models::DepthImage depth = f.depth;
+                    for (size_t p = 0; p < depth.depth.size(); ++p) {
+                      if (f.mask->label[p] >= sensors::kLabelRobotBase &&
+                          f.mask->label[p] < sensors::kLabelRobotBase + 10000)
+                        depth.depth[p] = 0;
+                    }
+                    mapper.Add(depth, f.X_WO);
+                  });
+    tem::MapResult map = mapper.Finish();
+    full = std::move(map.cloud);
+    Eigen::Vector3d lo = sc.truss.members[0].a, hi = lo;
+    for (const auto& m : sc.truss.members) {
+      lo = lo.cwiseMin(m.a).cwiseMin(m.b);
+      hi = hi.cwiseMax(m.a).cwiseMax(m.b);
+    }
+    lo.array() -= 0.3;
+    hi.array() += 0.3;
+    for (const Eigen::Vector3f& p : full.points) {
+      const Eigen::Vector3d q = p.cast<double>();
+      if ((q.array() >= lo.array()).all() && (q.array() <= hi.array()).all())
+        cropped.points.push_back(p);
+    }
+  }
+};
+
+const Maps& GetMaps() {
+  static const Maps maps;
+  return maps;
+}
+
+void BM_Modelling(benchmark::State& state) {
+  const tem::PointCloud& cloud =
+      state.range(0) == 0 ? GetMaps().cropped : GetMaps().full;
+  double planes = 0, normals = 0, cylinders = 0, initial = 0, sliding = 0,
+         merging = 0;
+  size_t members = 0;
+  for (auto _ : state) {
+    const tem::InitialResult r = tem::ModelInitial(cloud, tem::InitialOptions{});
+    const tem::TemResult t = tem::CompleteMembers(
+        r.cloud, r.members, r.member_points, tem::TemOptions{}, r.normals);
+    planes += r.seconds_planes;
+    normals += r.seconds_normals;
+    cylinders += r.seconds_cylinders;
+    initial += r.seconds_total;
+    sliding += t.seconds_sliding;
+    merging += t.seconds_merging;
+    members = t.members.size();
+    benchmark::DoNotOptimize(t.members.data());
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["points"] = static_cast<double>(cloud.size());
+  state.counters["members"] = static_cast<double>(members);
+  state.counters["initial_s"] = initial / n;
+  state.counters["planes_s"] = planes / n;
+  state.counters["normals_s"] = normals / n;
+  state.counters["cylinders_s"] = cylinders / n;
+  state.counters["tem_s"] = (sliding + merging) / n;
+  state.counters["sliding_s"] = sliding / n;
+  state.counters["merging_s"] = merging / n;
+  // the sliding-box stage against the initial modelling, same cloud
+  state.counters["tem_over_initial"] = (sliding + merging) / initial;
+}
+BENCHMARK(BM_Modelling)
+    ->Arg(0)
+    ->Arg(1)
+    ->ArgName("map")  // 0: cropped (~200k), 1: full (~1.2M)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(3);
+
+}  // namespace
+}  // namespace climb
+
+BENCHMARK_MAIN();

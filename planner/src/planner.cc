@@ -36,6 +36,7 @@ struct Hold {
   size_t member{0};
   double s{0};
   double angle{0};
+  bool flipped{false};  // the jaws' x axis runs b → a (GraspIkSolution)
   Eigen::Vector3d p_W{Eigen::Vector3d::Zero()};
 };
 
@@ -86,6 +87,75 @@ Grasp ToGrasp(const models::Truss& truss, const Hold& h, int gripper) {
 std::string Describe(const models::Truss& truss, const Hold& h) {
   if (!h.holding) return "free";
   return fmt::format("{}@{:.2f}", truss.members[h.member].id, h.s);
+}
+
+// The shoulder-to-wrist reach of the I-T-T-T-I chain: the first T axis lies
+// d_base along the base grasp's approach axis z (from the pole into the
+// robot), the wrist d_swing along the swing grasp's, and their distance is
+// |a2 + a3·e^{iθ3}| for the elbow angle θ3 within its limits.
+struct ChainReach {
+  double d_base{0}, d_swing{0};
+  double r_min{0}, r_max{0};
+};
+
+ChainReach ChainReachOf(const models::ClimbotParams& p) {
+  ChainReach c;
+  c.d_base = p.dh[0].d;
+  c.d_swing = p.dh[4].d;
+  const double a2 = p.dh[1].a, a3 = p.dh[2].a;
+  const models::JointLimit& l = p.limits[2];
+  const double off = p.dh[2].theta_offset;
+  // cos θ3 over the elbow's range: largest nearest 0, smallest farthest
+  double lo = l.limited ? l.lower + off : -M_PI;
+  double hi = l.limited ? l.upper + off : M_PI;
+  lo = std::max(lo, -M_PI);
+  hi = std::min(hi, M_PI);
+  const double c_max =
+      (lo <= 0 && hi >= 0) ? 1.0 : std::max(std::cos(lo), std::cos(hi));
+  const double c_min = std::min(std::cos(lo), std::cos(hi));
+  c.r_max = std::sqrt(a2 * a2 + a3 * a3 + 2 * a2 * a3 * c_max);
+  c.r_min = std::sqrt(std::max(0.0, a2 * a2 + a3 * a3 + 2 * a2 * a3 * c_min));
+  return c;
+}
+
+// Whether a gripper at candidate `from` (any of its open orientations) could
+// reach candidate `to` in one step, by a bound on the chain's geometry alone:
+// the shoulder circle around `from` (radius d_base, normal to its member)
+// and the wrist circle around `to` must have points whose distance lies in
+// [r_min, r_max]. The base angle is sampled every kReachAngleStep and the
+// bound widened by the chord d_base·step/2, so the test never rejects a pair
+// that IK could join (it is a relaxation: an admissible heuristic and a safe
+// pre-filter).
+constexpr double kReachAngleStep = M_PI / 36;
+
+bool MayReach(const models::Truss& truss, const ChainReach& c,
+              const GraspCandidate* from_cand, const Eigen::Vector3d& p_from,
+              const Eigen::Vector3d& axis_from, const GraspCandidate& to) {
+  const Eigen::Vector3d d = to.p_W - p_from;
+  if (d.norm() > c.d_base + c.d_swing + c.r_max + 1e-9) return false;
+  const Eigen::Vector3d n = truss.members[to.member].Direction();
+  const Eigen::Vector3d e0 = models::ReferencePerpendicular(axis_from);
+  const Eigen::Vector3d e1 = axis_from.cross(e0);
+  const double margin = c.d_base * kReachAngleStep / 2 + 1e-9;
+  const int k = static_cast<int>(std::lround(2 * M_PI / kReachAngleStep));
+  double lo = std::numeric_limits<double>::infinity(), hi = 0;
+  for (int i = 0; i < k; ++i) {
+    const double a = -M_PI + i * kReachAngleStep;
+    // orientations whose nearest bin is open, or next to one (the samples
+    // then lie within half a step of every open orientation)
+    if (from_cand && !from_cand->AngleOpen(a) &&
+        !from_cand->AngleOpen(a - kReachAngleStep) &&
+        !from_cand->AngleOpen(a + kReachAngleStep))
+      continue;
+    // the shoulder, relative to the swing grasp centre
+    const Eigen::Vector3d v =
+        -d + c.d_base * (std::cos(a) * e0 + std::sin(a) * e1);
+    const double h = v.dot(n);
+    const double rho = (v - h * n).norm();
+    lo = std::min(lo, std::hypot(h, rho - c.d_swing));
+    hi = std::max(hi, std::hypot(h, rho + c.d_swing));
+  }
+  return lo - margin <= c.r_max && hi + margin >= c.r_min;
 }
 
 }  // namespace
@@ -143,13 +213,12 @@ PlanResult PlanClimb(const models::Truss& truss,
   const std::vector<GraspCandidate>& cands = found.candidates;
   result.members = found.members;
   stats.grasp_candidates = static_cast<int>(cands.size());
-  stats.candidates_seconds = Seconds(t0);
   const double reach = params.StraightLength();
   const size_t n = cands.size();
-  std::vector<int> hops(n, kUnreachable);
-  std::deque<size_t> queue;
   double nearest_goal = std::numeric_limits<double>::infinity();
   std::string nearest_goal_member;
+  std::vector<int> hops(n, kUnreachable);
+  std::deque<size_t> queue;
   for (size_t i = 0; i < n; ++i) {
     const double d = (cands[i].p_W - goal).norm();
     if (d < nearest_goal) {
@@ -162,6 +231,7 @@ PlanResult PlanClimb(const models::Truss& truss,
     }
   }
   if (queue.empty()) {
+    stats.candidates_seconds = Seconds(t0);
     return finish(fmt::format(
         "goal unreachable from any member: no graspable position within "
         "{:.3f} m of the goal ({:.3f} {:.3f} {:.3f}); the nearest candidate is "
@@ -170,43 +240,78 @@ PlanResult PlanClimb(const models::Truss& truss,
         nearest_goal_member.empty() ? " (there are none)"
                                     : " on " + nearest_goal_member));
   }
-  while (!queue.empty()) {
-    const size_t i = queue.front();
-    queue.pop_front();
+  // which candidates one step can join at all (the chain's geometry, both
+  // grippers as base): successors are looked for only among these, and the
+  // hop count over them bounds the steps to the goal from below
+  const ChainReach chain = ChainReachOf(params);
+  ChainReach chain_swapped = chain;
+  std::swap(chain_swapped.d_base, chain_swapped.d_swing);
+  auto may_reach = [&](const GraspCandidate* from, const Eigen::Vector3d& p,
+                       const Eigen::Vector3d& axis, const GraspCandidate& to) {
+    return MayReach(truss, chain, from, p, axis, to) ||
+           (chain.d_base != chain.d_swing &&
+            MayReach(truss, chain_swapped, from, p, axis, to));
+  };
+  std::vector<std::vector<int>> links(n);
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d axis = truss.members[cands[i].member].Direction();
     for (size_t j = 0; j < n; ++j) {
-      if (hops[j] == kUnreachable &&
-          (cands[i].p_W - cands[j].p_W).norm() <= reach) {
-        hops[j] = hops[i] + 1;
-        queue.push_back(j);
+      if (j != i && may_reach(&cands[i], cands[i].p_W, axis, cands[j]))
+        links[i].push_back(static_cast<int>(j));
+    }
+  }
+  // hops to the goal over the (symmetric up to the sampling margin) links,
+  // walked backwards: hops[i] = 1 + min over j reachable from i
+  std::vector<std::vector<int>> reached_from(n);
+  for (size_t i = 0; i < n; ++i)
+    for (const int j : links[i]) reached_from[j].push_back(static_cast<int>(i));
+  while (!queue.empty()) {
+    const size_t j = queue.front();
+    queue.pop_front();
+    for (const int i : reached_from[j]) {
+      if (hops[i] == kUnreachable) {
+        hops[i] = hops[j] + 1;
+        queue.push_back(i);
       }
     }
   }
+  const Eigen::Vector3d start_axis = truss.members[start_member].Direction();
+  std::vector<int> start_links;
+  for (size_t j = 0; j < n; ++j) {
+    if (may_reach(nullptr, h0.p_W, start_axis, cands[j]))
+      start_links.push_back(static_cast<int>(j));
+  }
+  stats.candidates_seconds = Seconds(t0);
   auto hops_from = [&](const Hold& h) -> int {
     if (!h.holding) return kUnreachable;
     if (h.candidate >= 0) return hops[h.candidate];
     if ((h.p_W - goal).norm() <= goal_tolerance) return 0;
     int best = kUnreachable;
-    for (size_t j = 0; j < n; ++j) {
-      if (hops[j] != kUnreachable && (h.p_W - cands[j].p_W).norm() <= reach)
-        best = std::min(best, hops[j] + 1);
-    }
+    for (const int j : start_links)
+      if (hops[j] != kUnreachable) best = std::min(best, hops[j] + 1);
     return best;
   };
-  auto heuristic = [&](const std::array<Hold, 2>& h) {
-    return std::min(hops_from(h[0]), hops_from(h[1]));
-  };
-  if (heuristic(root.hold) == kUnreachable) {
-    return finish(fmt::format(
-        "goal unreachable from any member: no chain of graspable positions "
-        "at most {:.3f} m (the robot's reach) apart links the start on {} to "
-        "the goal",
-        reach, start.member));
-  }
   auto is_goal = [&](const std::array<Hold, 2>& h) {
     for (const Hold& x : h)
       if (x.holding && (x.p_W - goal).norm() <= goal_tolerance) return true;
     return false;
   };
+  // steps alternate between the grippers, and the swing gripper lands within
+  // one hop of the base: from a node whose next base (the gripper that moved
+  // last) is k hops from the goal, at least k steps remain
+  auto heuristic = [&](const std::array<Hold, 2>& h, int moved) {
+    if (is_goal(h)) return 0;
+    if (moved == 0) return std::min(hops_from(h[0]), hops_from(h[1]));
+    return hops_from(h[moved - 1]);
+  };
+  if (heuristic(root.hold, 0) == kUnreachable) {
+    return finish(fmt::format(
+        "goal unreachable from any member: no chain of graspable positions, "
+        "each within one step of the chain's reach (shoulder to wrist "
+        "{:.3f}-{:.3f} m, at most {:.3f} m grasp to grasp) of the last, links "
+        "the start on {} to the goal",
+        chain.r_min, chain.r_max, reach, start.member));
+  }
 
   MotionPlanner motion(truss, params, options.motion);
   auto base_pose = [&](const Node& node, int base) {
@@ -236,71 +341,135 @@ PlanResult PlanClimb(const models::Truss& truss,
     auto it = index.find(key);
     if (it != index.end()) return it->second;
     const int id = static_cast<int>(nodes.size());
-    node.h = heuristic(node.hold);
+    node.h = heuristic(node.hold, node.moved);
     nodes.push_back(std::move(node));
     index[key] = id;
     return id;
   };
 
-  // successors of a node: every IK-reachable, collision-free grasp of every
-  // candidate for the gripper that did not move last
+  // the targets one base grasp can reach: IK solutions per candidate, and
+  // whether each grasp is collision-free with its straight approach within
+  // reach (checked lazily, once per base grasp: these depend on the base
+  // grasp and the target only, not on where the swing gripper comes from)
+  struct Target {
+    int candidate{0};
+    std::vector<GraspIkSolution> sols;
+    std::vector<signed char> ok;  // −1 not yet checked, 0 no, 1 yes
+  };
+  using BaseKey = std::tuple<int, int, bool, long long>;
+  std::map<BaseKey, std::vector<Target>> targets_of;
+  auto targets_for = [&](const Hold& base_hold, int base,
+                         const Eigen::Isometry3d& X_WB) {
+    std::vector<Target> out;
+    const std::vector<int>& near =
+        base_hold.candidate >= 0 ? links[base_hold.candidate] : start_links;
+    for (const int c : near) {
+      // a target from which the goal is out of reach cannot be on a plan
+      if (hops[c] == kUnreachable) continue;
+      Target t;
+      t.candidate = c;
+      t.sols = GraspInverseKinematics(params, base, X_WB,
+                                      truss.members[cands[c].member],
+                                      cands[c].s, options.grasps.angle_step);
+      // grasps at closed orientations are never taken
+      t.sols.erase(std::remove_if(t.sols.begin(), t.sols.end(),
+                                  [&](const GraspIkSolution& sol) {
+                                    return !cands[c].AngleOpen(sol.angle);
+                                  }),
+                   t.sols.end());
+      if (t.sols.empty()) continue;
+      t.ok.assign(t.sols.size(), -1);
+      out.push_back(std::move(t));
+    }
+    return out;
+  };
+
+  // successors of a node: for the gripper that did not move last, per
+  // reachable candidate and grasp angle the IK solution (branch, jaw
+  // orientation) with the least joint motion whose grasp is collision-free
+  // and whose straight approach is within reach: one step per target grasp
+  // keeps the graph small (the other branches only add longer motions to the
+  // same grasp)
   auto expand = [&](int id) {
     ++stats.expansions;
     nodes[id].expanded = true;
     const Node node = nodes[id];
     for (int swing = 1; swing <= 2; ++swing) {
       const int base = 3 - swing;
-      if (swing == node.moved || !node.hold[base - 1].holding) continue;
+      const Hold& base_hold = node.hold[base - 1];
+      if (swing == node.moved || !base_hold.holding) continue;
       const Eigen::Isometry3d X_WB = base_pose(node, base);
       const Hold& old = node.hold[swing - 1];
       // one straight retreat serves every target of this swing
       {
         Hold any;
-        any.member = old.holding ? old.member : node.hold[base - 1].member;
+        any.member = old.holding ? old.member : base_hold.member;
         if (!motion.RetreatValid(request_for(node, swing, any, node.q)))
           continue;
       }
-      for (size_t c = 0; c < n; ++c) {
-        const GraspCandidate& cand = cands[c];
-        if ((cand.p_W - X_WB.translation()).norm() > reach) continue;
-        if (old.holding && (cand.p_W - old.p_W).norm() < options.min_step)
-          continue;
+      std::vector<Target> fresh;
+      std::vector<Target>* targets = &fresh;
+      if (base_hold.candidate >= 0) {
+        const BaseKey key{base, base_hold.candidate, base_hold.flipped,
+                          std::llround(WrapAngle(base_hold.angle) * 1e9)};
+        auto it = targets_of.find(key);
+        if (it == targets_of.end())
+          it =
+              targets_of.emplace(key, targets_for(base_hold, base, X_WB)).first;
+        targets = &it->second;
+      } else {
+        fresh = targets_for(base_hold, base, X_WB);
+      }
+      for (Target& t : *targets) {
+        const GraspCandidate& cand = cands[t.candidate];
+        const double moved_by = old.holding
+                                    ? (cand.p_W - old.p_W).norm()
+                                    : std::numeric_limits<double>::infinity();
+        if (moved_by < options.min_step) continue;
         Hold target;
         target.holding = true;
-        target.candidate = static_cast<int>(c);
+        target.candidate = t.candidate;
         target.member = cand.member;
         target.s = cand.s;
         target.p_W = cand.p_W;
-        const models::Member& m = truss.members[cand.member];
-        // per grasp angle, the IK solution (branch, jaw orientation) with
-        // the least joint motion whose grasp is collision-free: one step per
-        // target grasp keeps the graph small (the other branches only add
-        // longer motions to the same grasp)
-        std::vector<GraspIkSolution> sols = GraspInverseKinematics(
-            params, base, X_WB, m, cand.s, options.grasps.angle_step);
-        std::stable_sort(
-            sols.begin(), sols.end(),
-            [&](const GraspIkSolution& a, const GraspIkSolution& b) {
-              return (a.q - node.q).norm() < (b.q - node.q).norm();
-            });
+        std::vector<int> order(t.sols.size());
+        for (size_t k = 0; k < order.size(); ++k)
+          order[k] = static_cast<int>(k);
+        std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+          return (t.sols[a].q - node.q).norm() < (t.sols[b].q - node.q).norm();
+        });
         std::vector<double> angles_done;
-        for (const GraspIkSolution& sol : sols) {
-          if (!cand.AngleOpen(sol.angle)) continue;
+        for (const int k : order) {
+          const GraspIkSolution& sol = t.sols[k];
           const bool seen = std::any_of(
               angles_done.begin(), angles_done.end(), [&](double a) {
                 return std::abs(WrapAngle(a - sol.angle)) < 1e-6;
               });
           if (seen) continue;
           target.angle = sol.angle;
+          target.flipped = sol.flipped;
+          // the grasp itself must be collision-free and its straight approach
+          // within reach (cheap, before OMPL); near the old grasp the swing
+          // gripper may still touch the member it leaves, which depends on
+          // the node: checked afresh
+          bool ok = false;
+          if (moved_by <= options.motion.contact_zone) {
+            const StepRequest r = request_for(node, swing, target, sol.q);
+            ok = motion.ApproachReachable(r) && motion.Valid(r, sol.q);
+          } else {
+            if (t.ok[k] < 0) {
+              StepRequest r = request_for(node, swing, target, sol.q);
+              r.from_member.clear();
+              r.q_start = sol.q;
+              t.ok[k] = motion.ApproachReachable(r) && motion.Valid(r, sol.q);
+            }
+            ok = t.ok[k] == 1;
+          }
+          if (!ok) continue;
+          angles_done.push_back(sol.angle);
           Node next;
           next.hold = node.hold;
           next.hold[swing - 1] = target;
-          if (heuristic(next.hold) == kUnreachable) break;
-          // the grasp itself must be collision-free and its straight approach
-          // within reach (cheap, before OMPL)
-          const StepRequest r = request_for(node, swing, target, sol.q);
-          if (!motion.Valid(r, sol.q) || !motion.ApproachReachable(r)) continue;
-          angles_done.push_back(sol.angle);
           next.q = sol.q;
           next.X_WG1 =
               base == 1

@@ -23,6 +23,7 @@
 #include <ompl/util/RandomNumbers.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <functional>
@@ -145,10 +146,17 @@ void MotionOptions::Validate() const {
                        "max_point_step", max_point_step, "0 < metres <= 0.1");
   models::RequireField(lever > 0 && lever <= 10, kScope, "lever", lever,
                        "0 < metres <= 10");
+  models::RequireField(gripper_extent > 0 && gripper_extent <= 1, kScope,
+                       "gripper_extent", gripper_extent, "0 < metres <= 1");
+  models::RequireField(gripper_radial > 0 && gripper_radial <= gripper_extent,
+                       kScope, "gripper_radial", gripper_radial,
+                       "0 < metres <= gripper_extent");
   models::RequireField(planning_time > 0 && planning_time <= 600, kScope,
                        "planning_time", planning_time, "0 < seconds <= 600");
   models::RequireField(max_iterations >= 1, kScope, "max_iterations",
                        max_iterations, "at least 1");
+  models::RequireField(max_checks >= 1, kScope, "max_checks", max_checks,
+                       "at least 1");
   models::RequireField(speed_fraction > 0 && speed_fraction <= 1, kScope,
                        "speed_fraction", speed_fraction, "0 < fraction <= 1");
   models::RequireField(min_dt > 0 && min_dt <= 10, kScope, "min_dt", min_dt,
@@ -163,6 +171,40 @@ void MotionOptions::Validate() const {
 
 // ------------------------------------------------------------------ Impl --
 
+// Checks a joint-space motion at states no robot point moves farther than
+// MotionOptions::max_point_step between (MotionPlanner::Impl::Steps).
+class LeverMotionValidator : public ob::MotionValidator {
+ public:
+  // check(qa, qb, &f): whether qa → qb is valid; when not, f is the fraction
+  // of it up to the last valid state checked
+  using Check =
+      std::function<bool(const JointVector&, const JointVector&, double*)>;
+  LeverMotionValidator(const ob::SpaceInformationPtr& si, Check check)
+      : ob::MotionValidator(si), check_(std::move(check)) {}
+  bool checkMotion(const ob::State* s1, const ob::State* s2) const override {
+    double f = 0;
+    const bool ok = check_(ToJoints(s1), ToJoints(s2), &f);
+    ++(ok ? valid_ : invalid_);
+    return ok;
+  }
+  bool checkMotion(const ob::State* s1, const ob::State* s2,
+                   std::pair<ob::State*, double>& last_valid) const override {
+    const JointVector qa = ToJoints(s1), qb = ToJoints(s2);
+    double f = 0;
+    const bool ok = check_(qa, qb, &f);
+    if (!ok) {
+      if (last_valid.first != nullptr)
+        FromJoints(qa + f * (qb - qa), last_valid.first);
+      last_valid.second = f;
+    }
+    ++(ok ? valid_ : invalid_);
+    return ok;
+  }
+
+ private:
+  Check check_;
+};
+
 struct MotionPlanner::Impl {
   models::ClimbotParams params;
   MotionOptions options;
@@ -170,6 +212,9 @@ struct MotionPlanner::Impl {
   std::shared_ptr<ob::RealVectorStateSpace> space;
   ob::SpaceInformationPtr si;
   double resolution{0};  // rad between checks
+  // lever[base − 1][j]: the distance from joint j's axis of anything joint j
+  // moves when gripper `base` holds
+  std::array<std::array<double, 5>, 2> lever{};
   long long checks{0};
   std::uint32_t sampler_seed{1};
 
@@ -202,6 +247,20 @@ struct MotionPlanner::Impl {
     si->setStateValidityChecker([this](const ob::State* s) {
       return ctx.request != nullptr && Check(*ctx.request, ToJoints(s));
     });
+    si->setMotionValidator(std::make_shared<LeverMotionValidator>(
+        si, [this](const JointVector& qa, const JointVector& qb, double* f) {
+          return ctx.request != nullptr && CheckMotion(*ctx.request, qa, qb, f);
+        }));
+    // from gripper 1's side: the I1 and T1 axes pass through the T1 axis
+    // point, T2's a2 and T3's a2 + a3 farther; everything beyond T3 lies
+    // within d5 + gripper_extent of it, and I2 turns gripper 2 only
+    const double a2 = p.dh[1].a, a3 = p.dh[2].a;
+    const double far2 = p.dh[4].d + options.gripper_extent;
+    const double far1 = p.dh[0].d + options.gripper_extent;
+    lever[0] = {a2 + a3 + far2, a2 + a3 + far2, a3 + far2, far2,
+                options.gripper_radial};
+    lever[1] = {options.gripper_radial, far1, a2 + far1, a2 + a3 + far1,
+                a2 + a3 + far1};
     // a joint step δq moves no robot point farther than lever·√5·|δq|₂
     resolution = options.max_point_step / (options.lever * std::sqrt(5.0));
     si->setStateValidityCheckingResolution(resolution /
@@ -272,11 +331,35 @@ struct MotionPlanner::Impl {
     return true;
   }
 
-  // every configuration on the joint-space segment qa → qb at the resolution
+  // the number of equal parts of qa → qb in which no robot point moves
+  // farther than max_point_step: Σ_j lever_j·|δq_j| bounds the path length
+  // of every point (its speed is at most Σ_j |q̇_j|·its distance from axis j)
+  int Steps(int base, const JointVector& qa, const JointVector& qb) const {
+    double travel = 0;
+    for (int j = 0; j < 5; ++j)
+      travel += lever[base - 1][j] * std::abs(qb[j] - qa[j]);
+    return std::max(
+        1, static_cast<int>(std::ceil(travel / options.max_point_step)));
+  }
+
+  // qa valid: the states after it on qa → qb in order; when one is invalid,
+  // *ok_fraction is the fraction up to the last valid one
+  bool CheckMotion(const StepRequest& r, const JointVector& qa,
+                   const JointVector& qb, double* ok_fraction) {
+    const int n = Steps(r.base, qa, qb);
+    for (int i = 1; i <= n; ++i) {
+      if (!Check(r, qa + (static_cast<double>(i) / n) * (qb - qa))) {
+        *ok_fraction = static_cast<double>(i - 1) / n;
+        return false;
+      }
+    }
+    return true;
+  }
+
+  // every configuration on the joint-space segment qa → qb at those steps
   bool CheckSegment(const StepRequest& r, const JointVector& qa,
                     const JointVector& qb, std::string* why) {
-    const int n =
-        std::max(1, static_cast<int>(std::ceil((qb - qa).norm() / resolution)));
+    const int n = Steps(r.base, qa, qb);
     for (int i = 1; i <= n; ++i) {
       if (!Check(r, qa + (static_cast<double>(i) / n) * (qb - qa), why))
         return false;
@@ -327,7 +410,8 @@ struct MotionPlanner::Impl {
   // joint-space path from qa to qb (both valid); fills *path with states
   // after qa up to qb
   bool Ompl(const JointVector& qa, const JointVector& qb, std::uint32_t seed,
-            std::vector<JointVector>* path, int* raw_states, std::string* why) {
+            int max_checks, std::vector<JointVector>* path, int* raw_states,
+            std::string* why) {
     sampler_seed = seed * 7919u + 17u;
     ob::ScopedState<> start(space), goal(space);
     FromJoints(qa, start.get());
@@ -339,16 +423,21 @@ struct MotionPlanner::Impl {
     planner->setup();
     int iterations = 0;
     const int max_iterations = options.max_iterations;
+    const int checks_before = ctx.step_checks;
     const ob::PlannerTerminationCondition ptc =
         ob::plannerOrTerminationCondition(
             ob::timedPlannerTerminationCondition(options.planning_time),
-            ob::PlannerTerminationCondition(
-                [&] { return ++iterations > max_iterations; }));
+            ob::PlannerTerminationCondition([&] {
+              return ++iterations > max_iterations ||
+                     ctx.step_checks - checks_before > max_checks;
+            }));
     const ob::PlannerStatus status = planner->solve(ptc);
     if (status != ob::PlannerStatus::EXACT_SOLUTION) {
       if (why)
-        *why = fmt::format("OMPL {} found no joint path ({}, {} iterations)",
-                           options.planner, status.asString(), iterations);
+        *why = fmt::format(
+            "OMPL {} found no joint path ({}, {} iterations, {} checks)",
+            options.planner, status.asString(), iterations,
+            ctx.step_checks - checks_before);
       return false;
     }
     og::PathGeometric& p = *pdef->getSolutionPath()->as<og::PathGeometric>();
@@ -474,8 +563,9 @@ StepMotion MotionPlanner::Plan(const StepRequest& r, std::uint32_t seed) {
   // the free motion between the end of the retreat and the approach
   std::vector<JointVector> middle;
   const auto t_ompl = std::chrono::steady_clock::now();
-  const bool ok = im.Ompl(retreat.back(), approach.front(), seed, &middle,
-                          &out.ompl_states, &why);
+  const bool ok =
+      im.Ompl(retreat.back(), approach.front(), seed, im.options.max_checks,
+              &middle, &out.ompl_states, &why);
   out.ompl_seconds = Seconds(t_ompl);
   if (!ok) return finish(why);
 

@@ -24,19 +24,30 @@ struct MotionOptions {
   /// Spacing of the IK samples on the straight retreat and approach (m).
   double cartesian_step{0.005};
   /// The largest distance any point of the robot may move between two
-  /// validity checks (m). With `lever` it sets OMPL's state validity
-  /// resolution: a joint step δq moves no point farther than
-  /// lever·|δq|₁ ≤ lever·√5·|δq|₂. 0.02 m is under half the 56 mm a 16 mm
-  /// finger must travel through a 40 mm member, so no member is jumped.
+  /// validity checks (m). 0.02 m is under half the 56 mm a 16 mm finger must
+  /// travel through a 40 mm member, so no member is jumped. Motions are
+  /// checked every max_point_step of the bound Σ_j lever_j·|δq_j| on the
+  /// path length of any robot point, where lever_j bounds the distance of
+  /// the geometry that joint j moves from its axis (from the DH lengths and
+  /// `gripper_extent`, for the base gripper of the step).
   double max_point_step{0.02};
   /// Bound on the distance of any robot point from any joint axis (m): the
   /// far gripper is at most d + a2 + a3 ≈ 0.93 m from a T axis, plus ~0.06 m
-  /// of fingers.
+  /// of fingers. Sets Resolution(), the Euclidean joint step at which a
+  /// motion is safe whatever its direction (lever·|δq|₁ ≤ lever·√5·|δq|₂).
   double lever{1.1};
-  /// Time limit of one OMPL call (s) and its iteration limit (the iteration
-  /// limit makes a failure reproducible; the time limit bounds it).
+  /// Bound on the distance of any point of a gripper (fingers open, palm,
+  /// housing) from its grasp centre (m; the finger tips are 0.076 m away),
+  /// and on its distance from the gripper's axis (m; palm corners 0.064 m).
+  double gripper_extent{0.10};
+  double gripper_radial{0.07};
+  /// Time limit of one OMPL call (s), its iteration limit and its budget of
+  /// state validity checks (the check budget makes a failure reproducible
+  /// and, at ~25 µs a check, binds first on this machine: 12000 checks take
+  /// ~0.3 s; the time limit only bounds a slow or loaded machine).
   double planning_time{0.5};
   int max_iterations{20000};
+  int max_checks{12000};
   /// OMPL planner: rrtconnect (default), rrt, kpiece1, bkpiece1, lbkpiece1,
   /// est, sbl, prm.
   std::string planner{"rrtconnect"};

@@ -10,6 +10,7 @@
 #include <limits>
 #include <map>
 #include <queue>
+#include <set>
 #include <tuple>
 
 #include "models/check.h"
@@ -65,7 +66,7 @@ struct Edge {
 };
 
 using HoldKey = std::tuple<int, long long, long long>;
-using NodeKey = std::tuple<HoldKey, HoldKey, std::array<long long, 5>>;
+using NodeKey = std::tuple<HoldKey, HoldKey, std::array<long long, 5>, int>;
 
 HoldKey KeyOf(const Hold& h) {
   if (!h.holding) return {-1, 0, 0};
@@ -73,11 +74,13 @@ HoldKey KeyOf(const Hold& h) {
   return {static_cast<int>(h.member), std::llround(h.s * 1e3),
           std::llround(WrapAngle(h.angle) * 180 / M_PI) % 360};
 }
-// configurations closer than 1 mrad per joint are the same node
-NodeKey KeyOf(const std::array<Hold, 2>& h, const JointVector& q) {
+// configurations closer than 1 mrad per joint are the same node, if the
+// same gripper moved last (that decides which one swings next: without it,
+// the first of two such nodes hid the other's successors)
+NodeKey KeyOf(const std::array<Hold, 2>& h, const JointVector& q, int moved) {
   std::array<long long, 5> k;
   for (int j = 0; j < 5; ++j) k[j] = std::llround(q[j] * 1e3);
-  return {KeyOf(h[0]), KeyOf(h[1]), k};
+  return {KeyOf(h[0]), KeyOf(h[1]), k, moved};
 }
 
 Grasp ToGrasp(const models::Truss& truss, const Hold& h, int gripper) {
@@ -336,12 +339,27 @@ PlanResult PlanClimb(const models::Truss& truss,
   std::vector<Node> nodes;
   std::vector<Edge> edges;
   std::map<NodeKey, int> index;
+  // for the reason when there is no plan: how close the grasps the search
+  // reached came to the goal
+  std::set<size_t> reached_members;
+  Hold closest;
+  double closest_d = std::numeric_limits<double>::infinity();
   auto add_node = [&](Node node) {
-    const NodeKey key = KeyOf(node.hold, node.q);
+    const NodeKey key = KeyOf(node.hold, node.q, node.moved);
     auto it = index.find(key);
     if (it != index.end()) return it->second;
     const int id = static_cast<int>(nodes.size());
     node.h = heuristic(node.hold, node.moved);
+    for (const Hold& x : node.hold) {
+      if (x.holding) {
+        reached_members.insert(x.member);
+        const double d = (x.p_W - goal).norm();
+        if (d < closest_d) {
+          closest_d = d;
+          closest = x;
+        }
+      }
+    }
     nodes.push_back(std::move(node));
     index[key] = id;
     return id;
@@ -566,9 +584,16 @@ PlanResult PlanClimb(const models::Truss& truss,
   add_node(root);
 
   auto last_failure = [&]() -> std::string {
-    return result.failed_steps.empty()
-               ? ""
-               : "; last failed step: " + result.failed_steps.back();
+    std::vector<std::string> ids;
+    for (const size_t m : reached_members) ids.push_back(truss.members[m].id);
+    std::string out = fmt::format(
+        "; the grasps reached (members {}) came within {:.3f} m of the goal "
+        "({}, {} hops of at most one step away)",
+        fmt::join(ids, ", "), closest_d, Describe(truss, closest),
+        hops_from(closest) == kUnreachable ? -1 : hops_from(closest));
+    if (!result.failed_steps.empty())
+      out += "; last failed step: " + result.failed_steps.back();
+    return out;
   };
   auto time_limit_reason = [&] {
     return fmt::format(

@@ -459,10 +459,9 @@ int RunRun(const RunArgs& args) {
       (out.final_dir() / "scan").string());
   for (const auto& w : scan.summary.warnings)
     fmt::print("           warning: {}\n", w);
-  fmt::print(
-      "  map      {} frames fused into {} points in {:.2f} s, {}\n",
-      map.summary.frames, map.cloud.size(), map_seconds,
-      (out.final_dir() / "cloud.pcd").string());
+  fmt::print("  map      {} frames fused into {} points in {:.2f} s, {}\n",
+             map.summary.frames, map.cloud.size(), map_seconds,
+             (out.final_dir() / "cloud.pcd").string());
   fmt::print("{}", cli::ModelSummary(modelled));
   for (const auto& [stage, why] : not_built)
     fmt::print("  {:<8} {}\n", stage, why);
@@ -612,10 +611,10 @@ int main(int argc, char** argv) {
       Progress progress("map:");
       const auto t0 = std::chrono::steady_clock::now();
       return cli::RunMap(map_args, [&](int done, int total) {
-        progress.Update(done, total,
-                        std::chrono::duration<double>(
-                            std::chrono::steady_clock::now() - t0)
-                            .count());
+        progress.Update(
+            done, total,
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+                .count());
       });
     }
     if (model->parsed()) return cli::RunModel(model_args);

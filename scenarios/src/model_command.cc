@@ -246,7 +246,8 @@ json WriteFigures(const fs::path& dir, const tem::Evaluation& initial,
           initial_col, initial_col + 1);
     } else {
       script += fmt::format(
-          "plot '../metrics.csv' every ::1 using {}:xtic(1) title 'initial' lc rgb "
+          "plot '../metrics.csv' every ::1 using {}:xtic(1) title 'initial' lc "
+          "rgb "
           "'#e08030', '' using {} title 'TEM' lc rgb '#3070c0'\n",
           initial_col, initial_col + 1);
     }

@@ -78,7 +78,8 @@ void BM_Modelling(benchmark::State& state) {
          merging = 0;
   size_t members = 0;
   for (auto _ : state) {
-    const tem::InitialResult r = tem::ModelInitial(cloud, tem::InitialOptions{});
+    const tem::InitialResult r =
+        tem::ModelInitial(cloud, tem::InitialOptions{});
     const tem::TemResult t = tem::CompleteMembers(
         r.cloud, r.members, r.member_points, tem::TemOptions{}, r.normals);
     planes += r.seconds_planes;

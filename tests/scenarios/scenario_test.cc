@@ -685,3 +685,54 @@ TEST(ShippedScenarios, RandomUsesTwelveMembersAndAnExplicitSeed) {
 
 }  // namespace
 }  // namespace climb::scenarios
+
+namespace climb::scenarios {
+namespace {
+
+TEST(ParseModelling, ReadsTheScenarioSectionAndChecksIt) {
+  const Scenario sc = ParseScenario(std::string(kMinimal) + R"(modelling:
+  mapping: {leaf: 0.01, poses: odometry, drift: {translation_per_metre: 0.05}, icp: true}
+  initial: {radius_min: 0.02, normal_neighbours: 25}
+  tem: {lambda: 3.0, epsilon: 0.4, repeat_gap_rule: false}
+  evaluation: {max_distance: 0.08}
+)",
+                                    "m.yaml");
+  EXPECT_DOUBLE_EQ(sc.modelling.mapping.leaf, 0.01);
+  EXPECT_EQ(sc.modelling.mapping.poses, tem::PoseSource::kOdometry);
+  EXPECT_DOUBLE_EQ(sc.modelling.mapping.drift.translation_per_metre, 0.05);
+  EXPECT_TRUE(sc.modelling.mapping.icp);
+  EXPECT_DOUBLE_EQ(sc.modelling.initial.radius_min, 0.02);
+  EXPECT_EQ(sc.modelling.initial.normal_neighbours, 25);
+  EXPECT_DOUBLE_EQ(sc.modelling.tem.lambda, 3.0);
+  EXPECT_DOUBLE_EQ(sc.modelling.tem.epsilon, 0.4);
+  EXPECT_FALSE(sc.modelling.tem.repeat_gap_rule);
+  EXPECT_DOUBLE_EQ(sc.modelling.evaluation.max_distance, 0.08);
+  // untouched fields keep their defaults
+  EXPECT_DOUBLE_EQ(sc.modelling.tem.merge_gap, tem::TemOptions{}.merge_gap);
+
+  ExpectErrorAt(std::string(kMinimal) + "modelling:\n  tem: {lamda: 2}\n", 9,
+                "modelling.tem.lamda");
+  ExpectErrorAt(std::string(kMinimal) + "modelling:\n  tem: {lambda: 0.5}\n", 9,
+                "modelling.tem.lambda");
+  ExpectErrorAt(std::string(kMinimal) + "modelling:\n  mapping: {poses: gps}\n",
+                9, "modelling.mapping.poses");
+  ExpectErrorAt(
+      std::string(kMinimal) + "modelling:\n  initial:\n    radius_min: 0.05\n",
+      10, "modelling.initial.radius_max");
+}
+
+TEST(ParseModelling, ConfigFileHasTheSameSections) {
+  const ModellingConfig c =
+      ParseModellingConfig("tem:\n  min_gap: 0.03\n", "tem.yaml");
+  EXPECT_DOUBLE_EQ(c.tem.min_gap, 0.03);
+  try {
+    ParseModellingConfig("tem:\n  min_gap: 0.03\nplanner: {}\n", "tem.yaml");
+    FAIL();
+  } catch (const ScenarioError& e) {
+    EXPECT_TRUE(Contains(e.what(), "tem.yaml:3:1: planner: unknown key"))
+        << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace climb::scenarios

@@ -5,7 +5,7 @@
 #include <fmt/format.h>
 #include <pcl/filters/statistical_outlier_removal.h>
 #include <pcl/filters/voxel_grid.h>
-#include <pcl/registration/icp.h>
+#include <pcl/registration/gicp.h>
 
 #include <chrono>
 #include <climits>
@@ -176,7 +176,9 @@ void Mapper::Add(const models::DepthImage& depth,
   if (o.icp && !s.icp_map->empty() && !frame->empty()) {
     t0 = Clock::now();
     PclCloud::Ptr source = internal::VoxelDownsample(*frame, o.icp_leaf);
-    pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
+    // generalized ICP: the ground dominates every frame and constrains only
+    // its normal; GICP's plane-to-plane covariances let the truss fix the rest
+    pcl::GeneralizedIterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
     icp.setMaxCorrespondenceDistance(o.icp_max_distance);
     icp.setMaximumIterations(o.icp_iterations);
     icp.setTransformationEpsilon(1e-10);

@@ -14,6 +14,11 @@ option(CLIMB_SANITIZE "Build with -fsanitize=address,undefined" OFF)
 if(CLIMB_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+  # Eigen switches to its own aligned malloc under ASan, while PCL (built
+  # without it) frees with plain free: clouds allocated by one and freed by
+  # the other then corrupt the heap. glibc and ASan return 16-byte aligned
+  # blocks, all Eigen needs here (SSE, no AVX).
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

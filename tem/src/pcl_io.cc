@@ -69,7 +69,10 @@ PointCloud ReadCloud(const std::filesystem::path& path, CloudReadInfo* info) {
       throw CloudError(
           fmt::format("{}: the PCD file has no x, y, z fields", path.string()));
     }
-    rc = reader.read(path.string(), cloud);
+    // PCL indexes the first point of an empty cloud: skip the read
+    if (header.width * header.height > 0) {
+      rc = reader.read(path.string(), cloud);
+    }
     if (rc < 0) {
       throw CloudError(fmt::format(
           "{}: the PCD data could not be read (truncated or corrupt: the "
@@ -78,7 +81,15 @@ PointCloud ReadCloud(const std::filesystem::path& path, CloudReadInfo* info) {
     }
   } else {
     pcl::PLYReader reader;
-    rc = reader.read(path.string(), cloud);
+    // as for PCD: PCL indexes the first vertex of an empty cloud
+    std::ifstream in(path, std::ios::binary);
+    std::string line;
+    bool empty = false;
+    while (std::getline(in, line) && line.rfind("end_header", 0) != 0) {
+      empty |= line.rfind("element vertex 0", 0) == 0 &&
+               line.find_first_not_of(" \r", 16) == std::string::npos;
+    }
+    if (!empty) rc = reader.read(path.string(), cloud);
     if (rc < 0) {
       throw CloudError(fmt::format(
           "{}: the PLY file could not be read (truncated, corrupt, or without "

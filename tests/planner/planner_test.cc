@@ -20,6 +20,9 @@ scenarios::Scenario Shipped(const std::string& name) {
 PlannerOptions TestOptions() {
   PlannerOptions o;
   o.time_limit = 60;  // generous on a loaded 2-core machine
+#if defined(__SANITIZE_ADDRESS__)
+  o.time_limit *= 8;  // ASan + UBSan run the search ~5-10x slower
+#endif
   return o;
 }
 

@@ -61,6 +61,8 @@ TEST(CloudIo, EmptyCloudRoundTrips) {
   const fs::path d = TempDir();
   WriteCloud(PointCloud{}, d / "e.pcd");
   EXPECT_TRUE(ReadCloud(d / "e.pcd").empty());
+  WriteCloud(PointCloud{}, d / "e.ply");
+  EXPECT_TRUE(ReadCloud(d / "e.ply").empty());
 }
 
 TEST(CloudIo, NanPointsAreDroppedAndCounted) {

@@ -34,9 +34,6 @@
 #ifndef CLIMBSIM_VERSION
 #define CLIMBSIM_VERSION "dev"
 #endif
-#ifndef CLIMB_SCENARIO_DIR
-#define CLIMB_SCENARIO_DIR "scenarios"
-#endif
 
 namespace climb {
 namespace {
@@ -115,9 +112,15 @@ struct DatasetArgs {
 class Progress {
  public:
   explicit Progress(std::string label)
-      : label_(std::move(label)), tty_(isatty(2)) {}
-  void Update(int done, int total, double seconds) {
+      : label_(std::move(label)),
+        tty_(isatty(2)),
+        start_(std::chrono::steady_clock::now()) {}
+  // frames per second are counted from construction
+  void Update(int done, int total) {
     CheckInterrupted();
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_)
+            .count();
     const double fps = seconds > 0 ? done / seconds : 0.0;
     if (tty_) {
       fmt::print(stderr, "\r{} {}/{} frames ({:.1f} frames/s)", label_, done,
@@ -132,6 +135,7 @@ class Progress {
  private:
   std::string label_;
   bool tty_;
+  std::chrono::steady_clock::time_point start_;
 };
 
 struct ScanResult {
@@ -162,7 +166,6 @@ ScanResult WriteScan(const scenarios::Scenario& sc,
 
   sensors::DatasetWriter writer(dir, K);
   Progress progress(label);
-  const auto t0 = std::chrono::steady_clock::now();
   sensors::NoiseSummary noise_total;
   const sensors::ScanSummary summary = sensors::Scan(
       world, renderer, sc.truss, scan,
@@ -175,12 +178,7 @@ ScanResult WriteScan(const scenarios::Scenario& sc,
         noise_total.flying_mixed += f.noise.flying_mixed;
         noise_total.random_dropped += f.noise.random_dropped;
       },
-      [&](int done, int total) {
-        progress.Update(
-            done, total,
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
-                .count());
-      });
+      [&](int done, int total) { progress.Update(done, total); });
 
   // meta.json: what made this dataset
   const auto& n = scan.sensor.noise;
@@ -378,14 +376,9 @@ int RunRun(const RunArgs& args) {
   // map: the scan fused into one cloud (robot pixels filtered out)
   const sensors::Dataset dataset = sensors::ReadDataset(out.staging() / "scan");
   Progress map_progress("map:");
-  const auto map_t0 = std::chrono::steady_clock::now();
   const tem::MapResult map = cli::MapDataset(
-      dataset, sc.modelling.mapping, true, [&](int done, int total) {
-        map_progress.Update(done, total,
-                            std::chrono::duration<double>(
-                                std::chrono::steady_clock::now() - map_t0)
-                                .count());
-      });
+      dataset, sc.modelling.mapping, true,
+      [&](int done, int total) { map_progress.Update(done, total); });
   tem::WriteCloud(map.cloud, out.staging() / "cloud.pcd");
   const double map_seconds = lap();
   json map_report = cli::MappingJson(map.summary, sc.modelling.mapping);
@@ -609,13 +602,8 @@ int main(int argc, char** argv) {
     if (dataset->parsed()) return RunDataset(dataset_args);
     if (map->parsed()) {
       Progress progress("map:");
-      const auto t0 = std::chrono::steady_clock::now();
-      return cli::RunMap(map_args, [&](int done, int total) {
-        progress.Update(
-            done, total,
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
-                .count());
-      });
+      return cli::RunMap(
+          map_args, [&](int done, int total) { progress.Update(done, total); });
     }
     if (model->parsed()) return cli::RunModel(model_args);
     if (plan->parsed()) return cli::RunPlan(plan_args);

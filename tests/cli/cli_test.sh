@@ -5,25 +5,7 @@ set -uo pipefail
 bin="$1"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
-failures=0
-fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
-pass() { echo "ok: $*"; }
-
-# expect_exit CODE NAME -- command...   (stdout+stderr kept in $work/out.txt)
-expect_exit() {
-  local code="$1" name="$2"; shift 3
-  "$@" > "$work/out.txt" 2>&1
-  local got=$?
-  if [ "$got" -ne "$code" ]; then
-    fail "$name: exit $got, expected $code"; sed 's/^/    /' "$work/out.txt" >&2; return 1
-  fi
-  pass "$name"
-}
-expect_text() {
-  local name="$1" text="$2"
-  if grep -qF -- "$text" "$work/out.txt"; then pass "$name"; else
-    fail "$name: output lacks '$text'"; sed 's/^/    /' "$work/out.txt" >&2; fi
-}
+source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 
 # libEGL must never be linked in: MuJoCo's GL loader would prefer it and
 # fail to make its context (platform-notes)

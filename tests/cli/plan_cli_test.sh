@@ -5,22 +5,7 @@ set -uo pipefail
 bin="$1"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
-failures=0
-fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
-pass() { echo "ok: $*"; }
-expect_exit() {  # expect_exit CODE NAME -- command...
-  local code="$1" name="$2"; shift 3
-  "$@" > "$work/out.txt" 2>&1
-  local got=$?
-  if [ "$got" -ne "$code" ]; then
-    fail "$name: exit $got, expected $code"; sed 's/^/    /' "$work/out.txt" >&2; return 1
-  fi
-  pass "$name"
-}
-expect_text() {
-  if grep -qF -- "$2" "$work/out.txt"; then pass "$1"; else
-    fail "$1: output lacks '$2'"; sed 's/^/    /' "$work/out.txt" >&2; fi
-}
+source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 # the plan without its timings (they differ between runs)
 plan_part() {
   python3 -c 'import json,sys; j=json.load(open(sys.argv[1])); print(json.dumps([j["found"], j["grasps"], j["steps"], j["seed"]]))' "$1"

@@ -1,9 +1,10 @@
 add_library(climb_scenarios
+  src/climb.cc
   src/generators.cc
   src/scenario.cc
 )
 target_include_directories(climb_scenarios PUBLIC include PRIVATE src)
-target_link_libraries(climb_scenarios PUBLIC climb_models climb_sim climb_sensors climb_tem PRIVATE yaml-cpp fmt::fmt)
+target_link_libraries(climb_scenarios PUBLIC climb_models climb_sim climb_sensors climb_tem climb_planner PRIVATE yaml-cpp fmt::fmt)
 
 add_executable(climbsim
   src/climbsim_main.cc

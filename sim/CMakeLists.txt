@@ -1,5 +1,6 @@
 add_library(climb_sim
   src/scene.cc
+  src/execution.cc
   src/world.cc
 )
 target_include_directories(climb_sim PUBLIC include PRIVATE src)

@@ -16,6 +16,9 @@ climb_test(sim_test
 climb_test(scenarios_test
   SOURCES scenarios/scenario_test.cc scenarios/generators_test.cc
   LIBS climb_scenarios climb_sim climb_models)
+climb_test(climb_test
+  SOURCES scenarios/climb_test.cc
+  LIBS climb_scenarios climb_planner climb_sim climb_models)
 
 # end-to-end tests of the CLI (bash, run against the built binary)
 add_test(NAME cli.end_to_end

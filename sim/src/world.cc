@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 #include <mujoco/mujoco.h>
 
+#include <Eigen/LU>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -10,6 +12,7 @@
 #include <limits>
 #include <mutex>
 #include <unordered_map>
+#include <vector>
 
 #include "sim/scene.h"
 
@@ -157,6 +160,8 @@ World& World::operator=(World&& other) noexcept {
   member_ids_ = std::move(other.member_ids_);
   member_radius_ = std::move(other.member_radius_);
   held_ = other.held_;
+  gravity_compensation_ = other.gravity_compensation_;
+  compensation_ = other.compensation_;
   if (data_) Registry()[data_.get()] = this;
   return *this;
 }
@@ -205,6 +210,7 @@ void World::Classify() {
     if (m->body_jntnum[body] == 1 &&
         m->jnt_type[m->body_jntadr[body]] == mjJNT_FREE) {
       robot_.root_qpos = m->jnt_qposadr[m->body_jntadr[body]];
+      robot_.root_dof = m->jnt_dofadr[m->body_jntadr[body]];
     }
   }
 
@@ -317,7 +323,64 @@ double World::time() const { return data_->time; }
 double World::timestep() const { return model_->opt.timestep; }
 
 void World::Step(int n) {
-  for (int i = 0; i < n; ++i) mj_step(model_.get(), data_.get());
+  for (int i = 0; i < n; ++i) {
+    if (gravity_compensation_) ApplyGravityCompensation();
+    mj_step(model_.get(), data_.get());
+  }
+}
+
+void World::SetGravityCompensation(bool on) {
+  gravity_compensation_ = on && robot_.present;
+  if (!gravity_compensation_) {
+    compensation_.setZero();
+    for (int j = 0; robot_.present && j < 5; ++j)
+      data_->qfrc_applied[robot_.dof[j]] = 0.0;
+  }
+}
+
+void World::ApplyGravityCompensation() {
+  // Static equilibrium with gripper B welded: the joint torques τ and the
+  // weld's wrench f on B balance the bias forces, τ + Jᵀf = qfrc_bias, and
+  // the free root joint has no actuator, so J_rootᵀ f = bias_root (J is B's
+  // 6 × nv Jacobian; J_root, its 6 × 6 block of the root's dofs, is
+  // invertible). Uses qfrc_bias and the Jacobian of the last forward pass
+  // (one step old), which at a 2 ms step is indistinguishable.
+  const mjModel* m = model_.get();
+  mjData* d = data_.get();
+  compensation_.setZero();
+  const bool w1 = m->eq_active[robot_.weld[0]] != 0;
+  const bool w2 = m->eq_active[robot_.weld[1]] != 0;
+  if (w1 != w2) {
+    const int body = robot_.gripper_body[w1 ? 0 : 1];
+    Eigen::Matrix<double, 5, 1> bias;
+    for (int j = 0; j < 5; ++j) bias[j] = d->qfrc_bias[robot_.dof[j]];
+    compensation_ = bias;
+    if (robot_.root_dof >= 0) {
+      const int nv = m->nv;
+      std::vector<mjtNum> jac(6 * static_cast<size_t>(nv));
+      mj_jacBody(m, d, jac.data(), jac.data() + 3 * nv, body);
+      // J is row-major 6 × nv: rows 0–2 translation, 3–5 rotation
+      Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic,
+                                     Eigen::RowMajor>>
+          J(jac.data(), 6, nv);
+      const Eigen::Matrix<double, 6, 6> J_root = J.middleCols<6>(robot_.root_dof);
+      Eigen::Matrix<double, 6, 1> bias_root;
+      for (int i = 0; i < 6; ++i) bias_root[i] = d->qfrc_bias[robot_.root_dof + i];
+      const Eigen::Matrix<double, 6, 1> f =
+          J_root.transpose().fullPivLu().solve(bias_root);
+      for (int j = 0; j < 5; ++j)
+        compensation_[j] -= J.col(robot_.dof[j]).dot(f);
+    }
+    for (int j = 0; j < 5; ++j) {
+      const int a = robot_.actuator[j];
+      if (m->actuator_forcelimited[a]) {
+        compensation_[j] = std::clamp(compensation_[j],
+                                      m->actuator_forcerange[2 * a],
+                                      m->actuator_forcerange[2 * a + 1]);
+      }
+    }
+  }
+  for (int j = 0; j < 5; ++j) d->qfrc_applied[robot_.dof[j]] = compensation_[j];
 }
 
 void World::Forward() { mj_forward(model_.get(), data_.get()); }
@@ -540,7 +603,8 @@ models::JointVector JointTrajectory::Sample(double time) const {
 
 TrackingSummary FollowTrajectory(World& world,
                                  const JointTrajectory& trajectory,
-                                 const TrackingOptions& options) {
+                                 const TrackingOptions& options,
+                                 const TrackingMonitor& monitor) {
   trajectory.Validate();
   const auto start = std::chrono::steady_clock::now();
   TrackingSummary summary;
@@ -552,11 +616,13 @@ TrackingSummary FollowTrajectory(World& world,
     world.SetJointTargets(ref);
     world.Step();
     ++summary.steps;
-    const double err =
-        (world.JointPositions() - trajectory.Sample(tau + world.timestep()))
-            .cwiseAbs()
-            .maxCoeff();
+    const models::JointVector now = trajectory.Sample(tau + world.timestep());
+    const double err = (world.JointPositions() - now).cwiseAbs().maxCoeff();
     summary.max_error = std::max(summary.max_error, err);
+    if (monitor && !monitor(now)) {
+      summary.stopped = true;
+      break;
+    }
   }
   summary.duration = world.time() - t0;
   summary.final_error =

@@ -79,6 +79,25 @@ TEST(World, HangsFromOneGripperForFiveSeconds) {
   EXPECT_TRUE(w.Warnings().empty()) << w.Warnings().front();
 }
 
+TEST(World, GravityCompensationRemovesTheSagWithEitherGripperHolding) {
+  for (int gripper : {1, 2}) {
+    World w = TwoPostWorld(gripper);
+    w.SetGravityCompensation(true);
+    w.SetJointTargets(JointVector::Zero());
+    const Eigen::Vector3d far0 = w.GraspPose(3 - gripper).translation();
+    w.Step(static_cast<int>(std::lround(2.0 / w.timestep())));
+    // the held cantilever's ~61 N·m at t1 is carried by the feed-forward
+    // torque, not by servo error: 0.02 rad of sag without it (the test
+    // above), under 1 mrad with it (the weld's own ~1 mm give remains)
+    EXPECT_LT(w.JointPositions().cwiseAbs().maxCoeff(), 1e-3) << gripper;
+    EXPECT_LT((w.GraspPose(3 - gripper).translation() - far0).norm(), 2e-3)
+        << gripper;
+    // the torque at t1 is the cantilever's moment: 16 kg at ~0.6 m ≈ 60–100
+    // N·m (the robot is horizontal: L = 1.27 m)
+    EXPECT_GT(w.compensation_torques().cwiseAbs().maxCoeff(), 40.0);
+  }
+}
+
 TEST(World, HandOverMovesTheNewBaseLessThanAMillimetre) {
   World w = TwoPostWorld();
   w.Step(static_cast<int>(1.0 / w.timestep()));  // settle the sag

@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <array>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -73,6 +74,20 @@ class World {
   /// dynamics): the cheap update for collision queries such as
   /// RobotTrussContacts() and SelfContacts() at a set configuration.
   void UpdateCollisions();
+  /// Gravity compensation of the five joints (off by default): before every
+  /// step each joint gets, on top of its position servo, the torque that
+  /// holds the robot still against gravity while the welded gripper carries
+  /// it (the feed-forward term of an industrial joint controller; without it
+  /// the servos sag ~0.02 rad, ~25 mm at the far gripper). The torque is
+  /// clamped to the actuator's force range. With both or neither gripper
+  /// welded nothing is added.
+  void SetGravityCompensation(bool on);
+  bool gravity_compensation() const { return gravity_compensation_; }
+  /// The torques the last step added (N·m, zero when off).
+  const models::JointVector& compensation_torques() const {
+    return compensation_;
+  }
+
   /// Position-actuator targets of the five joints.
   void SetJointTargets(const models::JointVector& q);
   models::JointVector JointTargets() const;
@@ -134,6 +149,7 @@ class World {
   bool RejectPair(int geom1, int geom2) const;
   void Classify();
   void DetectHeldMembers();
+  void ApplyGravityCompensation();
   int Joint(const std::string& name) const;
 
   struct ModelDeleter {
@@ -155,6 +171,7 @@ class World {
     std::array<int, 2> grasp_site{};
     std::array<int, 2> weld{};
     int root_qpos{-1};  // qpos address of the free joint of g1, if any
+    int root_dof{-1};   // its dof address
     double finger_stroke{0.04};
   } robot_;
   std::vector<GeomKind> geom_kind_;
@@ -163,6 +180,8 @@ class World {
   std::vector<std::string> member_ids_;
   std::vector<double> member_radius_;
   std::array<int, 2> held_{{-1, -1}};  // member index per gripper
+  bool gravity_compensation_{false};
+  models::JointVector compensation_{models::JointVector::Zero()};
 };
 
 /// Time-stamped joint waypoints (t strictly increasing, seconds from the
@@ -188,12 +207,19 @@ struct TrackingSummary {
   double max_error{0};    // max over time of max |q − q_ref|, rad
   double final_error{0};  // at the end of the settle time, rad
   double wall_seconds{0};
+  bool stopped{false};  // the monitor ended it early
 };
 
+/// Called after every physics step with the reference the joints should be
+/// at; returning false stops the tracking there.
+using TrackingMonitor = std::function<bool(const models::JointVector& q_ref)>;
+
 /// Drives the position actuators along `trajectory` from the world's current
-/// time, then holds the last waypoint for options.settle_time.
+/// time, then holds the last waypoint for options.settle_time (or until
+/// `monitor` returns false: then summary.stopped is set).
 TrackingSummary FollowTrajectory(
     World& world, const JointTrajectory& trajectory,
-    const TrackingOptions& options = TrackingOptions{});
+    const TrackingOptions& options = TrackingOptions{},
+    const TrackingMonitor& monitor = nullptr);
 
 }  // namespace climb::sim

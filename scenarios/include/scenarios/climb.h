@@ -1,0 +1,74 @@
+#pragma once
+
+// Plan on a truss model, execute on the true truss: the last two stages of
+// `climbsim run`, as a library for the CLI and the tests.
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "models/climbot.h"
+#include "models/truss.h"
+#include "planner/planner.h"
+#include "sim/execution.h"
+#include "sim/scene.h"
+
+namespace climb::scenarios {
+
+/// The robot's true start grasp expressed on a truss model.
+struct StartMatch {
+  bool found{false};
+  std::string reason;  // when not found
+  /// The model with the matched member oriented like the true one (a ↔ b
+  /// swapped when its axis runs the other way, so the gripper's frame, and
+  /// with it the meaning of the joint angles, is the same in both).
+  models::Truss model;
+  sim::RobotPlacement placement;  // on the model
+  double offset{0};  // true grasp centre to the modelled axis (m)
+  double angle{0};   // between the true and the modelled axis (rad)
+};
+
+/// Matches `start` (a grasp on `truth`) to the nearest member of `model`:
+/// the true grasp centre projected onto the nearest modelled axis, the angle
+/// that turns the modelled grasp frame closest to the true one. Not found
+/// when no modelled member lies within `max_offset` of the grasp centre.
+StartMatch MatchStart(const models::Truss& truth,
+                      const sim::RobotPlacement& start,
+                      const models::Truss& model, double max_offset = 0.05);
+
+/// A plan's steps as joint trajectories for sim::ExecuteClimb.
+std::vector<sim::ExecutionStep> ExecutionSteps(
+    const planner::PlanResult& plan);
+
+struct ClimbOptions {
+  planner::PlannerOptions planner;
+  sim::ExecutionOptions execution;
+  sim::SceneOptions scene;  // of the true scene the climb runs in
+  double max_start_offset{0.05};  // m, see MatchStart
+};
+
+struct ClimbResult {
+  /// "success" or "failure".
+  std::string outcome;
+  /// "" on success; "no plan", or sim::ExecutionResult::failure_kind.
+  std::string failure_kind;
+  int failed_step{-1};
+  std::string failure_member;
+  std::string reason;
+  StartMatch start;
+  planner::PlanResult plan;
+  std::optional<sim::ExecutionResult> execution;  // when there was a plan
+  double plan_seconds{0};
+  double execute_seconds{0};  // wall clock, scene compilation included
+};
+
+/// Plans on `model` from the true start matched onto it, then executes the
+/// plan in a MuJoCo scene of `truth` with the robot at its true start. The
+/// goal and its tolerance are the scenario's. Every failure is a result.
+ClimbResult Climb(const models::Truss& truth, const models::Truss& model,
+                  const sim::RobotPlacement& start, const Eigen::Vector3d& goal,
+                  double goal_tolerance, const models::ClimbotParams& params,
+                  const ClimbOptions& options);
+
+}  // namespace climb::scenarios

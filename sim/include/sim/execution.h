@@ -1,0 +1,120 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "models/climbot.h"
+#include "models/truss.h"
+#include "sim/world.h"
+
+namespace climb::sim {
+
+/// When a closing gripper holds a member: its grasp centre within `radial`
+/// of the member's axis (and between the member's ends), its jaws (the grasp
+/// frame's x axis) within `angle` of the axis, and the member's diameter in
+/// the gripper's range.
+struct CaptureTolerance {
+  double radial{0.010};          // m
+  double angle{5.0 * M_PI / 180};  // rad
+};
+
+struct ExecutionOptions {
+  CaptureTolerance capture;
+  /// Held at the last waypoint of each step before the gripper closes (s).
+  double settle_time{0.3};
+  /// After a weld: the fingers close while both grippers hold (s).
+  double grasp_time{0.1};
+  /// Before the first step: the robot settles on its start grasp (s).
+  double start_settle{0.3};
+  /// Contact between the swing gripper and a member is part of grasping or
+  /// releasing it (not a collision) while the grasp centre is within this
+  /// distance of that member's axis: the planner's straight approach and
+  /// retreat (MotionOptions::approach_distance, 60 mm). A gripper that
+  /// arrives off the axis may bump the pole there; whether it holds is then
+  /// the capture check's verdict, as on the real robot.
+  double contact_zone{0.06};
+  /// A contact deeper than this is a collision (m); shallower touches are
+  /// counted and reported but do not end the climb. 1 mm is below the
+  /// planner's validity resolution, so only real interpenetration ends it.
+  double collision_depth{0.001};
+  /// Largest allowed |q − q_ref| of any joint while following a step (rad):
+  /// the servos lag ~v·damping/kp ≈ 0.01 rad at the planned speeds.
+  double max_tracking_error{0.1};
+  /// A joint beyond its limit by more than this is a failure (rad).
+  double joint_limit_margin{0.01};
+  /// Feed-forward gravity torques on the joints (World::SetGravityCompensation).
+  bool gravity_compensation{true};
+
+  /// Throws std::invalid_argument naming the field, value and allowed range.
+  void Validate() const;
+};
+
+/// One planned step: the swing gripper leaves its member (if it holds one),
+/// follows `trajectory` while the other gripper holds, and closes.
+struct ExecutionStep {
+  int swing{2};
+  JointTrajectory trajectory;
+  /// What the planner meant to grasp (for messages, e.g. "m3 at s = 0.45").
+  std::string planned_target;
+};
+
+struct StepRecord {
+  int swing{2};
+  std::string member;  // the true member grasped ("" when missed)
+  double radial_offset{0};  // grasp centre to the nearest member's axis (m)
+  double angle_offset{0};   // jaws to that axis (rad)
+  double s{0};              // grasp centre's position along it from a (m)
+  double simulated_seconds{0};
+  double max_tracking_error{0};  // rad
+  int touches{0};  // shallow or grasp contacts seen during the step
+};
+
+struct ExecutionResult {
+  bool success{false};
+  /// "" on success, else "missed grasp", "collision", "tracking error",
+  /// "joint limit" or "goal not reached".
+  std::string failure_kind;
+  int failed_step{-1};         // 1-based step of the failure, −1 if none
+  std::string failure_member;  // the member involved, if any
+  std::string reason;          // one line, e.g. "missed grasp at step 3 on
+                               // member m4: 23 mm radial offset"
+  std::vector<StepRecord> steps;  // the steps attempted
+  double simulated_seconds{0};
+  double wall_seconds{0};
+  double max_tracking_error{0};  // rad
+  double max_radial_offset{0};   // m, over the grasps made
+  double goal_distance{0};  // last grasp centre to the goal (m)
+};
+
+/// Executes `steps` in `world` (a scene of the TRUE truss `truth`, the robot
+/// at its start grasp, e.g. from BuildScene) with gravity on: the position
+/// servos follow each step's joint trajectory from wherever the robot really
+/// is; at the end the swing gripper closes only if it is within
+/// options.capture of a true member (then it is welded there), else the
+/// climb fails with a missed grasp. Unplanned robot–truss contacts, tracking
+/// error and joint limits are monitored at every physics step; the first
+/// failure ends the climb. After the last step the gripper that closed must
+/// lie within `goal_tolerance` of `goal`. A failed climb is a result, not an
+/// exception; throws std::invalid_argument for bad options, a world without
+/// the robot or a trajectory that breaks JointTrajectory's rules.
+ExecutionResult ExecuteClimb(World& world, const models::Truss& truth,
+                             const std::vector<ExecutionStep>& steps,
+                             const Eigen::Vector3d& goal, double goal_tolerance,
+                             const models::ClimbotParams& params = {},
+                             const ExecutionOptions& options = {});
+
+/// Where a gripper would close: the member nearest to a grasp pose X_WG and
+/// the offsets that CaptureTolerance bounds.
+struct CaptureCheck {
+  int member{-1};  // index into truss.members, −1 when there is none
+  double radial{0}, angle{0}, s{0};
+  bool captured{false};
+  std::string why;  // when not captured: "23 mm radial offset", ...
+};
+CaptureCheck CheckCapture(const models::Truss& truss,
+                          const Eigen::Isometry3d& X_WG,
+                          const models::ClimbotParams& params,
+                          const CaptureTolerance& tolerance);
+
+}  // namespace climb::sim

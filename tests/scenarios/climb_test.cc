@@ -1,0 +1,154 @@
+// Plan on a model, execute on the true truss (scenarios/climb.h) and the
+// capture rule of sim/execution.h.
+
+#include "scenarios/climb.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "planner/motion.h"
+#include "scenarios/scenario.h"
+
+namespace climb::scenarios {
+namespace {
+
+const std::string kDir = CLIMB_SOURCE_DIR "/scenarios/";
+
+models::Truss OneMember(double radius = 0.025) {
+  models::Truss t;
+  t.members.push_back({"m0", {0, 0, 1}, {2, 0, 1}, radius});
+  return t;
+}
+
+TEST(CheckCapture, AcceptsWithinToleranceAndNamesTheOffsetOtherwise) {
+  const models::Truss truss = OneMember();
+  const models::ClimbotParams params;
+  const sim::CaptureTolerance tol;  // 10 mm, 5°
+  Eigen::Isometry3d X = models::GraspFrame(truss.members[0], 0.7, 0.3);
+  sim::CaptureCheck c = sim::CheckCapture(truss, X, params, tol);
+  EXPECT_TRUE(c.captured) << c.why;
+  EXPECT_NEAR(c.radial, 0, 1e-12);
+  EXPECT_NEAR(c.s, 0.7, 1e-12);
+  // 23 mm off across the axis: the message gives the offset in mm
+  X.translation() += Eigen::Vector3d(0, 0.023, 0);
+  c = sim::CheckCapture(truss, X, params, tol);
+  EXPECT_FALSE(c.captured);
+  EXPECT_NEAR(c.radial, 0.023, 1e-12);
+  EXPECT_NE(c.why.find("23 mm radial offset"), std::string::npos) << c.why;
+  // 8 mm off passes, but jaws turned 7° about the approach axis do not
+  X = models::GraspFrame(truss.members[0], 0.7, 0.0);
+  X.translation() += Eigen::Vector3d(0, 0.008, 0);
+  EXPECT_TRUE(sim::CheckCapture(truss, X, params, tol).captured);
+  X.linear() = X.linear() * Eigen::AngleAxisd(7 * M_PI / 180,
+                                              Eigen::Vector3d::UnitZ())
+                                .toRotationMatrix();
+  c = sim::CheckCapture(truss, X, params, tol);
+  EXPECT_FALSE(c.captured);
+  EXPECT_NEAR(c.angle, 7 * M_PI / 180, 1e-9);
+  EXPECT_NE(c.why.find("7.0°"), std::string::npos) << c.why;
+  // a 90 mm pole is outside the 40–80 mm gripper range
+  const models::Truss thick = OneMember(0.045);
+  c = sim::CheckCapture(thick, models::GraspFrame(thick.members[0], 1, 0),
+                        params, tol);
+  EXPECT_FALSE(c.captured);
+  EXPECT_NE(c.why.find("diameter 90 mm"), std::string::npos) << c.why;
+  // beyond the end b
+  X = models::GraspFrame(truss.members[0], 2.0, 0);
+  X.translation().x() += 0.03;
+  c = sim::CheckCapture(truss, X, params, tol);
+  EXPECT_FALSE(c.captured);
+  EXPECT_NE(c.why.find("30 mm beyond end b"), std::string::npos) << c.why;
+}
+
+TEST(MatchStart, ProjectsOntoTheNearestModelledAxisAndOrientsIt) {
+  const models::Truss truth = OneMember();
+  sim::RobotPlacement start{"m0", 0.8, 0.4, 1};
+  // the model: the member found 4 mm lower, its ends reversed and shortened
+  models::Truss model;
+  model.members.push_back({"t7", {1.9, 0, 0.996}, {0.1, 0, 0.996}, 0.024});
+  model.members.push_back({"t8", {0, 1, 1}, {2, 1, 1}, 0.024});
+  const StartMatch m = MatchStart(truth, start, model);
+  ASSERT_TRUE(m.found) << m.reason;
+  EXPECT_EQ(m.placement.member, "t7");
+  EXPECT_NEAR(m.offset, 0.004, 1e-9);
+  // a ↔ b swapped, so s counts from x = 0.1 like the truth's from x = 0
+  const models::Member& t7 = *m.model.FindMember("t7") == 0
+                                 ? m.model.members[0]
+                                 : m.model.members[1];
+  EXPECT_NEAR(t7.a.x(), 0.1, 1e-12);
+  EXPECT_NEAR(m.placement.s, 0.7, 1e-9);
+  // the approach axis is the true one's, to the angle the 4 mm drop makes
+  // seen from the true grasp centre (z tilts by atan(0.004 / r) at most; the
+  // frames' z axes are compared directly)
+  const Eigen::Isometry3d X_true =
+      models::GraspFrame(truth.members[0], start.s, start.angle);
+  const Eigen::Isometry3d X_model =
+      models::GraspFrame(t7, m.placement.s, m.placement.angle);
+  EXPECT_GT(X_true.linear().col(2).dot(X_model.linear().col(2)),
+            std::cos(1e-6));
+  EXPECT_GT(X_true.linear().col(0).dot(X_model.linear().col(0)),
+            std::cos(1e-6));
+  // nothing within 50 mm: no match, and the reason says how far the nearest is
+  model.members[0].a.z() = model.members[0].b.z() = 1.08;
+  const StartMatch far = MatchStart(truth, start, model);
+  EXPECT_FALSE(far.found);
+  EXPECT_NE(far.reason.find("80 mm"), std::string::npos) << far.reason;
+}
+
+class Exp1Climb : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { planner::SeedOmpl(1); }
+  Scenario sc_ = LoadScenario(kDir + "exp1.yaml");
+  ClimbOptions options_;
+};
+
+TEST_F(Exp1Climb, ClimbsToTheGoalOnTheTrueTruss) {
+  const ClimbResult r = Climb(sc_.truss, sc_.truss, sc_.start, sc_.goal.point,
+                              sc_.goal.tolerance, {}, options_);
+  ASSERT_TRUE(r.plan.found) << r.plan.reason;
+  ASSERT_TRUE(r.execution.has_value());
+  EXPECT_EQ(r.outcome, "success") << r.reason;
+  EXPECT_EQ(r.execution->steps.size(), r.plan.steps.size());
+  // with the true truss the only error is the servos' and the welds': with
+  // gravity compensated every grasp closes within a few mm of the axis
+  // (the capture tolerance is 10 mm)
+  EXPECT_LT(r.execution->max_radial_offset, 0.005);
+  EXPECT_LE(r.execution->goal_distance, sc_.goal.tolerance);
+  // every grasp landed on the member the plan meant (same ids as the truth)
+  for (size_t k = 0; k < r.plan.steps.size(); ++k)
+    EXPECT_EQ(r.execution->steps[k].member, r.plan.steps[k].target.member);
+}
+
+TEST_F(Exp1Climb, MembersShiftedAcrossTheirAxesMissTheFirstTransfer) {
+  // every member but the start one moved 30 mm across its axis (toward +z,
+  // projected off the axis): inchworm steps on the start member still land,
+  // the first transfer reaches for a member that is not there
+  models::Truss model = sc_.truss;
+  for (models::Member& m : model.members) {
+    if (m.id == sc_.start.member) continue;
+    const Eigen::Vector3d shift =
+        0.03 * models::ReferencePerpendicular(m.Direction());
+    m.a += shift;
+    m.b += shift;
+  }
+  const ClimbResult r = Climb(sc_.truss, model, sc_.start, sc_.goal.point,
+                              sc_.goal.tolerance, {}, options_);
+  ASSERT_TRUE(r.plan.found) << r.plan.reason;
+  int first_transfer = -1;
+  for (size_t k = 0; k < r.plan.steps.size() && first_transfer < 0; ++k) {
+    if (r.plan.steps[k].target.member != sc_.start.member)
+      first_transfer = static_cast<int>(k) + 1;
+  }
+  ASSERT_GT(first_transfer, 0);
+  EXPECT_EQ(r.outcome, "failure");
+  EXPECT_EQ(r.failure_kind, "missed grasp") << r.reason;
+  EXPECT_EQ(r.failed_step, first_transfer) << r.reason;
+  EXPECT_NE(r.reason.find("missed grasp at step " +
+                          std::to_string(first_transfer)),
+            std::string::npos)
+      << r.reason;
+}
+
+}  // namespace
+}  // namespace climb::scenarios

@@ -8,6 +8,7 @@ add_library(climb_tem
   src/evaluation.cc
   src/gaps.cc
   src/initial.cc
+  src/linkers.cc
   src/mapping.cc
   src/options.cc
   src/pcl_io.cc

@@ -16,6 +16,9 @@ climb_test(sim_test
 climb_test(scenarios_test
   SOURCES scenarios/scenario_test.cc scenarios/generators_test.cc
   LIBS climb_scenarios climb_sim climb_models)
+climb_test(cli_test
+  SOURCES scenarios/eval_test.cc scenarios/report_test.cc
+  LIBS climb_cli)
 climb_test(climb_test
   SOURCES scenarios/climb_test.cc
   LIBS climb_scenarios climb_planner climb_sim climb_models)

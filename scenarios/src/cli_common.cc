@@ -44,9 +44,10 @@ std::string ResolveScenario(const std::string& arg) {
       arg, CLIMB_SCENARIO_DIR));
 }
 
-scenarios::Scenario Load(const std::string& arg) {
+scenarios::Scenario Load(const std::string& arg,
+                         std::optional<std::uint64_t> seed) {
   const std::string path = ResolveScenario(arg);
-  return scenarios::LoadScenario(path);
+  return scenarios::LoadScenario(path, seed);
 }
 
 CLI::Validator IntegerIn(long long lo, long long hi, const std::string& what) {

@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -27,7 +28,9 @@ bool IsBadInput(const std::exception& e);
 /// A scenario argument is a path, or the name of a shipped scenario
 /// ("exp1"). Throws UsageError when neither exists.
 std::string ResolveScenario(const std::string& arg);
-scenarios::Scenario Load(const std::string& arg);
+/// `seed` replaces the scenario's seed (see scenarios::LoadScenario).
+scenarios::Scenario Load(const std::string& arg,
+                         std::optional<std::uint64_t> seed = std::nullopt);
 
 /// A CLI11 validator for an integer option in [lo, hi], with a plain
 /// message ("'x' is not allowed; expected <what>").

@@ -15,21 +15,28 @@
 #include <filesystem>
 #include <iostream>
 #include <limits>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
 
 #include "cli_common.h"
+#include "eval_command.h"
 #include "model_command.h"
 #include "models/truss.h"
 #include "output_dir.h"
 #include "plan_command.h"
+#include "report_command.h"
+#include "planner/motion.h"
+#include "planner/planner.h"
+#include "scenarios/climb.h"
 #include "scenarios/scenario.h"
 #include "sensors/dataset.h"
 #include "sensors/renderer.h"
 #include "sensors/scan.h"
 #include "sim/scene.h"
 #include "sim/world.h"
+#include "tem/modelling.h"
 
 #ifndef CLIMBSIM_VERSION
 #define CLIMBSIM_VERSION "dev"
@@ -223,6 +230,21 @@ ScanResult WriteScan(const scenarios::Scenario& sc,
   return {summary, writer.bytes_written(), K};
 }
 
+// --frames replaces the trajectory's frame count (the first N of a pose list)
+void LimitFrames(int frames, sensors::SensorTrajectory* t) {
+  if (frames < 0) return;
+  if (frames < 1 || frames > 100000)
+    throw UsageError(fmt::format("--frames {}: expected 1..100000", frames));
+  if (t->type == "poses") {
+    if (frames > static_cast<int>(t->poses.size())) {
+      throw UsageError(fmt::format("--frames {}: the scenario lists only {} poses",
+                                   frames, t->poses.size()));
+    }
+    t->poses.resize(frames);
+  }
+  t->frames = frames;
+}
+
 int RunDataset(const DatasetArgs& args) {
   scenarios::Scenario sc = Load(args.scenario);
   sensors::ScanOptions scan;
@@ -232,23 +254,7 @@ int RunDataset(const DatasetArgs& args) {
   scan.masks = args.masks;
   if (args.noise == "none") scan.sensor.noise.enabled = false;
   if (args.noise == "kinect2") scan.sensor.noise.enabled = true;
-  // --frames replaces the trajectory's frame count (the first N of a pose list)
-  if (args.frames >= 0) {
-    if (args.frames < 1 || args.frames > 100000) {
-      throw UsageError(
-          fmt::format("--frames {}: expected 1..100000", args.frames));
-    }
-    auto& t = scan.sensor.trajectory;
-    if (t.type == "poses") {
-      if (args.frames > static_cast<int>(t.poses.size())) {
-        throw UsageError(
-            fmt::format("--frames {}: the scenario lists only {} poses",
-                        args.frames, t.poses.size()));
-      }
-      t.poses.resize(args.frames);
-    }
-    t.frames = args.frames;
-  }
+  LimitFrames(args.frames, &scan.sensor.trajectory);
   scenarios::StagedOutputDir out(args.out);
   const ScanResult result = WriteScan(sc, scan, out.staging(), "dataset:");
   out.Commit();
@@ -278,34 +284,87 @@ int RunDataset(const DatasetArgs& args) {
 struct RunArgs {
   std::string scenario = kDefaultScenario;
   std::string out = "out/run";
-  std::string model = "truth";
+  std::string model = "tem";
   long long seed = -1;
-  double hold_seconds = 5.0;
+  int frames = -1;  // default: the scenario's trajectory
+  double time_limit = 10.0;
 };
 
+// The height of the ground seen by the modelling: the lowest near-horizontal
+// plane it removed (empty when it removed none).
+std::optional<double> GroundFromPlanes(const tem::InitialResult& initial) {
+  std::optional<double> ground;
+  for (const tem::PlaneInfo& p : initial.planes) {
+    const Eigen::Vector3d n = p.coefficients.head<3>();
+    if (std::abs(n.z()) < 0.95 * n.norm()) continue;
+    const double z = -p.coefficients[3] / n.z();
+    if (!ground || z < *ground) ground = z;
+  }
+  return ground;
+}
+
+json EvaluationSummary(const tem::Evaluation& e) {
+  return {{"members", e.model_members},
+          {"recall", e.recall},
+          {"precision", e.precision},
+          {"split", e.split},
+          {"merged", e.merged},
+          {"mean_relative_length_error", e.mean_relative_length_error},
+          {"mean_length_error", e.mean_length_error},
+          {"mean_midpoint_distance", e.mean_midpoint_distance},
+          {"mean_axis_angle", e.mean_axis_angle}};
+}
+
+json ExecutionJson(const sim::ExecutionResult& e) {
+  json steps = json::array();
+  for (const sim::StepRecord& r : e.steps) {
+    steps.push_back({{"swing_gripper", r.swing},
+                     {"member", r.member},
+                     {"radial_offset", r.radial_offset},
+                     {"angle_offset", r.angle_offset},
+                     {"s", r.s},
+                     {"simulated_seconds", r.simulated_seconds},
+                     {"max_tracking_error", r.max_tracking_error},
+                     {"touches", r.touches}});
+  }
+  return {{"success", e.success},
+          {"steps_executed", e.steps.size()},
+          {"simulated_seconds", e.simulated_seconds},
+          {"wall_seconds", e.wall_seconds},
+          {"real_time_factor",
+           e.simulated_seconds / std::max(e.wall_seconds, 1e-9)},
+          {"max_tracking_error", e.max_tracking_error},
+          {"max_radial_offset", e.max_radial_offset},
+          {"goal_distance", e.goal_distance},
+          {"steps", steps}};
+}
+
 int RunRun(const RunArgs& args) {
-  if (args.model != "truth") {
+  const auto t_run = std::chrono::steady_clock::now();
+  if (!(args.time_limit > 0 && args.time_limit <= 3600)) {
     throw UsageError(fmt::format(
-        "--model {}: that model source needs the scan, mapping and TEM stages, "
-        "which are not built yet; only 'truth' is available",
-        args.model));
+        "--time-limit {}: expected 0 < seconds <= 3600", args.time_limit));
   }
-  if (!(args.hold_seconds > 0 && args.hold_seconds <= 600)) {
-    throw UsageError(fmt::format("--hold {}: expected 0 < seconds <= 600",
-                                 args.hold_seconds));
-  }
-  const scenarios::Scenario sc = Load(args.scenario);
-  const std::uint64_t seed =
-      args.seed >= 0 ? static_cast<std::uint64_t>(args.seed) : sc.seed;
+  // --seed is the scenario's seed: a generated truss without a seed of its
+  // own is the truss of that seed
+  scenarios::Scenario sc =
+      args.seed >= 0
+          ? Load(args.scenario, static_cast<std::uint64_t>(args.seed))
+          : Load(args.scenario);
+  LimitFrames(args.frames, &sc.sensor.trajectory);
+  const std::uint64_t seed = sc.seed;
+  // one OMPL seed per process, before any OMPL object exists (platform-notes)
+  planner::SeedOmpl(static_cast<std::uint32_t>(seed));
   scenarios::StagedOutputDir out(args.out);
   json report;
   report["scenario"] = sc.name;
   report["scenario_file"] = sc.source;
   report["seed"] = seed;
   report["model_source"] = args.model;
-  report["versions"] = Versions();
+  json versions = Versions();
+  versions["ompl"] = planner::OmplVersion();
+  report["versions"] = versions;
 
-  // scene: build and compile the true truss with the robot at its start
   auto t = std::chrono::steady_clock::now();
   auto lap = [&t] {
     const auto now = std::chrono::steady_clock::now();
@@ -313,151 +372,156 @@ int RunRun(const RunArgs& args) {
     t = now;
     return s;
   };
+  json timings = json::object();
+  json stages = json::object();
+
+  // scene: the true truss with the robot at its start (proved to compile)
   const std::string xml = sim::BuildScene(sc.truss, sc.start);
-  sim::World world(xml, sc.source);
-  const double scene_seconds = lap();
+  { const sim::World world(xml, sc.source); }
   out.WriteFile("scene.xml", xml);
   out.WriteFile("truss.json", models::TrussToJson(sc.truss));
-  spdlog::info("scene: {} members, {} linkers, compiled in {:.3f} s",
-               sc.truss.members.size(), sc.truss.linkers.size(), scene_seconds);
+  timings["scene"] = lap();
+  fmt::print("climbsim run: scenario '{}' (seed {}), planning on the {} model\n",
+             sc.name, seed, args.model);
+  fmt::print("  scene    {} members, {} linkers\n", sc.truss.members.size(),
+             sc.truss.linkers.size());
 
-  // hold: the robot hangs from its start gripper with the joints at 0
-  const int g = sc.start.gripper;
-  const Eigen::Vector3d p0 = world.GraspPose(g).translation();
-  double drift = 0;
-  size_t max_contacts = 0;
-  std::set<std::string> touched;
-  const int steps =
-      static_cast<int>(std::lround(args.hold_seconds / world.timestep()));
-  for (int i = 0; i < steps; ++i) {
-    if (i % 100 == 0) CheckInterrupted();
-    world.Step();
-    drift = std::max(drift, (world.GraspPose(g).translation() - p0).norm());
-    const auto contacts = world.RobotTrussContacts();
-    max_contacts = std::max(max_contacts, contacts.size());
-    for (const auto& c : contacts)
-      touched.insert(c.robot_geom + "~" + c.truss_object);
+  // the truss model the planner sees
+  models::Truss model = sc.truss;
+  json modelling = nullptr;
+  if (args.model != "truth") {
+    // scan: the sensor trajectory in the true scene, as a TUM RGB-D dataset
+    sensors::ScanOptions scan_options;
+    scan_options.sensor = sc.sensor;
+    scan_options.seed = seed;
+    scan_options.masks = true;  // for robot self-filtering in the map
+    const ScanResult scan =
+        WriteScan(sc, scan_options, out.staging() / "scan", "scan:");
+    timings["scan"] = lap();
+    stages["scan"] = {{"dataset", "scan"},
+                      {"frames", scan.summary.frames},
+                      {"frames_seeing_truss", scan.summary.frames_seeing_truss},
+                      {"bytes", scan.bytes},
+                      {"warnings", scan.summary.warnings}};
+    fmt::print("  scan     {} frames in {:.2f} s ({} see the truss)\n",
+               scan.summary.frames, timings["scan"].get<double>(),
+               scan.summary.frames_seeing_truss);
+
+    // map: the frames fused into one cloud (robot pixels filtered out)
+    const sensors::Dataset dataset =
+        sensors::ReadDataset(out.staging() / "scan");
+    Progress map_progress("map:");
+    const tem::MapResult map = cli::MapDataset(
+        dataset, sc.modelling.mapping, true,
+        [&](int done, int total) { map_progress.Update(done, total); });
+    tem::WriteCloud(map.cloud, out.staging() / "cloud.pcd");
+    timings["map"] = lap();
+    stages["map"] = cli::MappingJson(map.summary, sc.modelling.mapping);
+    stages["map"]["cloud"] = "cloud.pcd";
+    fmt::print("  map      {} points in {:.2f} s\n", map.cloud.size(),
+               timings["map"].get<double>());
+
+    // model: initial modelling and TEM, evaluated against the truth
+    fs::create_directories(out.staging() / "model");
+    cli::Modelled modelled;
+    const json model_report = cli::ModelCloud(
+        map.cloud, sc.modelling, &sc.truss, out.staging() / "model",
+        {{"file", "cloud.pcd"}, {"points", map.cloud.size()}}, &modelled);
+    timings["model"] = lap();
+    const bool tem = args.model == "tem";
+    model.members = tem ? modelled.tem.members : modelled.initial.members;
+    // TEM models members only: nodes are inferred where their ends meet
+    model.linkers = tem::InferLinkers(model.members);
+    const std::optional<double> ground = GroundFromPlanes(modelled.initial);
+    model.ground_height = ground.value_or(sc.truss.ground_height);
+    modelling = EvaluationSummary(tem ? *modelled.tem_eval
+                                      : *modelled.initial_eval);
+    modelling["ground_height"] = model.ground_height;
+    modelling["ground_from"] = ground ? "the lowest horizontal plane removed"
+                                      : "the true truss (no plane found)";
+    stages["model"] = {{"dir", "model"},
+                       {"initial", EvaluationSummary(*modelled.initial_eval)},
+                       {"tem", EvaluationSummary(*modelled.tem_eval)},
+                       {"timings", model_report["timings"]}};
+    fmt::print("{}", cli::ModelSummary(modelled));
   }
-  const double sim_seconds = lap();
-  const double sag = world.JointPositions().cwiseAbs().maxCoeff();
-  json hold = {{"simulated_seconds", world.time()},
-               {"steps", steps},
-               {"wall_seconds", sim_seconds},
-               {"real_time_factor", world.time() / std::max(sim_seconds, 1e-9)},
-               {"held_gripper", g},
-               {"held_member", world.HeldMember(g).value_or("")},
-               {"gripper_drift_m", drift},
-               {"max_joint_sag_rad", sag},
-               {"unplanned_contacts", json::array()},
-               {"mujoco_warnings", world.Warnings()}};
-  for (const auto& c : touched) hold["unplanned_contacts"].push_back(c);
+  out.WriteFile("model_truss.json", models::TrussToJson(model));
 
-  // pipeline order, for the report and the summary
-  const std::vector<std::pair<std::string, std::string>> not_built = {
-      {"plan", "not part of run yet (issue 6; climbsim plan plans on its own)"},
-      {"execute", "not built yet (issue 6: execution in the true truss)"}};
-  // scan: the scenario's sensor trajectory in the true scene, kept as a
-  // TUM RGB-D dataset under DIR/scan for the mapping stage
-  sensors::ScanOptions scan_options;
-  scan_options.sensor = sc.sensor;
-  scan_options.seed = seed;
-  scan_options.masks = true;  // for robot self-filtering in the map
-  const ScanResult scan =
-      WriteScan(sc, scan_options, out.staging() / "scan", "scan:");
-  const double scan_seconds = lap();
-  const json scan_report = {
-      {"dataset", "scan"},
-      {"frames", scan.summary.frames},
-      {"frames_seeing_truss", scan.summary.frames_seeing_truss},
-      {"seconds", scan_seconds},
-      {"bytes", scan.bytes},
-      {"warnings", scan.summary.warnings}};
+  // plan on the model, execute on the truth
+  scenarios::ClimbOptions options;
+  options.planner.seed = seed;
+  options.planner.time_limit = args.time_limit;
+  CheckInterrupted();
+  const scenarios::ClimbResult climb = scenarios::Climb(
+      sc.truss, model, sc.start, sc.goal.point, sc.goal.tolerance, {}, options);
+  timings["plan"] = climb.plan_seconds;
+  timings["execute"] = climb.execute_seconds;
+  t = std::chrono::steady_clock::now();
 
-  // map: the scan fused into one cloud (robot pixels filtered out)
-  const sensors::Dataset dataset = sensors::ReadDataset(out.staging() / "scan");
-  Progress map_progress("map:");
-  const tem::MapResult map = cli::MapDataset(
-      dataset, sc.modelling.mapping, true,
-      [&](int done, int total) { map_progress.Update(done, total); });
-  tem::WriteCloud(map.cloud, out.staging() / "cloud.pcd");
-  const double map_seconds = lap();
-  json map_report = cli::MappingJson(map.summary, sc.modelling.mapping);
-  map_report["cloud"] = "cloud.pcd";
-  map_report["wall_seconds"] = map_seconds;
-
-  // model: initial modelling and TEM on the map, evaluated against the
-  // true truss, into DIR/model
-  fs::create_directories(out.staging() / "model");
-  cli::Modelled modelled;
-  const json model_report = cli::ModelCloud(
-      map.cloud, sc.modelling, &sc.truss, out.staging() / "model",
-      {{"file", "cloud.pcd"}, {"points", map.cloud.size()}}, &modelled);
-  const double model_seconds = lap();
-  json model_summary = {
-      {"dir", "model"},
-      {"wall_seconds", model_seconds},
-      {"initial_members", modelled.initial.members.size()},
-      {"tem_members", modelled.tem.members.size()},
-      {"timings", model_report["timings"]},
-      {"evaluation",
-       {{"initial",
-         {{"mean_relative_length_error",
-           modelled.initial_eval->mean_relative_length_error},
-          {"mean_midpoint_distance",
-           modelled.initial_eval->mean_midpoint_distance},
-          {"recall", modelled.initial_eval->recall},
-          {"precision", modelled.initial_eval->precision},
-          {"split", modelled.initial_eval->split}}},
-        {"tem",
-         {{"mean_relative_length_error",
-           modelled.tem_eval->mean_relative_length_error},
-          {"mean_midpoint_distance", modelled.tem_eval->mean_midpoint_distance},
-          {"recall", modelled.tem_eval->recall},
-          {"precision", modelled.tem_eval->precision},
-          {"split", modelled.tem_eval->split}}}}}};
-
-  report["stages"] = {{"scene", {{"seconds", scene_seconds}}},
-                      {"hold", hold},
-                      {"scan", scan_report},
-                      {"map", map_report},
-                      {"model", model_summary}};
-  report["stages_not_built"] = json::object();
-  for (const auto& [stage, why] : not_built)
-    report["stages_not_built"][stage] = why;
-  report["timings"] = {{"scene", scene_seconds},
-                       {"hold", sim_seconds},
-                       {"scan", scan_seconds},
-                       {"map", map_seconds},
-                       {"model", model_seconds}};
-  report["outcome"] = "incomplete";
-  report["failure_reason"] =
-      "the climb was not attempted: plan and execute are not part of run "
-      "yet";
+  json plan = json::parse(planner::PlanToJson(climb.plan));
+  plan["model_source"] = args.model;
+  plan["start_match"] = {{"found", climb.start.found},
+                         {"reason", climb.start.reason},
+                         {"member", climb.start.placement.member},
+                         {"s", climb.start.placement.s},
+                         {"angle", climb.start.placement.angle},
+                         {"offset", climb.start.offset},
+                         {"axis_angle", climb.start.angle}};
+  out.WriteFile("plan.json", plan.dump(2) + "\n");
+  const auto& st = climb.plan.statistics;
+  report["plan"] = {{"found", climb.plan.found},
+                    {"reason", climb.plan.reason},
+                    {"steps", climb.plan.steps.size()},
+                    {"grasps", climb.plan.grasps.size()},
+                    {"seconds", climb.plan_seconds},
+                    {"ompl_calls", st.ompl_calls},
+                    {"graph_nodes", st.graph_nodes},
+                    {"graph_edges", st.graph_edges},
+                    {"edges_failed", st.edges_failed},
+                    {"file", "plan.json"}};
+  report["execution"] =
+      climb.execution ? ExecutionJson(*climb.execution) : json(nullptr);
+  report["modelling"] = modelling;
+  report["outcome"] = climb.outcome;
+  report["failure_reason"] = climb.reason;
+  report["failure"] =
+      climb.outcome == "success"
+          ? json(nullptr)
+          : json{{"kind", climb.failure_kind},
+                 {"step", climb.failed_step > 0 ? json(climb.failed_step)
+                                                : json(nullptr)},
+                 {"member", climb.failure_member.empty()
+                                ? json(nullptr)
+                                : json(climb.failure_member)},
+                 {"reason", climb.reason}};
+  report["stages"] = stages;
+  timings["total"] =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_run)
+          .count();
+  report["timings"] = timings;
   out.WriteFile("report.json", Dump(report));
   out.Commit();
 
-  fmt::print("climbsim run: scenario '{}' (seed {})\n", sc.name, seed);
-  fmt::print(
-      "  scene    built and compiled in {:.3f} s ({} members, {} linkers)\n",
-      scene_seconds, sc.truss.members.size(), sc.truss.linkers.size());
-  fmt::print(
-      "  hold     {:.1f} s simulated in {:.3f} s ({:.0f}x real time): gripper "
-      "{} on {} "
-      "drifted {:.2f} mm, joint sag {:.4f} rad, {} unplanned contact pairs\n",
-      world.time(), sim_seconds, world.time() / std::max(sim_seconds, 1e-9), g,
-      world.HeldMember(g).value_or("?"), drift * 1e3, sag, touched.size());
-  fmt::print(
-      "  scan     {} frames in {:.2f} s ({} see the truss), dataset in {}\n",
-      scan.summary.frames, scan_seconds, scan.summary.frames_seeing_truss,
-      (out.final_dir() / "scan").string());
-  for (const auto& w : scan.summary.warnings)
-    fmt::print("           warning: {}\n", w);
-  fmt::print("  map      {} frames fused into {} points in {:.2f} s, {}\n",
-             map.summary.frames, map.cloud.size(), map_seconds,
-             (out.final_dir() / "cloud.pcd").string());
-  fmt::print("{}", cli::ModelSummary(modelled));
-  for (const auto& [stage, why] : not_built)
-    fmt::print("  {:<8} {}\n", stage, why);
+  if (climb.plan.found) {
+    fmt::print("  plan     {} steps over {} grasps in {:.2f} s ({} OMPL calls)\n",
+               climb.plan.steps.size(), climb.plan.grasps.size(),
+               climb.plan_seconds, st.ompl_calls);
+  }
+  if (climb.execution) {
+    const sim::ExecutionResult& e = *climb.execution;
+    fmt::print(
+        "  execute  {} of {} steps, {:.1f} s simulated in {:.2f} s ({:.0f}x "
+        "real time), grasps within {:.1f} mm of the axis\n",
+        e.steps.size(), climb.plan.steps.size(), e.simulated_seconds,
+        e.wall_seconds, e.simulated_seconds / std::max(e.wall_seconds, 1e-9),
+        e.max_radial_offset * 1e3);
+  }
+  if (climb.outcome == "success") {
+    fmt::print("outcome: success (the goal reached in {} steps)\n",
+               climb.plan.steps.size());
+  } else {
+    fmt::print("outcome: failure: {}\n", climb.reason);
+  }
   fmt::print("report: {}\n", (out.final_dir() / "report.json").string());
   return 0;
 }
@@ -533,27 +597,32 @@ int main(int argc, char** argv) {
   RunArgs run_args;
   CLI::App* run = app.add_subcommand(
       "run",
-      "the whole loop, headless: scan, map, model, plan, execute, report. "
-      "Stages "
-      "not built yet are listed in the report; today it builds the scene and "
-      "simulates the robot hanging from its start grasp");
+      "the whole loop, headless: scan the true truss, map, model (initial + "
+      "TEM), plan on the chosen model, execute the plan in MuJoCo against the "
+      "TRUE truss; writes report.json (outcome, failure reason, modelling "
+      "errors, plan statistics, timings), plan.json, model_truss.json, the "
+      "scan, the cloud and the model. A failed climb exits 0");
   run->add_option("scenario", run_args.scenario,
                   "scenario file or shipped scenario name")
       ->capture_default_str();
-  run->add_option("--out", run_args.out,
-                  "output directory (report.json, scene.xml, "
-                  "truss.json)")
+  run->add_option("--out", run_args.out, "output directory")
       ->capture_default_str();
   run->add_option("--model", run_args.model,
-                  "truss model the planner sees: truth | initial | tem")
+                  "truss model the planner sees: truth (no scan), initial "
+                  "(RANSAC cylinders) or tem (completed members)")
       ->check(CLI::IsMember({"truth", "initial", "tem"}))
       ->capture_default_str();
   run->add_option("--seed", run_args.seed,
-                  "run seed (default: the scenario's seed)")
-      ->check(IntegerIn(0, std::numeric_limits<long long>::max(),
-                        "a non-negative integer"));
-  run->add_option("--hold", run_args.hold_seconds,
-                  "seconds of simulated hanging from the start grasp")
+                  "run seed: sensor noise, odometry, OMPL (default: the "
+                  "scenario's seed)")
+      ->check(IntegerIn(0, std::numeric_limits<std::uint32_t>::max(),
+                        "an integer in 0..4294967295"));
+  run->add_option("--frames", run_args.frames,
+                  "scan only the first N frames of the sensor trajectory "
+                  "(default: all)")
+      ->check(IntegerIn(1, 100000, "1..100000 frames"));
+  run->add_option("--time-limit", run_args.time_limit,
+                  "seconds for the planner's whole search")
       ->capture_default_str();
 
   cli::MapArgs map_args;
@@ -572,6 +641,10 @@ int main(int argc, char** argv) {
   cli::AddModelOptions(model, &model_args);
   cli::PlanArgs plan_args;
   CLI::App* plan = cli::AddPlanCommand(app, &plan_args);
+  cli::EvalArgs eval_args;
+  CLI::App* eval = cli::AddEvalCommand(app, &eval_args);
+  cli::ReportArgs report_args;
+  CLI::App* report = cli::AddReportCommand(app, &report_args);
 
   // an unknown subcommand would otherwise read as "a subcommand is required"
   if (argc > 1 && argv[1][0] != '-') {
@@ -582,7 +655,7 @@ int main(int argc, char** argv) {
     if (!known) {
       fmt::print(stderr,
                  "error: unknown subcommand '{}'; expected one of: scene, "
-                 "dataset, map, model, plan, run\n",
+                 "dataset, map, model, plan, run, eval, report\n",
                  first);
       return kExitBadInput;
     }
@@ -607,6 +680,8 @@ int main(int argc, char** argv) {
     }
     if (model->parsed()) return cli::RunModel(model_args);
     if (plan->parsed()) return cli::RunPlan(plan_args);
+    if (eval->parsed()) return cli::RunEval(eval_args);
+    if (report->parsed()) return cli::RunReport(report_args);
   } catch (const Interrupted& i) {
     fmt::print(stderr,
                "\ninterrupted by signal {}: nothing was written under the "

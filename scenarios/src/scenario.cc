@@ -600,6 +600,54 @@ const models::Member& ReadMemberId(const Reader& r, const Item& item,
   return truss.members[*index];
 }
 
+// The first clear start on a generated truss: members in order, at the
+// middle of each, angles from the upward one (0) outward in steps of π/6, the
+// straight robot (a 1.27 m segment along the grasp frame's z, from 0.07 m
+// above the axis: the gripper housing) at least `clearance` beyond every
+// other member's surface, every linker's bounding sphere and the ground.
+// Members outside the gripper's diameter range are skipped. nullopt when no
+// member has a clear start.
+std::optional<sim::RobotPlacement> ClearStart(const models::Truss& truss,
+                                              double clearance = 0.08) {
+  const models::ClimbotParams params;
+  const double length = params.StraightLength();
+  for (const models::Member& m : truss.members) {
+    const double diameter = 2 * m.radius;
+    if (diameter < params.min_pole_diameter ||
+        diameter > params.max_pole_diameter)
+      continue;
+    for (int k = 0; k < 12; ++k) {
+      // 0, π/6, −π/6, 2π/6, −2π/6, ..., π
+      const int step = (k + 1) / 2;
+      const double angle = (k % 2 == 1 ? 1 : -1) * step * M_PI / 6;
+      const double s = 0.5 * m.Length();
+      const Eigen::Isometry3d X = models::GraspFrame(m, s, angle);
+      const Eigen::Vector3d z = X.linear().col(2);
+      const Eigen::Vector3d p0 = X.translation() + 0.07 * z;
+      const Eigen::Vector3d p1 = X.translation() + length * z;
+      bool clear = std::min(p0.z(), p1.z()) - truss.ground_height > clearance;
+      for (const models::Member& o : truss.members) {
+        if (!clear) break;
+        if (&o == &m) continue;
+        clear = models::SegmentDistance(p0, p1, o.a, o.b) > o.radius + clearance;
+      }
+      for (const models::Linker& l : truss.linkers) {
+        if (!clear) break;
+        clear = models::SegmentDistance(p0, p1, l.position, l.position) >
+                l.BoundingRadius() + clearance;
+      }
+      if (clear) {
+        sim::RobotPlacement p;
+        p.member = m.id;
+        p.s = s;
+        p.angle = angle;
+        return p;
+      }
+    }
+  }
+  return std::nullopt;
+}
+
 sim::RobotPlacement ReadStart(const Reader& r, const Item& root,
                               const ParsedTruss& parsed) {
   const Item robot = r.Child(root, "robot");
@@ -607,7 +655,7 @@ sim::RobotPlacement ReadStart(const Reader& r, const Item& root,
   const Item start = r.Child(robot, "start");
   r.CheckMap(start, {"member", "s", "angle", "gripper"});
 
-  // the member: required for explicit trusses, the first one when generated
+  // the member: required for explicit trusses
   const models::Truss& truss = parsed.truss;
   const Item member = r.Child(start, "member");
   if (!member.Given() && !parsed.generated) {
@@ -615,8 +663,18 @@ sim::RobotPlacement ReadStart(const Reader& r, const Item& root,
                                   "(one of: {})",
                                   MemberIds(truss)));
   }
-  const models::Member& m =
-      member.Given() ? ReadMemberId(r, member, truss) : truss.members.front();
+  // a generated truss without a start member starts at the first clear one
+  std::optional<sim::RobotPlacement> clear;
+  if (!member.Given()) {
+    clear = ClearStart(truss);
+    if (!clear) {
+      r.Fail(start,
+             "no member of the generated truss has a clear start for the "
+             "straight robot; give robot.start.member (and angle)");
+    }
+  }
+  const models::Member& m = member.Given() ? ReadMemberId(r, member, truss)
+                                           : truss.MemberById(clear->member);
 
   sim::RobotPlacement placement;
   placement.member = m.id;
@@ -624,8 +682,8 @@ sim::RobotPlacement ReadStart(const Reader& r, const Item& root,
                          Range{0.0, m.Length(), false, false,
                                fmt::format("metres from end a of '{}'", m.id)},
                          0.5 * m.Length());
-  placement.angle =
-      r.Number(r.Child(start, "angle"), AnyNumber("radians"), 0.0);
+  placement.angle = r.Number(r.Child(start, "angle"), AnyNumber("radians"),
+                             clear ? clear->angle : 0.0);
   placement.gripper = r.Int(r.Child(start, "gripper"), 1, 2, 1);
 
   // whatever else the simulator rejects
@@ -1038,7 +1096,8 @@ Item LoadRoot(const std::string& yaml, const std::string& source) {
 
 }  // namespace
 
-Scenario ParseScenario(const std::string& yaml, const std::string& source) {
+Scenario ParseScenario(const std::string& yaml, const std::string& source,
+                       std::optional<std::uint64_t> seed) {
   const Item root = LoadRoot(yaml, source);
   const Reader r(source);
   r.CheckMap(root,
@@ -1050,6 +1109,7 @@ Scenario ParseScenario(const std::string& yaml, const std::string& source) {
     sc.name = r.String(r.Child(root, "name"), "a name (a string)",
                        std::filesystem::path(source).stem().string());
     sc.seed = r.Seed(r.Child(root, "seed"), sc.seed);
+    if (seed) sc.seed = *seed;
     const ParsedTruss parsed = ReadTruss(r, root, sc.seed);
     sc.truss = parsed.truss;
     sc.generated = parsed.generated;
@@ -1083,8 +1143,9 @@ std::string ReadText(const std::string& path, const char* what) {
 
 }  // namespace
 
-Scenario LoadScenario(const std::string& path) {
-  return ParseScenario(ReadText(path, "scenario"), path);
+Scenario LoadScenario(const std::string& path,
+                      std::optional<std::uint64_t> seed) {
+  return ParseScenario(ReadText(path, "scenario"), path, seed);
 }
 
 ModellingConfig ParseModellingConfig(const std::string& yaml,

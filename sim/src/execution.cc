@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 
 #include "sim/scene.h"
@@ -34,6 +35,23 @@ double SegmentPointDistance(const models::Member& member,
 }
 
 double Millimetres(double metres) { return metres * 1e3; }
+
+// X_WG moved onto the member's axis with its x along the axis (the sense of
+// x and the angle of z around the axis kept).
+Eigen::Isometry3d Centred(const models::Member& member,
+                          const Eigen::Isometry3d& X_WG) {
+  const Eigen::Vector3d d = member.Direction();
+  const Eigen::Vector3d p = X_WG.translation();
+  const Eigen::Vector3d x = X_WG.linear().col(0).dot(d) >= 0 ? d : -d;
+  Eigen::Vector3d z = X_WG.linear().col(2);
+  z = (z - z.dot(x) * x).normalized();
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear().col(0) = x;
+  X.linear().col(1) = z.cross(x);
+  X.linear().col(2) = z;
+  X.translation() = member.a + (p - member.a).dot(d) * d;
+  return X;
+}
 
 }  // namespace
 
@@ -239,7 +257,12 @@ ExecutionResult ExecuteClimb(World& world, const models::Truss& truth,
     record.member = truth.members[static_cast<size_t>(capture.member)].id;
     result.max_radial_offset =
         std::max(result.max_radial_offset, capture.radial);
-    world.Grasp(step.swing, record.member);
+    const models::Member& held =
+        truth.members[static_cast<size_t>(capture.member)];
+    world.Grasp(step.swing, record.member,
+                options.self_centring
+                    ? std::optional<Eigen::Isometry3d>(Centred(held, X_WS))
+                    : std::nullopt);
     world.Step(
         static_cast<int>(std::lround(options.grasp_time / world.timestep())));
     last_grasp = X_WS.translation();
@@ -247,13 +270,17 @@ ExecutionResult ExecuteClimb(World& world, const models::Truss& truth,
     result.steps.push_back(record);
   }
 
+  // a grasp is only known to the capture tolerance: the planner put it
+  // within goal_tolerance on its model, the jaws within capture.radial
   result.goal_distance = (last_grasp - goal).norm();
+  const double tolerance = goal_tolerance + options.capture.radial;
   if (result.failure_kind.empty()) {
-    if (result.goal_distance > goal_tolerance) {
+    if (result.goal_distance > tolerance) {
       fail("goal not reached", -1, "",
            fmt::format("goal not reached: the last grasp is {:.3f} m from the "
-                       "goal (tolerance {:.3f} m)",
-                       result.goal_distance, goal_tolerance));
+                       "goal (tolerance {:.3f} m + {:.3f} m capture)",
+                       result.goal_distance, goal_tolerance,
+                       options.capture.radial));
     } else {
       result.success = true;
     }

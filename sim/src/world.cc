@@ -447,7 +447,8 @@ Eigen::Isometry3d World::SitePose(const std::string& site) const {
   return PoseFrom(data_->site_xpos + 3 * s, data_->site_xmat + 9 * s);
 }
 
-void World::Grasp(int gripper, const std::string& member_id) {
+void World::Grasp(int gripper, const std::string& member_id,
+                  const std::optional<Eigen::Isometry3d>& X_WG) {
   if (!robot_.present || (gripper != 1 && gripper != 2)) {
     throw std::invalid_argument(fmt::format(
         "World::Grasp: gripper {} is not 1 or 2 (or the scene has no robot)",
@@ -469,8 +470,18 @@ void World::Grasp(int gripper, const std::string& member_id) {
   const int body = robot_.gripper_body[k];
   mjtNum* eq = model_->eq_data + mjNEQDATA * robot_.weld[k];
   for (int i = 0; i < 3; ++i) eq[i] = 0.0;
-  for (int i = 0; i < 3; ++i) eq[3 + i] = data_->xpos[3 * body + i];
-  for (int i = 0; i < 4; ++i) eq[6 + i] = data_->xquat[4 * body + i];
+  if (X_WG) {
+    // the gripper body's frame is its grasp frame (models::ClimbotMjcf)
+    const Eigen::Quaterniond q(X_WG->rotation());
+    for (int i = 0; i < 3; ++i) eq[3 + i] = X_WG->translation()[i];
+    eq[6] = q.w();
+    eq[7] = q.x();
+    eq[8] = q.y();
+    eq[9] = q.z();
+  } else {
+    for (int i = 0; i < 3; ++i) eq[3 + i] = data_->xpos[3 * body + i];
+    for (int i = 0; i < 4; ++i) eq[6 + i] = data_->xquat[4 * body + i];
+  }
   eq[10] = 1.0;
   model_->eq_active[robot_.weld[k]] = 1;
   held_[k] = member;

@@ -16,12 +16,20 @@ double LineDistance(const Eigen::Vector3d& p, const models::Member& m) {
   return (d - d.dot(u) * u).norm();
 }
 
-// the paper's single criterion: the axes coincide when every end of each
-// member lies within merge_distance of the other's axis line; the span gap
-// keeps collinear members on either side of a linker apart
-bool ShouldMerge(const models::Member& p, const models::Member& q,
+// the paper's criterion: the axes coincide when every end of each member
+// lies within merge_distance of the other's axis line. A short piece's
+// direction is the least certain (2° over a 0.7 m piece puts a 1.7 m
+// member's far end 40 mm off its line), so a piece whose own two ends lie on
+// the longer member's line merges too. The span gap keeps collinear members
+// on either side of a linker apart.
+bool ShouldMerge(const models::Member& p_in, const models::Member& q_in,
                  const TemOptions& options) {
-  if (!AxesCoincide(p, q, options.merge_distance)) return false;
+  const bool q_shorter = q_in.Length() <= p_in.Length();
+  const models::Member& p = q_shorter ? p_in : q_in;  // the longer
+  const models::Member& q = q_shorter ? q_in : p_in;
+  const bool on_line = LineDistance(q.a, p) <= options.merge_distance &&
+                       LineDistance(q.b, p) <= options.merge_distance;
+  if (!on_line && !AxesCoincide(p, q, options.merge_distance)) return false;
   const Eigen::Vector3d u = p.Direction();
   const double s1 = (q.a - p.a).dot(u), s2 = (q.b - p.a).dot(u);
   const double lo = std::min(s1, s2), hi = std::max(s1, s2);

@@ -144,6 +144,24 @@ TEST(MergeMembers, PiecesOnOneAxisBecomeOne) {
   EXPECT_NEAR(std::min(merged[0].a.x(), merged[0].b.x()), 0.0, 1e-3);
 }
 
+TEST(MergeMembers, AShortPieceTiltedOnALongMemberMergesIntoIt) {
+  TemOptions o;
+  // a 1.7 m member and a 0.7 m piece of it 9 mm off, reversed and tilted by
+  // 2.5°: the piece's line passes 1.1·sin 2.5° = 48 mm from the member's far
+  // end (beyond merge_distance, so the paper's criterion alone keeps them
+  // apart), but its own ends lie within √(15² + 9²) = 18 mm of the
+  // member's line
+  const double tilt = 2.5 * M_PI / 180;
+  const Eigen::Vector3d c(0.6, 0.009, 1);
+  const Eigen::Vector3d u(std::cos(tilt), 0, std::sin(tilt));
+  const std::vector<models::Member> pieces = {
+      M("long", {0, 0, 1}, {1.7, 0, 1}), M("piece", c + 0.35 * u, c - 0.35 * u)};
+  EXPECT_FALSE(AxesCoincide(pieces[0], pieces[1], o.merge_distance));
+  const auto merged = MergeMembers(pieces, o);
+  ASSERT_EQ(merged.size(), 1u);
+  EXPECT_NEAR(merged[0].Length(), 1.7, 0.01);
+}
+
 TEST(MergeMembers, CollinearMembersAcrossALinkerStayApart) {
   TemOptions o;
   // a 10 cm linker between them: the gap is above merge_gap (8 cm)

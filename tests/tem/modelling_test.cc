@@ -196,3 +196,44 @@ TEST(CropOrientedBox, SelectsThePointsOfARotatedBox) {
 
 }  // namespace
 }  // namespace climb::tem
+
+namespace climb::tem {
+namespace {
+
+TEST(InferLinkers, OneNodePerJunctionReachingEveryEnd) {
+  // three members ending 6–8 cm from a node at (1, 1, 1), plus a free end
+  // at the far side of m2 and a separate pair meeting at (3, 1, 1)
+  std::vector<models::Member> members = {
+      {"m0", {0, 1, 1}, {0.94, 1, 1}, 0.02},
+      {"m1", {1, 0, 1}, {1, 0.92, 1}, 0.02},
+      {"m2", {1, 1, 1.07}, {1, 1, 2}, 0.02},
+      {"m3", {1.06, 1, 1}, {2.94, 1, 1}, 0.02},
+      {"m4", {3, 1.07, 1}, {3, 2, 1}, 0.02}};
+  const std::vector<models::Linker> l = InferLinkers(members, 0.2, 0.03);
+  // m0.b, m1.b, m2.a, m3.a meet at (1,1,1); m3.b and m4.a at (3,1,1); the
+  // other ends (m0.a, m1.a, m2.b, m4.b) are free and make no linker
+  ASSERT_EQ(l.size(), 2u);
+  EXPECT_EQ(l[0].id, "n0");
+  const Eigen::Vector3d c0 =
+      (members[0].b + members[1].b + members[2].a + members[3].a) / 4;
+  EXPECT_LT((l[0].position - c0).norm(), 1e-12);
+  EXPECT_EQ(l[0].shape, models::LinkerShape::kSphere);
+  // the sphere reaches the farthest end exactly
+  double far = 0;
+  for (const Eigen::Vector3d& e :
+       {members[0].b, members[1].b, members[2].a, members[3].a})
+    far = std::max(far, (e - c0).norm());
+  EXPECT_NEAR(l[0].size.x(), far, 1e-12);
+  // m3.b = (2.94, 1, 1) and m4.a = (3, 1.07, 1): centre (2.97, 1.035, 1),
+  // radius √(0.03² + 0.035²) = 0.0461
+  EXPECT_LT((l[1].position - Eigen::Vector3d(2.97, 1.035, 1)).norm(), 1e-9);
+  EXPECT_NEAR(l[1].size.x(), std::hypot(0.03, 0.035), 1e-9);
+  // the model with its nodes is a physical truss
+  models::Truss t;
+  t.members = members;
+  t.linkers = l;
+  EXPECT_NO_THROW(models::ValidateTruss(t));
+}
+
+}  // namespace
+}  // namespace climb::tem

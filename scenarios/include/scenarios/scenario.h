@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -87,9 +88,14 @@ ModellingConfig ParseModellingConfig(const std::string& yaml,
                                      const std::string& source);
 ModellingConfig LoadModellingConfig(const std::string& path);
 
-/// Reads and validates a scenario file. Throws ScenarioError.
-Scenario LoadScenario(const std::string& path);
+/// Reads and validates a scenario file. Throws ScenarioError. `seed`, when
+/// given, replaces the file's top-level seed before anything is generated,
+/// so a generator without a seed of its own builds the truss of that seed
+/// (a sweep over seeds is then a sweep over trusses).
+Scenario LoadScenario(const std::string& path,
+                      std::optional<std::uint64_t> seed = std::nullopt);
 /// Same, from text; `source` names it in messages.
-Scenario ParseScenario(const std::string& yaml, const std::string& source);
+Scenario ParseScenario(const std::string& yaml, const std::string& source,
+                       std::optional<std::uint64_t> seed = std::nullopt);
 
 }  // namespace climb::scenarios

@@ -24,7 +24,13 @@ struct ExecutionOptions {
   /// Held at the last waypoint of each step before the gripper closes (s).
   double settle_time{0.3};
   /// After a weld: the fingers close while both grippers hold (s).
-  double grasp_time{0.1};
+  double grasp_time{0.2};
+  /// The closing jaws centre the pole (V-shaped jaws do): the weld is made
+  /// at the grasp frame moved onto the member's axis and turned to it (the
+  /// radial offset and the jaw tilt, both within the capture tolerance,
+  /// removed; the position along the axis and the angle around it kept).
+  /// Off: welded exactly where the gripper stopped.
+  bool self_centring{true};
   /// Before the first step: the robot settles on its start grasp (s).
   double start_settle{0.3};
   /// Contact between the swing gripper and a member is part of grasping or
@@ -95,7 +101,7 @@ struct ExecutionResult {
 /// climb fails with a missed grasp. Unplanned robot–truss contacts, tracking
 /// error and joint limits are monitored at every physics step; the first
 /// failure ends the climb. After the last step the gripper that closed must
-/// lie within `goal_tolerance` of `goal`. A failed climb is a result, not an
+/// lie within `goal_tolerance` (+ options.capture.radial) of `goal`. A failed climb is a result, not an
 /// exception; throws std::invalid_argument for bad options, a world without
 /// the robot or a trajectory that breaks JointTrajectory's rules.
 ExecutionResult ExecuteClimb(World& world, const models::Truss& truth,

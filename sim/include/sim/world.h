@@ -97,12 +97,14 @@ class World {
   /// Pose of a named site in W; throws std::invalid_argument if unknown.
   Eigen::Isometry3d SitePose(const std::string& site) const;
 
-  /// Welds gripper g where it is now: rewrites its weld's relative pose to
-  /// the current one, enables it, records `member_id` as held (contacts
-  /// between this gripper and that member are then ignored) and closes the
-  /// fingers onto the member's radius. Throws std::invalid_argument for an
-  /// unknown gripper or member.
-  void Grasp(int gripper, const std::string& member_id);
+  /// Welds gripper g where it is now, or at X_WG when given (its grasp
+  /// frame's pose in W: the soft weld then pulls it there within ~0.05 s):
+  /// rewrites its weld's relative pose, enables it, records `member_id` as
+  /// held (contacts between this gripper and that member are then ignored)
+  /// and closes the fingers onto the member's radius. Throws
+  /// std::invalid_argument for an unknown gripper or member.
+  void Grasp(int gripper, const std::string& member_id,
+             const std::optional<Eigen::Isometry3d>& X_WG = std::nullopt);
   /// Disables gripper g's weld and opens its fingers.
   void Release(int gripper);
   /// The member gripper g holds, if any (empty optional when released).

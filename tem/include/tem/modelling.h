@@ -230,6 +230,18 @@ std::vector<int> CropOrientedBox(const PointCloud& cloud,
                                  const Eigen::Vector3d& min,
                                  const Eigen::Vector3d& max);
 
+/// Linkers inferred where modelled members meet: member ends of different
+/// members closer than `join_distance` form one node, and each node of two or
+/// more members becomes a spherical linker at the mean of those ends, just
+/// large enough to reach all of them (at least `min_radius`). TEM models
+/// members only; the nodes keep a planner's grasps and motions clear of the
+/// junctions and make the model a physical truss (members meet at linkers,
+/// models::ValidateTruss). Ids are "n0", "n1", ... in order of the first
+/// member end of each node.
+std::vector<models::Linker> InferLinkers(
+    const std::vector<models::Member>& members, double join_distance = 0.2,
+    double min_radius = 0.03);
+
 /// A right-handed frame M for a member: origin at a, z along a → b.
 Eigen::Isometry3d MemberFrame(const models::Member& member);
 

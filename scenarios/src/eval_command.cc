@@ -1,0 +1,1055 @@
+#include "eval_command.h"
+
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <sys/prctl.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <charconv>
+#include <chrono>
+#include <climits>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <system_error>
+
+#include "cli_common.h"
+
+namespace climb::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+constexpr std::size_t kMaxSeeds = 100000;
+// what `climbsim run --seed` and `--time-limit` accept
+constexpr long long kMaxSeed = 4294967295;
+constexpr double kMaxTimeLimit = 3600;
+constexpr int kMaxJobs = 64;
+// after the first SIGINT/SIGTERM, children that are still running after
+// this long get SIGKILL
+constexpr double kTermGraceSeconds = 10;
+// the longest log line quoted in a crash reason
+constexpr std::size_t kMaxReasonLine = 300;
+// what a child exits with when it cannot become the run
+constexpr int kExitExecFailed = 127;
+const std::vector<std::string> kModels{"truth", "initial", "tem"};
+
+double SecondsSince(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+std::vector<std::string> Split(const std::string& text, char separator) {
+  std::vector<std::string> parts;
+  std::string part;
+  std::istringstream in(text);
+  while (std::getline(in, part, separator)) parts.push_back(part);
+  // getline drops a trailing empty part ("1,"): keep it so it is reported
+  if (!text.empty() && text.back() == separator) parts.emplace_back();
+  return parts;
+}
+
+// A non-negative decimal integer that is all of `text` (no sign, no
+// spaces); nullopt otherwise or on overflow.
+template <typename Int>
+std::optional<Int> NonNegative(const std::string& text) {
+  if (text.empty() || text[0] < '0' || text[0] > '9') return std::nullopt;
+  Int value{};
+  const char* end = text.data() + text.size();
+  const auto [ptr, ec] = std::from_chars(text.data(), end, value);
+  if (ec != std::errc() || ptr != end) return std::nullopt;
+  return value;
+}
+
+std::string Join(const std::vector<std::string>& parts) {
+  std::string joined;
+  for (const std::string& p : parts) joined += (joined.empty() ? "" : ", ") + p;
+  return joined;
+}
+
+// ------------------------------------------------------------ seeds --
+
+long long SeedOf(const std::string& part, const std::string& text) {
+  const std::optional<long long> seed = NonNegative<long long>(part);
+  if (!seed || *seed > kMaxSeed) {
+    throw UsageError(fmt::format(
+        "--seeds '{}': '{}' is not a seed; expected A..B, N or a comma list "
+        "like 1,3,5 of integers in 0..{}",
+        text, part, kMaxSeed));
+  }
+  return *seed;
+}
+
+std::string ScenarioStem(const std::string& scenario) {
+  const std::string stem = fs::path(scenario).stem().string();
+  if (stem.empty()) {
+    throw UsageError(fmt::format(
+        "scenario '{}': it has no file stem to name its runs after; give a "
+        ".yaml file or a shipped scenario name",
+        scenario));
+  }
+  return stem;
+}
+
+void CheckModel(const std::string& model, const std::string& text) {
+  if (std::find(kModels.begin(), kModels.end(), model) == kModels.end()) {
+    throw UsageError(
+        fmt::format("--models '{}': '{}' is not a model source; allowed: {}",
+                    text, model, Join(kModels)));
+  }
+}
+
+// ------------------------------------------------------------ shard --
+
+Shard ShardOf(const std::string& text) {
+  const std::vector<std::string> parts = Split(text, '/');
+  std::optional<int> index, count;
+  if (parts.size() == 2) {
+    index = NonNegative<int>(parts[0]);
+    count = NonNegative<int>(parts[1]);
+  }
+  if (!index || !count || *count < 1 || *index >= *count) {
+    throw UsageError(fmt::format(
+        "--shard '{}': expected i/n with integers 0 <= i < n, e.g. 0/4", text));
+  }
+  return {*index, *count};
+}
+
+// The value of a Slurm variable, which must be a non-negative int.
+int SlurmValue(const std::map<std::string, std::string>& env,
+               const std::string& name) {
+  const std::string& text = env.at(name);
+  const std::optional<int> value = NonNegative<int>(text);
+  if (!value) {
+    throw UsageError(fmt::format(
+        "{}='{}': expected a non-negative integer; fix the job array or pass "
+        "--shard i/n",
+        name, text));
+  }
+  return *value;
+}
+
+// ---------------------------------------------------------- results --
+
+// Reads `file` as a JSON object; nullopt with *problem set otherwise.
+std::optional<json> ReadJsonObject(const fs::path& file, std::string* problem) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) {
+    *problem = "it is missing or unreadable";
+    return std::nullopt;
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  json j;
+  try {
+    j = json::parse(text.str());
+  } catch (const json::parse_error& e) {
+    *problem = fmt::format("it is not JSON ({})", e.what());
+    return std::nullopt;
+  }
+  if (!j.is_object()) {
+    *problem = "it is not a JSON object";
+    return std::nullopt;
+  }
+  return j;
+}
+
+// A run's report.json or a result file: an object with a string "outcome".
+std::optional<json> ReadReport(const fs::path& file, std::string* problem) {
+  std::optional<json> report = ReadJsonObject(file, problem);
+  if (report &&
+      !(report->contains("outcome") && (*report)["outcome"].is_string())) {
+    *problem = "it has no \"outcome\" string";
+    return std::nullopt;
+  }
+  return report;
+}
+
+// Why `file` is not a valid result for run_id; empty when it is.
+std::string ResultProblem(const fs::path& file, const std::string& run_id) {
+  std::string problem;
+  const std::optional<json> result = ReadReport(file, &problem);
+  if (!result) return problem;
+  const json id = result->value("run_id", json());
+  if (id != run_id) {
+    return fmt::format("its run_id is {}, expected \"{}\"", id.dump(), run_id);
+  }
+  return "";
+}
+
+std::string StringField(const json& j, const std::string& key) {
+  const auto it = j.find(key);
+  return it != j.end() && it->is_string() ? it->get<std::string>() : "";
+}
+
+// Why a result is not a success, for the progress line.
+std::string ReasonOf(const json& result) {
+  std::string reason = StringField(result, "failure_reason");
+  if (reason.empty() && result.contains("failure") &&
+      result["failure"].is_object())
+    reason = StringField(result["failure"], "reason");
+  return reason.empty() ? "no reason given" : reason;
+}
+
+// Writes `content` to `file` through `temp` in the same directory: written,
+// fsynced, renamed, and the directory fsynced, so a reader (or a resume
+// after SIGKILL or a power cut) sees the old file or the whole new one.
+void WriteAtomically(const fs::path& file, const fs::path& temp,
+                     const std::string& content) {
+  const auto fail = [&](const char* what) {
+    throw std::runtime_error(
+        fmt::format("{} {}: {}", what, temp.string(), std::strerror(errno)));
+  };
+  const int fd =
+      ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) fail("cannot create");
+  std::size_t written = 0;
+  while (written < content.size()) {
+    const ssize_t n =
+        ::write(fd, content.data() + written, content.size() - written);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      ::close(fd);
+      fail("cannot write");
+    }
+    written += static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd) != 0) {
+    ::close(fd);
+    fail("cannot fsync");
+  }
+  ::close(fd);
+  if (std::rename(temp.c_str(), file.c_str()) != 0) fail("cannot rename");
+  const int dir = ::open(file.parent_path().c_str(), O_RDONLY | O_CLOEXEC);
+  if (dir >= 0) {
+    ::fsync(dir);
+    ::close(dir);
+  }
+}
+
+std::string Dump(const json& j) { return j.dump(2) + "\n"; }
+
+// The last non-empty line of a log (for a crash reason), shortened.
+std::string LastLine(const fs::path& log) {
+  std::ifstream in(log, std::ios::binary);
+  if (!in) return "";
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  if (size <= 0) return "";
+  const std::streamoff tail = std::min<std::streamoff>(size, 4096);
+  in.seekg(size - tail);
+  std::string text(static_cast<std::size_t>(tail), '\0');
+  in.read(text.data(), tail);
+  while (!text.empty() && std::isspace(static_cast<unsigned char>(text.back())))
+    text.pop_back();
+  std::string line = text.substr(text.find_last_of('\n') + 1);
+  if (line.size() > kMaxReasonLine)
+    line = line.substr(0, kMaxReasonLine) + "...";
+  return line;
+}
+
+std::string UtcNow() {
+  const std::time_t now = std::time(nullptr);
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &utc);
+  return text;
+}
+
+// This process's argv, from /proc/self/cmdline.
+std::vector<std::string> CommandLine() {
+  std::ifstream in("/proc/self/cmdline", std::ios::binary);
+  std::vector<std::string> argv;
+  std::string arg;
+  while (std::getline(in, arg, '\0')) argv.push_back(arg);
+  return argv;
+}
+
+std::map<std::string, std::string> SlurmEnvironment() {
+  std::map<std::string, std::string> env;
+  for (const char* name : {"SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_COUNT",
+                           "SLURM_ARRAY_TASK_MIN"}) {
+    if (const char* value = std::getenv(name)) env[name] = value;
+  }
+  return env;
+}
+
+// --------------------------------------------------------- the layout --
+
+// Where eval keeps what, under DIR.
+struct Layout {
+  explicit Layout(const fs::path& dir)
+      : out(dir), runs(dir / "runs"), logs(dir / "logs"), work(dir / "work") {}
+  fs::path Result(const std::string& id) const { return runs / (id + ".json"); }
+  fs::path Temp(const std::string& id) const {
+    return runs / ("." + id + ".json.tmp");
+  }
+  fs::path Log(const std::string& id) const { return logs / (id + ".log"); }
+  fs::path Work(const std::string& id) const { return work / id; }
+
+  fs::path out, runs, logs, work;
+};
+
+bool IsTempFile(const fs::path& p) {
+  const std::string name = p.filename().string();
+  return name.size() > 4 && name[0] == '.' &&
+         name.compare(name.size() - 4, 4, ".tmp") == 0;
+}
+
+bool IsResultFile(const fs::path& p) {
+  return p.extension() == ".json" && p.filename().string()[0] != '.';
+}
+
+// Removes what an earlier, killed attempt of a run left in DIR/work: its
+// --out and the staging siblings climbsim's StagedOutputDir writes
+// ("<id>.partial-<pid>").
+void RemoveStaleWork(const Layout& layout, const std::string& id) {
+  fs::remove_all(layout.Work(id));
+  const std::string partial = id + ".partial-";
+  for (const fs::directory_entry& e : fs::directory_iterator(layout.work)) {
+    if (e.path().filename().string().rfind(partial, 0) == 0)
+      fs::remove_all(e.path());
+  }
+}
+
+// ---------------------------------------------------------- signals --
+
+// While alive: SIGINT, SIGTERM and SIGCHLD are blocked and taken one at a
+// time with sigtimedwait() (no handlers, no lost wake-ups), and SIGCHLD has
+// its default action so that children can be waited for.
+class BlockedSignals {
+ public:
+  BlockedSignals() {
+    sigemptyset(&set_);
+    for (int sig : {SIGINT, SIGTERM, SIGCHLD}) sigaddset(&set_, sig);
+    pthread_sigmask(SIG_BLOCK, &set_, &old_mask_);
+    struct sigaction dfl {};
+    dfl.sa_handler = SIG_DFL;
+    sigemptyset(&dfl.sa_mask);
+    sigaction(SIGCHLD, &dfl, &old_chld_);
+  }
+  ~BlockedSignals() {
+    sigaction(SIGCHLD, &old_chld_, nullptr);
+    pthread_sigmask(SIG_SETMASK, &old_mask_, nullptr);
+  }
+  BlockedSignals(const BlockedSignals&) = delete;
+  BlockedSignals& operator=(const BlockedSignals&) = delete;
+
+  /// The signal that arrived within `seconds`, or 0.
+  int Wait(double seconds) const {
+    timespec timeout{};
+    timeout.tv_sec = static_cast<time_t>(seconds);
+    timeout.tv_nsec = static_cast<long>((seconds - timeout.tv_sec) * 1e9);
+    const int sig = sigtimedwait(&set_, nullptr, &timeout);
+    return sig > 0 ? sig : 0;
+  }
+  /// The mask to give children (the one before eval).
+  const sigset_t& old_mask() const { return old_mask_; }
+
+ private:
+  sigset_t set_;
+  sigset_t old_mask_;
+  struct sigaction old_chld_ {};
+};
+
+// ---------------------------------------------------------- children --
+
+// Everything a child needs, prepared before fork() so that the child only
+// makes async-signal-safe calls.
+struct ChildPlan {
+  std::vector<std::string> argv;
+  int log_fd{-1};
+  pid_t parent{0};
+  const sigset_t* mask{nullptr};
+  std::string exec_error;  // written to the log when execv fails
+};
+
+[[noreturn]] void BecomeRun(const ChildPlan& plan, char* const argv[]) {
+  // die with eval, even when eval is SIGKILLed; if eval died before the
+  // prctl, we are already orphaned and the signal would never come
+  prctl(PR_SET_PDEATHSIG, SIGKILL);
+  if (getppid() != plan.parent) _exit(kExitExecFailed);
+  // stdout and stderr to the log, nothing to read
+  dup2(plan.log_fd, STDOUT_FILENO);
+  dup2(plan.log_fd, STDERR_FILENO);
+  const int null = open("/dev/null", O_RDONLY);
+  if (null >= 0) dup2(null, STDIN_FILENO);
+  pthread_sigmask(SIG_SETMASK, plan.mask, nullptr);
+  execv(argv[0], argv);
+  const ssize_t ignored =
+      write(STDERR_FILENO, plan.exec_error.data(), plan.exec_error.size());
+  (void)ignored;
+  _exit(kExitExecFailed);
+}
+
+// Forks and execs plan.argv; returns the child's pid.
+pid_t StartChild(const ChildPlan& plan) {
+  std::vector<char*> argv;
+  for (const std::string& a : plan.argv)
+    argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  std::fflush(stdout);
+  std::fflush(stderr);
+  const pid_t pid = fork();
+  if (pid == 0) BecomeRun(plan, argv.data());
+  if (pid < 0)
+    throw std::runtime_error(fmt::format("fork: {}", std::strerror(errno)));
+  return pid;
+}
+
+// ------------------------------------------------------------ engine --
+
+// Counts of the shard's results (the ones run now and the earlier ones).
+struct Tally {
+  void Add(const json& result, bool earlier) {
+    const std::string outcome = StringField(result, "outcome");
+    if (outcome == "success") {
+      ++success;
+    } else if (outcome == "crash") {
+      ++crash;
+      if (result.value("exit_code", json()) == kExitBadInput) ++bad_input;
+    } else {
+      ++failure;
+    }
+    if (earlier) ++from_earlier;
+  }
+  int success{0}, failure{0}, crash{0}, bad_input{0}, from_earlier{0};
+};
+
+// What Evaluate works from, once the input is checked.
+struct Plan {
+  std::vector<RunSpec> all_runs;
+  std::vector<RunSpec> runs;  // this shard's
+  Shard shard;
+  std::string shard_source;                  // --shard | slurm | all
+  std::map<std::string, std::string> files;  // scenario argument -> file
+};
+
+void CheckArgs(const EvalArgs& args) {
+  if (args.scenarios.empty())
+    throw UsageError("eval: no scenario given; name one or more scenarios");
+  if (args.out.empty())
+    throw UsageError("--out is empty: give the output directory");
+  if (args.jobs < 1 || args.jobs > kMaxJobs) {
+    throw UsageError(fmt::format("--jobs {}: expected an integer in 1..{}",
+                                 args.jobs, kMaxJobs));
+  }
+  if (!(args.time_limit >= 0 && args.time_limit <= kMaxTimeLimit)) {
+    throw UsageError(fmt::format(
+        "--time-limit {}: expected 0 (the run's default) or seconds <= {}",
+        args.time_limit, kMaxTimeLimit));
+  }
+}
+
+Plan MakePlan(
+    const EvalArgs& args,
+    const std::function<std::string(const std::string&)>& resolve_scenario) {
+  CheckArgs(args);
+  Plan plan;
+  const std::vector<long long> seeds = ParseSeeds(args.seeds);
+  const std::vector<std::string> models = ParseModels(args.models);
+  // each scenario argument must name a file before anything runs
+  for (const std::string& arg : args.scenarios) {
+    if (plan.files.count(arg)) continue;
+    const std::string file = resolve_scenario(arg);
+    if (!fs::is_regular_file(file)) {
+      throw UsageError(fmt::format(
+          "scenario '{}': {} is not a file; give a .yaml file or a shipped "
+          "scenario name",
+          arg, file));
+    }
+    plan.files[arg] = file;
+  }
+  plan.all_runs = ExpandRuns(args.scenarios, seeds, models);
+  const std::map<std::string, std::string> env = SlurmEnvironment();
+  plan.shard = ParseShard(args.shard, env);
+  plan.shard_source = !args.shard.empty()                ? "--shard"
+                      : env.count("SLURM_ARRAY_TASK_ID") ? "slurm"
+                                                         : "all";
+  plan.runs = SelectShard(plan.all_runs, plan.shard);
+  return plan;
+}
+
+class Engine {
+ public:
+  Engine(const EvalArgs& args, const fs::path& runner, Plan plan)
+      : args_(args),
+        runner_(runner),
+        plan_(std::move(plan)),
+        layout_(args.out),
+        // shards share DIR: each one only looks at the files of its runs
+        sharded_(plan_.shard.count > 1) {}
+
+  ~Engine() {
+    // only reached with children left when an exception unwinds
+    for (const auto& [pid, child] : running_) kill(pid, SIGKILL);
+    for (const auto& [pid, child] : running_) waitpid(pid, nullptr, 0);
+  }
+  Engine(const Engine&) = delete;
+  Engine& operator=(const Engine&) = delete;
+
+  int Run() {
+    start_ = Clock::now();
+    PrepareOutput();
+    const std::vector<RunSpec> todo = CollectTodo();
+    WriteEvalRecord(todo.size());
+    fmt::print(
+        "eval: {} runs to do ({} in the shard {}/{}, {} with results), "
+        "{} at a time; results in {}\n",
+        todo.size(), plan_.runs.size(), plan_.shard.index, plan_.shard.count,
+        plan_.runs.size() - todo.size(), args_.jobs, layout_.runs.string());
+    Schedule(todo);
+    PrintSummary();
+    return ExitCode();
+  }
+
+ private:
+  struct Child {
+    RunSpec run;
+    Clock::time_point start;
+  };
+
+  // --- before the runs
+
+  void PrepareOutput() {
+    if (fs::exists(layout_.out) && !fs::is_directory(layout_.out)) {
+      throw UsageError(fmt::format("--out {}: it exists and is not a directory",
+                                   layout_.out.string()));
+    }
+    for (const fs::path& dir : {layout_.runs, layout_.logs, layout_.work})
+      fs::create_directories(dir);
+    if (!args_.resume) RefuseExistingResults();
+    RemoveStaleTempFiles();
+  }
+
+  // Results are never overwritten silently: without --resume, DIR/runs
+  // must not hold results (of this shard's runs, when sharded).
+  void RefuseExistingResults() const {
+    std::vector<std::string> found;
+    if (sharded_) {
+      for (const RunSpec& run : plan_.runs) {
+        if (fs::exists(layout_.Result(run.id)))
+          found.push_back(layout_.Result(run.id).filename().string());
+      }
+    } else {
+      for (const fs::directory_entry& e :
+           fs::directory_iterator(layout_.runs)) {
+        if (IsResultFile(e.path()))
+          found.push_back(e.path().filename().string());
+      }
+    }
+    if (found.empty()) return;
+    std::sort(found.begin(), found.end());
+    throw UsageError(fmt::format(
+        "--out {}: {} already holds {} result file(s) (e.g. {}); use --resume "
+        "to finish that evaluation, or another --out",
+        layout_.out.string(), layout_.runs.string(), found.size(), found[0]));
+  }
+
+  void RemoveStaleTempFiles() const {
+    if (sharded_) {
+      for (const RunSpec& run : plan_.runs) fs::remove(layout_.Temp(run.id));
+      return;
+    }
+    std::vector<fs::path> stale;
+    for (const fs::directory_entry& e : fs::directory_iterator(layout_.runs)) {
+      if (IsTempFile(e.path())) stale.push_back(e.path());
+    }
+    for (const fs::path& p : stale) fs::remove(p);
+  }
+
+  // The shard's runs without a valid result; the valid ones are counted.
+  std::vector<RunSpec> CollectTodo() {
+    std::vector<RunSpec> todo;
+    for (const RunSpec& run : plan_.runs) {
+      const fs::path file = layout_.Result(run.id);
+      if (args_.resume && fs::exists(file)) {
+        const std::string problem = ResultProblem(file, run.id);
+        if (problem.empty()) {
+          std::string ignored;
+          tally_.Add(*ReadReport(file, &ignored), /*earlier=*/true);
+          continue;
+        }
+        fmt::print("eval: {} is not a valid result ({}): rerunning {}\n",
+                   file.string(), problem, run.id);
+      }
+      todo.push_back(run);
+    }
+    return todo;
+  }
+
+  void WriteEvalRecord(std::size_t todo) const {
+    json args = {{"scenarios", args_.scenarios},
+                 {"seeds", args_.seeds},
+                 {"models", args_.models},
+                 {"out", args_.out},
+                 {"shard", args_.shard},
+                 {"resume", args_.resume},
+                 {"jobs", args_.jobs},
+                 {"keep_work", args_.keep_work},
+                 {"time_limit", args_.time_limit}};
+    char host[256] = "";
+    gethostname(host, sizeof host - 1);
+    const char* job = std::getenv("SLURM_JOB_ID");
+    const json record = {{"command", CommandLine()},
+                         {"args", args},
+                         {"runner", runner_.string()},
+                         {"runs_total", plan_.all_runs.size()},
+                         {"runs_in_shard", plan_.runs.size()},
+                         {"runs_to_do", todo},
+                         {"shard",
+                          {{"index", plan_.shard.index},
+                           {"count", plan_.shard.count},
+                           {"source", plan_.shard_source}}},
+                         {"jobs", args_.jobs},
+                         {"start_time", UtcNow()},
+                         {"host", host},
+                         {"slurm_job_id", job ? json(job) : json()}};
+    const std::string name =
+        sharded_ ? fmt::format("eval.shard-{}-of-{}.json", plan_.shard.index,
+                               plan_.shard.count)
+                 : "eval.json";
+    WriteAtomically(layout_.out / name, layout_.out / ("." + name + ".tmp"),
+                    Dump(record));
+  }
+
+  // --- the runs
+
+  void Schedule(const std::vector<RunSpec>& todo) {
+    BlockedSignals signals;
+    todo_count_ = todo.size();
+    std::size_t next = 0;
+    while (true) {
+      // start in list order while there is room
+      while (interrupt_ == 0 && next < todo.size() &&
+             running_.size() < static_cast<std::size_t>(args_.jobs)) {
+        Start(todo[next++], signals);
+      }
+      // all done, or interrupted and the last child gone
+      if (running_.empty()) break;
+      // a child's exit, a signal, or a time-out to look again; then take
+      // whatever else is pending
+      for (int sig = signals.Wait(1.0); sig != 0; sig = signals.Wait(0))
+        OnSignal(sig);
+      ReapFinished();
+      if (interrupt_ != 0 && !killed_ &&
+          SecondsSince(interrupt_time_) > kTermGraceSeconds) {
+        SignalChildren(SIGKILL);
+      }
+    }
+  }
+
+  void Start(const RunSpec& run, const BlockedSignals& signals) {
+    RemoveStaleWork(layout_, run.id);
+    ChildPlan plan;
+    plan.argv = {runner_.string(),
+                 "run",
+                 plan_.files.at(run.scenario),
+                 "--seed",
+                 std::to_string(run.seed),
+                 "--model",
+                 run.model,
+                 "--out",
+                 layout_.Work(run.id).string()};
+    if (args_.time_limit > 0) {
+      plan.argv.push_back("--time-limit");
+      plan.argv.push_back(fmt::format("{}", args_.time_limit));
+    }
+    plan.parent = getpid();
+    plan.mask = &signals.old_mask();
+    plan.exec_error =
+        fmt::format("climbsim eval: cannot execute {}\n", runner_.string());
+    // the log is opened (truncated) here so that an error shows in eval
+    const fs::path log = layout_.Log(run.id);
+    plan.log_fd =
+        ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (plan.log_fd < 0) {
+      throw std::runtime_error(fmt::format("cannot create {}: {}", log.string(),
+                                           std::strerror(errno)));
+    }
+    const Clock::time_point start = Clock::now();
+    pid_t pid = -1;
+    try {
+      pid = StartChild(plan);
+    } catch (...) {
+      ::close(plan.log_fd);
+      throw;
+    }
+    ::close(plan.log_fd);
+    running_[pid] = Child{run, start};
+  }
+
+  void ReapFinished() {
+    for (auto it = running_.begin(); it != running_.end();) {
+      int status = 0;
+      const pid_t pid = waitpid(it->first, &status, WNOHANG);
+      if (pid == 0 || (pid < 0 && errno == EINTR)) {
+        ++it;
+        continue;
+      }
+      const Child child = it->second;
+      it = running_.erase(it);
+      if (pid < 0) {
+        throw std::runtime_error(fmt::format("waitpid for {}: {}", child.run.id,
+                                             std::strerror(errno)));
+      }
+      Finish(child, status, SecondsSince(child.start));
+    }
+  }
+
+  void OnSignal(int sig) {
+    if (sig != SIGINT && sig != SIGTERM) return;
+    if (interrupt_ == 0) {
+      interrupt_ = sig;
+      interrupt_time_ = Clock::now();
+      fmt::print(stderr,
+                 "eval: signal {}: stopping {} running run(s) (SIGTERM); no "
+                 "results for them; a second signal kills them\n",
+                 sig, running_.size());
+      SignalChildren(SIGTERM);
+    } else {
+      SignalChildren(SIGKILL);
+    }
+  }
+
+  void SignalChildren(int sig) {
+    for (const auto& [pid, child] : running_) kill(pid, sig);
+    if (sig == SIGKILL) killed_ = true;
+  }
+
+  // --- after a run
+
+  void Finish(const Child& child, int status, double seconds) {
+    const RunSpec& run = child.run;
+    const fs::path report_file = layout_.Work(run.id) / "report.json";
+    std::string problem = "no report";
+    std::optional<json> report;
+    const bool exited_ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+    if (exited_ok) report = ReadReport(report_file, &problem);
+    // a run that did not finish by itself after the signal gets no result
+    if (interrupt_ != 0 && !report) {
+      fmt::print("eval: {}: interrupted, no result\n", run.id);
+      std::fflush(stdout);
+      return;
+    }
+    json result;
+    if (report) {
+      result = *report;
+      result["run_id"] = run.id;
+      result["wall_seconds"] = seconds;
+      result["log"] = "logs/" + run.id + ".log";
+    } else {
+      result = CrashResult(run, status, seconds, exited_ok, problem);
+    }
+    WriteAtomically(layout_.Result(run.id), layout_.Temp(run.id), Dump(result));
+    // keep the work of a crashed run for debugging
+    if (report && !args_.keep_work) fs::remove_all(layout_.Work(run.id));
+    tally_.Add(result, /*earlier=*/false);
+    PrintFinished(run, result, seconds);
+  }
+
+  json CrashResult(const RunSpec& run, int status, double seconds,
+                   bool exited_ok, const std::string& problem) const {
+    const std::string report_name = "work/" + run.id + "/report.json";
+    std::string reason;
+    json exit_code, signal;
+    if (exited_ok) {
+      exit_code = 0;
+      reason = fs::exists(layout_.Work(run.id) / "report.json")
+                   ? fmt::format(
+                         "runner exited with code 0 but {} is not a "
+                         "report: {}",
+                         report_name, problem)
+                   : fmt::format("runner exited with code 0 but wrote no {}",
+                                 report_name);
+    } else {
+      if (WIFEXITED(status)) {
+        exit_code = WEXITSTATUS(status);
+        reason = fmt::format("runner exited with code {}", WEXITSTATUS(status));
+      } else {
+        signal = WTERMSIG(status);
+        reason = fmt::format("runner killed by signal {} ({})",
+                             WTERMSIG(status), strsignal(WTERMSIG(status)));
+      }
+      const std::string last = LastLine(layout_.Log(run.id));
+      if (!last.empty()) reason += ": " + last;
+    }
+    return {{"outcome", "crash"},
+            {"failure",
+             {{"kind", "crash"},
+              {"step", nullptr},
+              {"member", nullptr},
+              {"reason", reason}}},
+            {"failure_reason", reason},
+            {"scenario", ScenarioStem(run.scenario)},
+            {"scenario_file", plan_.files.at(run.scenario)},
+            {"seed", run.seed},
+            {"model_source", run.model},
+            {"run_id", run.id},
+            {"wall_seconds", seconds},
+            {"log", "logs/" + run.id + ".log"},
+            {"work", "work/" + run.id},
+            {"exit_code", exit_code},
+            {"signal", signal}};
+  }
+
+  void PrintFinished(const RunSpec& run, const json& result, double seconds) {
+    const std::string outcome = StringField(result, "outcome");
+    ++done_;
+    if (outcome == "success") {
+      fmt::print("[{}/{}] {}: success ({:.1f} s)\n", done_, todo_count_, run.id,
+                 seconds);
+    } else {
+      fmt::print("[{}/{}] {}: {}: {} ({:.1f} s)\n", done_, todo_count_, run.id,
+                 outcome, ReasonOf(result), seconds);
+    }
+    std::fflush(stdout);
+  }
+
+  void PrintSummary() const {
+    const int results = tally_.success + tally_.failure + tally_.crash;
+    std::string line = fmt::format(
+        "eval: {} results in {:.1f} s: {} success, {} failure, {} crash",
+        results, SecondsSince(start_), tally_.success, tally_.failure,
+        tally_.crash);
+    if (tally_.from_earlier > 0)
+      line += fmt::format(" ({} from earlier results)", tally_.from_earlier);
+    if (tally_.bad_input > 0) {
+      line += fmt::format(
+          "; {} run(s) exited with code 2 (bad input, see "
+          "their logs)",
+          tally_.bad_input);
+    }
+    if (interrupt_ != 0) {
+      line += fmt::format(
+          "; interrupted by signal {}: {} run(s) without a result, finish "
+          "with --resume",
+          interrupt_, plan_.runs.size() - results);
+    }
+    fmt::print("{}\n", line);
+    std::fflush(stdout);
+  }
+
+  int ExitCode() const {
+    if (interrupt_ != 0) return 128 + interrupt_;
+    if (tally_.bad_input > 0) return kExitBadInput;
+    return tally_.crash > 0 ? 1 : 0;
+  }
+
+  const EvalArgs& args_;
+  const fs::path runner_;
+  const Plan plan_;
+  const Layout layout_;
+  const bool sharded_;
+  std::map<pid_t, Child> running_;
+  Tally tally_;
+  Clock::time_point start_;
+  std::size_t todo_count_{0};
+  std::size_t done_{0};
+  int interrupt_{0};
+  Clock::time_point interrupt_time_;
+  bool killed_{false};
+};
+
+}  // namespace
+
+// ----------------------------------------------------------- public --
+
+std::vector<long long> ParseSeeds(const std::string& text) {
+  if (text.empty()) {
+    throw UsageError(
+        "--seeds is empty: expected A..B, N or a comma list like 1,3,5");
+  }
+  std::vector<long long> seeds;
+  for (const std::string& item : Split(text, ',')) {
+    const std::size_t dots = item.find("..");
+    const long long first = SeedOf(item.substr(0, dots), text);
+    const long long last =
+        dots == std::string::npos ? first : SeedOf(item.substr(dots + 2), text);
+    if (first > last) {
+      throw UsageError(fmt::format(
+          "--seeds '{}': the range {} is empty ({} > {}); write A..B with "
+          "A <= B",
+          text, item, first, last));
+    }
+    // compared as a difference so that a huge range cannot overflow
+    if (static_cast<unsigned long long>(last - first) >=
+        kMaxSeeds - seeds.size()) {
+      throw UsageError(
+          fmt::format("--seeds '{}': more than {} seeds; split the evaluation",
+                      text, kMaxSeeds));
+    }
+    for (long long s = first; s <= last; ++s) seeds.push_back(s);
+  }
+  return seeds;
+}
+
+std::vector<std::string> ParseModels(const std::string& text) {
+  if (text.empty()) {
+    throw UsageError(fmt::format(
+        "--models is empty: expected a comma list of {}", Join(kModels)));
+  }
+  const std::vector<std::string> models = Split(text, ',');
+  for (const std::string& model : models) CheckModel(model, text);
+  return models;
+}
+
+std::vector<RunSpec> ExpandRuns(const std::vector<std::string>& scenarios,
+                                const std::vector<long long>& seeds,
+                                const std::vector<std::string>& models) {
+  for (const std::string& model : models) CheckModel(model, model);
+  std::vector<RunSpec> runs;
+  std::map<std::string, std::string> scenario_of_id;
+  for (const std::string& scenario : scenarios) {
+    const std::string stem = ScenarioStem(scenario);
+    for (long long seed : seeds) {
+      for (const std::string& model : models) {
+        RunSpec run{fmt::format("{}__s{}__{}", stem, seed, model), scenario,
+                    model, seed};
+        const auto [it, added] = scenario_of_id.emplace(run.id, scenario);
+        if (!added) {
+          throw UsageError(fmt::format(
+              "run id '{}' would appear twice (scenarios '{}' and '{}'): "
+              "scenario arguments need distinct file stems, and seeds and "
+              "models must not repeat",
+              run.id, it->second, scenario));
+        }
+        runs.push_back(std::move(run));
+      }
+    }
+  }
+  return runs;
+}
+
+Shard ParseShard(const std::string& text,
+                 const std::map<std::string, std::string>& env) {
+  if (!text.empty()) return ShardOf(text);
+  if (!env.count("SLURM_ARRAY_TASK_ID")) return {};
+  if (!env.count("SLURM_ARRAY_TASK_COUNT")) {
+    throw UsageError(fmt::format(
+        "SLURM_ARRAY_TASK_ID='{}' is set but SLURM_ARRAY_TASK_COUNT is not; "
+        "pass --shard i/n",
+        env.at("SLURM_ARRAY_TASK_ID")));
+  }
+  const int id = SlurmValue(env, "SLURM_ARRAY_TASK_ID");
+  const int count = SlurmValue(env, "SLURM_ARRAY_TASK_COUNT");
+  const int min = env.count("SLURM_ARRAY_TASK_MIN")
+                      ? SlurmValue(env, "SLURM_ARRAY_TASK_MIN")
+                      : 0;
+  if (count < 1 || id < min || id - min >= count) {
+    throw UsageError(fmt::format(
+        "SLURM_ARRAY_TASK_ID={} SLURM_ARRAY_TASK_MIN={} "
+        "SLURM_ARRAY_TASK_COUNT={}: the shard {} - {} is not in 0..count-1; "
+        "the array must be contiguous (no step, no list: --array=0-{}), or "
+        "pass --shard i/n",
+        id, min, count, id, min, std::max(count - 1, 0)));
+  }
+  return {id - min, count};
+}
+
+std::vector<RunSpec> SelectShard(const std::vector<RunSpec>& runs,
+                                 Shard shard) {
+  if (shard.count < 1 || shard.index < 0 || shard.index >= shard.count) {
+    throw std::invalid_argument(
+        fmt::format("SelectShard: shard {}/{} is not 0 <= i < n", shard.index,
+                    shard.count));
+  }
+  std::vector<RunSpec> selected;
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    if (k % static_cast<std::size_t>(shard.count) ==
+        static_cast<std::size_t>(shard.index))
+      selected.push_back(runs[k]);
+  }
+  return selected;
+}
+
+bool ValidResult(const fs::path& file, const std::string& run_id) {
+  return ResultProblem(file, run_id).empty();
+}
+
+int Evaluate(
+    const EvalArgs& args, const fs::path& runner,
+    const std::function<std::string(const std::string&)>& resolve_scenario) {
+  Plan plan = MakePlan(args, resolve_scenario);
+  if (!fs::exists(runner)) {
+    throw std::runtime_error(
+        fmt::format("Evaluate: the runner {} does not exist", runner.string()));
+  }
+  Engine engine(args, runner, std::move(plan));
+  return engine.Run();
+}
+
+int RunEval(const EvalArgs& args) {
+  const fs::path runner = fs::read_symlink("/proc/self/exe");
+  return Evaluate(args, runner, ResolveScenario);
+}
+
+CLI::App* AddEvalCommand(CLI::App& app, EvalArgs* args) {
+  CLI::App* eval = app.add_subcommand(
+      "eval",
+      "evaluate: run `climbsim run` for every scenario x seed x model "
+      "source, each in its own process (--jobs at a time), and collect one "
+      "result per run in DIR/runs/<scenario>__s<seed>__<model>.json (logs in "
+      "DIR/logs). A failed climb is a result (exit 0); any crashed run "
+      "exits 1. Splits into shards for a Slurm job array");
+  eval->add_option("scenarios", args->scenarios,
+                   "scenario files or shipped scenario names")
+      ->required();
+  eval->add_option("--seeds", args->seeds,
+                   "seeds: A..B, N, or a comma list like 1,3,5 or 1..3,7")
+      ->required();
+  eval->add_option("--models", args->models,
+                   "model sources the planner sees, comma-separated: truth, "
+                   "initial, tem")
+      ->capture_default_str();
+  eval->add_option("--out", args->out,
+                   "output directory DIR (eval.json, runs/, logs/, work/)")
+      ->required();
+  eval->add_option("--shard", args->shard,
+                   "i/n: run only the runs k (0-based, in list order) with "
+                   "k % n == i. Default: the Slurm job array "
+                   "(SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN of "
+                   "SLURM_ARRAY_TASK_COUNT), else every run");
+  eval->add_flag("--resume", args->resume,
+                 "skip runs with a valid result in DIR/runs; rerun the others "
+                 "(interrupted, killed or corrupt)");
+  eval->add_option("--jobs", args->jobs, "runs at a time")
+      ->check(
+          IntegerIn(1, kMaxJobs, fmt::format("an integer in 1..{}", kMaxJobs)))
+      ->capture_default_str();
+  eval->add_flag("--keep-work", args->keep_work,
+                 "keep each run's output in DIR/work/<id> (kept anyway when "
+                 "the run crashed)");
+  eval->add_option("--time-limit", args->time_limit,
+                   "seconds, passed to every run as --time-limit (0: the "
+                   "run's default)")
+      ->capture_default_str();
+  eval->footer(
+      "Slurm: in a job array every task runs its shard into the same DIR, "
+      "e.g.\n"
+      "  #SBATCH --array=0-9\n"
+      "  climbsim eval exp1 random --seeds 1..50 --out out/eval --jobs 4 "
+      "--resume\n"
+      "--resume lets a requeued task finish its shard; the array must be "
+      "contiguous (no step). Each shard writes DIR/eval.shard-<i>-of-<n>.json "
+      "(DIR/eval.json when not sharded). SIGINT/SIGTERM stop the running runs "
+      "(no results for them) and exit 128+signal.");
+  return eval;
+}
+
+}  // namespace climb::cli

@@ -1,0 +1,1029 @@
+#include "report_command.h"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <tuple>
+#include <utility>
+
+#include "cli_common.h"
+
+namespace climb::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// distinct failure reasons listed per model in summary.json
+constexpr int kExamplesPerModel = 3;
+// failure kinds named in a cell of the Markdown success table
+constexpr int kReasonsPerCell = 3;
+
+// ------------------------------------------------------------ numbers --
+
+// x rounded to 6 significant digits, so that summary.json carries no
+// floating-point noise (parsed with from_chars: independent of the locale)
+double Round(double x) {
+  if (!std::isfinite(x)) return x;
+  const std::string text = fmt::format("{:.6g}", x);
+  double rounded = x;
+  std::from_chars(text.data(), text.data() + text.size(), rounded);
+  return rounded;
+}
+
+// the q-quantile of sorted, non-empty values, interpolating linearly
+// between order statistics (numpy's default; q = 0.5 is the median)
+double Quantile(const std::vector<double>& sorted, double q) {
+  const double h = q * static_cast<double>(sorted.size() - 1);
+  const size_t lo = static_cast<size_t>(std::floor(h));
+  const size_t hi = std::min(lo + 1, sorted.size() - 1);
+  return sorted[lo] + (h - static_cast<double>(lo)) * (sorted[hi] - sorted[lo]);
+}
+
+// the mean, summed in sorted order so that it does not depend on the input
+// order; null for no values
+json Mean(std::vector<double> values) {
+  if (values.empty()) return nullptr;
+  std::sort(values.begin(), values.end());
+  double sum = 0;
+  for (double v : values) sum += v;
+  return Round(sum / static_cast<double>(values.size()));
+}
+
+json Median(std::vector<double> values) {
+  if (values.empty()) return nullptr;
+  std::sort(values.begin(), values.end());
+  return Round(Quantile(values, 0.5));
+}
+
+// {"n", "median", "p90", "mean", "min", "max"}; null for no values
+json Distribution(std::vector<double> values) {
+  if (values.empty()) return nullptr;
+  std::sort(values.begin(), values.end());
+  return {{"n", values.size()},
+          {"median", Round(Quantile(values, 0.5))},
+          {"p90", Round(Quantile(values, 0.9))},
+          {"mean", Mean(values)},
+          {"min", Round(values.front())},
+          {"max", Round(values.back())}};
+}
+
+// ------------------------------------------------------- result fields --
+
+// j[key] when j is an object holding key, else null
+const json& At(const json& j, const char* key) {
+  static const json kNull;
+  if (!j.is_object()) return kNull;
+  const auto it = j.find(key);
+  return it == j.end() ? kNull : *it;
+}
+
+// the finite number at j[key]; none when missing, null or not a number
+std::optional<double> NumberAt(const json& j, const char* key) {
+  const json& v = At(j, key);
+  if (!v.is_number()) return std::nullopt;
+  const double x = v.get<double>();
+  if (!std::isfinite(x)) return std::nullopt;
+  return x;
+}
+
+// the string at j[key]; "" when missing or not a string
+std::string StringAt(const json& j, const char* key) {
+  const json& v = At(j, key);
+  return v.is_string() ? v.get<std::string>() : std::string();
+}
+
+// a short rendering of a bad value for an error message
+std::string Shown(const json& v) {
+  std::string text = v.dump();
+  if (text.size() > 40) text = text.substr(0, 37) + "...";
+  return fmt::format("{} ({})", text, v.type_name());
+}
+
+// one validated run result, with the fields the summary groups by
+struct Run {
+  const json* result{nullptr};
+  std::string source;
+  std::string scenario;
+  long long seed{0};
+  std::string model;
+  std::string outcome;
+  std::string kind;    // failure kind: "" on success, "crash" for a crash
+  std::string reason;  // failure reason: "" on success
+};
+
+// "run_id", or the scenario and seed when it has none
+std::string RunName(const Run& r) {
+  const std::string id = StringAt(*r.result, "run_id");
+  return id.empty() ? fmt::format("{} seed {} {}", r.scenario, r.seed, r.model)
+                    : id;
+}
+
+Run ParseRun(const json& result, const std::string& source) {
+  ValidateResult(result, source);
+  Run r;
+  r.result = &result;
+  r.source = source;
+  r.scenario = result.at("scenario").get<std::string>();
+  r.seed = result.at("seed").get<long long>();
+  r.model = result.at("model_source").get<std::string>();
+  r.outcome = result.at("outcome").get<std::string>();
+  if (r.outcome == "success") return r;
+  // the reason: failure.reason, else the flat failure_reason
+  const json& failure = At(result, "failure");
+  r.reason = StringAt(failure, "reason");
+  if (r.reason.empty()) r.reason = StringAt(result, "failure_reason");
+  // a crash counts as its own kind, whatever the runner managed to record
+  if (r.outcome == "crash") {
+    r.kind = "crash";
+  } else {
+    r.kind = StringAt(failure, "kind");
+    if (r.kind.empty()) r.kind = "unknown";
+  }
+  if (r.reason.empty()) r.reason = r.kind;
+  return r;
+}
+
+// validated runs sorted by (scenario, seed, model); throws on duplicates
+std::vector<Run> ParseRuns(const std::vector<json>& results,
+                           const std::vector<std::string>& sources) {
+  if (!sources.empty() && sources.size() != results.size()) {
+    throw std::invalid_argument(fmt::format(
+        "Summarize: {} sources for {} results; expected one per result or "
+        "none",
+        sources.size(), results.size()));
+  }
+  std::vector<Run> runs;
+  for (size_t i = 0; i < results.size(); ++i) {
+    runs.push_back(ParseRun(results[i], i < sources.size()
+                                            ? sources[i]
+                                            : fmt::format("results[{}]", i)));
+  }
+  const auto key = [](const Run& r) {
+    return std::tie(r.scenario, r.seed, r.model);
+  };
+  std::sort(runs.begin(), runs.end(), [&](const Run& a, const Run& b) {
+    return key(a) != key(b) ? key(a) < key(b) : a.source < b.source;
+  });
+  for (size_t i = 1; i < runs.size(); ++i) {
+    const Run& a = runs[i - 1];
+    const Run& b = runs[i];
+    if (key(a) == key(b)) {
+      throw UsageError(fmt::format(
+          "{} and {}: both are the run of scenario '{}', seed {}, model "
+          "source '{}'; keep one of them (or report them from separate "
+          "folders)",
+          a.source, b.source, a.scenario, a.seed, a.model));
+    }
+  }
+  return runs;
+}
+
+// truth, initial and tem first, then the other model sources alphabetically
+std::vector<std::string> ModelOrder(const std::vector<Run>& runs) {
+  const auto rank = [](const std::string& m) {
+    return m == "truth" ? 0 : m == "initial" ? 1 : m == "tem" ? 2 : 3;
+  };
+  std::vector<std::string> models;
+  for (const Run& r : runs) models.push_back(r.model);
+  std::sort(models.begin(), models.end(),
+            [&](const std::string& a, const std::string& b) {
+              return std::make_pair(rank(a), a) < std::make_pair(rank(b), b);
+            });
+  models.erase(std::unique(models.begin(), models.end()), models.end());
+  return models;
+}
+
+// ------------------------------------------------------------ summary --
+
+// mean modelling error over the runs that carry a "modelling" object
+json ModellingMeans(const std::vector<const Run*>& runs) {
+  const char* const metrics[] = {"mean_midpoint_distance",
+                                 "mean_relative_length_error",
+                                 "mean_axis_angle", "recall", "precision"};
+  json means = json::object();
+  int with_modelling = 0;
+  for (const Run* r : runs)
+    with_modelling += At(*r->result, "modelling").is_object();
+  for (const char* metric : metrics) {
+    std::vector<double> values;
+    for (const Run* r : runs) {
+      if (auto v = NumberAt(At(*r->result, "modelling"), metric))
+        values.push_back(*v);
+    }
+    means[metric] = Mean(values);
+  }
+  means["runs"] = with_modelling;
+  return means;
+}
+
+// modelling error of successes vs. failures (crashes are left out: the
+// runner died, the climb did not fail); null when no run was modelled
+json ModellingVsSuccess(const std::vector<const Run*>& runs) {
+  std::vector<const Run*> successes;
+  std::vector<const Run*> failures;
+  bool modelled = false;
+  for (const Run* r : runs) {
+    modelled |= At(*r->result, "modelling").is_object();
+    if (r->outcome == "success") successes.push_back(r);
+    if (r->outcome == "failure") failures.push_back(r);
+  }
+  if (!modelled) return nullptr;
+  return {{"success", ModellingMeans(successes)},
+          {"failure", ModellingMeans(failures)}};
+}
+
+// the statistics of one model source's runs
+json SummarizeModel(const std::vector<const Run*>& runs) {
+  // outcomes and failure kinds
+  int successes = 0;
+  int crashes = 0;
+  json failures = json::object();
+  for (const Run* r : runs) {
+    if (r->outcome == "success") {
+      ++successes;
+      continue;
+    }
+    crashes += r->outcome == "crash";
+    failures[r->kind] = failures.value(r->kind, 0) + 1;
+  }
+  const int n = static_cast<int>(runs.size());
+  const Interval ci = WilsonInterval(successes, n);
+
+  // planning (plan.seconds, else timings.plan), wall time and speed
+  int plan_found = 0;
+  std::vector<double> planning;
+  std::vector<double> wall;
+  std::vector<double> real_time_factor;
+  for (const Run* r : runs) {
+    const json& result = *r->result;
+    const json& plan = At(result, "plan");
+    plan_found +=
+        At(plan, "found").is_boolean() && At(plan, "found").get<bool>();
+    std::optional<double> seconds = NumberAt(plan, "seconds");
+    if (!seconds) seconds = NumberAt(At(result, "timings"), "plan");
+    if (seconds) planning.push_back(*seconds);
+    if (auto w = NumberAt(result, "wall_seconds")) wall.push_back(*w);
+    if (auto f = NumberAt(At(result, "execution"), "real_time_factor"))
+      real_time_factor.push_back(*f);
+  }
+
+  return {{"runs", n},
+          {"successes", successes},
+          {"crashes", crashes},
+          {"rate", Round(static_cast<double>(successes) / n)},
+          {"ci95", {Round(ci.lo), Round(ci.hi)}},
+          {"failures", failures},
+          {"plan_found", plan_found},
+          {"planning_seconds", Distribution(planning)},
+          {"wall_seconds_median", Median(wall)},
+          {"real_time_factor_median", Median(real_time_factor)},
+          {"modelling_vs_success", ModellingVsSuccess(runs)}};
+}
+
+// the first few distinct failure reasons of a model's runs, in run order,
+// each with the run it comes from
+json FailureExamples(const std::vector<const Run*>& runs) {
+  json examples = json::array();
+  std::set<std::string> seen;
+  for (const Run* r : runs) {
+    if (r->outcome == "success" || !seen.insert(r->reason).second) continue;
+    if (static_cast<int>(examples.size()) == kExamplesPerModel) break;
+    examples.push_back(fmt::format("{} ({})", r->reason, RunName(*r)));
+  }
+  return examples;
+}
+
+// per pair of model sources, the (scenario, seed) cases both ran and how
+// their outcomes compare: a failure under a model but not under "truth"
+// points at the modelling
+json Paired(const std::vector<Run>& runs,
+            const std::vector<std::string>& models) {
+  std::map<std::pair<std::string, long long>,
+           std::map<std::string, std::string>>
+      outcomes;
+  for (const Run& r : runs) outcomes[{r.scenario, r.seed}][r.model] = r.outcome;
+  json paired = json::object();
+  for (size_t i = 0; i < models.size(); ++i) {
+    for (size_t j = i + 1; j < models.size(); ++j) {
+      const std::string& a = models[i];
+      const std::string& b = models[j];
+      int cases = 0, differ = 0, only_a = 0, only_b = 0;
+      for (const auto& [scenario_seed, by_model] : outcomes) {
+        const auto ia = by_model.find(a);
+        const auto ib = by_model.find(b);
+        if (ia == by_model.end() || ib == by_model.end()) continue;
+        ++cases;
+        differ += ia->second != ib->second;
+        only_a += ia->second == "success" && ib->second != "success";
+        only_b += ib->second == "success" && ia->second != "success";
+      }
+      paired[fmt::format("{} vs {}", a, b)] = {{"models", {a, b}},
+                                               {"cases", cases},
+                                               {"differ", differ},
+                                               {"first_only_success", only_a},
+                                               {"second_only_success", only_b}};
+    }
+  }
+  return paired;
+}
+
+// the sorted distinct versions of each component over all runs
+json Versions(const std::vector<Run>& runs) {
+  std::map<std::string, std::set<std::string>> seen;
+  for (const Run& r : runs) {
+    const json& versions = At(*r.result, "versions");
+    if (!versions.is_object()) continue;
+    for (const auto& [name, v] : versions.items()) {
+      if (v.is_string()) seen[name].insert(v.get<std::string>());
+    }
+  }
+  json j = json::object();
+  for (const auto& [name, values] : seen) j[name] = values;
+  return j;
+}
+
+// ------------------------------------------------------------ writing --
+
+// writes `text` to dir/name through a temporary name
+void WriteText(const fs::path& dir, const std::string& name,
+               const std::string& text) {
+  const fs::path tmp = dir / (name + ".tmp");
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    out << text;
+    if (!out) {
+      throw UsageError(
+          fmt::format("cannot write {}: check that the folder "
+                      "is writable (or choose another --out)",
+                      tmp.string()));
+    }
+  }
+  fs::rename(tmp, dir / name);
+}
+
+// a CSV field, quoted when it holds a separator, a quote or a line break
+std::string CsvField(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+// a Markdown table cell: pipes escaped, line breaks flattened
+std::string MdCell(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '|') {
+      out += "\\|";
+    } else {
+      out += (c == '\n' || c == '\r') ? ' ' : c;
+    }
+  }
+  return out;
+}
+
+// a number in a fixed format, or "" for null
+std::string Fixed(const json& v, int decimals) {
+  if (!v.is_number()) return "";
+  return fmt::format("{:.{}f}", v.get<double>(), decimals);
+}
+
+// failure kinds by count (highest first), ties alphabetically
+std::vector<std::pair<std::string, int>> KindsByCount(const json& failures) {
+  std::vector<std::pair<std::string, int>> kinds;
+  for (const auto& [kind, count] : failures.items())
+    kinds.emplace_back(kind, count.get<int>());
+  std::stable_sort(
+      kinds.begin(), kinds.end(),
+      [](const auto& a, const auto& b) { return a.second > b.second; });
+  return kinds;
+}
+
+// ------------------------------------------------------------- plots --
+
+// a string in a shell command line, single-quoted
+std::string ShellQuote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+// a string in a gnuplot script, single-quoted ('' is a quote there)
+std::string GpString(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("''") : std::string(1, c);
+  return out + "'";
+}
+
+// a string column of a gnuplot data file (double quotes are not escapable)
+std::string DatString(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) out += (c == '"' || c == '\n') ? '\'' : c;
+  return out + "\"";
+}
+
+// the lines every script starts with; `outfile` can be set on the command
+// line (gnuplot -e "outfile='x.png'" name.gp) and defaults to name.png
+std::string GpHeader(const std::string& name, const std::string& what) {
+  return fmt::format(
+      "# climbsim report: {}\n"
+      "# data: {}.dat; render with: gnuplot {}.gp\n"
+      "if (!exists(\"outfile\")) outfile = '{}.png'\n"
+      "set terminal pngcairo size 960,540 noenhanced font 'sans,11'\n"
+      "set output outfile\n"
+      "set grid ytics\n",
+      what, name, name, name);
+}
+
+// one figure: its data file and gnuplot script (empty: nothing to draw)
+struct Plot {
+  std::string name;
+  std::string data;
+  std::string script;
+  std::string why_empty;  // reason it is skipped, when script is empty
+};
+
+// success rate per model with its Wilson interval, as bars
+Plot SuccessRatesPlot(const json& summary) {
+  Plot p{"success_rates", "", "", ""};
+  p.data =
+      "# x, model, success rate %, 95% Wilson lo %, hi %, successes, runs\n";
+  const json& order = summary["model_order"];
+  for (size_t i = 0; i < order.size(); ++i) {
+    const json& m = summary["models"][order[i].get<std::string>()];
+    p.data += fmt::format(
+        "{} {} {:.3f} {:.3f} {:.3f} {} {}\n", i,
+        DatString(order[i].get<std::string>()), 100 * m["rate"].get<double>(),
+        100 * m["ci95"][0].get<double>(), 100 * m["ci95"][1].get<double>(),
+        m["successes"].get<int>(), m["runs"].get<int>());
+  }
+  p.script = GpHeader(p.name, "success rate per model source") +
+             fmt::format(
+                 "set title 'Success rate per model source (bars: 95% Wilson "
+                 "interval)'\n"
+                 "set ylabel 'success rate (%)'\n"
+                 "set yrange [0:110]\n"
+                 "set xrange [-0.6:{:.1f}]\n"
+                 "set style fill solid 0.8 border -1\n"
+                 "set boxwidth 0.6\n"
+                 "unset key\n"
+                 "plot 'success_rates.dat' using 1:3:xtic(2) with boxes lc "
+                 "rgb '#3070c0', \\\n"
+                 "     '' using 1:3:4:5 with yerrorbars lc rgb '#000000' pt "
+                 "-1 lw 1.5, \\\n"
+                 "     '' using 1:5:(sprintf('%d/%d', $6, $7)) with labels "
+                 "offset 0,0.8\n",
+                 static_cast<double>(order.size()) - 0.4);
+  return p;
+}
+
+// planning times per model as empirical CDFs (one data block per model)
+Plot PlanningTimesPlot(const std::vector<Run>& runs,
+                       const std::vector<std::string>& models) {
+  Plot p{"planning_times", "", "", ""};
+  std::string plots;
+  int block = 0;
+  for (const std::string& model : models) {
+    std::vector<double> seconds;
+    for (const Run& r : runs) {
+      if (r.model != model) continue;
+      std::optional<double> s = NumberAt(At(*r.result, "plan"), "seconds");
+      if (!s) s = NumberAt(At(*r.result, "timings"), "plan");
+      if (s) seconds.push_back(*s);
+    }
+    if (seconds.empty()) continue;
+    std::sort(seconds.begin(), seconds.end());
+    // block `block`: the step function starts at 0 below the fastest run
+    p.data += fmt::format(
+        "# block {}: model {}, {} runs with a planning time; columns: "
+        "planning seconds, fraction of those runs planned within it\n",
+        block, DatString(model), seconds.size());
+    p.data += fmt::format("{:.6g} 0\n", seconds.front());
+    for (size_t i = 0; i < seconds.size(); ++i) {
+      p.data += fmt::format("{:.6g} {:.6g}\n", seconds[i],
+                            static_cast<double>(i + 1) / seconds.size());
+    }
+    p.data += "\n\n";
+    plots += fmt::format(
+        "{}'planning_times.dat' index {} using 1:2 with steps "
+        "lw 2 title {}",
+        block == 0 ? "plot " : ", \\\n     ", block, GpString(model));
+    ++block;
+  }
+  if (block == 0) {
+    p.why_empty = "no run records a planning time";
+    return p;
+  }
+  p.script = GpHeader(p.name, "planning time per model source (CDF)") +
+             "set title 'Planning time per model source (empirical CDF)'\n"
+             "set xlabel 'planning time (s)'\n"
+             "set ylabel 'fraction of runs'\n"
+             "set yrange [0:1.05]\n"
+             "set key bottom right\n" +
+             plots + "\n";
+  return p;
+}
+
+// mean axis-midpoint distance of the model (mm) vs. outcome: one column of
+// points per (model, outcome), spread sideways by a deterministic jitter
+Plot ModellingErrorPlot(const std::vector<Run>& runs,
+                        const std::vector<std::string>& models) {
+  Plot p{"modelling_error_vs_success", "", "", ""};
+  const std::map<std::string, std::string> colors = {
+      {"success", "#30a050"}, {"failure", "#d03030"}, {"crash", "#808080"}};
+  std::string plots;
+  std::string xtics;
+  int group = 0;
+  for (const std::string& model : models) {
+    for (const char* outcome : {"success", "failure", "crash"}) {
+      std::string points;
+      int k = 0;
+      for (const Run& r : runs) {
+        if (r.model != model || r.outcome != outcome) continue;
+        const auto d =
+            NumberAt(At(*r.result, "modelling"), "mean_midpoint_distance");
+        if (!d) continue;
+        // golden-ratio sequence: evenly spread, the same on every run
+        const double jitter = 0.5 * (std::fmod(k * 0.6180339887, 1.0) - 0.5);
+        points += fmt::format("{:.4f} {:.6g} {}\n", group + jitter, 1e3 * *d,
+                              DatString(RunName(r)));
+        ++k;
+      }
+      if (k == 0) continue;
+      const std::string label = fmt::format("{} {}", model, outcome);
+      p.data += fmt::format(
+          "# block {}: {} runs of model {} with outcome {}; x (jittered), "
+          "mean midpoint distance mm, run\n{}\n\n",
+          group, k, DatString(model), outcome, points);
+      xtics += fmt::format("{}{} {}", group == 0 ? "" : ", ", GpString(label),
+                           group);
+      plots += fmt::format(
+          "{}'modelling_error_vs_success.dat' index {} using 1:2 with points "
+          "pt 7 ps 1.2 lc rgb '{}' notitle",
+          group == 0 ? "plot " : ", \\\n     ", group, colors.at(outcome));
+      ++group;
+    }
+  }
+  if (group == 0) {
+    p.why_empty = "no run records modelling.mean_midpoint_distance";
+    return p;
+  }
+  p.script =
+      GpHeader(p.name, "modelling error vs. run outcome") +
+      "set title 'Mean axis-midpoint distance of the model vs. outcome'\n"
+      "set ylabel 'mean midpoint distance (mm)'\n"
+      "set yrange [0:*]\n" +
+      fmt::format("set xrange [-0.6:{:.1f}]\n", group - 0.4) + "set xtics (" +
+      xtics + ")\n" + plots + "\n";
+  return p;
+}
+
+// removes `path` when it exists (a missing file is no error)
+void RemoveIfThere(const fs::path& path) {
+  std::error_code ec;
+  fs::remove(path, ec);
+}
+
+// writes the plot's .dat and .gp and, with `render`, draws its PNG through
+// a temporary name; returns what it wrote (empty: a warning went to stderr)
+std::string WritePlot(const fs::path& dir, const Plot& p, bool render) {
+  const fs::path png = dir / (p.name + ".png");
+  if (p.script.empty()) {
+    // a figure of an earlier report would no longer match the summary
+    for (const char* ext : {".png", ".dat", ".gp"})
+      RemoveIfThere(dir / (p.name + ext));
+    fmt::print(stderr, "report: skipped plots/{}.png: {}\n", p.name,
+               p.why_empty);
+    return "";
+  }
+  WriteText(dir, p.name + ".dat", p.data);
+  WriteText(dir, p.name + ".gp", p.script);
+  if (!render) {
+    RemoveIfThere(png);
+    return fmt::format("plots/{}.gp", p.name);
+  }
+  const std::string tmp = p.name + ".png.tmp";
+  const std::string cmd = fmt::format(
+      "cd {} && gnuplot -e {} {} > /dev/null 2>&1", ShellQuote(dir.string()),
+      ShellQuote(fmt::format("outfile='{}'", tmp)), ShellQuote(p.name + ".gp"));
+  const int rc = std::system(cmd.c_str());
+  if (rc != 0 || !fs::exists(dir / tmp)) {
+    RemoveIfThere(dir / tmp);
+    RemoveIfThere(png);
+    fmt::print(stderr,
+               "report: warning: gnuplot failed on plots/{}.gp (run it in {} "
+               "to see why)\n",
+               p.name, dir.string());
+    return "";
+  }
+  fs::rename(dir / tmp, png);
+  return fmt::format("plots/{}.png", p.name);
+}
+
+// the three figures in out/plots; returns the files written
+std::vector<std::string> WritePlots(const fs::path& out, const json& summary,
+                                    const std::vector<Run>& runs) {
+  const fs::path dir = out / "plots";
+  fs::create_directories(dir);
+  const bool render = std::system("command -v gnuplot > /dev/null 2>&1") == 0;
+  if (!render) {
+    fmt::print(stderr,
+               "report: warning: gnuplot not found (Debian package "
+               "gnuplot-nox); wrote the plots' .dat and .gp files only\n");
+  }
+  std::vector<std::string> models;
+  for (const json& m : summary["model_order"])
+    models.push_back(m.get<std::string>());
+  std::vector<std::string> written;
+  for (const Plot& p :
+       {SuccessRatesPlot(summary), PlanningTimesPlot(runs, models),
+        ModellingErrorPlot(runs, models)}) {
+    const std::string file = WritePlot(dir, p, render);
+    if (!file.empty()) written.push_back(file);
+  }
+  return written;
+}
+
+// a writable output folder (created when missing)
+fs::path OutputDir(const ReportArgs& args) {
+  const fs::path out(args.out.empty() ? args.dir : args.out);
+  std::error_code ec;
+  if (fs::exists(out, ec) && !fs::is_directory(out, ec)) {
+    throw UsageError(fmt::format(
+        "--out {}: exists and is not a folder; choose a folder", out.string()));
+  }
+  fs::create_directories(out, ec);
+  if (ec) {
+    throw UsageError(fmt::format("--out {}: cannot create the folder: {}",
+                                 out.string(), ec.message()));
+  }
+  return out;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------- statistics --
+
+Interval WilsonInterval(int successes, int runs, double z) {
+  if (runs < 0 || successes < 0 || successes > runs) {
+    throw std::invalid_argument(fmt::format(
+        "WilsonInterval: successes = {}, runs = {}: expected 0 <= successes "
+        "<= runs",
+        successes, runs));
+  }
+  if (!(z > 0 && std::isfinite(z))) {
+    throw std::invalid_argument(
+        fmt::format("WilsonInterval: z = {}: expected a finite z > 0", z));
+  }
+  if (runs == 0) return {0.0, 1.0};
+  // the score interval: centre and half-width shrunk towards 1/2
+  const double n = runs;
+  const double p = successes / n;
+  const double z2 = z * z;
+  const double denominator = 1 + z2 / n;
+  const double centre = (p + z2 / (2 * n)) / denominator;
+  const double half =
+      z / denominator * std::sqrt(p * (1 - p) / n + z2 / (4 * n * n));
+  Interval ci{std::max(0.0, centre - half), std::min(1.0, centre + half)};
+  // at the ends the bound is exact; rounding must not move it
+  if (successes == 0) ci.lo = 0;
+  if (successes == runs) ci.hi = 1;
+  return ci;
+}
+
+// -------------------------------------------------------------- input --
+
+void ValidateResult(const json& result, const std::string& source) {
+  if (!result.is_object()) {
+    throw UsageError(fmt::format(
+        "{}: expected a JSON object (one climbsim run result), got {}", source,
+        Shown(result)));
+  }
+  const auto require = [&](const char* key) -> const json& {
+    const auto it = result.find(key);
+    if (it == result.end() || it->is_null()) {
+      throw UsageError(
+          fmt::format("{}: missing \"{}\"; a run result needs scenario, seed, "
+                      "model_source and outcome",
+                      source, key));
+    }
+    return *it;
+  };
+  for (const char* key : {"scenario", "model_source"}) {
+    const json& v = require(key);
+    if (!v.is_string() || v.get<std::string>().empty()) {
+      throw UsageError(
+          fmt::format("{}: \"{}\" is {}; expected a non-empty string", source,
+                      key, Shown(v)));
+    }
+  }
+  const json& seed = require("seed");
+  const bool seed_ok = seed.is_number_integer() &&
+                       (seed.is_number_unsigned()
+                            ? seed.get<std::uint64_t>() <=
+                                  static_cast<std::uint64_t>(
+                                      std::numeric_limits<long long>::max())
+                            : seed.get<long long>() >= 0);
+  if (!seed_ok) {
+    throw UsageError(
+        fmt::format("{}: \"seed\" is {}; expected a non-negative integer",
+                    source, Shown(seed)));
+  }
+  const json& outcome = require("outcome");
+  const std::string o = outcome.is_string() ? outcome.get<std::string>() : "";
+  if (o != "success" && o != "failure" && o != "crash") {
+    throw UsageError(fmt::format(
+        "{}: \"outcome\" is {}; expected \"success\", \"failure\" or "
+        "\"crash\"",
+        source, Shown(outcome)));
+  }
+}
+
+ResultFiles ReadResults(const std::string& dir) {
+  if (!fs::is_directory(dir)) {
+    throw UsageError(
+        fmt::format("report {}: not a folder; expected a batch folder holding "
+                    "runs/*.json",
+                    dir));
+  }
+  const fs::path runs = fs::path(dir) / "runs";
+  if (!fs::is_directory(runs)) {
+    throw UsageError(fmt::format(
+        "report {}: no runs/ folder in it; expected {}/*.json, one result "
+        "file per run",
+        dir, runs.string()));
+  }
+  // result files, sorted by name; dot files and runs being written skipped
+  std::vector<fs::path> paths;
+  for (const fs::directory_entry& e : fs::directory_iterator(runs)) {
+    const std::string name = e.path().filename().string();
+    if (!e.is_regular_file() || name.front() == '.' ||
+        e.path().extension() != ".json") {
+      continue;
+    }
+    paths.push_back(e.path());
+  }
+  std::sort(paths.begin(), paths.end());
+  if (paths.empty()) {
+    throw UsageError(fmt::format(
+        "report {}: {} holds no result file (*.json); run the batch first", dir,
+        runs.string()));
+  }
+  ResultFiles files;
+  for (const fs::path& path : paths) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in.is_open()) {
+      throw UsageError(fmt::format("{}: cannot open the file", path.string()));
+    }
+    std::stringstream text;
+    text << in.rdbuf();
+    try {
+      files.results.push_back(json::parse(text.str()));
+    } catch (const json::parse_error& e) {
+      throw UsageError(
+          fmt::format("{}: not valid JSON ({}); delete or rerun that run",
+                      path.string(), e.what()));
+    }
+    files.files.push_back(path.string());
+  }
+  return files;
+}
+
+// ------------------------------------------------------------ summary --
+
+json Summarize(const std::vector<json>& results,
+               const std::vector<std::string>& sources) {
+  if (results.empty()) {
+    throw UsageError("Summarize: no run results to summarize");
+  }
+  const std::vector<Run> runs = ParseRuns(results, sources);
+  const std::vector<std::string> models = ModelOrder(runs);
+
+  // per model source: its statistics and a few failure reasons
+  json per_model = json::object();
+  json examples = json::object();
+  for (const std::string& model : models) {
+    std::vector<const Run*> mine;
+    for (const Run& r : runs) {
+      if (r.model == model) mine.push_back(&r);
+    }
+    per_model[model] = SummarizeModel(mine);
+    json e = FailureExamples(mine);
+    if (!e.empty()) examples[model] = e;
+  }
+
+  // what the batch covers
+  std::set<std::string> scenarios;
+  long long seed_min = runs.front().seed;
+  long long seed_max = runs.front().seed;
+  for (const Run& r : runs) {
+    scenarios.insert(r.scenario);
+    seed_min = std::min(seed_min, r.seed);
+    seed_max = std::max(seed_max, r.seed);
+  }
+  return {{"model_order", models},
+          {"models", per_model},
+          {"runs", runs.size()},
+          {"scenarios", scenarios},
+          {"seeds", {seed_min, seed_max}},
+          {"failure_examples", examples},
+          {"paired", Paired(runs, models)},
+          {"versions", Versions(runs)}};
+}
+
+std::string SummaryCsv(const json& summary) {
+  std::string csv =
+      "model,runs,successes,rate,ci95_lo,ci95_hi,plan_found,"
+      "planning_median_s,planning_p90_s,top_failure\n";
+  for (const json& name : summary["model_order"]) {
+    const json& m = summary["models"][name.get<std::string>()];
+    const json& planning = m["planning_seconds"];
+    const auto kinds = KindsByCount(m["failures"]);
+    csv += fmt::format("{},{},{},{:.4f},{:.4f},{:.4f},{},{},{},{}\n",
+                       CsvField(name.get<std::string>()), m["runs"].get<int>(),
+                       m["successes"].get<int>(), m["rate"].get<double>(),
+                       m["ci95"][0].get<double>(), m["ci95"][1].get<double>(),
+                       m["plan_found"].get<int>(),
+                       planning.is_null() ? "" : Fixed(planning["median"], 3),
+                       planning.is_null() ? "" : Fixed(planning["p90"], 3),
+                       kinds.empty() ? "" : CsvField(kinds.front().first));
+  }
+  return csv;
+}
+
+namespace {
+
+// "12.0 mm midpoint, 2.10% length, recall 100%" for one group of runs
+std::string ModellingText(const json& group) {
+  const int n = group["runs"].get<int>();
+  if (n == 0) return "no runs";
+  const auto scaled = [&](const char* key, double k, int decimals,
+                          const char* unit) {
+    const json& v = group[key];
+    return v.is_number()
+               ? fmt::format("{:.{}f}{}", k * v.get<double>(), decimals, unit)
+               : std::string("?");
+  };
+  return fmt::format("midpoint {}, length error {}, recall {} (n = {})",
+                     scaled("mean_midpoint_distance", 1e3, 1, " mm"),
+                     scaled("mean_relative_length_error", 100, 2, "%"),
+                     scaled("recall", 100, 0, "%"), n);
+}
+
+}  // namespace
+
+std::string SummaryMarkdown(const json& summary) {
+  const json& order = summary["model_order"];
+  const json& seeds = summary["seeds"];
+  std::vector<std::string> scenarios;
+  for (const json& s : summary["scenarios"])
+    scenarios.push_back(s.get<std::string>());
+  std::string md = fmt::format(
+      "# climbsim report\n\n{} runs; scenarios: {}; seeds {} to {}.\n\n",
+      summary["runs"].get<int>(),
+      MdCell(fmt::format("{}", fmt::join(scenarios, ", "))),
+      seeds[0].get<long long>(), seeds[1].get<long long>());
+
+  // the success table
+  md +=
+      "| model | runs | successes | rate | 95% CI (Wilson) | median planning "
+      "s | main failure reasons |\n"
+      "|---|---:|---:|---:|---|---:|---|\n";
+  for (const json& name : order) {
+    const json& m = summary["models"][name.get<std::string>()];
+    std::vector<std::string> reasons;
+    for (const auto& [kind, count] : KindsByCount(m["failures"])) {
+      if (static_cast<int>(reasons.size()) == kReasonsPerCell) break;
+      reasons.push_back(fmt::format("{} ({})", kind, count));
+    }
+    const json& planning = m["planning_seconds"];
+    md += fmt::format(
+        "| {} | {} | {} | {:.1f}% | [{:.1f}%, {:.1f}%] | {} | {} |\n",
+        MdCell(name.get<std::string>()), m["runs"].get<int>(),
+        m["successes"].get<int>(), 100 * m["rate"].get<double>(),
+        100 * m["ci95"][0].get<double>(), 100 * m["ci95"][1].get<double>(),
+        planning.is_null() ? "-" : Fixed(planning["median"], 2),
+        reasons.empty() ? "-"
+                        : MdCell(fmt::format("{}", fmt::join(reasons, ", "))));
+  }
+
+  // failure kinds per model, the most frequent overall first
+  json totals = json::object();
+  for (const json& name : order) {
+    for (const auto& [kind, count] :
+         summary["models"][name.get<std::string>()]["failures"].items())
+      totals[kind] = totals.value(kind, 0) + count.get<int>();
+  }
+  if (!totals.empty()) {
+    md += "\n## Failure kinds\n\n| kind |";
+    std::string rule = "|---|";
+    for (const json& name : order) {
+      md += fmt::format(" {} |", MdCell(name.get<std::string>()));
+      rule += "---:|";
+    }
+    md += "\n" + rule + "\n";
+    for (const auto& [kind, total] : KindsByCount(totals)) {
+      md += fmt::format("| {} |", MdCell(kind));
+      for (const json& name : order) {
+        const json& f = summary["models"][name.get<std::string>()]["failures"];
+        md += fmt::format(" {} |", f.value(kind, 0));
+      }
+      md += "\n";
+    }
+  }
+
+  // modelling error of successes vs. failures
+  md += "\n## Modelling error vs. outcome\n\n";
+  bool any = false;
+  for (const json& name : order) {
+    const json& mvs =
+        summary["models"][name.get<std::string>()]["modelling_vs_success"];
+    if (mvs.is_null()) continue;
+    any = true;
+    md += fmt::format(
+        "- {}: successes: {}; failures: {}\n", MdCell(name.get<std::string>()),
+        ModellingText(mvs["success"]), ModellingText(mvs["failure"]));
+  }
+  if (!any) md += "No run records modelling errors.\n";
+
+  // paired outcomes: which model's failures the others do not share
+  if (!summary["paired"].empty()) {
+    md += "\n## Paired outcomes (same scenario and seed)\n\n";
+    for (size_t i = 0; i < order.size(); ++i) {
+      for (size_t j = i + 1; j < order.size(); ++j) {
+        const std::string a = order[i].get<std::string>();
+        const std::string b = order[j].get<std::string>();
+        const json& p = summary["paired"][fmt::format("{} vs {}", a, b)];
+        md += fmt::format(
+            "- {} vs {}: {} cases, {} differ (only {} succeeded: {}; only {} "
+            "succeeded: {})\n",
+            MdCell(a), MdCell(b), p["cases"].get<int>(), p["differ"].get<int>(),
+            MdCell(a), p["first_only_success"].get<int>(), MdCell(b),
+            p["second_only_success"].get<int>());
+      }
+    }
+  }
+  return md;
+}
+
+// ------------------------------------------------------------ command --
+
+CLI::App* AddReportCommand(CLI::App& app, ReportArgs* args) {
+  CLI::App* report = app.add_subcommand(
+      "report",
+      "summarize a batch of runs (DIR/runs/*.json): success rate per model "
+      "source with 95% Wilson intervals, failure kinds, planning times, "
+      "modelling error vs. outcome and paired outcomes; writes summary.json, "
+      "summary.csv, summary.md and plots/*.png (gnuplot) and prints the "
+      "Markdown");
+  report->add_option("dir", args->dir, "batch folder holding runs/*.json")
+      ->required();
+  report->add_option("--out", args->out,
+                     "output folder (default: DIR; created when missing)");
+  report->add_flag_callback(
+      "--no-plots", [args]() { args->plots = false; },
+      "do not write plots/ (no gnuplot call)");
+  return report;
+}
+
+int RunReport(const ReportArgs& args) {
+  const ResultFiles files = ReadResults(args.dir);
+  const json summary = Summarize(files.results, files.files);
+  const fs::path out = OutputDir(args);
+
+  const std::string md = SummaryMarkdown(summary);
+  WriteText(out, "summary.json", summary.dump(2) + "\n");
+  WriteText(out, "summary.csv", SummaryCsv(summary));
+  WriteText(out, "summary.md", md);
+  std::vector<std::string> written = {"summary.json", "summary.csv",
+                                      "summary.md"};
+  if (args.plots) {
+    // the runs again, for the per-run figures (already validated)
+    const std::vector<Run> runs = ParseRuns(files.results, files.files);
+    for (const std::string& f : WritePlots(out, summary, runs))
+      written.push_back(f);
+  }
+
+  // the summary on stdout, what was written on stderr
+  fmt::print("{}", md);
+  fmt::print(stderr, "report: {} runs; wrote {} in {}\n",
+             summary["runs"].get<int>(),
+             fmt::format("{}", fmt::join(written, ", ")), out.string());
+  return 0;
+}
+
+}  // namespace climb::cli

@@ -1,0 +1,476 @@
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli_common.h"
+#include "report_command.h"
+
+namespace climb::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+constexpr double kEps = std::numeric_limits<double>::epsilon();
+// reference values quoted to 4 decimals are off by at most half a unit in
+// the last place
+constexpr double kFourDecimals = 0.5e-4;
+// summary.json rounds to 6 significant digits: a relative error of at most
+// 5e-7 (1e-6 leaves room for the rounding of the reference itself)
+constexpr double kSixDigits = 1e-6;
+
+bool Contains(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
+
+// a minimal valid result; `extra` is merged in (null removes a key)
+json Result(const std::string& scenario, int seed, const std::string& model,
+            const std::string& outcome, const json& extra = json::object()) {
+  json r = {{"run_id", fmt::format("{}__s{}__{}", scenario, seed, model)},
+            {"scenario", scenario},
+            {"seed", seed},
+            {"model_source", model},
+            {"outcome", outcome}};
+  r.merge_patch(extra);
+  return r;
+}
+
+json Failure(const std::string& kind, const std::string& reason) {
+  return {{"failure", {{"kind", kind}, {"step", 2}, {"reason", reason}}},
+          {"failure_reason", reason}};
+}
+
+json Planned(double seconds, bool found = true) {
+  return {{"plan", {{"found", found}, {"seconds", seconds}}}};
+}
+
+json Merged(json a, const json& b) {
+  a.merge_patch(b);
+  return a;
+}
+
+// the message of the UsageError that summarizing `results` throws
+std::string ErrorOf(const std::vector<json>& results,
+                    const std::vector<std::string>& sources = {}) {
+  try {
+    Summarize(results, sources);
+  } catch (const UsageError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no UsageError";
+  return "";
+}
+
+// a fresh empty folder under the system's temporary folder
+fs::path TempDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() /
+                       fmt::format("climb_report_test_{}_{}", getpid(), name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+void WriteFile(const fs::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+}
+
+std::string ReadFile(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// a batch of three model sources over two scenarios, crafted so that every
+// statistic below has a known value
+std::vector<json> Batch() {
+  const json tem_modelling = {{"modelling",
+                               {{"mean_midpoint_distance", 0.010},
+                                {"mean_relative_length_error", 0.02},
+                                {"recall", 1.0}}}};
+  const auto modelled = [](double midpoint, double recall) {
+    return json{{"modelling",
+                 {{"mean_midpoint_distance", midpoint},
+                  {"mean_relative_length_error", 0.05},
+                  {"recall", recall}}}};
+  };
+  return {
+      // truth: 3 of 4 succeed; planning 1, 2, 3, 4 s
+      Result("random", 0, "truth", "success", Planned(1.0)),
+      Result("random", 1, "truth", "success", Planned(2.0)),
+      Result("random", 2, "truth", "success", Planned(4.0)),
+      Result("ladder", 7, "truth", "failure",
+             Merged(Failure("goal not reached", "goal not reached: 40 mm off"),
+                    Planned(3.0))),
+      // tem: 1 success, 2 missed grasps, 1 collision, 1 crash
+      Result("random", 0, "tem", "success",
+             Merged(tem_modelling, Planned(10.0))),
+      Result("random", 1, "tem", "failure",
+             Merged(Merged(Failure("missed grasp", "missed grasp at step 2"),
+                           modelled(0.030, 0.9)),
+                    Planned(20.0))),
+      Result("random", 2, "tem", "failure",
+             Merged(Failure("missed grasp", "missed grasp at step 2"),
+                    modelled(0.050, 0.7))),
+      Result("ladder", 7, "tem", "failure",
+             Failure("collision", "collision of link3 with m2")),
+      Result("ladder", 8, "tem", "crash",
+             Merged(modelled(0.5, 0.1), {{"failure_reason", "exit code 139"}})),
+      // a model given by its file, sorted after truth, initial and tem
+      Result("random", 0, "/models/a.json", "success"),
+      Result("random", 0, "initial", "failure", {{"failure", nullptr}}),
+  };
+}
+
+// ------------------------------------------------------ WilsonInterval --
+
+TEST(Report, WilsonIntervalMatchesKnownValues) {
+  // 95% Wilson intervals computed independently (Python, the textbook
+  // formula) and quoted to 4 decimals
+  const Interval a = WilsonInterval(8, 10);
+  EXPECT_NEAR(a.lo, 0.4902, kFourDecimals);
+  EXPECT_NEAR(a.hi, 0.9433, kFourDecimals);
+  const Interval b = WilsonInterval(0, 10);
+  EXPECT_EQ(b.lo, 0.0);  // exact by construction
+  EXPECT_NEAR(b.hi, 0.2775, kFourDecimals);
+  const Interval c = WilsonInterval(10, 10);
+  EXPECT_NEAR(c.lo, 0.7225, kFourDecimals);
+  EXPECT_EQ(c.hi, 1.0);  // the formula gives 1 - 1 ulp; we pin it
+  const Interval d = WilsonInterval(1, 3);
+  EXPECT_NEAR(d.lo, 0.0615, kFourDecimals);
+  EXPECT_NEAR(d.hi, 0.7923, kFourDecimals);
+  // no runs: nothing is known
+  const Interval e = WilsonInterval(0, 0);
+  EXPECT_EQ(e.lo, 0.0);
+  EXPECT_EQ(e.hi, 1.0);
+}
+
+TEST(Report, WilsonIntervalContainsTheRateAndIsMonotone) {
+  for (int n : {1, 2, 5, 10, 37, 100, 1000}) {
+    Interval previous{-1, -1};
+    for (int k = 0; k <= n; ++k) {
+      const Interval ci = WilsonInterval(k, n);
+      const double p = static_cast<double>(k) / n;
+      EXPECT_LE(0.0, ci.lo);
+      EXPECT_LE(ci.lo, p) << k << "/" << n;
+      EXPECT_LE(p, ci.hi) << k << "/" << n;
+      EXPECT_LE(ci.hi, 1.0);
+      // one more success moves both bounds up
+      EXPECT_GT(ci.lo, previous.lo - (k == 0 ? 1 : 0)) << k << "/" << n;
+      EXPECT_GT(ci.hi, previous.hi) << k << "/" << n;
+      // symmetric under swapping successes and failures; a few ulps of 1
+      // from the subtraction 1 - hi
+      const Interval mirror = WilsonInterval(n - k, n);
+      EXPECT_NEAR(ci.lo, 1 - mirror.hi, 4 * kEps) << k << "/" << n;
+      previous = ci;
+    }
+  }
+  // the same rate over more runs narrows the interval
+  double width = 1;
+  for (int n : {10, 100, 1000}) {
+    const Interval ci = WilsonInterval(n / 2, n);
+    EXPECT_LT(ci.hi - ci.lo, width);
+    width = ci.hi - ci.lo;
+  }
+  // a larger z widens it
+  const Interval z1 = WilsonInterval(8, 10, 1.0);
+  EXPECT_GT(z1.lo, WilsonInterval(8, 10).lo);
+}
+
+TEST(Report, WilsonIntervalRejectsImpossibleCounts) {
+  EXPECT_THROW(WilsonInterval(11, 10), std::invalid_argument);
+  EXPECT_THROW(WilsonInterval(-1, 10), std::invalid_argument);
+  EXPECT_THROW(WilsonInterval(0, -1), std::invalid_argument);
+  EXPECT_THROW(WilsonInterval(1, 2, 0.0), std::invalid_argument);
+  try {
+    WilsonInterval(11, 10);
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "WilsonInterval: successes = 11, runs = 10: expected 0 <= "
+              "successes <= runs");
+  }
+}
+
+// ----------------------------------------------------------- Summarize --
+
+TEST(Report, SummarizeCountsRatesAndFailureKinds) {
+  const json s = Summarize(Batch());
+  EXPECT_EQ(s["runs"], 11);
+  EXPECT_EQ(s["model_order"],
+            json({"truth", "initial", "tem", "/models/a.json"}));
+  EXPECT_EQ(s["scenarios"], json({"ladder", "random"}));
+  EXPECT_EQ(s["seeds"], json({0, 8}));
+
+  const json& truth = s["models"]["truth"];
+  EXPECT_EQ(truth["runs"], 4);
+  EXPECT_EQ(truth["successes"], 3);
+  EXPECT_EQ(truth["plan_found"], 4);
+  EXPECT_NEAR(truth["rate"].get<double>(), 0.75, kEps);
+  const Interval ci = WilsonInterval(3, 4);
+  EXPECT_NEAR(truth["ci95"][0].get<double>(), ci.lo, kSixDigits * ci.lo);
+  EXPECT_NEAR(truth["ci95"][1].get<double>(), ci.hi, kSixDigits * ci.hi);
+  EXPECT_EQ(truth["failures"], json({{"goal not reached", 1}}));
+
+  // crashes are runs, not successes, and a failure kind of their own
+  const json& tem = s["models"]["tem"];
+  EXPECT_EQ(tem["runs"], 5);
+  EXPECT_EQ(tem["successes"], 1);
+  EXPECT_EQ(tem["crashes"], 1);
+  EXPECT_NEAR(tem["rate"].get<double>(), 0.2, kEps);
+  EXPECT_EQ(tem["failures"],
+            json({{"missed grasp", 2}, {"collision", 1}, {"crash", 1}}));
+  EXPECT_EQ(tem["plan_found"], 2);
+
+  // a failure without a kind is counted as "unknown"
+  EXPECT_EQ(s["models"]["initial"]["failures"], json({{"unknown", 1}}));
+  EXPECT_EQ(s["models"]["/models/a.json"]["successes"], 1);
+}
+
+TEST(Report, SummarizeTimesAndModellingError) {
+  const json s = Summarize(Batch());
+  // truth planned in 1, 2, 3, 4 s: median (2 + 3) / 2, p90 by linear
+  // interpolation at 0.9 * 3 = 2.7 -> 3 + 0.7 * (4 - 3); the values are
+  // short decimals, so only the last bit of the arithmetic can differ
+  const json& truth = s["models"]["truth"]["planning_seconds"];
+  EXPECT_NEAR(truth["median"].get<double>(), 2.5, 4 * kEps);
+  EXPECT_NEAR(truth["p90"].get<double>(), 3.7, 4 * 3.7 * kEps);
+  EXPECT_NEAR(truth["mean"].get<double>(), 2.5, 4 * kEps);
+  EXPECT_EQ(truth["n"], 4);
+  // tem: only two runs record a planning time
+  const json& tem = s["models"]["tem"]["planning_seconds"];
+  EXPECT_EQ(tem["n"], 2);
+  EXPECT_NEAR(tem["median"].get<double>(), 15.0, 4 * 15 * kEps);
+  // no planning times at all: null, not 0
+  EXPECT_TRUE(s["models"]["initial"]["planning_seconds"].is_null());
+
+  // modelling error of successes vs. failures; the crash (0.5 m) is left
+  // out and the collision run has no modelling record
+  const json& mvs = s["models"]["tem"]["modelling_vs_success"];
+  EXPECT_EQ(mvs["success"]["runs"], 1);
+  EXPECT_NEAR(mvs["success"]["mean_midpoint_distance"].get<double>(), 0.010,
+              kSixDigits * 0.010);
+  EXPECT_EQ(mvs["failure"]["runs"], 2);
+  EXPECT_NEAR(mvs["failure"]["mean_midpoint_distance"].get<double>(), 0.040,
+              kSixDigits * 0.040);
+  EXPECT_NEAR(mvs["failure"]["recall"].get<double>(), 0.8, kSixDigits * 0.8);
+  // the true truss is not modelled
+  EXPECT_TRUE(s["models"]["truth"]["modelling_vs_success"].is_null());
+}
+
+TEST(Report, SummarizePairsOutcomesAndListsReasons) {
+  const json s = Summarize(Batch());
+  // truth and tem both ran random 0, 1, 2 and ladder 7: they differ on
+  // random 1 and 2 (truth succeeded, tem did not); ladder 8 only tem ran
+  const json& p = s["paired"]["truth vs tem"];
+  EXPECT_EQ(p["models"], json({"truth", "tem"}));
+  EXPECT_EQ(p["cases"], 4);
+  EXPECT_EQ(p["differ"], 2);
+  EXPECT_EQ(p["first_only_success"], 2);
+  EXPECT_EQ(p["second_only_success"], 0);
+  EXPECT_EQ(s["paired"]["initial vs tem"]["cases"], 1);
+  EXPECT_EQ(s["paired"]["initial vs tem"]["second_only_success"], 1);
+
+  // distinct reasons in (scenario, seed) order, each with its run
+  EXPECT_EQ(s["failure_examples"]["tem"],
+            json({"collision of link3 with m2 (ladder__s7__tem)",
+                  "exit code 139 (ladder__s8__tem)",
+                  "missed grasp at step 2 (random__s1__tem)"}));
+  EXPECT_FALSE(s["failure_examples"].contains("/models/a.json"));
+}
+
+TEST(Report, SummarizeIsIndependentOfInputOrder) {
+  std::vector<json> results = Batch();
+  const std::string expected = Summarize(results).dump(2);
+  std::reverse(results.begin(), results.end());
+  EXPECT_EQ(Summarize(results).dump(2), expected);
+  std::rotate(results.begin(), results.begin() + 4, results.end());
+  EXPECT_EQ(Summarize(results).dump(2), expected);
+}
+
+TEST(Report, SummarizeToleratesMissingOptionalFields) {
+  // only the required fields, and optional ones of the wrong type
+  const json s =
+      Summarize({Result("random", 3, "tem", "success",
+                        {{"plan", {{"seconds", "fast"}, {"found", 1}}},
+                         {"execution", nullptr},
+                         {"modelling", {{"recall", "all"}}}}),
+                 Result("random", 4, "tem", "failure")});
+  const json& tem = s["models"]["tem"];
+  EXPECT_EQ(tem["runs"], 2);
+  EXPECT_EQ(tem["plan_found"], 0);
+  EXPECT_TRUE(tem["planning_seconds"].is_null());
+  EXPECT_TRUE(tem["real_time_factor_median"].is_null());
+  EXPECT_TRUE(tem["modelling_vs_success"]["success"]["recall"].is_null());
+  EXPECT_EQ(tem["failures"], json({{"unknown", 1}}));
+}
+
+TEST(Report, SummarizeRejectsBadResults) {
+  json no_outcome = Result("random", 3, "tem", "success");
+  no_outcome.erase("outcome");
+  EXPECT_EQ(ErrorOf({no_outcome}, {"runs/random__s3__tem.json"}),
+            "runs/random__s3__tem.json: missing \"outcome\"; a run result "
+            "needs scenario, seed, model_source and outcome");
+  // without sources the message names the index
+  EXPECT_TRUE(Contains(ErrorOf({Batch()[0], no_outcome}),
+                       "results[1]: missing \"outcome\""));
+  EXPECT_TRUE(Contains(ErrorOf({Result("random", 3, "tem", "ok")}),
+                       "\"outcome\" is \"ok\" (string); expected \"success\", "
+                       "\"failure\" or \"crash\""));
+  EXPECT_TRUE(Contains(
+      ErrorOf({Result("random", 3, "tem", "success", {{"seed", "3"}})}),
+      "\"seed\" is \"3\" (string); expected a non-negative integer"));
+  EXPECT_TRUE(Contains(
+      ErrorOf({Result("random", 3, "tem", "success", {{"seed", 2.5}})}),
+      "\"seed\" is 2.5 (number)"));
+  EXPECT_TRUE(
+      Contains(ErrorOf({Result("random", 3, "tem", "success", {{"seed", -1}})}),
+               "expected a non-negative integer"));
+  EXPECT_TRUE(Contains(ErrorOf({json::array()}), "expected a JSON object"));
+
+  // a second run of the same case names both files
+  EXPECT_EQ(ErrorOf({Result("random", 3, "tem", "success"),
+                     Result("random", 3, "tem", "failure")},
+                    {"runs/b.json", "runs/a.json"}),
+            "runs/a.json and runs/b.json: both are the run of scenario "
+            "'random', seed 3, model source 'tem'; keep one of them (or "
+            "report them from separate folders)");
+  EXPECT_THROW(Summarize({}), UsageError);
+}
+
+// -------------------------------------------------------- CSV, Markdown --
+
+TEST(Report, CsvHasOneFixedFormatRowPerModel) {
+  const std::string csv = SummaryCsv(Summarize(Batch()));
+  const Interval truth = WilsonInterval(3, 4);
+  const Interval tem = WilsonInterval(1, 5);
+  const Interval initial = WilsonInterval(0, 1);
+  const Interval a = WilsonInterval(1, 1);
+  // ties between failure kinds go to the alphabetically first
+  EXPECT_EQ(
+      csv, fmt::format(
+               "model,runs,successes,rate,ci95_lo,ci95_hi,plan_found,"
+               "planning_median_s,planning_p90_s,top_failure\n"
+               "truth,4,3,0.7500,{:.4f},{:.4f},4,2.500,3.700,goal not reached\n"
+               "initial,1,0,0.0000,{:.4f},{:.4f},0,,,unknown\n"
+               "tem,5,1,0.2000,{:.4f},{:.4f},2,15.000,19.000,missed grasp\n"
+               "/models/a.json,1,1,1.0000,{:.4f},{:.4f},0,,,\n",
+               truth.lo, truth.hi, initial.lo, initial.hi, tem.lo, tem.hi, a.lo,
+               a.hi));
+  // a model name with a comma is quoted
+  const std::string quoted =
+      SummaryCsv(Summarize({Result("r", 0, "a,b", "success")}));
+  EXPECT_TRUE(Contains(quoted, "\n\"a,b\",1,1,")) << quoted;
+}
+
+TEST(Report, MarkdownTablesNameModelsAndReasons) {
+  const std::string md = SummaryMarkdown(Summarize(Batch()));
+  EXPECT_TRUE(Contains(md,
+                       "| model | runs | successes | rate | 95% CI (Wilson) | "
+                       "median planning s | main failure reasons |\n"))
+      << md;
+  EXPECT_TRUE(Contains(md,
+                       "| truth | 4 | 3 | 75.0% | [30.1%, 95.4%] | 2.50 | "
+                       "goal not reached (1) |\n"))
+      << md;
+  EXPECT_TRUE(Contains(md, "| missed grasp | 0 | 0 | 2 | 0 |\n")) << md;
+  EXPECT_TRUE(Contains(md, "- tem: successes: midpoint 10.0 mm")) << md;
+  EXPECT_TRUE(Contains(md, "- truth vs tem: 4 cases, 2 differ")) << md;
+}
+
+// ------------------------------------------------------- files, command --
+
+TEST(Report, ReadResultsSkipsPartialFilesAndNamesBadOnes) {
+  const fs::path dir = TempDir("read");
+  EXPECT_THROW(ReadResults((dir / "missing").string()), UsageError);
+  EXPECT_THROW(ReadResults(dir.string()), UsageError);  // no runs/
+  fs::create_directories(dir / "runs");
+  WriteFile(dir / "runs" / "a.json.tmp", "{");
+  WriteFile(dir / "runs" / ".b.json", "{");
+  try {
+    ReadResults(dir.string());
+    ADD_FAILURE() << "no UsageError for a folder without results";
+  } catch (const UsageError& e) {
+    EXPECT_TRUE(Contains(e.what(), "holds no result file")) << e.what();
+  }
+  WriteFile(dir / "runs" / "c.json", Batch()[0].dump());
+  const ResultFiles files = ReadResults(dir.string());
+  ASSERT_EQ(files.results.size(), 1u);
+  EXPECT_EQ(files.files[0], (dir / "runs" / "c.json").string());
+
+  WriteFile(dir / "runs" / "d.json", "{\"scenario\": ");
+  try {
+    ReadResults(dir.string());
+    ADD_FAILURE() << "no UsageError for truncated JSON";
+  } catch (const UsageError& e) {
+    EXPECT_TRUE(
+        Contains(e.what(), (dir / "runs" / "d.json").string() + ": not valid"))
+        << e.what();
+  }
+  fs::remove_all(dir);
+}
+
+TEST(Report, RunReportWritesTheSameFilesTwice) {
+  const fs::path dir = TempDir("run");
+  fs::create_directories(dir / "runs");
+  for (const json& r : Batch()) {
+    const std::string id = r["run_id"];
+    std::string name = id;
+    std::replace(name.begin(), name.end(), '/', '_');
+    WriteFile(dir / "runs" / (name + ".json"), r.dump(2));
+  }
+  ReportArgs args;
+  args.dir = dir.string();
+  args.out = (dir / "out").string();
+  args.plots = false;
+  testing::internal::CaptureStdout();
+  EXPECT_EQ(RunReport(args), 0);
+  const std::string printed = testing::internal::GetCapturedStdout();
+  const fs::path out = dir / "out";
+  const std::string summary = ReadFile(out / "summary.json");
+  EXPECT_EQ(json::parse(summary), Summarize(Batch()));
+  EXPECT_EQ(ReadFile(out / "summary.csv"), SummaryCsv(Summarize(Batch())));
+  EXPECT_EQ(printed, ReadFile(out / "summary.md"));
+  EXPECT_FALSE(fs::exists(out / "plots"));
+  EXPECT_FALSE(fs::exists(out / "summary.json.tmp"));
+
+  // the same inputs give byte-identical outputs
+  testing::internal::CaptureStdout();
+  RunReport(args);
+  testing::internal::GetCapturedStdout();
+  EXPECT_EQ(ReadFile(out / "summary.json"), summary);
+  fs::remove_all(dir);
+}
+
+TEST(Report, CommandParsesItsOptions) {
+  CLI::App app;
+  ReportArgs args;
+  CLI::App* report = AddReportCommand(app, &args);
+  const char* argv[] = {"climbsim", "report", "batch",
+                        "--out",    "o",      "--no-plots"};
+  app.parse(6, const_cast<char**>(argv));
+  EXPECT_TRUE(report->parsed());
+  EXPECT_EQ(args.dir, "batch");
+  EXPECT_EQ(args.out, "o");
+  EXPECT_FALSE(args.plots);
+
+  // the folder is required
+  CLI::App app2;
+  ReportArgs args2;
+  AddReportCommand(app2, &args2);
+  const char* argv2[] = {"climbsim", "report"};
+  EXPECT_THROW(app2.parse(2, const_cast<char**>(argv2)), CLI::ParseError);
+  EXPECT_TRUE(args2.plots);
+}
+
+}  // namespace
+}  // namespace climb::cli

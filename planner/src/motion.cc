@@ -282,6 +282,7 @@ struct MotionPlanner::Impl {
     options.robot = p;
     options.offscreen_width = 64;
     options.offscreen_height = 64;
+    options.validate_truss = false;  // models may overlap themselves
     return sim::BuildScene(truss, placement, options);
   }
 

@@ -98,17 +98,6 @@ ClimbResult Climb(const models::Truss& truth, const models::Truss& model,
     result.plan.reason = result.reason;
     return result;
   }
-  try {
-    models::ValidateTruss(result.start.model);
-  } catch (const models::TrussError& e) {
-    result.outcome = "failure";
-    result.failure_kind = "no plan";
-    result.reason =
-        std::string("no plan: the truss model is not a physical truss: ") +
-        e.what();
-    result.plan.reason = result.reason;
-    return result;
-  }
   result.plan = planner::PlanClimb(result.start.model, result.start.placement,
                                    goal, goal_tolerance, params,
                                    options.planner);

@@ -126,7 +126,7 @@ std::string BuildScene(const models::Truss& truss,
                        const RobotPlacement& placement,
                        const SceneOptions& options) {
   options.Validate();
-  models::ValidateTruss(truss);
+  if (options.validate_truss) models::ValidateTruss(truss);
 
   // bounds of the truss for cameras and lights
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = -lo;

@@ -1,6 +1,7 @@
 // InferLinkers: nodes where modelled members meet (no PCL here).
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 #include <string>
 #include <vector>
@@ -21,7 +22,7 @@ int Root(std::vector<int>& parent, int i) {
 
 std::vector<models::Linker> InferLinkers(
     const std::vector<models::Member>& members, double join_distance,
-    double min_radius) {
+    double min_radius, double max_parallel_angle) {
   const int n = 2 * static_cast<int>(members.size());
   auto end = [&](int e) -> const Eigen::Vector3d& {
     const models::Member& m = members[static_cast<size_t>(e / 2)];
@@ -32,6 +33,12 @@ std::vector<models::Linker> InferLinkers(
   for (int i = 0; i < n; ++i) {
     for (int j = i + 1; j < n; ++j) {
       if (i / 2 == j / 2) continue;  // the two ends of one member
+      // nearly parallel members meeting end to end are pieces of one
+      // member split by a gap (an occlusion), not a junction
+      const double cosine =
+          std::abs(members[static_cast<size_t>(i / 2)].Direction().dot(
+              members[static_cast<size_t>(j / 2)].Direction()));
+      if (cosine > std::cos(max_parallel_angle)) continue;
       if ((end(i) - end(j)).norm() < join_distance)
         parent[Root(parent, i)] = Root(parent, j);
     }

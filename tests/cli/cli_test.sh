@@ -102,22 +102,44 @@ expect_text "unknown subcommand is named" "unknown subcommand 'frobnicate'"
 expect_exit 2 "negative --frames" -- "$bin" dataset exp1 --out "$work/neg" --frames -7
 expect_text "negative --frames explained" "expected 1..100000 frames"
 expect_exit 2 "negative --seed" -- "$bin" run exp1 --out "$work/neg" --seed -3
-expect_text "negative --seed explained" "expected a non-negative integer"
+expect_text "negative --seed explained" "expected an integer in 0..4294967295"
 
-# run: does what exists and says what is not built
-expect_exit 0 "run exp1" -- "$bin" run exp1 --out "$work/run" --hold 1
+# run: the whole loop. With the true truss (no scan) and with the TEM model
+# of a CI-sized scan (the first 12 frames of exp1's 30), exp1 climbs to its
+# goal; planning and execution are deterministic for a seed
+expect_exit 0 "run exp1 --model truth" -- "$bin" run exp1 --out "$work/run_truth" --model truth
+expect_text "truth run reaches the goal" "outcome: success"
+grep -q '"outcome": "success"' "$work/run_truth/report.json" && pass "truth report: success" \
+  || fail "truth report.json lacks success"
+[ ! -e "$work/run_truth/scan" ] && pass "truth run does not scan" || fail "truth run wrote a scan"
+expect_exit 0 "run exp1 --model tem (12 frames)" -- "$bin" run exp1 --out "$work/run" --model tem --frames 12
 cp "$work/out.txt" "$work/run/stdout.txt"
-expect_text "run names missing stages" "not built yet"
-[ -s "$work/run/scan/depth.txt" ] && pass "run keeps its scan as a dataset" || fail "run wrote no scan/depth.txt"
-grep -q '"scan"' "$work/run/report.json" && pass "report has the scan stage" || fail "report lacks the scan stage"
+expect_text "tem run reaches the goal" "outcome: success"
 expect_text "run prints the report path" "report: $work/run/report.json"
-grep -q '"outcome": "incomplete"' "$work/run/report.json" && pass "report outcome" \
-  || fail "report.json lacks the outcome"
-expect_exit 2 "run --model tem is refused until run plans" -- "$bin" run exp1 --out "$work/r2" --model tem
+[ -s "$work/run/scan/depth.txt" ] && pass "run keeps its scan as a dataset" || fail "run wrote no scan/depth.txt"
 [ -s "$work/run/cloud.pcd" ] && pass "run writes the map" || fail "run wrote no cloud.pcd"
 [ -s "$work/run/model/members.json" ] && pass "run writes the TEM model" || fail "run wrote no model/members.json"
-grep -q '"model"' "$work/run/report.json" && pass "report has the model stage" || fail "report lacks the model stage"
 grep -q "TEM      length error" "$work/run/stdout.txt" && pass "run prints the TEM errors" || fail "run summary lacks TEM"
+python3 - "$work/run/report.json" "$work/run/plan.json" <<'PY' && pass "report.json and plan.json hold the loop" || fail "report.json/plan.json incomplete"
+import json, sys
+r = json.load(open(sys.argv[1])); p = json.load(open(sys.argv[2]))
+assert r["outcome"] == "success" and r["failure"] is None, r["failure_reason"]
+assert r["model_source"] == "tem" and r["seed"] == 1
+assert r["modelling"]["recall"] == 1.0
+assert r["plan"]["found"] and r["plan"]["steps"] == len(p["steps"]) > 0
+e = r["execution"]
+assert e["steps_executed"] == r["plan"]["steps"]
+# every grasp closed within the 10 mm capture tolerance of a true axis
+assert all(s["radial_offset"] <= 0.010 for s in e["steps"])
+for k in ("scan", "map", "model", "plan", "execute", "total"):
+    assert r["timings"][k] >= 0, k
+assert "ompl" in r["versions"] and "mujoco" in r["versions"]
+PY
+expect_exit 0 "run again" -- "$bin" run exp1 --out "$work/run_again" --model tem --frames 12
+cmp -s "$work/run/plan.json" "$work/run_again/plan.json" && pass "same seed, same plan.json" \
+  || fail "plan.json differs between two runs of one seed"
+expect_exit 2 "run --frames 0" -- "$bin" run exp1 --out "$work/neg" --frames 0
+expect_exit 2 "run --model bogus" -- "$bin" run exp1 --out "$work/neg" --model bogus
 
 # map: a dataset fused into a cloud
 expect_exit 0 "map exp1 dataset" -- "$bin" map "$work/ds" --out "$work/c.pcd"

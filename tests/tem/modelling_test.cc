@@ -228,6 +228,11 @@ TEST(InferLinkers, OneNodePerJunctionReachingEveryEnd) {
   // radius √(0.03² + 0.035²) = 0.0461
   EXPECT_LT((l[1].position - Eigen::Vector3d(2.97, 1.035, 1)).norm(), 1e-9);
   EXPECT_NEAR(l[1].size.x(), std::hypot(0.03, 0.035), 1e-9);
+  // two pieces of one member, 5 cm apart end to end, are no junction
+  const std::vector<models::Member> pieces = {
+      {"p0", {0, 0, 1}, {0.6, 0, 1}, 0.02},
+      {"p1", {0.65, 0.003, 1}, {1.4, 0.003, 1}, 0.02}};
+  EXPECT_TRUE(InferLinkers(pieces).empty());
   // the model with its nodes is a physical truss
   models::Truss t;
   t.members = members;

@@ -36,6 +36,10 @@ struct SceneOptions {
   /// stack: per-frame cost on llvmpipe falls from ~9 to ~2.4 ms.)
   int cylinder_slices{32};
   bool include_robot{true};
+  /// Check models::ValidateTruss first. A modelled truss may break its
+  /// rules (a member found twice overlaps itself) and still be planned on:
+  /// planners build their collision scenes with this off.
+  bool validate_truss{true};
   models::ClimbotParams robot;
 
   /// Throws std::invalid_argument naming the field, value and allowed range.

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -236,11 +237,12 @@ std::vector<int> CropOrientedBox(const PointCloud& cloud,
 /// large enough to reach all of them (at least `min_radius`). TEM models
 /// members only; the nodes keep a planner's grasps and motions clear of the
 /// junctions and make the model a physical truss (members meet at linkers,
-/// models::ValidateTruss). Ids are "n0", "n1", ... in order of the first
-/// member end of each node.
+/// models::ValidateTruss). Ends of members within `max_parallel_angle` of
+/// parallel never join: those are pieces of one member cut by an occlusion.
+/// Ids are "n0", "n1", ... in order of the first member end of each node.
 std::vector<models::Linker> InferLinkers(
     const std::vector<models::Member>& members, double join_distance = 0.2,
-    double min_radius = 0.03);
+    double min_radius = 0.03, double max_parallel_angle = 10 * M_PI / 180);
 
 /// A right-handed frame M for a member: origin at a, z along a → b.
 Eigen::Isometry3d MemberFrame(const models::Member& member);

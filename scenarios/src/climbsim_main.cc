@@ -312,7 +312,10 @@ json EvaluationSummary(const tem::Evaluation& e) {
           {"mean_relative_length_error", e.mean_relative_length_error},
           {"mean_length_error", e.mean_length_error},
           {"mean_midpoint_distance", e.mean_midpoint_distance},
-          {"mean_axis_angle", e.mean_axis_angle}};
+          {"mean_axis_angle", e.mean_axis_angle},
+          {"mean_radius_error", e.mean_radius_error},
+          {"mean_axis_offset", e.mean_axis_offset},
+          {"max_axis_offset", e.max_axis_offset}};
 }
 
 json ExecutionJson(const sim::ExecutionResult& e) {

@@ -117,6 +117,7 @@ json EvaluationJson(const tem::Evaluation& ev) {
       m["midpoint_distance"] = e.midpoint_distance;
       m["axis_angle_deg"] = e.axis_angle * 180.0 / M_PI;
       m["radius_error"] = e.radius_error;
+      m["axis_offset"] = e.axis_offset;
     }
     members.push_back(m);
   }
@@ -135,6 +136,8 @@ json EvaluationJson(const tem::Evaluation& ev) {
           {"mean_midpoint_distance", ev.mean_midpoint_distance},
           {"mean_axis_angle_deg", ev.mean_axis_angle * 180.0 / M_PI},
           {"mean_radius_error", ev.mean_radius_error},
+          {"mean_axis_offset", ev.mean_axis_offset},
+          {"max_axis_offset", ev.max_axis_offset},
           {"members", members}};
 }
 

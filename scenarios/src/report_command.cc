@@ -211,7 +211,8 @@ std::vector<std::string> ModelOrder(const std::vector<Run>& runs) {
 
 // mean modelling error over the runs that carry a "modelling" object
 json ModellingMeans(const std::vector<const Run*>& runs) {
-  const char* const metrics[] = {"mean_midpoint_distance",
+  const char* const metrics[] = {"max_axis_offset", "mean_axis_offset",
+                                 "mean_midpoint_distance",
                                  "mean_relative_length_error",
                                  "mean_axis_angle", "recall", "precision"};
   json means = json::object();
@@ -538,7 +539,8 @@ Plot PlanningTimesPlot(const std::vector<Run>& runs,
   return p;
 }
 
-// mean axis-midpoint distance of the model (mm) vs. outcome: one column of
+// the largest axis offset of the model (mm: how far a grasp planned on it
+// lands from a true axis; the capture tolerance is 10 mm) vs. outcome: one column of
 // points per (model, outcome), spread sideways by a deterministic jitter
 Plot ModellingErrorPlot(const std::vector<Run>& runs,
                         const std::vector<std::string>& models) {
@@ -555,7 +557,7 @@ Plot ModellingErrorPlot(const std::vector<Run>& runs,
       for (const Run& r : runs) {
         if (r.model != model || r.outcome != outcome) continue;
         const auto d =
-            NumberAt(At(*r.result, "modelling"), "mean_midpoint_distance");
+            NumberAt(At(*r.result, "modelling"), "max_axis_offset");
         if (!d) continue;
         // golden-ratio sequence: evenly spread, the same on every run
         const double jitter = 0.5 * (std::fmod(k * 0.6180339887, 1.0) - 0.5);
@@ -567,7 +569,7 @@ Plot ModellingErrorPlot(const std::vector<Run>& runs,
       const std::string label = fmt::format("{} {}", model, outcome);
       p.data += fmt::format(
           "# block {}: {} runs of model {} with outcome {}; x (jittered), "
-          "mean midpoint distance mm, run\n{}\n\n",
+          "max axis offset mm, run\n{}\n\n",
           group, k, DatString(model), outcome, points);
       xtics += fmt::format("{}{} {}", group == 0 ? "" : ", ", GpString(label),
                            group);
@@ -579,13 +581,13 @@ Plot ModellingErrorPlot(const std::vector<Run>& runs,
     }
   }
   if (group == 0) {
-    p.why_empty = "no run records modelling.mean_midpoint_distance";
+    p.why_empty = "no run records modelling.max_axis_offset";
     return p;
   }
   p.script =
       GpHeader(p.name, "modelling error vs. run outcome") +
-      "set title 'Mean axis-midpoint distance of the model vs. outcome'\n"
-      "set ylabel 'mean midpoint distance (mm)'\n"
+      "set title 'Largest axis offset of the model vs. outcome'\n"
+      "set ylabel 'max axis offset (mm)'\n"
       "set yrange [0:*]\n" +
       fmt::format("set xrange [-0.6:{:.1f}]\n", group - 0.4) + "set xtics (" +
       xtics + ")\n" + plots + "\n";
@@ -867,7 +869,8 @@ std::string SummaryCsv(const json& summary) {
 
 namespace {
 
-// "12.0 mm midpoint, 2.10% length, recall 100%" for one group of runs
+// "axis offset 3.1 mm mean, 8.0 mm max; midpoint 12.0 mm, length error
+// 2.10%, recall 100% (n = 4)" for one group of runs (absent metrics left out)
 std::string ModellingText(const json& group) {
   const int n = group["runs"].get<int>();
   if (n == 0) return "no runs";
@@ -876,12 +879,17 @@ std::string ModellingText(const json& group) {
     const json& v = group[key];
     return v.is_number()
                ? fmt::format("{:.{}f}{}", k * v.get<double>(), decimals, unit)
-               : std::string("?");
+               : std::string();
   };
-  return fmt::format("midpoint {}, length error {}, recall {} (n = {})",
-                     scaled("mean_midpoint_distance", 1e3, 1, " mm"),
-                     scaled("mean_relative_length_error", 100, 2, "%"),
-                     scaled("recall", 100, 0, "%"), n);
+  std::string text;
+  const std::string mean = scaled("mean_axis_offset", 1e3, 1, " mm");
+  const std::string max = scaled("max_axis_offset", 1e3, 1, " mm");
+  if (!mean.empty() && !max.empty())
+    text = fmt::format("axis offset {} mean, {} max; ", mean, max);
+  return text + fmt::format("midpoint {}, length error {}, recall {} (n = {})",
+                            scaled("mean_midpoint_distance", 1e3, 1, " mm"),
+                            scaled("mean_relative_length_error", 100, 2, "%"),
+                            scaled("recall", 100, 0, "%"), n);
 }
 
 }  // namespace

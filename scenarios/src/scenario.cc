@@ -1062,8 +1062,14 @@ ModellingConfig ReadModelling(const Reader& r, const Item& item) {
                  Between(0, M_PI / 2, "rad", true)},
                 {"min_density", &o.min_density, Between(0, 1, "")},
                 {"merge_distance", &o.merge_distance, Between(0, kInf, "m")},
-                {"merge_gap", &o.merge_gap, Between(0, kInf, "m")}},
-               {{"max_slides", &o.max_slides, 0, 10000}},
+                {"merge_gap", &o.merge_gap, Between(0, kInf, "m")},
+                {"refit_band", &o.refit_band, Positive("m")},
+                {"refit_max_radius_change", &o.refit_max_radius_change,
+                 Between(0, kInf, "m")},
+                {"refit_max_tilt", &o.refit_max_tilt,
+                 Between(0, M_PI / 2, "rad", true)}},
+               {{"max_slides", &o.max_slides, 0, 10000},
+                {"refit_iterations", &o.refit_iterations, 0, 10}},
                {{"repeat_gap_rule", &o.repeat_gap_rule}});
   }
   {

@@ -2,7 +2,9 @@
 // member, endpoints from the gaps between projected points, merging.
 #include <fmt/format.h>
 #include <pcl/filters/crop_box.h>
+#include <pcl/sample_consensus/sac_model_cylinder.h>
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -77,6 +79,92 @@ double MedianBinCount(std::vector<double> d, double bin) {
   std::nth_element(counts.begin(), counts.begin() + counts.size() / 2,
                    counts.end());
   return counts[counts.size() / 2];
+}
+
+// Least-squares refit of member m (TemOptions::refit_*): the points of
+// `cloud` within the band of its surface along its length, not owned by an
+// initial member outside `own` (owner[j] < 0 or own[owner[j]]), with a
+// radial normal when normals are given. Returns false (m unchanged) when
+// there are too few points or the fit moves too far.
+bool Refit(const PclCloud::ConstPtr& cloud,
+           const std::vector<Eigen::Vector3f>& normals,
+           const std::vector<int>& owner, const std::vector<bool>& own,
+           const TemOptions& options, models::Member* m) {
+  const double min_radial = std::cos(options.normal_tolerance);
+  models::Member fit = *m;
+  double band = options.refit_band;
+  for (int it = 0; it < options.refit_iterations; ++it, band /= 2) {
+    const Eigen::Isometry3d X_WM = MemberFrame(fit);
+    const double reach = fit.radius + band;
+    const std::vector<int> box = Crop(cloud, X_WM, {-reach, -reach, 0.0},
+                                      {reach, reach, fit.Length()});
+    const Eigen::Isometry3d X_MW = X_WM.inverse();
+    pcl::Indices inliers;
+    for (int j : box) {
+      if (owner[j] >= 0 && !own[owner[j]]) continue;
+      const Eigen::Vector3d p_M =
+          X_MW * cloud->points[j].getVector3fMap().cast<double>();
+      const double rho = p_M.head<2>().norm();
+      if (std::abs(rho - fit.radius) > band || !(rho > 0)) continue;
+      if (!normals.empty() && normals[j].allFinite()) {
+        const Eigen::Vector3d radial_W =
+            X_WM.linear() * Eigen::Vector3d(p_M.x(), p_M.y(), 0.0) / rho;
+        if (std::abs(normals[j].cast<double>().dot(radial_W)) < min_radial)
+          continue;
+      }
+      inliers.push_back(j);
+    }
+    if (inliers.size() < 50) return false;
+    pcl::SampleConsensusModelCylinder<pcl::PointXYZ, pcl::Normal> model(cloud);
+    const Eigen::Vector3d u = fit.Direction();
+    Eigen::VectorXf coefficients(7);
+    coefficients << fit.a.cast<float>(), u.cast<float>(),
+        static_cast<float>(fit.radius);
+    Eigen::VectorXf optimized;
+    model.optimizeModelCoefficients(inliers, coefficients, optimized);
+    if (optimized.size() != 7 || !optimized.allFinite()) return false;
+    Eigen::Vector3d p0 = optimized.head<3>().cast<double>();
+    Eigen::Vector3d v = optimized.segment<3>(3).cast<double>().normalized();
+    double radius = std::abs(static_cast<double>(optimized[6]));
+    if (std::abs(radius - fit.radius) > options.refit_max_radius_change) {
+      // the surface seen is too narrow an arc to tell the radius from the
+      // axis depth: keep both, take only the direction of the surface
+      // points' principal axis (their spread along a long member dwarfs
+      // the cross-section's), through the old axis at their centroid
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      for (auto j : inliers) c += cloud->points[j].getVector3fMap().cast<double>();
+      c /= static_cast<double>(inliers.size());
+      Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+      for (auto j : inliers) {
+        const Eigen::Vector3d d =
+            cloud->points[j].getVector3fMap().cast<double>() - c;
+        cov += d * d.transpose();
+      }
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+      v = eig.eigenvectors().col(2);
+      p0 = fit.a + (c - fit.a).dot(u) * u;
+      radius = fit.radius;
+    }
+    if (v.dot(u) < 0) v = -v;
+    // the old ends projected onto the new axis
+    models::Member next = fit;
+    next.a = p0 + (fit.a - p0).dot(v) * v;
+    next.b = p0 + (fit.b - p0).dot(v) * v;
+    next.radius = radius;
+    fit = next;
+  }
+  // reject a fit that left the member
+  const Eigen::Vector3d mid = 0.5 * (m->a + m->b);
+  const Eigen::Vector3d v = fit.Direction();
+  const Eigen::Vector3d off = (mid - fit.a) - (mid - fit.a).dot(v) * v;
+  if (std::acos(std::min(1.0, std::abs(v.dot(m->Direction())))) >
+          options.refit_max_tilt ||
+      off.norm() > options.refit_band ||
+      std::abs(fit.radius - m->radius) > options.refit_band) {
+    return false;
+  }
+  *m = fit;
+  return true;
 }
 
 }  // namespace
@@ -222,6 +310,30 @@ TemResult CompleteMembers(const PointCloud& cloud,
     result.merged_from.push_back(ids);
   }
   result.seconds_merging = Seconds(t0);
+
+  // least-squares refit of each merged member over its whole length
+  t0 = Clock::now();
+  for (size_t k = 0; k < result.members.size() && options.refit_iterations > 0;
+       ++k) {
+    std::vector<bool> own(initial.size(), false);
+    for (size_t j : from[k]) own[j] = true;
+    models::Member m = result.members[k];
+    if (Refit(pcl_cloud, normals, owner, own, options, &m)) {
+      const models::Member& old = result.members[k];
+      const Eigen::Vector3d mid = 0.5 * (old.a + old.b);
+      const Eigen::Vector3d v = m.Direction();
+      result.refit_axis_shift +=
+          ((mid - m.a) - (mid - m.a).dot(v) * v).norm();
+      result.refit_radius_change += std::abs(m.radius - old.radius);
+      ++result.refitted;
+      result.members[k] = m;
+    }
+  }
+  if (result.refitted > 0) {
+    result.refit_axis_shift /= result.refitted;
+    result.refit_radius_change /= result.refitted;
+  }
+  result.seconds_refit = Seconds(t0);
   return result;
 }
 

@@ -118,11 +118,20 @@ Evaluation Evaluate(const models::Truss& truth,
       e.midpoint_distance = (Midpoint(mm) - Midpoint(tm)).norm();
       e.axis_angle = AxisAngle(mm, tm);
       e.radius_error = std::abs(mm.radius - tm.radius);
+      {
+        // the modelled axis's distance from the true one, at the true
+        // member's midpoint: what a grasp there misses by
+        const Eigen::Vector3d u = mm.Direction();
+        const Eigen::Vector3d d = Midpoint(tm) - mm.a;
+        e.axis_offset = (d - d.dot(u) * u).norm();
+      }
       ev.mean_length_error += e.length_error;
       ev.mean_relative_length_error += e.relative_length_error;
       ev.mean_midpoint_distance += e.midpoint_distance;
       ev.mean_axis_angle += e.axis_angle;
       ev.mean_radius_error += e.radius_error;
+      ev.mean_axis_offset += e.axis_offset;
+      ev.max_axis_offset = std::max(ev.max_axis_offset, e.axis_offset);
       ++matched_members;
     }
     ev.members.push_back(e);
@@ -134,6 +143,7 @@ Evaluation Evaluate(const models::Truss& truth,
     ev.mean_midpoint_distance /= n;
     ev.mean_axis_angle /= n;
     ev.mean_radius_error /= n;
+    ev.mean_axis_offset /= n;
   }
   ev.recall = ev.visible_members == 0
                   ? 1.0

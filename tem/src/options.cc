@@ -142,6 +142,18 @@ void TemOptions::Validate() const {
                "merge_distance", merge_distance, "merge_distance >= 0 (m)");
   RequireField(Finite(merge_gap) && merge_gap >= 0, s, "merge_gap", merge_gap,
                "merge_gap >= 0 (m)");
+  RequireField(refit_iterations >= 0 && refit_iterations <= 10, s,
+               "refit_iterations", refit_iterations,
+               "0 <= refit_iterations <= 10");
+  RequireField(Finite(refit_band) && refit_band > 0, s, "refit_band",
+               refit_band, "refit_band > 0 (m)");
+  RequireField(Finite(refit_max_radius_change) && refit_max_radius_change >= 0,
+               s, "refit_max_radius_change", refit_max_radius_change,
+               "refit_max_radius_change >= 0 (m)");
+  RequireField(Finite(refit_max_tilt) && refit_max_tilt > 0 &&
+                   refit_max_tilt <= M_PI / 2,
+               s, "refit_max_tilt", refit_max_tilt,
+               "0 < refit_max_tilt <= pi/2 (rad)");
 }
 
 void EvaluationOptions::Validate() const {

@@ -138,6 +138,26 @@ PY
 expect_exit 0 "run again" -- "$bin" run exp1 --out "$work/run_again" --model tem --frames 12
 cmp -s "$work/run/plan.json" "$work/run_again/plan.json" && pass "same seed, same plan.json" \
   || fail "plan.json differs between two runs of one seed"
+# eval + report: two truth runs of exp1 in two processes, then the summary
+expect_exit 0 "eval exp1 seeds 1..2" -- "$bin" eval exp1 --seeds 1..2 --models truth --jobs 2 --out "$work/ev"
+expect_text "eval counts the runs" "[2/2]"
+[ -s "$work/ev/runs/exp1__s1__truth.json" ] && [ -s "$work/ev/runs/exp1__s2__truth.json" ] \
+  && pass "eval writes one result per run" || fail "eval results missing"
+expect_exit 2 "eval refuses existing results without --resume" -- "$bin" eval exp1 --seeds 1..2 --models truth --out "$work/ev"
+expect_exit 0 "eval --resume has nothing to do" -- "$bin" eval exp1 --seeds 1..2 --models truth --out "$work/ev" --resume
+expect_exit 2 "eval rejects an unknown model" -- "$bin" eval exp1 --seeds 1 --models truth,oracle --out "$work/ev2"
+expect_text "eval names the allowed models" "truth, initial, tem"
+expect_exit 0 "report" -- "$bin" report "$work/ev"
+python3 - "$work/ev/summary.json" <<'PY' && pass "summary.json: 2 truth runs, 2 successes" || fail "summary.json wrong"
+import json, sys
+m = json.load(open(sys.argv[1]))["models"]["truth"]
+assert m["runs"] == 2 and m["successes"] == 2 and m["rate"] == 1.0, m
+lo, hi = m["ci95"]
+assert 0.34 < lo < 0.35 and hi == 1.0, m["ci95"]  # Wilson 2/2: [0.3424, 1]
+PY
+[ -s "$work/ev/summary.csv" ] && [ -s "$work/ev/summary.md" ] && pass "report writes csv and md" || fail "report outputs missing"
+expect_exit 2 "report of a folder without results" -- "$bin" report "$work/run"
+
 expect_exit 2 "run --frames 0" -- "$bin" run exp1 --out "$work/neg" --frames 0
 expect_exit 2 "run --model bogus" -- "$bin" run exp1 --out "$work/neg" --model bogus
 

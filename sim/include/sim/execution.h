@@ -35,11 +35,12 @@ struct ExecutionOptions {
   double start_settle{0.3};
   /// Contact between the swing gripper and a member is part of grasping or
   /// releasing it (not a collision) while the grasp centre is within this
-  /// distance of that member's axis: the planner's straight approach and
-  /// retreat (MotionOptions::approach_distance, 60 mm). A gripper that
-  /// arrives off the axis may bump the pole there; whether it holds is then
-  /// the capture check's verdict, as on the real robot.
-  double contact_zone{0.06};
+  /// distance of that member's axis: the open fingers reach 76 mm from the
+  /// centre, so a gripper that arrives (or leaves) a little off the axis
+  /// brushes a pole of up to 40 mm radius from 0.12 m on. Whether it then
+  /// holds is the capture check's verdict, as on the real robot; contacts
+  /// with linkers, the ground or other parts of the robot are collisions.
+  double contact_zone{0.12};
   /// A contact deeper than this is a collision (m); shallower touches are
   /// counted and reported but do not end the climb. 1 mm is below the
   /// planner's validity resolution, so only real interpenetration ends it.

@@ -34,6 +34,9 @@ struct MemberError {
   double midpoint_distance{0};      // m
   double axis_angle{0};             // rad
   double radius_error{0};           // |r_model − r_true|, m
+  /// distance of the true midpoint from the modelled axis line, m: how far
+  /// a grasp planned on the model lands from the true axis there
+  double axis_offset{0};
 };
 
 struct Evaluation {
@@ -54,6 +57,8 @@ struct Evaluation {
   double mean_midpoint_distance{0};
   double mean_axis_angle{0};
   double mean_radius_error{0};
+  double mean_axis_offset{0};
+  double max_axis_offset{0};
 };
 
 /// Matches `model` to `truth` and computes the paper's metrics. A true

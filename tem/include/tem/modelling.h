@@ -149,6 +149,24 @@ struct TemOptions {
   /// long member fitted separately differ by 20-30 mm at their far ends
   double merge_distance{0.04};  // m
   double merge_gap{0.08};       // m, below the narrowest linker here (0.1 m)
+  /// Refit (an addition to the paper, whose merged member keeps the axes of
+  /// its initial pieces): each merged member's axis and radius are fitted
+  /// again by least squares (PCL's Levenberg–Marquardt cylinder
+  /// optimisation) to the surface points along its whole length: those
+  /// within `refit_band` of its surface, not another member's, with a radial
+  /// normal. An initial piece is short and seen from few views, so its axis
+  /// is tilted by ~0.5° and its radius off by up to ~9 mm, which moves the
+  /// axis as far; a grasp must land within 10 mm of it. When the fit
+  /// changes the radius by more than `refit_max_radius_change`, the points
+  /// cover too narrow an arc to separate radius from axis depth: then only
+  /// the direction is refitted (the points' principal axis). Iterated
+  /// `refit_iterations` times with the band halved each time (0 = off). A
+  /// refit that tilts the axis by more than `refit_max_tilt` or moves it
+  /// more than `refit_band` is rejected (the member keeps its axis).
+  int refit_iterations{2};
+  double refit_band{0.02};                      // m
+  double refit_max_tilt{3.0 * M_PI / 180.0};  // rad
+  double refit_max_radius_change{0.003};        // m
 
   /// Throws std::invalid_argument naming the field, value and allowed range.
   void Validate() const;
@@ -170,8 +188,14 @@ struct TemResult {
   std::vector<CompletionInfo> completions;  // one per initial member
   /// for each member of `members`, the initial ids merged into it
   std::vector<std::vector<std::string>> merged_from;
+  /// members whose refit was accepted, and the mean change of their axes
+  /// (distance of the old midpoint from the new axis, m) and radii (m)
+  int refitted{0};
+  double refit_axis_shift{0};
+  double refit_radius_change{0};
   double seconds_sliding{0};
   double seconds_merging{0};
+  double seconds_refit{0};
 };
 
 /// Completes the initial members with sliding boxes over `cloud` (the

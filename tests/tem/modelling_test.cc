@@ -242,3 +242,67 @@ TEST(InferLinkers, OneNodePerJunctionReachingEveryEnd) {
 
 }  // namespace
 }  // namespace climb::tem
+
+namespace climb::tem {
+namespace {
+
+// One 1.6 m pole seen all round, and an initial member that is a 0.5 m piece
+// of it, tilted by 1° and 6 mm off its axis, as a short RANSAC fit is.
+struct TiltedPiece {
+  models::Truss truth;
+  PointCloud cloud;
+  std::vector<models::Member> initial;
+  std::vector<std::vector<int>> points;
+  explicit TiltedPiece(const Eigen::Vector3d& view) {
+    truth.members.push_back({"m0", {0, 0, 1}, {1.6, 0, 1}, 0.025});
+    SyntheticOptions so;
+    so.ground = false;
+    so.view = view;
+    so.noise = 0.002;
+    cloud = SampleTrussCloud(truth, so);
+    const double tilt = 1.0 * M_PI / 180;
+    const Eigen::Vector3d c(0.5, 0, 1.006);
+    const Eigen::Vector3d u(std::cos(tilt), 0, std::sin(tilt));
+    initial.push_back({"i0", c - 0.25 * u, c + 0.25 * u, 0.025});
+    points.emplace_back();
+    for (size_t j = 0; j < cloud.size(); ++j) {
+      const Eigen::Vector3d p = cloud.points[j].cast<double>();
+      if (p.x() > 0.25 && p.x() < 0.75) points[0].push_back(int(j));
+    }
+  }
+};
+
+TEST(TemRefit, StraightensAShortTiltedPieceOverTheWholeMember) {
+  const TiltedPiece all_round(Eigen::Vector3d::Zero());
+  TemOptions o;
+  const TemResult refit = CompleteMembers(all_round.cloud, all_round.initial,
+                                          all_round.points, o);
+  o.refit_iterations = 0;
+  const TemResult kept = CompleteMembers(all_round.cloud, all_round.initial,
+                                         all_round.points, o);
+  ASSERT_EQ(refit.members.size(), 1u);
+  ASSERT_EQ(kept.members.size(), 1u);
+  EXPECT_EQ(refit.refitted, 1);
+  const Evaluation with = Evaluate(all_round.truth, refit.members, nullptr, {});
+  const Evaluation without = Evaluate(all_round.truth, kept.members, nullptr, {});
+  // without the refit the completed member keeps the piece's 1° tilt, and
+  // its axis passes 6 mm + 0.3 m·tan 1° ≈ 11 mm from the true midpoint
+  EXPECT_GT(without.members[0].axis_angle, 0.9 * M_PI / 180);
+  EXPECT_GT(without.members[0].axis_offset, 0.008);
+  // the refit over ~1.6 m of surface with 2 mm noise: the axis within 0.1°
+  // and 1.5 mm, the radius within 1 mm
+  EXPECT_LT(with.members[0].axis_angle, 0.1 * M_PI / 180);
+  EXPECT_LT(with.members[0].axis_offset, 0.0015);
+  EXPECT_LT(with.members[0].radius_error, 0.001);
+  // seen from one side only, the direction is still refitted
+  const TiltedPiece one_side(Eigen::Vector3d(0, -1, 0));
+  o.refit_iterations = 2;
+  const TemResult half = CompleteMembers(one_side.cloud, one_side.initial,
+                                         one_side.points, o);
+  ASSERT_EQ(half.members.size(), 1u);
+  EXPECT_LT(Evaluate(one_side.truth, half.members, nullptr, {}).members[0].axis_angle,
+            0.2 * M_PI / 180);
+}
+
+}  // namespace
+}  // namespace climb::tem

@@ -168,6 +168,10 @@ void PlannerOptions::Validate() const {
   motion.Validate();
   models::RequireField(time_limit > 0 && time_limit <= 3600, kScope,
                        "time_limit", time_limit, "0 < seconds <= 3600");
+  models::RequireField(max_validity_checks > 0, kScope, "max_validity_checks",
+                       static_cast<double>(max_validity_checks), "> 0");
+  models::RequireField(max_expansions > 0, kScope, "max_expansions",
+                       max_expansions, "> 0");
   models::RequireField(min_step >= 0 && min_step <= 2, kScope, "min_step",
                        min_step, "0 <= metres <= 2");
   models::RequireField(heuristic_weight >= 1 && heuristic_weight <= 100, kScope,
@@ -522,6 +526,25 @@ PlanResult PlanClimb(const models::Truss& truss,
     }
   };
   bool timed_out = false;
+  // the deterministic budget first, the wall clock as a safety net
+  std::string budget_spent;
+  auto over_budget = [&] {
+    if (motion.validity_checks() >= options.max_validity_checks) {
+      budget_spent = fmt::format("the search's budget of {} validity checks "
+                                 "was spent",
+                                 options.max_validity_checks);
+    } else if (stats.expansions >= options.max_expansions) {
+      budget_spent = fmt::format("the search's budget of {} expansions was "
+                                 "spent",
+                                 options.max_expansions);
+    } else if (Seconds(t0) > options.time_limit) {
+      budget_spent = fmt::format("the time limit of {:.1f} s was reached",
+                                 options.time_limit);
+    } else {
+      return false;
+    }
+    return true;
+  };
   auto shortest_path = [&](std::vector<int>* path) {
     std::vector<double> g(nodes.size(),
                           std::numeric_limits<double>::infinity());
@@ -533,7 +556,7 @@ PlanResult PlanClimb(const models::Truss& truss,
     const double w = options.heuristic_weight;
     open.push({w * nodes[0].h, 0.0, order++, 0});
     while (!open.empty()) {
-      if (Seconds(t0) > options.time_limit) {
+      if (over_budget()) {
         timed_out = true;
         return false;
       }
@@ -597,9 +620,8 @@ PlanResult PlanClimb(const models::Truss& truss,
   };
   auto time_limit_reason = [&] {
     return fmt::format(
-        "no plan: the time limit of {:.1f} s was reached after {} expansions "
-        "({} steps validated, {} failed){}",
-        options.time_limit, stats.expansions, stats.edges_validated,
+        "no plan: {} after {} expansions ({} steps validated, {} failed){}",
+        budget_spent, stats.expansions, stats.edges_validated,
         stats.edges_failed, last_failure());
   };
 
@@ -626,7 +648,7 @@ PlanResult PlanClimb(const models::Truss& truss,
     for (const int eid : path) {
       Edge& e = edges[eid];
       if (e.status == EdgeStatus::kValid) continue;
-      if (Seconds(t0) > options.time_limit) {
+      if (over_budget()) {
         timed_out = true;
         break;
       }

@@ -287,7 +287,7 @@ struct RunArgs {
   std::string model = "tem";
   long long seed = -1;
   int frames = -1;  // default: the scenario's trajectory
-  double time_limit = 10.0;
+  double time_limit = 60.0;  // the planner's safety net (its budget is fixed)
 };
 
 // The height of the ground seen by the modelling: the lowest near-horizontal
@@ -625,7 +625,8 @@ int main(int argc, char** argv) {
                   "(default: all)")
       ->check(IntegerIn(1, 100000, "1..100000 frames"));
   run->add_option("--time-limit", run_args.time_limit,
-                  "seconds for the planner's whole search")
+                  "wall-clock safety limit of the planner's search (its "
+                  "deterministic budget of validity checks ends it first)")
       ->capture_default_str();
 
   cli::MapArgs map_args;

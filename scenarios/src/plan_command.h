@@ -13,7 +13,7 @@ struct PlanArgs {
   std::string members;  // truss.json; empty = the scenario's true truss
   std::string out;
   long long seed{-1};  // default: the scenario's
-  double time_limit{10.0};
+  double time_limit{60.0};
 };
 
 /// Adds the `plan` subcommand to `app`, parsing into *args.

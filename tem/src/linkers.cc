@@ -22,7 +22,7 @@ int Root(std::vector<int>& parent, int i) {
 
 std::vector<models::Linker> InferLinkers(
     const std::vector<models::Member>& members, double join_distance,
-    double min_radius, double max_parallel_angle) {
+    double min_radius, double max_parallel_angle, double inflation) {
   const int n = 2 * static_cast<int>(members.size());
   auto end = [&](int e) -> const Eigen::Vector3d& {
     const models::Member& m = members[static_cast<size_t>(e / 2)];
@@ -57,8 +57,12 @@ std::vector<models::Linker> InferLinkers(
     Eigen::Vector3d centre = Eigen::Vector3d::Zero();
     for (int e : ends) centre += end(e);
     centre /= static_cast<double>(ends.size());
-    double radius = min_radius;
-    for (int e : ends) radius = std::max(radius, (end(e) - centre).norm());
+    // members end on the linker's faces; its corners reach further: a
+    // cube whose faces the ends touch has its corners √3 times as far, a
+    // sphere no further. 1.5 covers most of a box and keeps the node small
+    double reach = 0;
+    for (int e : ends) reach = std::max(reach, (end(e) - centre).norm());
+    const double radius = std::max(min_radius, inflation * reach);
     models::Linker l;
     l.id = "n" + std::to_string(linkers.size());
     l.position = centre;

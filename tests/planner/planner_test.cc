@@ -197,6 +197,22 @@ TEST(PlanClimb, TimeLimitEndsTheSearchWithAReason) {
   EXPECT_LT(seconds, 2.0);
 }
 
+TEST(PlanClimb, CheckBudgetEndsTheSearchTheSameWayEveryTime) {
+  // exp1's plan needs ~20 OMPL calls of up to 12000 checks each: a budget
+  // of 3000 is spent in the first ones, whatever the machine's load
+  const auto sc = Shipped("exp1");
+  PlannerOptions o = TestOptions();
+  o.max_validity_checks = 3000;
+  const PlanResult a = Plan(sc, o);
+  const PlanResult b = Plan(sc, o);
+  EXPECT_FALSE(a.found);
+  EXPECT_NE(a.reason.find("budget of 3000 validity checks"), std::string::npos)
+      << a.reason;
+  EXPECT_EQ(a.reason, b.reason);
+  EXPECT_EQ(a.statistics.ompl_calls, b.statistics.ompl_calls);
+  EXPECT_EQ(a.statistics.validity_checks, b.statistics.validity_checks);
+}
+
 TEST(PlanClimb, BadOptionsNameTheField) {
   const auto sc = Shipped("exp1");
   PlannerOptions o;

@@ -209,7 +209,8 @@ TEST(InferLinkers, OneNodePerJunctionReachingEveryEnd) {
       {"m2", {1, 1, 1.07}, {1, 1, 2}, 0.02},
       {"m3", {1.06, 1, 1}, {2.94, 1, 1}, 0.02},
       {"m4", {3, 1.07, 1}, {3, 2, 1}, 0.02}};
-  const std::vector<models::Linker> l = InferLinkers(members, 0.2, 0.03);
+  const std::vector<models::Linker> l =
+      InferLinkers(members, 0.2, 0.03, 10 * M_PI / 180, 1.0);
   // m0.b, m1.b, m2.a, m3.a meet at (1,1,1); m3.b and m4.a at (3,1,1); the
   // other ends (m0.a, m1.a, m2.b, m4.b) are free and make no linker
   ASSERT_EQ(l.size(), 2u);
@@ -228,6 +229,9 @@ TEST(InferLinkers, OneNodePerJunctionReachingEveryEnd) {
   // radius √(0.03² + 0.035²) = 0.0461
   EXPECT_LT((l[1].position - Eigen::Vector3d(2.97, 1.035, 1)).norm(), 1e-9);
   EXPECT_NEAR(l[1].size.x(), std::hypot(0.03, 0.035), 1e-9);
+  // inflated (the default 1.5) for the corners of a box linker
+  EXPECT_NEAR(InferLinkers(members)[1].size.x(), 1.5 * std::hypot(0.03, 0.035),
+              1e-9);
   // two pieces of one member, 5 cm apart end to end, are no junction
   const std::vector<models::Member> pieces = {
       {"p0", {0, 0, 1}, {0.6, 0, 1}, 0.02},

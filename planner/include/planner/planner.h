@@ -16,8 +16,14 @@ namespace climb::planner {
 struct PlannerOptions {
   GraspOptions grasps;
   MotionOptions motion;
-  /// Wall-clock limit of the whole search, motion planning included (s).
-  double time_limit{10.0};
+  /// Wall-clock limit of the whole search, motion planning included (s): a
+  /// safety net. The search's deterministic budget comes first, so that the
+  /// same seed gives the same plan (or the same "no plan") on a loaded
+  /// machine: at most `max_validity_checks` configurations checked by motion
+  /// planning (~25 µs each here: 400k ≈ 10 s) and `max_expansions` nodes.
+  double time_limit{60.0};
+  long long max_validity_checks{400000};
+  int max_expansions{20000};
   /// A step moves the swing gripper at least this far (m).
   double min_step{0.05};
   /// Cost of a step: 1 + motion_cost × |Δq|₂ (rad), so the search finds the

@@ -257,8 +257,9 @@ std::vector<int> CropOrientedBox(const PointCloud& cloud,
 
 /// Linkers inferred where modelled members meet: member ends of different
 /// members closer than `join_distance` form one node, and each node of two or
-/// more members becomes a spherical linker at the mean of those ends, just
-/// large enough to reach all of them (at least `min_radius`). TEM models
+/// more members becomes a spherical linker at the mean of those ends, with
+/// `inflation` times the radius that reaches all of them (at least
+/// `min_radius`): the ends lie on the linker's faces, its corners further. TEM models
 /// members only; the nodes keep a planner's grasps and motions clear of the
 /// junctions and make the model a physical truss (members meet at linkers,
 /// models::ValidateTruss). Ends of members within `max_parallel_angle` of
@@ -266,7 +267,8 @@ std::vector<int> CropOrientedBox(const PointCloud& cloud,
 /// Ids are "n0", "n1", ... in order of the first member end of each node.
 std::vector<models::Linker> InferLinkers(
     const std::vector<models::Member>& members, double join_distance = 0.2,
-    double min_radius = 0.03, double max_parallel_angle = 10 * M_PI / 180);
+    double min_radius = 0.03, double max_parallel_angle = 10 * M_PI / 180,
+    double inflation = 1.5);
 
 /// A right-handed frame M for a member: origin at a, z along a → b.
 Eigen::Isometry3d MemberFrame(const models::Member& member);

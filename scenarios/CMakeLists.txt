@@ -14,6 +14,7 @@ add_library(climb_cli STATIC
   src/output_dir.cc
   src/plan_command.cc
   src/report_command.cc
+  src/video.cc
 )
 target_include_directories(climb_cli PUBLIC src ${CLI11_INCLUDE_DIR})
 target_link_libraries(climb_cli PUBLIC climb_planner climb_scenarios climb_sensors climb_sim climb_models

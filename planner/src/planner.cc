@@ -530,13 +530,15 @@ PlanResult PlanClimb(const models::Truss& truss,
   std::string budget_spent;
   auto over_budget = [&] {
     if (motion.validity_checks() >= options.max_validity_checks) {
-      budget_spent = fmt::format("the search's budget of {} validity checks "
-                                 "was spent",
-                                 options.max_validity_checks);
+      budget_spent = fmt::format(
+          "the search's budget of {} validity checks "
+          "was spent",
+          options.max_validity_checks);
     } else if (stats.expansions >= options.max_expansions) {
-      budget_spent = fmt::format("the search's budget of {} expansions was "
-                                 "spent",
-                                 options.max_expansions);
+      budget_spent = fmt::format(
+          "the search's budget of {} expansions was "
+          "spent",
+          options.max_expansions);
     } else if (Seconds(t0) > options.time_limit) {
       budget_spent = fmt::format("the time limit of {:.1f} s was reached",
                                  options.time_limit);

@@ -98,9 +98,9 @@ ClimbResult Climb(const models::Truss& truth, const models::Truss& model,
     result.plan.reason = result.reason;
     return result;
   }
-  result.plan = planner::PlanClimb(result.start.model, result.start.placement,
-                                   goal, goal_tolerance, params,
-                                   options.planner);
+  result.plan =
+      planner::PlanClimb(result.start.model, result.start.placement, goal,
+                         goal_tolerance, params, options.planner);
   result.plan_seconds = Seconds(t);
   if (!result.plan.found) {
     result.outcome = "failure";

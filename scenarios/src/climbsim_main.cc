@@ -15,8 +15,8 @@
 #include <filesystem>
 #include <iostream>
 #include <limits>
-#include <optional>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <string>
 
@@ -26,9 +26,9 @@
 #include "models/truss.h"
 #include "output_dir.h"
 #include "plan_command.h"
-#include "report_command.h"
 #include "planner/motion.h"
 #include "planner/planner.h"
+#include "report_command.h"
 #include "scenarios/climb.h"
 #include "scenarios/scenario.h"
 #include "sensors/dataset.h"
@@ -37,6 +37,7 @@
 #include "sim/scene.h"
 #include "sim/world.h"
 #include "tem/modelling.h"
+#include "video.h"
 
 #ifndef CLIMBSIM_VERSION
 #define CLIMBSIM_VERSION "dev"
@@ -237,8 +238,9 @@ void LimitFrames(int frames, sensors::SensorTrajectory* t) {
     throw UsageError(fmt::format("--frames {}: expected 1..100000", frames));
   if (t->type == "poses") {
     if (frames > static_cast<int>(t->poses.size())) {
-      throw UsageError(fmt::format("--frames {}: the scenario lists only {} poses",
-                                   frames, t->poses.size()));
+      throw UsageError(
+          fmt::format("--frames {}: the scenario lists only {} poses", frames,
+                      t->poses.size()));
     }
     t->poses.resize(frames);
   }
@@ -286,8 +288,10 @@ struct RunArgs {
   std::string out = "out/run";
   std::string model = "tem";
   long long seed = -1;
-  int frames = -1;  // default: the scenario's trajectory
+  int frames = -1;           // default: the scenario's trajectory
   double time_limit = 60.0;  // the planner's safety net (its budget is fixed)
+  bool video = false;
+  double video_fps = 25;
 };
 
 // The height of the ground seen by the modelling: the lowest near-horizontal
@@ -350,6 +354,14 @@ int RunRun(const RunArgs& args) {
   }
   // --seed is the scenario's seed: a generated truss without a seed of its
   // own is the truss of that seed
+  if (args.video && !cli::HaveFfmpeg()) {
+    throw UsageError(
+        "--video: ffmpeg is not installed (Debian: apt-get install ffmpeg)");
+  }
+  if (!(args.video_fps > 0 && args.video_fps <= 120)) {
+    throw UsageError(
+        fmt::format("--video-fps {}: expected 0 < fps <= 120", args.video_fps));
+  }
   scenarios::Scenario sc =
       args.seed >= 0
           ? Load(args.scenario, static_cast<std::uint64_t>(args.seed))
@@ -384,8 +396,9 @@ int RunRun(const RunArgs& args) {
   out.WriteFile("scene.xml", xml);
   out.WriteFile("truss.json", models::TrussToJson(sc.truss));
   timings["scene"] = lap();
-  fmt::print("climbsim run: scenario '{}' (seed {}), planning on the {} model\n",
-             sc.name, seed, args.model);
+  fmt::print(
+      "climbsim run: scenario '{}' (seed {}), planning on the {} model\n",
+      sc.name, seed, args.model);
   fmt::print("  scene    {} members, {} linkers\n", sc.truss.members.size(),
              sc.truss.linkers.size());
 
@@ -437,8 +450,8 @@ int RunRun(const RunArgs& args) {
     model.linkers = tem::InferLinkers(model.members);
     const std::optional<double> ground = GroundFromPlanes(modelled.initial);
     model.ground_height = ground.value_or(sc.truss.ground_height);
-    modelling = EvaluationSummary(tem ? *modelled.tem_eval
-                                      : *modelled.initial_eval);
+    modelling =
+        EvaluationSummary(tem ? *modelled.tem_eval : *modelled.initial_eval);
     modelling["ground_height"] = model.ground_height;
     modelling["ground_from"] = ground ? "the lowest horizontal plane removed"
                                       : "the true truss (no plane found)";
@@ -454,9 +467,30 @@ int RunRun(const RunArgs& args) {
   scenarios::ClimbOptions options;
   options.planner.seed = seed;
   options.planner.time_limit = args.time_limit;
+  // --video: the execution rendered, the model drawn over the true truss
+  std::optional<cli::VideoWriter> video;
+  if (args.video) {
+    cli::VideoOptions vo;
+    vo.fps = args.video_fps;
+    video.emplace(out.staging() / "climb.mp4", vo);
+    if (args.model != "truth") options.scene.overlay = model.members;
+    options.execution.on_frame = cli::VideoFrames(sc.truss, &*video);
+    options.execution.frame_period = 1.0 / args.video_fps;
+  }
   CheckInterrupted();
   const scenarios::ClimbResult climb = scenarios::Climb(
       sc.truss, model, sc.start, sc.goal.point, sc.goal.tolerance, {}, options);
+  json video_report = nullptr;
+  if (video && video->frames() > 0) {
+    video->Finish();
+    video_report = {{"file", "climb.mp4"},
+                    {"frames", video->frames()},
+                    {"fps", args.video_fps},
+                    {"overlay", args.model != "truth"
+                                    ? "the " + args.model + " model, light blue"
+                                    : "none (the model is the truth)"}};
+  }
+  video.reset();  // no frames (no plan): nothing is written
   timings["plan"] = climb.plan_seconds;
   timings["execute"] = climb.execute_seconds;
   t = std::chrono::steady_clock::now();
@@ -472,16 +506,12 @@ int RunRun(const RunArgs& args) {
                          {"axis_angle", climb.start.angle}};
   out.WriteFile("plan.json", plan.dump(2) + "\n");
   const auto& st = climb.plan.statistics;
-  report["plan"] = {{"found", climb.plan.found},
-                    {"reason", climb.plan.reason},
-                    {"steps", climb.plan.steps.size()},
-                    {"grasps", climb.plan.grasps.size()},
-                    {"seconds", climb.plan_seconds},
-                    {"ompl_calls", st.ompl_calls},
-                    {"graph_nodes", st.graph_nodes},
-                    {"graph_edges", st.graph_edges},
-                    {"edges_failed", st.edges_failed},
-                    {"file", "plan.json"}};
+  report["plan"] = {
+      {"found", climb.plan.found},        {"reason", climb.plan.reason},
+      {"steps", climb.plan.steps.size()}, {"grasps", climb.plan.grasps.size()},
+      {"seconds", climb.plan_seconds},    {"ompl_calls", st.ompl_calls},
+      {"graph_nodes", st.graph_nodes},    {"graph_edges", st.graph_edges},
+      {"edges_failed", st.edges_failed},  {"file", "plan.json"}};
   report["execution"] =
       climb.execution ? ExecutionJson(*climb.execution) : json(nullptr);
   report["modelling"] = modelling;
@@ -498,6 +528,7 @@ int RunRun(const RunArgs& args) {
                                 : json(climb.failure_member)},
                  {"reason", climb.reason}};
   report["stages"] = stages;
+  report["video"] = video_report;
   timings["total"] =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_run)
           .count();
@@ -506,9 +537,10 @@ int RunRun(const RunArgs& args) {
   out.Commit();
 
   if (climb.plan.found) {
-    fmt::print("  plan     {} steps over {} grasps in {:.2f} s ({} OMPL calls)\n",
-               climb.plan.steps.size(), climb.plan.grasps.size(),
-               climb.plan_seconds, st.ompl_calls);
+    fmt::print(
+        "  plan     {} steps over {} grasps in {:.2f} s ({} OMPL calls)\n",
+        climb.plan.steps.size(), climb.plan.grasps.size(), climb.plan_seconds,
+        st.ompl_calls);
   }
   if (climb.execution) {
     const sim::ExecutionResult& e = *climb.execution;
@@ -524,6 +556,11 @@ int RunRun(const RunArgs& args) {
                climb.plan.steps.size());
   } else {
     fmt::print("outcome: failure: {}\n", climb.reason);
+  }
+  if (video_report.is_object()) {
+    fmt::print("video: {} ({} frames)\n",
+               (out.final_dir() / "climb.mp4").string(),
+               video_report["frames"].get<int>());
   }
   fmt::print("report: {}\n", (out.final_dir() / "report.json").string());
   return 0;
@@ -624,6 +661,12 @@ int main(int argc, char** argv) {
                   "scan only the first N frames of the sensor trajectory "
                   "(default: all)")
       ->check(IntegerIn(1, 100000, "1..100000 frames"));
+  run->add_flag("--video", run_args.video,
+                "render the execution to DIR/climb.mp4 (ffmpeg), the "
+                "modelled members drawn translucent over the true truss");
+  run->add_option("--video-fps", run_args.video_fps,
+                  "video frames per simulated second")
+      ->capture_default_str();
   run->add_option("--time-limit", run_args.time_limit,
                   "wall-clock safety limit of the planner's search (its "
                   "deterministic budget of validity checks ends it first)")

@@ -211,10 +211,13 @@ std::vector<std::string> ModelOrder(const std::vector<Run>& runs) {
 
 // mean modelling error over the runs that carry a "modelling" object
 json ModellingMeans(const std::vector<const Run*>& runs) {
-  const char* const metrics[] = {"max_axis_offset", "mean_axis_offset",
+  const char* const metrics[] = {"max_axis_offset",
+                                 "mean_axis_offset",
                                  "mean_midpoint_distance",
                                  "mean_relative_length_error",
-                                 "mean_axis_angle", "recall", "precision"};
+                                 "mean_axis_angle",
+                                 "recall",
+                                 "precision"};
   json means = json::object();
   int with_modelling = 0;
   for (const Run* r : runs)
@@ -540,8 +543,9 @@ Plot PlanningTimesPlot(const std::vector<Run>& runs,
 }
 
 // the largest axis offset of the model (mm: how far a grasp planned on it
-// lands from a true axis; the capture tolerance is 10 mm) vs. outcome: one column of
-// points per (model, outcome), spread sideways by a deterministic jitter
+// lands from a true axis; the capture tolerance is 10 mm) vs. outcome: one
+// column of points per (model, outcome), spread sideways by a deterministic
+// jitter
 Plot ModellingErrorPlot(const std::vector<Run>& runs,
                         const std::vector<std::string>& models) {
   Plot p{"modelling_error_vs_success", "", "", ""};
@@ -556,8 +560,7 @@ Plot ModellingErrorPlot(const std::vector<Run>& runs,
       int k = 0;
       for (const Run& r : runs) {
         if (r.model != model || r.outcome != outcome) continue;
-        const auto d =
-            NumberAt(At(*r.result, "modelling"), "max_axis_offset");
+        const auto d = NumberAt(At(*r.result, "modelling"), "max_axis_offset");
         if (!d) continue;
         // golden-ratio sequence: evenly spread, the same on every run
         const double jitter = 0.5 * (std::fmod(k * 0.6180339887, 1.0) - 0.5);
@@ -584,13 +587,12 @@ Plot ModellingErrorPlot(const std::vector<Run>& runs,
     p.why_empty = "no run records modelling.max_axis_offset";
     return p;
   }
-  p.script =
-      GpHeader(p.name, "modelling error vs. run outcome") +
-      "set title 'Largest axis offset of the model vs. outcome'\n"
-      "set ylabel 'max axis offset (mm)'\n"
-      "set yrange [0:*]\n" +
-      fmt::format("set xrange [-0.6:{:.1f}]\n", group - 0.4) + "set xtics (" +
-      xtics + ")\n" + plots + "\n";
+  p.script = GpHeader(p.name, "modelling error vs. run outcome") +
+             "set title 'Largest axis offset of the model vs. outcome'\n"
+             "set ylabel 'max axis offset (mm)'\n"
+             "set yrange [0:*]\n" +
+             fmt::format("set xrange [-0.6:{:.1f}]\n", group - 0.4) +
+             "set xtics (" + xtics + ")\n" + plots + "\n";
   return p;
 }
 

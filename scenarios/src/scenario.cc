@@ -629,7 +629,8 @@ std::optional<sim::RobotPlacement> ClearStart(const models::Truss& truss,
       for (const models::Member& o : truss.members) {
         if (!clear) break;
         if (&o == &m) continue;
-        clear = models::SegmentDistance(p0, p1, o.a, o.b) > o.radius + clearance;
+        clear =
+            models::SegmentDistance(p0, p1, o.a, o.b) > o.radius + clearance;
       }
       for (const models::Linker& l : truss.linkers) {
         if (!clear) break;

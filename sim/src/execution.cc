@@ -64,16 +64,18 @@ void ExecutionOptions::Validate() const {
           "0..10 s");
   Require(grasp_time >= 0 && grasp_time <= 10, "grasp_time", grasp_time,
           "0..10 s");
-  Require(start_settle >= 0 && start_settle <= 10, "start_settle",
-          start_settle, "0..10 s");
-  Require(contact_zone >= 0 && contact_zone < 0.5, "contact_zone",
-          contact_zone, "0 <= m < 0.5");
+  Require(start_settle >= 0 && start_settle <= 10, "start_settle", start_settle,
+          "0..10 s");
+  Require(contact_zone >= 0 && contact_zone < 0.5, "contact_zone", contact_zone,
+          "0 <= m < 0.5");
   Require(collision_depth >= 0 && collision_depth < 0.1, "collision_depth",
           collision_depth, "0 <= m < 0.1");
   Require(max_tracking_error > 0 && max_tracking_error <= M_PI,
           "max_tracking_error", max_tracking_error, "0 < rad <= π");
   Require(joint_limit_margin >= 0 && joint_limit_margin < 1,
           "joint_limit_margin", joint_limit_margin, "0 <= rad < 1");
+  Require(frame_period > 0 && frame_period <= 10, "frame_period", frame_period,
+          "0 < s <= 10");
 }
 
 CaptureCheck CheckCapture(const models::Truss& truss,
@@ -105,12 +107,13 @@ CaptureCheck CheckCapture(const models::Truss& truss,
   const double diameter = 2 * m.radius;
   if (along < 0 || along > m.Length()) {
     const double beyond = along < 0 ? -along : along - m.Length();
-    check.why = fmt::format("grasp centre {:.0f} mm beyond end {} of the member",
-                            Millimetres(beyond), along < 0 ? 'a' : 'b');
+    check.why =
+        fmt::format("grasp centre {:.0f} mm beyond end {} of the member",
+                    Millimetres(beyond), along < 0 ? 'a' : 'b');
   } else if (check.radial > tolerance.radial) {
-    check.why = fmt::format("{:.0f} mm radial offset (tolerance {:.0f} mm)",
-                            Millimetres(check.radial),
-                            Millimetres(tolerance.radial));
+    check.why =
+        fmt::format("{:.0f} mm radial offset (tolerance {:.0f} mm)",
+                    Millimetres(check.radial), Millimetres(tolerance.radial));
   } else if (check.angle > tolerance.angle) {
     check.why = fmt::format(
         "{:.1f}° between the jaws and the member axis (tolerance {:.1f}°)",
@@ -147,8 +150,23 @@ ExecutionResult ExecuteClimb(World& world, const models::Truss& truth,
   ExecutionResult result;
   world.SetGravityCompensation(options.gravity_compensation);
   world.SetJointTargets(world.JointPositions());
-  world.Step(static_cast<int>(std::lround(options.start_settle /
-                                          world.timestep())));
+  // frames at multiples of frame_period after the start
+  double next_frame = world.time();
+  auto frame = [&] {
+    if (options.on_frame && world.time() >= next_frame - 1e-9) {
+      options.on_frame(world);
+      next_frame += options.frame_period;
+    }
+  };
+  auto advance = [&](double seconds) {
+    const int n = static_cast<int>(std::lround(seconds / world.timestep()));
+    for (int i = 0; i < n; ++i) {
+      world.Step();
+      frame();
+    }
+  };
+  frame();
+  advance(options.start_settle);
 
   auto fail = [&](const std::string& kind, int step, const std::string& member,
                   const std::string& reason) {
@@ -170,6 +188,7 @@ ExecutionResult ExecuteClimb(World& world, const models::Truss& truth,
 
     // every physics step: contacts, joint limits, tracking error
     auto monitor = [&](const models::JointVector& q_ref) {
+      frame();
       const models::JointVector q = world.JointPositions();
       const double err = (q - q_ref).cwiseAbs().maxCoeff();
       record.max_tracking_error = std::max(record.max_tracking_error, err);
@@ -211,15 +230,14 @@ ExecutionResult ExecuteClimb(World& world, const models::Truss& truth,
           ++record.touches;
           continue;
         }
-        const std::string what =
-            c.is_member ? c.truss_object
-            : c.truss_object == kGroundName
-                ? std::string("the ground")
-                : "linker " + c.truss_object;
+        const std::string what = c.is_member ? c.truss_object
+                                 : c.truss_object == kGroundName
+                                     ? std::string("the ground")
+                                     : "linker " + c.truss_object;
         fail("collision", number, c.is_member ? c.truss_object : "",
-             fmt::format("collision with {} during step {} ({}, {:.1f} mm deep)",
-                         what, number, c.robot_geom,
-                         Millimetres(c.penetration)));
+             fmt::format(
+                 "collision with {} during step {} ({}, {:.1f} mm deep)", what,
+                 number, c.robot_geom, Millimetres(c.penetration)));
         return false;
       }
       return true;
@@ -263,8 +281,7 @@ ExecutionResult ExecuteClimb(World& world, const models::Truss& truth,
                 options.self_centring
                     ? std::optional<Eigen::Isometry3d>(Centred(held, X_WS))
                     : std::nullopt);
-    world.Step(
-        static_cast<int>(std::lround(options.grasp_time / world.timestep())));
+    advance(options.grasp_time);
     last_grasp = X_WS.translation();
     record.simulated_seconds = world.time() - t_step;
     result.steps.push_back(record);

@@ -228,6 +228,14 @@ std::string BuildScene(const models::Truss& truss,
           kLinkerPrefix, l.id, V(l.position), V(l.size));
     }
   }
+  // overlays: drawn in light blue, half transparent, never in contact
+  for (const auto& m : options.overlay) {
+    x += fmt::format(
+        "<geom name=\"{}{}\" type=\"cylinder\" fromto=\"{} {}\" "
+        "size=\"{:.9g}\" contype=\"0\" conaffinity=\"0\" group=\"2\" "
+        "rgba=\"0.2 0.6 1 0.45\"/>\n",
+        kOverlayPrefix, m.id, V(m.a), V(m.b), m.radius * 1.02);
+  }
   x += robot.worldbody;
   x += "</worldbody>\n";
   if (options.include_robot) {

@@ -4,7 +4,6 @@
 #include <mujoco/mujoco.h>
 
 #include <Eigen/LU>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -363,9 +362,11 @@ void World::ApplyGravityCompensation() {
       Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic,
                                      Eigen::RowMajor>>
           J(jac.data(), 6, nv);
-      const Eigen::Matrix<double, 6, 6> J_root = J.middleCols<6>(robot_.root_dof);
+      const Eigen::Matrix<double, 6, 6> J_root =
+          J.middleCols<6>(robot_.root_dof);
       Eigen::Matrix<double, 6, 1> bias_root;
-      for (int i = 0; i < 6; ++i) bias_root[i] = d->qfrc_bias[robot_.root_dof + i];
+      for (int i = 0; i < 6; ++i)
+        bias_root[i] = d->qfrc_bias[robot_.root_dof + i];
       const Eigen::Matrix<double, 6, 1> f =
           J_root.transpose().fullPivLu().solve(bias_root);
       for (int j = 0; j < 5; ++j)
@@ -374,9 +375,9 @@ void World::ApplyGravityCompensation() {
     for (int j = 0; j < 5; ++j) {
       const int a = robot_.actuator[j];
       if (m->actuator_forcelimited[a]) {
-        compensation_[j] = std::clamp(compensation_[j],
-                                      m->actuator_forcerange[2 * a],
-                                      m->actuator_forcerange[2 * a + 1]);
+        compensation_[j] =
+            std::clamp(compensation_[j], m->actuator_forcerange[2 * a],
+                       m->actuator_forcerange[2 * a + 1]);
       }
     }
   }

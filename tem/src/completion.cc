@@ -96,8 +96,8 @@ bool Refit(const PclCloud::ConstPtr& cloud,
   for (int it = 0; it < options.refit_iterations; ++it, band /= 2) {
     const Eigen::Isometry3d X_WM = MemberFrame(fit);
     const double reach = fit.radius + band;
-    const std::vector<int> box = Crop(cloud, X_WM, {-reach, -reach, 0.0},
-                                      {reach, reach, fit.Length()});
+    const std::vector<int> box =
+        Crop(cloud, X_WM, {-reach, -reach, 0.0}, {reach, reach, fit.Length()});
     const Eigen::Isometry3d X_MW = X_WM.inverse();
     pcl::Indices inliers;
     for (int j : box) {
@@ -132,7 +132,8 @@ bool Refit(const PclCloud::ConstPtr& cloud,
       // points' principal axis (their spread along a long member dwarfs
       // the cross-section's), through the old axis at their centroid
       Eigen::Vector3d c = Eigen::Vector3d::Zero();
-      for (auto j : inliers) c += cloud->points[j].getVector3fMap().cast<double>();
+      for (auto j : inliers)
+        c += cloud->points[j].getVector3fMap().cast<double>();
       c /= static_cast<double>(inliers.size());
       Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
       for (auto j : inliers) {
@@ -322,8 +323,7 @@ TemResult CompleteMembers(const PointCloud& cloud,
       const models::Member& old = result.members[k];
       const Eigen::Vector3d mid = 0.5 * (old.a + old.b);
       const Eigen::Vector3d v = m.Direction();
-      result.refit_axis_shift +=
-          ((mid - m.a) - (mid - m.a).dot(v) * v).norm();
+      result.refit_axis_shift += ((mid - m.a) - (mid - m.a).dot(v) * v).norm();
       result.refit_radius_change += std::abs(m.radius - old.radius);
       ++result.refitted;
       result.members[k] = m;

@@ -136,8 +136,9 @@ for k in ("scan", "map", "model", "plan", "execute", "total"):
 assert "ompl" in r["versions"] and "mujoco" in r["versions"]
 PY
 expect_exit 0 "run again" -- "$bin" run exp1 --out "$work/run_again" --model tem --frames 12
-cmp -s "$work/run/plan.json" "$work/run_again/plan.json" && pass "same seed, same plan.json" \
-  || fail "plan.json differs between two runs of one seed"
+[ "$(plan_part "$work/run/plan.json")" = "$(plan_part "$work/run_again/plan.json")" ] \
+  && cmp -s "$work/run/model_truss.json" "$work/run_again/model_truss.json" \
+  && pass "same seed, same model and plan" || fail "model or plan differs between two runs of one seed"
 # eval + report: two truth runs of exp1 in two processes, then the summary
 expect_exit 0 "eval exp1 seeds 1..2" -- "$bin" eval exp1 --seeds 1..2 --models truth --jobs 2 --out "$work/ev"
 expect_text "eval counts the runs" "[2/2]"
@@ -157,6 +158,22 @@ assert 0.34 < lo < 0.35 and hi == 1.0, m["ci95"]  # Wilson 2/2: [0.3424, 1]
 PY
 [ -s "$work/ev/summary.csv" ] && [ -s "$work/ev/summary.md" ] && pass "report writes csv and md" || fail "report outputs missing"
 expect_exit 2 "report of a folder without results" -- "$bin" report "$work/run"
+
+# --video: the TEM run's execution as an MP4 with the model drawn over the
+# truth (5 frames per simulated second keeps the test short)
+expect_exit 0 "run --video" -- "$bin" run exp1 --out "$work/run_video" --model tem --frames 12 --video --video-fps 5
+expect_text "run says where the video is" "video: $work/run_video/climb.mp4"
+frames=$(ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=nb_read_frames,width,height -of csv=p=0 "$work/run_video/climb.mp4" 2>/dev/null)
+python3 - "$frames" "$work/run_video/report.json" <<'PY' && pass "climb.mp4 is a 640x480 H.264 video of the whole climb" || fail "climb.mp4: ffprobe says '$frames'"
+import json, sys
+w, h, n = (int(x) for x in sys.argv[1].split(","))
+r = json.load(open(sys.argv[2]))
+sim = r["execution"]["simulated_seconds"]
+# one frame every 0.2 simulated seconds from the start, the first included
+assert (w, h) == (640, 480), (w, h)
+assert n == r["video"]["frames"] and abs(n - (sim * 5 + 1)) <= 2, (n, sim)
+PY
+ls "$work" | grep -q "partial" && fail "a partial output was left behind" || pass "no partial outputs left"
 
 expect_exit 2 "run --frames 0" -- "$bin" run exp1 --out "$work/neg" --frames 0
 expect_exit 2 "run --model bogus" -- "$bin" run exp1 --out "$work/neg" --model bogus

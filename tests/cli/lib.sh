@@ -19,3 +19,9 @@ expect_text() {
   if grep -qF -- "$text" "$work/out.txt"; then pass "$name"; else
     fail "$name: output lacks '$text'"; sed 's/^/    /' "$work/out.txt" >&2; fi
 }
+
+# plan_part FILE: what must not change between two plans of one seed (the
+# grasps and joint waypoints; timings may)
+plan_part() {
+  python3 -c 'import json,sys; j=json.load(open(sys.argv[1])); print(json.dumps([j["found"], j["grasps"], j["steps"], j["seed"]]))' "$1"
+}

@@ -6,10 +6,6 @@ bin="$1"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
-# the plan without its timings (they differ between runs)
-plan_part() {
-  python3 -c 'import json,sys; j=json.load(open(sys.argv[1])); print(json.dumps([j["found"], j["grasps"], j["steps"], j["seed"]]))' "$1"
-}
 
 expect_exit 0 "plan --help" -- "$bin" plan --help
 expect_text "plan --help documents --members" "--members"

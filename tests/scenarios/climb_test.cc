@@ -40,9 +40,9 @@ TEST(CheckCapture, AcceptsWithinToleranceAndNamesTheOffsetOtherwise) {
   X = models::GraspFrame(truss.members[0], 0.7, 0.0);
   X.translation() += Eigen::Vector3d(0, 0.008, 0);
   EXPECT_TRUE(sim::CheckCapture(truss, X, params, tol).captured);
-  X.linear() = X.linear() * Eigen::AngleAxisd(7 * M_PI / 180,
-                                              Eigen::Vector3d::UnitZ())
-                                .toRotationMatrix();
+  X.linear() =
+      X.linear() * Eigen::AngleAxisd(7 * M_PI / 180, Eigen::Vector3d::UnitZ())
+                       .toRotationMatrix();
   c = sim::CheckCapture(truss, X, params, tol);
   EXPECT_FALSE(c.captured);
   EXPECT_NEAR(c.angle, 7 * M_PI / 180, 1e-9);
@@ -73,9 +73,8 @@ TEST(MatchStart, ProjectsOntoTheNearestModelledAxisAndOrientsIt) {
   EXPECT_EQ(m.placement.member, "t7");
   EXPECT_NEAR(m.offset, 0.004, 1e-9);
   // a ↔ b swapped, so s counts from x = 0.1 like the truth's from x = 0
-  const models::Member& t7 = *m.model.FindMember("t7") == 0
-                                 ? m.model.members[0]
-                                 : m.model.members[1];
+  const models::Member& t7 =
+      *m.model.FindMember("t7") == 0 ? m.model.members[0] : m.model.members[1];
   EXPECT_NEAR(t7.a.x(), 0.1, 1e-12);
   EXPECT_NEAR(m.placement.s, 0.7, 1e-9);
   // the approach axis is the true one's, to the angle the 4 mm drop makes
@@ -144,9 +143,9 @@ TEST_F(Exp1Climb, MembersShiftedAcrossTheirAxesMissTheFirstTransfer) {
   EXPECT_EQ(r.outcome, "failure");
   EXPECT_EQ(r.failure_kind, "missed grasp") << r.reason;
   EXPECT_EQ(r.failed_step, first_transfer) << r.reason;
-  EXPECT_NE(r.reason.find("missed grasp at step " +
-                          std::to_string(first_transfer)),
-            std::string::npos)
+  EXPECT_NE(
+      r.reason.find("missed grasp at step " + std::to_string(first_transfer)),
+      std::string::npos)
       << r.reason;
 }
 

@@ -155,7 +155,8 @@ TEST(MergeMembers, AShortPieceTiltedOnALongMemberMergesIntoIt) {
   const Eigen::Vector3d c(0.6, 0.009, 1);
   const Eigen::Vector3d u(std::cos(tilt), 0, std::sin(tilt));
   const std::vector<models::Member> pieces = {
-      M("long", {0, 0, 1}, {1.7, 0, 1}), M("piece", c + 0.35 * u, c - 0.35 * u)};
+      M("long", {0, 0, 1}, {1.7, 0, 1}),
+      M("piece", c + 0.35 * u, c - 0.35 * u)};
   EXPECT_FALSE(AxesCoincide(pieces[0], pieces[1], o.merge_distance));
   const auto merged = MergeMembers(pieces, o);
   ASSERT_EQ(merged.size(), 1u);

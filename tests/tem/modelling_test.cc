@@ -279,16 +279,17 @@ struct TiltedPiece {
 TEST(TemRefit, StraightensAShortTiltedPieceOverTheWholeMember) {
   const TiltedPiece all_round(Eigen::Vector3d::Zero());
   TemOptions o;
-  const TemResult refit = CompleteMembers(all_round.cloud, all_round.initial,
-                                          all_round.points, o);
+  const TemResult refit =
+      CompleteMembers(all_round.cloud, all_round.initial, all_round.points, o);
   o.refit_iterations = 0;
-  const TemResult kept = CompleteMembers(all_round.cloud, all_round.initial,
-                                         all_round.points, o);
+  const TemResult kept =
+      CompleteMembers(all_round.cloud, all_round.initial, all_round.points, o);
   ASSERT_EQ(refit.members.size(), 1u);
   ASSERT_EQ(kept.members.size(), 1u);
   EXPECT_EQ(refit.refitted, 1);
   const Evaluation with = Evaluate(all_round.truth, refit.members, nullptr, {});
-  const Evaluation without = Evaluate(all_round.truth, kept.members, nullptr, {});
+  const Evaluation without =
+      Evaluate(all_round.truth, kept.members, nullptr, {});
   // without the refit the completed member keeps the piece's 1° tilt, and
   // its axis passes 6 mm + 0.3 m·tan 1° ≈ 11 mm from the true midpoint
   EXPECT_GT(without.members[0].axis_angle, 0.9 * M_PI / 180);
@@ -301,11 +302,12 @@ TEST(TemRefit, StraightensAShortTiltedPieceOverTheWholeMember) {
   // seen from one side only, the direction is still refitted
   const TiltedPiece one_side(Eigen::Vector3d(0, -1, 0));
   o.refit_iterations = 2;
-  const TemResult half = CompleteMembers(one_side.cloud, one_side.initial,
-                                         one_side.points, o);
+  const TemResult half =
+      CompleteMembers(one_side.cloud, one_side.initial, one_side.points, o);
   ASSERT_EQ(half.members.size(), 1u);
-  EXPECT_LT(Evaluate(one_side.truth, half.members, nullptr, {}).members[0].axis_angle,
-            0.2 * M_PI / 180);
+  EXPECT_LT(
+      Evaluate(one_side.truth, half.members, nullptr, {}).members[0].axis_angle,
+      0.2 * M_PI / 180);
 }
 
 }  // namespace

@@ -25,8 +25,8 @@ struct StartMatch {
   /// with it the meaning of the joint angles, is the same in both).
   models::Truss model;
   sim::RobotPlacement placement;  // on the model
-  double offset{0};  // true grasp centre to the modelled axis (m)
-  double angle{0};   // between the true and the modelled axis (rad)
+  double offset{0};               // true grasp centre to the modelled axis (m)
+  double angle{0};  // between the true and the modelled axis (rad)
 };
 
 /// Matches `start` (a grasp on `truth`) to the nearest member of `model`:
@@ -38,13 +38,12 @@ StartMatch MatchStart(const models::Truss& truth,
                       const models::Truss& model, double max_offset = 0.05);
 
 /// A plan's steps as joint trajectories for sim::ExecuteClimb.
-std::vector<sim::ExecutionStep> ExecutionSteps(
-    const planner::PlanResult& plan);
+std::vector<sim::ExecutionStep> ExecutionSteps(const planner::PlanResult& plan);
 
 struct ClimbOptions {
   planner::PlannerOptions planner;
   sim::ExecutionOptions execution;
-  sim::SceneOptions scene;  // of the true scene the climb runs in
+  sim::SceneOptions scene;        // of the true scene the climb runs in
   double max_start_offset{0.05};  // m, see MatchStart
 };
 

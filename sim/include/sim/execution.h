@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -15,7 +16,7 @@ namespace climb::sim {
 /// frame's x axis) within `angle` of the axis, and the member's diameter in
 /// the gripper's range.
 struct CaptureTolerance {
-  double radial{0.010};          // m
+  double radial{0.010};            // m
   double angle{5.0 * M_PI / 180};  // rad
 };
 
@@ -50,8 +51,13 @@ struct ExecutionOptions {
   double max_tracking_error{0.1};
   /// A joint beyond its limit by more than this is a failure (rad).
   double joint_limit_margin{0.01};
-  /// Feed-forward gravity torques on the joints (World::SetGravityCompensation).
+  /// Feed-forward gravity torques on the joints
+  /// (World::SetGravityCompensation).
   bool gravity_compensation{true};
+  /// Called every `frame_period` simulated seconds (e.g. to render a video;
+  /// its time counts in ExecutionResult::wall_seconds). Off when empty.
+  std::function<void(World&)> on_frame;
+  double frame_period{0.04};
 
   /// Throws std::invalid_argument naming the field, value and allowed range.
   void Validate() const;
@@ -68,7 +74,7 @@ struct ExecutionStep {
 
 struct StepRecord {
   int swing{2};
-  std::string member;  // the true member grasped ("" when missed)
+  std::string member;       // the true member grasped ("" when missed)
   double radial_offset{0};  // grasp centre to the nearest member's axis (m)
   double angle_offset{0};   // jaws to that axis (rad)
   double s{0};              // grasp centre's position along it from a (m)
@@ -82,16 +88,16 @@ struct ExecutionResult {
   /// "" on success, else "missed grasp", "collision", "tracking error",
   /// "joint limit" or "goal not reached".
   std::string failure_kind;
-  int failed_step{-1};         // 1-based step of the failure, −1 if none
-  std::string failure_member;  // the member involved, if any
-  std::string reason;          // one line, e.g. "missed grasp at step 3 on
-                               // member m4: 23 mm radial offset"
+  int failed_step{-1};            // 1-based step of the failure, −1 if none
+  std::string failure_member;     // the member involved, if any
+  std::string reason;             // one line, e.g. "missed grasp at step 3 on
+                                  // member m4: 23 mm radial offset"
   std::vector<StepRecord> steps;  // the steps attempted
   double simulated_seconds{0};
   double wall_seconds{0};
   double max_tracking_error{0};  // rad
   double max_radial_offset{0};   // m, over the grasps made
-  double goal_distance{0};  // last grasp centre to the goal (m)
+  double goal_distance{0};       // last grasp centre to the goal (m)
 };
 
 /// Executes `steps` in `world` (a scene of the TRUE truss `truth`, the robot
@@ -102,9 +108,10 @@ struct ExecutionResult {
 /// climb fails with a missed grasp. Unplanned robot–truss contacts, tracking
 /// error and joint limits are monitored at every physics step; the first
 /// failure ends the climb. After the last step the gripper that closed must
-/// lie within `goal_tolerance` (+ options.capture.radial) of `goal`. A failed climb is a result, not an
-/// exception; throws std::invalid_argument for bad options, a world without
-/// the robot or a trajectory that breaks JointTrajectory's rules.
+/// lie within `goal_tolerance` (+ options.capture.radial) of `goal`. A failed
+/// climb is a result, not an exception; throws std::invalid_argument for bad
+/// options, a world without the robot or a trajectory that breaks
+/// JointTrajectory's rules.
 ExecutionResult ExecuteClimb(World& world, const models::Truss& truth,
                              const std::vector<ExecutionStep>& steps,
                              const Eigen::Vector3d& goal, double goal_tolerance,

@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <string>
+#include <vector>
 
 #include "models/climbot.h"
 #include "models/truss.h"
@@ -40,6 +41,9 @@ struct SceneOptions {
   /// rules (a member found twice overlaps itself) and still be planned on:
   /// planners build their collision scenes with this off.
   bool validate_truss{true};
+  /// Drawn only, never touched: translucent cylinders named "overlay:<id>"
+  /// (e.g. a modelled truss over the true one in a video).
+  std::vector<models::Member> overlay;
   models::ClimbotParams robot;
 
   /// Throws std::invalid_argument naming the field, value and allowed range.
@@ -66,5 +70,6 @@ std::string BuildScene(const models::Truss& truss,
 inline constexpr const char* kMemberPrefix = "member:";
 inline constexpr const char* kLinkerPrefix = "linker:";
 inline constexpr const char* kGroundName = "ground";
+inline constexpr const char* kOverlayPrefix = "overlay:";
 
 }  // namespace climb::sim

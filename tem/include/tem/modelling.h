@@ -164,9 +164,9 @@ struct TemOptions {
   /// refit that tilts the axis by more than `refit_max_tilt` or moves it
   /// more than `refit_band` is rejected (the member keeps its axis).
   int refit_iterations{2};
-  double refit_band{0.02};                      // m
+  double refit_band{0.02};                    // m
   double refit_max_tilt{3.0 * M_PI / 180.0};  // rad
-  double refit_max_radius_change{0.003};        // m
+  double refit_max_radius_change{0.003};      // m
 
   /// Throws std::invalid_argument naming the field, value and allowed range.
   void Validate() const;
@@ -259,9 +259,9 @@ std::vector<int> CropOrientedBox(const PointCloud& cloud,
 /// members closer than `join_distance` form one node, and each node of two or
 /// more members becomes a spherical linker at the mean of those ends, with
 /// `inflation` times the radius that reaches all of them (at least
-/// `min_radius`): the ends lie on the linker's faces, its corners further. TEM models
-/// members only; the nodes keep a planner's grasps and motions clear of the
-/// junctions and make the model a physical truss (members meet at linkers,
+/// `min_radius`): the ends lie on the linker's faces, its corners further. TEM
+/// models members only; the nodes keep a planner's grasps and motions clear of
+/// the junctions and make the model a physical truss (members meet at linkers,
 /// models::ValidateTruss). Ends of members within `max_parallel_angle` of
 /// parallel never join: those are pieces of one member cut by an occlusion.
 /// Ids are "n0", "n1", ... in order of the first member end of each node.

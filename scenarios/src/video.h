@@ -1,0 +1,60 @@
+#pragma once
+
+// climbsim run --video: the climb rendered off-screen (OSMesa) and encoded
+// to MP4 by ffmpeg (Debian package ffmpeg), read through a pipe.
+
+#include <Eigen/Geometry>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "models/camera.h"
+#include "models/truss.h"
+#include "sim/world.h"
+
+namespace climb::cli {
+
+struct VideoOptions {
+  int width{640};
+  int height{480};
+  double fps{25};  // frames per simulated second
+};
+
+/// Whether ffmpeg is on the PATH.
+bool HaveFfmpeg();
+
+/// Encodes RGB frames into an MP4 (H.264, yuv420p, plays everywhere),
+/// written to "<path>.partial.mp4" and renamed to `path` by Finish(); a
+/// writer destroyed before Finish() leaves nothing behind.
+class VideoWriter {
+ public:
+  /// Throws std::runtime_error when ffmpeg cannot be started.
+  VideoWriter(std::filesystem::path path, const VideoOptions& options);
+  ~VideoWriter();
+  VideoWriter(const VideoWriter&) = delete;
+  VideoWriter& operator=(const VideoWriter&) = delete;
+
+  void Add(const models::RgbImage& frame);
+  /// Closes the pipe; throws std::runtime_error when ffmpeg failed.
+  void Finish();
+  int frames() const { return frames_; }
+  const VideoOptions& options() const { return options_; }
+
+ private:
+  std::filesystem::path path_;
+  std::filesystem::path partial_;
+  VideoOptions options_;
+  std::FILE* pipe_{nullptr};
+  int frames_{0};
+};
+
+/// A frame callback for sim::ExecutionOptions::on_frame: renders the world
+/// (whose scene should carry the modelled members as overlays) from a fixed
+/// camera looking at the truss from the front and above, into `writer`.
+/// The renderer is made on the first frame, on the calling thread.
+std::function<void(sim::World&)> VideoFrames(const models::Truss& truss,
+                                             VideoWriter* writer);
+
+}  // namespace climb::cli

@@ -4,6 +4,7 @@
 #include <mujoco/mujoco.h>
 
 #include <filesystem>
+#include <fstream>
 
 #include "models/truss.h"
 #include "sensors/dataset.h"
@@ -68,6 +69,28 @@ nlohmann::json Versions() {
   return {{"climbsim", CLIMBSIM_VERSION},
           {"mujoco", fmt::format("{}.{}.{}", mj_version() / 100,
                                  mj_version() / 10 % 10, mj_version() % 10)}};
+}
+
+void WriteText(const fs::path& dir, const std::string& name,
+               const std::string& text) {
+  const fs::path tmp = dir / (name + ".tmp");
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    out << text;
+    if (!out) {
+      throw UsageError(fmt::format(
+          "cannot write {}: check that the folder is writable (or choose "
+          "another --out)",
+          tmp.string()));
+    }
+  }
+  fs::rename(tmp, dir / name);
+}
+
+std::string ShellQuote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
 }
 
 }  // namespace climb::cli

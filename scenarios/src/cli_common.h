@@ -4,6 +4,7 @@
 // subcommands in their own files, e.g. plan_command.cc).
 
 #include <CLI/CLI.hpp>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <stdexcept>
@@ -35,6 +36,14 @@ scenarios::Scenario Load(const std::string& arg,
 /// A CLI11 validator for an integer option in [lo, hi], with a plain
 /// message ("'x' is not allowed; expected <what>").
 CLI::Validator IntegerIn(long long lo, long long hi, const std::string& what);
+
+/// Writes `text` to dir/name through a temporary name (dir/name.tmp, then
+/// rename). Throws UsageError naming the file when it cannot be written.
+void WriteText(const std::filesystem::path& dir, const std::string& name,
+               const std::string& text);
+
+/// `s` single-quoted for /bin/sh.
+std::string ShellQuote(const std::string& s);
 
 /// {"climbsim": version, "mujoco": version}
 nlohmann::json Versions();

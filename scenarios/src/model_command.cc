@@ -26,18 +26,6 @@ double Seconds(Clock::time_point since) {
 
 json Vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
-// writes `text` to dir/name through a temporary name
-void WriteText(const fs::path& dir, const std::string& name,
-               const std::string& text) {
-  const fs::path tmp = dir / (name + ".tmp");
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out << text;
-    if (!out) throw std::runtime_error("cannot write " + (dir / name).string());
-  }
-  fs::rename(tmp, dir / name);
-}
-
 std::string Dump(const json& j) { return j.dump(2) + "\n"; }
 
 json ParametersJson(const scenarios::ModellingConfig& c) {
@@ -158,12 +146,6 @@ struct Figure {
   bool has_truth;
 };
 
-std::string Quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
-
 // metrics.csv (one row per true member) and one PNG per metric drawn by
 // gnuplot (Debian's gnuplot-nox); returns the figures written
 json WriteFigures(const fs::path& dir, const tem::Evaluation& initial,
@@ -257,7 +239,7 @@ json WriteFigures(const fs::path& dir, const tem::Evaluation& initial,
     WriteText(fig_dir, std::string(f.name) + ".gp", script);
     const std::string cmd =
         fmt::format("cd {} && gnuplot {}.gp > /dev/null 2>&1",
-                    Quote(fig_dir.string()), Quote(f.name));
+                    ShellQuote(fig_dir.string()), ShellQuote(f.name));
     const int rc = std::system(cmd.c_str());
     fs::remove(fig_dir / (std::string(f.name) + ".gp"));
     const fs::path tmp = fig_dir / (std::string(f.name) + ".png.tmp");

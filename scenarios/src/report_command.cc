@@ -362,23 +362,6 @@ json Versions(const std::vector<Run>& runs) {
 
 // ------------------------------------------------------------ writing --
 
-// writes `text` to dir/name through a temporary name
-void WriteText(const fs::path& dir, const std::string& name,
-               const std::string& text) {
-  const fs::path tmp = dir / (name + ".tmp");
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out << text;
-    if (!out) {
-      throw UsageError(
-          fmt::format("cannot write {}: check that the folder "
-                      "is writable (or choose another --out)",
-                      tmp.string()));
-    }
-  }
-  fs::rename(tmp, dir / name);
-}
-
 // a CSV field, quoted when it holds a separator, a quote or a line break
 std::string CsvField(const std::string& s) {
   if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
@@ -418,13 +401,6 @@ std::vector<std::pair<std::string, int>> KindsByCount(const json& failures) {
 }
 
 // ------------------------------------------------------------- plots --
-
-// a string in a shell command line, single-quoted
-std::string ShellQuote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
 
 // a string in a gnuplot script, single-quoted ('' is a quote there)
 std::string GpString(const std::string& s) {

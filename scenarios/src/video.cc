@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "cli_common.h"
 #include "sensors/renderer.h"
 
 namespace climb::cli {
@@ -16,16 +17,6 @@ namespace fs = std::filesystem;
 bool HaveFfmpeg() {
   return std::system("command -v ffmpeg > /dev/null 2>&1") == 0;
 }
-
-namespace {
-
-std::string ShellQuote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
-
-}  // namespace
 
 VideoWriter::VideoWriter(fs::path path, const VideoOptions& options)
     : path_(std::move(path)), options_(options) {

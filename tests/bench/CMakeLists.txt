@@ -15,3 +15,8 @@ add_executable(tem_bench tem_bench.cc)
 target_link_libraries(tem_bench PRIVATE climb_tem climb_scenarios climb_sensors climb_sim
   climb_models benchmark::benchmark)
 target_compile_definitions(tem_bench PRIVATE CLIMB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(execution_bench execution_bench.cc)
+target_link_libraries(execution_bench PRIVATE climb_scenarios climb_planner climb_sim climb_models
+  benchmark::benchmark)
+target_compile_definitions(execution_bench PRIVATE CLIMB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

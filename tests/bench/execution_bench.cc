@@ -1,0 +1,123 @@
+// Execution benchmarks (issue 6): how much faster than real time a planned
+// climb runs in the true scene, against bare physics stepping of the same
+// scene for the same simulated time (the baseline, measured in this run).
+//   BM_ExecuteClimb/<scenario>  sim::ExecuteClimb of the scenario's plan on
+//                               its true truss: servos, gravity feed-forward,
+//                               contact/limit/tracking monitoring, captures
+//   BM_BareStepping/<scenario>  mj_step only (World::Step), the robot held,
+//                               for the simulated time of that climb
+// Counters: simulated seconds per iteration and real_time_factor
+// (simulated / wall seconds).
+//
+//   build/tests/bench/execution_bench --benchmark_out=execution_bench.json
+//     --benchmark_out_format=json
+
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <map>
+#include <string>
+
+#include "planner/motion.h"
+#include "scenarios/climb.h"
+#include "scenarios/scenario.h"
+#include "sim/execution.h"
+#include "sim/scene.h"
+#include "sim/world.h"
+
+namespace climb {
+namespace {
+
+struct Climb {
+  scenarios::Scenario sc;
+  std::vector<sim::ExecutionStep> steps;
+};
+
+// the scenario and its plan on the true truss, made once per process
+const Climb& Planned(const std::string& name) {
+  static std::map<std::string, Climb> cache;
+  auto it = cache.find(name);
+  if (it == cache.end()) {
+    planner::SeedOmpl(1);
+    Climb c;
+    c.sc = scenarios::LoadScenario(std::string(CLIMB_SOURCE_DIR) +
+                                   "/scenarios/" + name + ".yaml");
+    planner::PlannerOptions o;
+    const planner::PlanResult plan = planner::PlanClimb(
+        c.sc.truss, c.sc.start, c.sc.goal.point, c.sc.goal.tolerance, {}, o);
+    c.steps = scenarios::ExecutionSteps(plan);
+    it = cache.emplace(name, std::move(c)).first;
+  }
+  return it->second;
+}
+
+double Seconds(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+      .count();
+}
+
+void BM_ExecuteClimb(benchmark::State& state, const std::string& name) {
+  const Climb& c = Planned(name);
+  double simulated = 0, wall = 0;
+  bool success = true;
+  for (auto _ : state) {
+    state.PauseTiming();
+    sim::World world(sim::BuildScene(c.sc.truss, c.sc.start));
+    state.ResumeTiming();
+    const auto t0 = std::chrono::steady_clock::now();
+    const sim::ExecutionResult r = sim::ExecuteClimb(
+        world, c.sc.truss, c.steps, c.sc.goal.point, c.sc.goal.tolerance);
+    wall += Seconds(t0);
+    simulated += r.simulated_seconds;
+    success = success && r.success;
+  }
+  state.counters["simulated_s"] =
+      benchmark::Counter(simulated, benchmark::Counter::kAvgIterations);
+  state.counters["real_time_factor"] = simulated / wall;
+  state.counters["success"] = success ? 1 : 0;
+  state.counters["steps"] = static_cast<double>(c.steps.size());
+}
+
+void BM_BareStepping(benchmark::State& state, const std::string& name) {
+  const Climb& c = Planned(name);
+  // the simulated time of one execution of the climb
+  double duration = 0;
+  {
+    sim::World world(sim::BuildScene(c.sc.truss, c.sc.start));
+    duration = sim::ExecuteClimb(world, c.sc.truss, c.steps, c.sc.goal.point,
+                                 c.sc.goal.tolerance)
+                   .simulated_seconds;
+  }
+  double simulated = 0, wall = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    sim::World world(sim::BuildScene(c.sc.truss, c.sc.start));
+    const int n = static_cast<int>(duration / world.timestep());
+    state.ResumeTiming();
+    const auto t0 = std::chrono::steady_clock::now();
+    world.Step(n);
+    wall += Seconds(t0);
+    simulated += n * world.timestep();
+  }
+  state.counters["simulated_s"] =
+      benchmark::Counter(simulated, benchmark::Counter::kAvgIterations);
+  state.counters["real_time_factor"] = simulated / wall;
+}
+
+BENCHMARK_CAPTURE(BM_ExecuteClimb, exp1, std::string("exp1"))
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+BENCHMARK_CAPTURE(BM_BareStepping, exp1, std::string("exp1"))
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+BENCHMARK_CAPTURE(BM_ExecuteClimb, ladder, std::string("ladder"))
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+BENCHMARK_CAPTURE(BM_BareStepping, ladder, std::string("ladder"))
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+
+}  // namespace
+}  // namespace climb
+
+BENCHMARK_MAIN();

@@ -214,6 +214,21 @@ Eigen::Isometry3d GraspFrame(const Member& member, double s, double angle) {
   return X_WG;
 }
 
+Eigen::Isometry3d CentreOnAxis(const Member& member,
+                               const Eigen::Isometry3d& X_WG) {
+  const Eigen::Vector3d d = member.Direction();
+  const Eigen::Vector3d p = X_WG.translation();
+  const Eigen::Vector3d x = X_WG.linear().col(0).dot(d) >= 0 ? d : -d;
+  Eigen::Vector3d z = X_WG.linear().col(2);
+  z = (z - z.dot(x) * x).normalized();
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear().col(0) = x;
+  X.linear().col(1) = z.cross(x);
+  X.linear().col(2) = z;
+  X.translation() = member.a + (p - member.a).dot(d) * d;
+  return X;
+}
+
 // ---------------------------------------------------------------- JSON ----
 
 namespace {

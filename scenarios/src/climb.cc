@@ -7,11 +7,38 @@
 #include <limits>
 #include <utility>
 
+#include "planner/kinematics.h"
 #include "sim/world.h"
 
 namespace climb::scenarios {
 
 namespace {
+
+// The largest change of a step's goal joints that re-planning accepts
+// (rad): the corrections are ~0.02 rad; a flipped grasp differs by π.
+constexpr double kMaxReplanChange = 0.25;
+
+// The copy of each unlimited (I) joint of q, shifted by whole turns, nearest
+// to `near` (the robot's I joints turn freely; IK and the planner's joint
+// space use (−π, π]).
+models::JointVector NearestTurn(const models::ClimbotParams& params,
+                                models::JointVector q,
+                                const models::JointVector& near) {
+  for (int j = 0; j < 5; ++j) {
+    if (params.limits[j].limited) continue;
+    q[j] += 2 * M_PI * std::round((near[j] - q[j]) / (2 * M_PI));
+  }
+  return q;
+}
+
+// The trajectory moved by whole turns of its I joints to start nearest q.
+void ShiftTurns(const models::ClimbotParams& params,
+                const models::JointVector& q, sim::JointTrajectory* t) {
+  if (t->q.empty()) return;
+  const models::JointVector shift =
+      NearestTurn(params, t->q.front(), q) - t->q.front();
+  for (models::JointVector& w : t->q) w += shift;
+}
 
 double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since)
@@ -84,6 +111,113 @@ std::vector<sim::ExecutionStep> ExecutionSteps(
   return steps;
 }
 
+struct StepReplanner::Impl {
+  Impl(const models::Truss& m, const planner::PlanResult& p,
+       const models::ClimbotParams& prm, const planner::PlannerOptions& o)
+      : model(m), plan(p), params(prm), options(o), motion(m, prm, o.motion) {}
+
+  const models::Truss& model;
+  const planner::PlanResult& plan;
+  models::ClimbotParams params;
+  planner::PlannerOptions options;
+  planner::MotionPlanner motion;
+  int holder{1};  // the gripper that holds
+  Eigen::Isometry3d X_WH{Eigen::Isometry3d::Identity()};  // its belief
+  std::string held;                                       // the modelled member
+};
+
+StepReplanner::StepReplanner(const models::Truss& model,
+                             const sim::RobotPlacement& start,
+                             const planner::PlanResult& plan,
+                             const models::ClimbotParams& params,
+                             const planner::PlannerOptions& options)
+    : impl_(std::make_unique<Impl>(model, plan, params, options)) {
+  // the start as the planner saw it: the robot straight on its grasp
+  const Eigen::Isometry3d X_WG1 = sim::PlacementPose(model, start, params);
+  impl_->holder = start.gripper;
+  impl_->X_WH =
+      start.gripper == 1
+          ? X_WG1
+          : planner::SwingPose(params, 1, X_WG1, models::JointVector::Zero());
+  impl_->held = start.member;
+}
+
+StepReplanner::~StepReplanner() = default;
+
+std::string StepReplanner::operator()(size_t index, const sim::World& world,
+                                      sim::ExecutionStep* step) {
+  Impl& r = *impl_;
+  if (index >= r.plan.steps.size()) return "kept: not a step of the plan";
+  const models::JointVector q = world.JointPositions();
+  if (index > 0) {
+    // the gripper that closed last: where the joints put it, on its axis
+    const planner::PlanStep& last = r.plan.steps[index - 1];
+    const Eigen::Isometry3d X_raw =
+        planner::SwingPose(r.params, r.holder, r.X_WH, q);
+    r.X_WH =
+        models::CentreOnAxis(r.model.MemberById(last.target.member), X_raw);
+    r.holder = last.swing;
+    r.held = last.target.member;
+  }
+  // the planned step in the turns of the robot's I joints, for when it runs
+  // unchanged
+  ShiftTurns(r.params, q, &step->trajectory);
+  const planner::PlanStep& p = r.plan.steps[index];
+  if (p.swing != 3 - r.holder) return "kept: the plan's grippers differ";
+  const models::Member& target = r.model.MemberById(p.target.member);
+  const std::vector<planner::GraspIkSolution> sols =
+      planner::GraspInverseKinematics(r.params, r.holder, r.X_WH, target,
+                                      p.target.s, r.options.grasps.angle_step);
+  const planner::GraspIkSolution* best = nullptr;
+  auto change_of = [&](const planner::GraspIkSolution& sol) {
+    return (NearestTurn(r.params, sol.q, p.q.back()) - p.q.back()).norm();
+  };
+  for (const planner::GraspIkSolution& sol : sols) {
+    if (!best || change_of(sol) < change_of(*best)) best = &sol;
+  }
+  if (!best) return "kept: no IK solution from the measured grasp";
+  // another branch or the jaws turned round is another motion, not a
+  // correction of this one
+  const double change = change_of(*best);
+  if (change > kMaxReplanChange) {
+    return fmt::format(
+        "kept: the nearest IK solution is {:.2f} rad from the planned one",
+        change);
+  }
+  planner::StepRequest request;
+  request.base = r.holder;
+  request.X_WB = r.X_WH;
+  request.base_member = r.held;
+  request.from_member = index > 0 ? r.plan.steps[index - 1].base.member : "";
+  request.target_member = p.target.member;
+  // planned in the planner's joint space, I joints in (−π, π]
+  models::JointVector q_start = q;
+  for (int j = 0; j < 5; ++j) {
+    if (!r.params.limits[j].limited) q_start[j] = planner::WrapAngle(q[j]);
+  }
+  for (int j = 0; j < 5; ++j) {
+    if (!r.params.limits[j].limited &&
+        std::abs(best->q[j] - q_start[j]) > M_PI) {
+      return fmt::format(
+          "kept: {} would turn across ±π, outside the planner's joint space",
+          r.params.joint_names[j]);
+    }
+  }
+  request.q_start = q_start;
+  request.q_goal = best->q;
+  const planner::StepMotion m = r.motion.Plan(
+      request, static_cast<std::uint32_t>(r.options.seed + 7919 * (index + 1)));
+  if (!m.found) return "kept: re-planning failed: " + m.failure;
+  const Eigen::Vector3d moved =
+      planner::SwingPose(r.params, r.holder, r.X_WH, best->q).translation() -
+      planner::SwingPose(r.params, r.holder, r.X_WH, p.q.back()).translation();
+  step->trajectory.t = m.t;
+  step->trajectory.q = m.q;
+  ShiftTurns(r.params, q, &step->trajectory);
+  return fmt::format("re-planned: target moved {:.1f} mm, |dq| {:.4f} rad",
+                     moved.norm() * 1e3, change);
+}
+
 ClimbResult Climb(const models::Truss& truth, const models::Truss& model,
                   const sim::RobotPlacement& start, const Eigen::Vector3d& goal,
                   double goal_tolerance, const models::ClimbotParams& params,
@@ -116,9 +250,19 @@ ClimbResult Climb(const models::Truss& truth, const models::Truss& model,
   sim::SceneOptions scene = options.scene;
   scene.robot = params;
   sim::World world(sim::BuildScene(truth, start, scene), "true scene");
+  sim::ExecutionOptions execution = options.execution;
+  std::optional<StepReplanner> replanner;
+  if (options.closed_loop) {
+    replanner.emplace(result.start.model, result.start.placement, result.plan,
+                      params, options.planner);
+    execution.before_step = [&replanner](size_t index, const sim::World& w,
+                                         sim::ExecutionStep* step) {
+      return (*replanner)(index, w, step);
+    };
+  }
   result.execution =
       sim::ExecuteClimb(world, truth, ExecutionSteps(result.plan), goal,
-                        goal_tolerance, params, options.execution);
+                        goal_tolerance, params, execution);
   result.execute_seconds = Seconds(t);
   const sim::ExecutionResult& e = *result.execution;
   result.outcome = e.success ? "success" : "failure";

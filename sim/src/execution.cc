@@ -36,23 +36,6 @@ double SegmentPointDistance(const models::Member& member,
 
 double Millimetres(double metres) { return metres * 1e3; }
 
-// X_WG moved onto the member's axis with its x along the axis (the sense of
-// x and the angle of z around the axis kept).
-Eigen::Isometry3d Centred(const models::Member& member,
-                          const Eigen::Isometry3d& X_WG) {
-  const Eigen::Vector3d d = member.Direction();
-  const Eigen::Vector3d p = X_WG.translation();
-  const Eigen::Vector3d x = X_WG.linear().col(0).dot(d) >= 0 ? d : -d;
-  Eigen::Vector3d z = X_WG.linear().col(2);
-  z = (z - z.dot(x) * x).normalized();
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.linear().col(0) = x;
-  X.linear().col(1) = z.cross(x);
-  X.linear().col(2) = z;
-  X.translation() = member.a + (p - member.a).dot(d) * d;
-  return X;
-}
-
 }  // namespace
 
 void ExecutionOptions::Validate() const {
@@ -179,9 +162,13 @@ ExecutionResult ExecuteClimb(World& world, const models::Truss& truth,
   Eigen::Vector3d last_grasp =
       world.GraspPose(world.WeldActive(1) ? 1 : 2).translation();
   for (size_t k = 0; k < steps.size() && result.failure_kind.empty(); ++k) {
-    const ExecutionStep& step = steps[k];
+    ExecutionStep step = steps[k];
     const int number = static_cast<int>(k) + 1;
     StepRecord record;
+    // closed loop: the step re-planned from where the robot really is (both
+    // grippers still holding, at rest)
+    if (options.before_step)
+      record.replan = options.before_step(k, world, &step);
     record.swing = step.swing;
     const double t_step = world.time();
     if (world.WeldActive(step.swing)) world.Release(step.swing);
@@ -278,9 +265,9 @@ ExecutionResult ExecuteClimb(World& world, const models::Truss& truth,
     const models::Member& held =
         truth.members[static_cast<size_t>(capture.member)];
     world.Grasp(step.swing, record.member,
-                options.self_centring
-                    ? std::optional<Eigen::Isometry3d>(Centred(held, X_WS))
-                    : std::nullopt);
+                options.self_centring ? std::optional<Eigen::Isometry3d>(
+                                            models::CentreOnAxis(held, X_WS))
+                                      : std::nullopt);
     advance(options.grasp_time);
     last_grasp = X_WS.translation();
     record.simulated_seconds = world.time() - t_step;

@@ -9,6 +9,7 @@
 
 #include "planner/motion.h"
 #include "scenarios/scenario.h"
+#include "sim/world.h"
 
 namespace climb::scenarios {
 namespace {
@@ -147,6 +148,49 @@ TEST_F(Exp1Climb, MembersShiftedAcrossTheirAxesMissTheFirstTransfer) {
       r.reason.find("missed grasp at step " + std::to_string(first_transfer)),
       std::string::npos)
       << r.reason;
+}
+
+TEST_F(Exp1Climb, ReplanningFromTheMeasuredJointsCorrectsAMisplacedStart) {
+  // a plan made for a start 30 mm further along the start member than the
+  // robot really holds: open loop, every step is carried 30 mm off and the
+  // gripper hits a member or misses it (the capture tolerance is 10 mm;
+  // here the first transfer's fingers run into its pole); closed loop, each
+  // step is re-planned from the measured joints and the believed base, so
+  // with a believed start that is right the climb lands where planned
+  sim::RobotPlacement planned_start = sc_.start;
+  planned_start.s += 0.03;
+  const planner::PlanResult plan =
+      planner::PlanClimb(sc_.truss, planned_start, sc_.goal.point,
+                         sc_.goal.tolerance, {}, options_.planner);
+  ASSERT_TRUE(plan.found) << plan.reason;
+  auto execute = [&](const sim::ExecutionOptions& execution) {
+    sim::SceneOptions scene;
+    sim::World world(sim::BuildScene(sc_.truss, sc_.start, scene), "test");
+    return sim::ExecuteClimb(world, sc_.truss, ExecutionSteps(plan),
+                             sc_.goal.point, sc_.goal.tolerance, {}, execution);
+  };
+  const sim::ExecutionResult open = execute({});
+  EXPECT_FALSE(open.success);
+  EXPECT_TRUE(open.failure_kind == "missed grasp" ||
+              open.failure_kind == "collision")
+      << open.reason;
+
+  StepReplanner replanner(sc_.truss, sc_.start, plan, {}, options_.planner);
+  sim::ExecutionOptions closed;
+  closed.before_step = [&](size_t k, const sim::World& w,
+                           sim::ExecutionStep* step) {
+    return replanner(k, w, step);
+  };
+  const sim::ExecutionResult r = execute(closed);
+  EXPECT_TRUE(r.success) << r.reason;
+  ASSERT_EQ(r.steps.size(), plan.steps.size());
+  for (size_t k = 0; k < r.steps.size(); ++k) {
+    EXPECT_EQ(r.steps[k].replan.rfind("re-planned", 0), 0u)
+        << k << ": " << r.steps[k].replan;
+    EXPECT_EQ(r.steps[k].member, plan.steps[k].target.member);
+  }
+  // as on the true truss with a true plan: within a few mm of the axis
+  EXPECT_LT(r.max_radial_offset, 0.005);
 }
 
 }  // namespace

@@ -105,4 +105,11 @@ Eigen::Vector3d ReferencePerpendicular(const Eigen::Vector3d& axis);
 /// ReferencePerpendicular(axis).
 Eigen::Isometry3d GraspFrame(const Member& member, double s, double angle);
 
+/// X_WG moved onto the member's axis and turned to it: the origin projected
+/// onto the axis line, x along the axis in the sense nearest X_WG's x, z
+/// X_WG's z made perpendicular to the axis (the position along the axis and
+/// the angle around it kept). What V-shaped jaws do to a pole they close on.
+Eigen::Isometry3d CentreOnAxis(const Member& member,
+                               const Eigen::Isometry3d& X_WG);
+
 }  // namespace climb::models

@@ -3,7 +3,8 @@
 // Plan on a truss model, execute on the true truss: the last two stages of
 // `climbsim run`, as a library for the CLI and the tests.
 
-#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -45,6 +46,42 @@ struct ClimbOptions {
   sim::ExecutionOptions execution;
   sim::SceneOptions scene;        // of the true scene the climb runs in
   double max_start_offset{0.05};  // m, see MatchStart
+  /// Re-plan each step's motion on the model just before it runs, from the
+  /// measured joints (see StepReplanner). Off: the plan runs open loop.
+  bool closed_loop{true};
+};
+
+/// Closed-loop execution of a plan on a model (an ExecutionOptions::
+/// before_step hook). The robot knows only its joints and the model: it
+/// dead-reckons where the gripper that closed last lies on the model (the
+/// holding gripper's believed pose and the measured joints give the other's
+/// pose, which is then centred on the modelled axis of the member it closed
+/// on, as the jaws centre the pole), and plans the next step from there: IK
+/// to the planned target grasp (the solution nearest the planned one) and a
+/// fresh motion (planner::MotionPlanner on the model) from the measured
+/// joints. What this corrects is the drift of open-loop execution: each
+/// grasp lands a little off along the member and turned around it, and an
+/// open-loop plan carries that into every later step. When re-planning
+/// fails, the planned step runs unchanged.
+class StepReplanner {
+ public:
+  /// `model` and `start` as the plan was made on (StartMatch); keeps
+  /// references to `model` and `plan`.
+  StepReplanner(const models::Truss& model, const sim::RobotPlacement& start,
+                const planner::PlanResult& plan,
+                const models::ClimbotParams& params,
+                const planner::PlannerOptions& options);
+  ~StepReplanner();
+  StepReplanner(const StepReplanner&) = delete;
+  StepReplanner& operator=(const StepReplanner&) = delete;
+
+  /// The before_step hook: returns "re-planned: ..." or "kept: <why>".
+  std::string operator()(size_t index, const sim::World& world,
+                         sim::ExecutionStep* step);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 struct ClimbResult {

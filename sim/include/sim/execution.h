@@ -20,6 +20,8 @@ struct CaptureTolerance {
   double angle{5.0 * M_PI / 180};  // rad
 };
 
+struct ExecutionStep;
+
 struct ExecutionOptions {
   CaptureTolerance capture;
   /// Held at the last waypoint of each step before the gripper closes (s).
@@ -58,6 +60,14 @@ struct ExecutionOptions {
   /// its time counts in ExecutionResult::wall_seconds). Off when empty.
   std::function<void(World&)> on_frame;
   double frame_period{0.04};
+  /// Called before step `index` (0-based) while the robot rests as the
+  /// previous step left it, both grippers holding (the start grasp alone
+  /// before the first): it may replace `step` (e.g. re-plan it from the
+  /// measured joints, World::JointPositions). Its return value is recorded
+  /// as StepRecord::replan. Off when empty.
+  std::function<std::string(size_t index, const World& world,
+                            ExecutionStep* step)>
+      before_step;
 
   /// Throws std::invalid_argument naming the field, value and allowed range.
   void Validate() const;
@@ -80,7 +90,8 @@ struct StepRecord {
   double s{0};              // grasp centre's position along it from a (m)
   double simulated_seconds{0};
   double max_tracking_error{0};  // rad
-  int touches{0};  // shallow or grasp contacts seen during the step
+  int touches{0};      // shallow or grasp contacts seen during the step
+  std::string replan;  // what ExecutionOptions::before_step said ("" = none)
 };
 
 struct ExecutionResult {

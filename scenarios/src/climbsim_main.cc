@@ -292,6 +292,7 @@ struct RunArgs {
   double time_limit = 60.0;  // the planner's safety net (its budget is fixed)
   bool video = false;
   double video_fps = 25;
+  bool open_loop = false;
 };
 
 // The height of the ground seen by the modelling: the lowest near-horizontal
@@ -332,7 +333,8 @@ json ExecutionJson(const sim::ExecutionResult& e) {
                      {"s", r.s},
                      {"simulated_seconds", r.simulated_seconds},
                      {"max_tracking_error", r.max_tracking_error},
-                     {"touches", r.touches}});
+                     {"touches", r.touches},
+                     {"replan", r.replan}});
   }
   return {{"success", e.success},
           {"steps_executed", e.steps.size()},
@@ -376,6 +378,7 @@ int RunRun(const RunArgs& args) {
   report["scenario_file"] = sc.source;
   report["seed"] = seed;
   report["model_source"] = args.model;
+  report["execution_mode"] = args.open_loop ? "open loop" : "closed loop";
   json versions = Versions();
   versions["ompl"] = planner::OmplVersion();
   report["versions"] = versions;
@@ -446,8 +449,9 @@ int RunRun(const RunArgs& args) {
     timings["model"] = lap();
     const bool tem = args.model == "tem";
     model.members = tem ? modelled.tem.members : modelled.initial.members;
-    // TEM models members only: nodes are inferred where their ends meet
-    model.linkers = tem::InferLinkers(model.members);
+    // TEM models members only: the linkers are measured at their ends, in
+    // the cloud without its planes
+    model.linkers = tem::ModelLinkers(modelled.initial.cloud, model.members);
     const std::optional<double> ground = GroundFromPlanes(modelled.initial);
     model.ground_height = ground.value_or(sc.truss.ground_height);
     modelling =
@@ -467,6 +471,7 @@ int RunRun(const RunArgs& args) {
   scenarios::ClimbOptions options;
   options.planner.seed = seed;
   options.planner.time_limit = args.time_limit;
+  options.closed_loop = !args.open_loop;
   // --video: the execution rendered, the model drawn over the true truss
   std::optional<cli::VideoWriter> video;
   if (args.video) {
@@ -667,6 +672,9 @@ int main(int argc, char** argv) {
   run->add_option("--video-fps", run_args.video_fps,
                   "video frames per simulated second")
       ->capture_default_str();
+  run->add_flag("--open-loop", run_args.open_loop,
+                "execute the plan as planned (default: each step re-planned "
+                "on the model from the measured joints just before it runs)");
   run->add_option("--time-limit", run_args.time_limit,
                   "wall-clock safety limit of the planner's search (its "
                   "deterministic budget of validity checks ends it first)")

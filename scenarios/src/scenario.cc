@@ -1052,26 +1052,28 @@ ModellingConfig ReadModelling(const Reader& r, const Item& item) {
   }
   {
     tem::TemOptions& o = c.tem;
-    ReadFields(r, r.Child(item, "tem"),
-               {{"lambda", &o.lambda, Between(1, 20, "", true)},
-                {"epsilon", &o.epsilon, Between(0, 1, "", true)},
-                {"min_gap", &o.min_gap, Positive("m")},
-                {"box_margin", &o.box_margin, Between(0, kInf, "m")},
-                {"surface_tolerance", &o.surface_tolerance, Positive("m")},
-                {"density_bin", &o.density_bin, Positive("m")},
-                {"normal_tolerance", &o.normal_tolerance,
-                 Between(0, M_PI / 2, "rad", true)},
-                {"min_density", &o.min_density, Between(0, 1, "")},
-                {"merge_distance", &o.merge_distance, Between(0, kInf, "m")},
-                {"merge_gap", &o.merge_gap, Between(0, kInf, "m")},
-                {"refit_band", &o.refit_band, Positive("m")},
-                {"refit_max_radius_change", &o.refit_max_radius_change,
-                 Between(0, kInf, "m")},
-                {"refit_max_tilt", &o.refit_max_tilt,
-                 Between(0, M_PI / 2, "rad", true)}},
-               {{"max_slides", &o.max_slides, 0, 10000},
-                {"refit_iterations", &o.refit_iterations, 0, 10}},
-               {{"repeat_gap_rule", &o.repeat_gap_rule}});
+    ReadFields(
+        r, r.Child(item, "tem"),
+        {{"lambda", &o.lambda, Between(1, 20, "", true)},
+         {"epsilon", &o.epsilon, Between(0, 1, "", true)},
+         {"min_gap", &o.min_gap, Positive("m")},
+         {"box_margin", &o.box_margin, Between(0, kInf, "m")},
+         {"surface_tolerance", &o.surface_tolerance, Positive("m")},
+         {"density_bin", &o.density_bin, Positive("m")},
+         {"normal_tolerance", &o.normal_tolerance,
+          Between(0, M_PI / 2, "rad", true)},
+         {"min_density", &o.min_density, Between(0, 1, "")},
+         {"merge_distance", &o.merge_distance, Between(0, kInf, "m")},
+         {"merge_gap", &o.merge_gap, Between(0, kInf, "m")},
+         {"refit_band", &o.refit_band, Positive("m")},
+         {"refit_max_radius_change", &o.refit_max_radius_change,
+          Between(0, kInf, "m")},
+         {"refit_min_arc", &o.refit_min_arc, Between(0, 2 * M_PI, "rad")},
+         {"refit_max_tilt", &o.refit_max_tilt,
+          Between(0, M_PI / 2, "rad", true)}},
+        {{"max_slides", &o.max_slides, 0, 10000},
+         {"refit_iterations", &o.refit_iterations, 0, 10}},
+        {{"repeat_gap_rule", &o.repeat_gap_rule}});
   }
   {
     tem::EvaluationOptions& o = c.evaluation;

@@ -6,6 +6,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -126,7 +127,19 @@ bool Refit(const PclCloud::ConstPtr& cloud,
     Eigen::Vector3d p0 = optimized.head<3>().cast<double>();
     Eigen::Vector3d v = optimized.segment<3>(3).cast<double>().normalized();
     double radius = std::abs(static_cast<double>(optimized[6]));
-    if (std::abs(radius - fit.radius) > options.refit_max_radius_change) {
+    // the arc of the cross-section the points cover, in 10° bins
+    std::array<int, 36> bins{};
+    for (auto j : inliers) {
+      const Eigen::Vector3d p_M =
+          X_MW * cloud->points[j].getVector3fMap().cast<double>();
+      const double phi = std::atan2(p_M.y(), p_M.x()) + M_PI;  // 0..2π
+      ++bins[std::min<size_t>(35, static_cast<size_t>(phi / (M_PI / 18)))];
+    }
+    const double arc = (M_PI / 18) * static_cast<double>(std::count_if(
+                                         bins.begin(), bins.end(),
+                                         [](int n) { return n >= 3; }));
+    if (arc < options.refit_min_arc &&
+        std::abs(radius - fit.radius) > options.refit_max_radius_change) {
       // the surface seen is too narrow an arc to tell the radius from the
       // axis depth: keep both, take only the direction of the surface
       // points' principal axis (their spread along a long member dwarfs

@@ -1,14 +1,19 @@
-// InferLinkers: nodes where modelled members meet (no PCL here).
+// InferLinkers and ModelLinkers: nodes where modelled members meet, sized
+// from the cloud's points around them (no PCL here).
 
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "models/check.h"
 #include "tem/modelling.h"
 
 namespace climb::tem {
+
+using models::RequireField;
 
 namespace {
 
@@ -18,16 +23,18 @@ int Root(std::vector<int>& parent, int i) {
   return i;
 }
 
-}  // namespace
+const Eigen::Vector3d& End(const std::vector<models::Member>& members, int e) {
+  const models::Member& m = members[static_cast<size_t>(e / 2)];
+  return e % 2 == 0 ? m.a : m.b;
+}
 
-std::vector<models::Linker> InferLinkers(
+// Member ends (2 per member: a = 2i, b = 2i + 1) grouped into nodes: ends of
+// different, non-parallel members closer than `join_distance` share one.
+// Groups in order of their first end.
+std::vector<std::vector<int>> GroupEnds(
     const std::vector<models::Member>& members, double join_distance,
-    double min_radius, double max_parallel_angle, double inflation) {
+    double max_parallel_angle) {
   const int n = 2 * static_cast<int>(members.size());
-  auto end = [&](int e) -> const Eigen::Vector3d& {
-    const models::Member& m = members[static_cast<size_t>(e / 2)];
-    return e % 2 == 0 ? m.a : m.b;
-  };
   std::vector<int> parent(static_cast<size_t>(n));
   std::iota(parent.begin(), parent.end(), 0);
   for (int i = 0; i < n; ++i) {
@@ -39,36 +46,139 @@ std::vector<models::Linker> InferLinkers(
           std::abs(members[static_cast<size_t>(i / 2)].Direction().dot(
               members[static_cast<size_t>(j / 2)].Direction()));
       if (cosine > std::cos(max_parallel_angle)) continue;
-      if ((end(i) - end(j)).norm() < join_distance)
+      if ((End(members, i) - End(members, j)).norm() < join_distance)
         parent[Root(parent, i)] = Root(parent, j);
     }
   }
-  // nodes in order of their first end; a node needs two members
-  std::vector<models::Linker> linkers;
-  std::vector<bool> done(static_cast<size_t>(n), false);
+  std::vector<std::vector<int>> groups;
+  std::vector<int> group_of(static_cast<size_t>(n), -1);
   for (int i = 0; i < n; ++i) {
-    const int root = Root(parent, i);
-    if (done[static_cast<size_t>(root)]) continue;
-    done[static_cast<size_t>(root)] = true;
-    std::vector<int> ends;
-    for (int j = 0; j < n; ++j)
-      if (Root(parent, j) == root) ends.push_back(j);
-    if (ends.size() < 2) continue;
-    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-    for (int e : ends) centre += end(e);
-    centre /= static_cast<double>(ends.size());
-    // members end on the linker's faces; its corners reach further: a
-    // cube whose faces the ends touch has its corners √3 times as far, a
-    // sphere no further. 1.5 covers most of a box and keeps the node small
-    double reach = 0;
-    for (int e : ends) reach = std::max(reach, (end(e) - centre).norm());
-    const double radius = std::max(min_radius, inflation * reach);
-    models::Linker l;
-    l.id = "n" + std::to_string(linkers.size());
-    l.position = centre;
-    l.shape = models::LinkerShape::kSphere;
-    l.size = Eigen::Vector3d(radius, radius, radius);
-    linkers.push_back(l);
+    int& g = group_of[static_cast<size_t>(Root(parent, i))];
+    if (g < 0) {
+      g = static_cast<int>(groups.size());
+      groups.emplace_back();
+    }
+    groups[static_cast<size_t>(g)].push_back(i);
+  }
+  return groups;
+}
+
+// The sphere of a node of two or more ends: at their mean, `inflation`
+// times the radius that reaches them all (at least `min_radius`).
+models::Linker NodeSphere(const std::vector<models::Member>& members,
+                          const std::vector<int>& ends, double min_radius,
+                          double inflation) {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (int e : ends) centre += End(members, e);
+  centre /= static_cast<double>(ends.size());
+  // members end on the linker's faces; its corners reach further: a cube
+  // whose faces the ends touch has its corners √3 times as far, a sphere no
+  // further. 1.5 covers most of a box and keeps the node small
+  double reach = 0;
+  for (int e : ends) reach = std::max(reach, (End(members, e) - centre).norm());
+  const double radius = std::max(min_radius, inflation * reach);
+  models::Linker l;
+  l.position = centre;
+  l.shape = models::LinkerShape::kSphere;
+  l.size = Eigen::Vector3d(radius, radius, radius);
+  return l;
+}
+
+}  // namespace
+
+void LinkerOptions::Validate() const {
+  const char* s = "LinkerOptions";
+  RequireField(std::isfinite(join_distance) && join_distance > 0, s,
+               "join_distance", join_distance, "join_distance > 0 (m)");
+  RequireField(std::isfinite(min_radius) && min_radius > 0, s, "min_radius",
+               min_radius, "min_radius > 0 (m)");
+  RequireField(std::isfinite(max_parallel_angle) && max_parallel_angle >= 0 &&
+                   max_parallel_angle <= M_PI / 2,
+               s, "max_parallel_angle", max_parallel_angle,
+               "0 <= max_parallel_angle <= pi/2 (rad)");
+  RequireField(std::isfinite(inflation) && inflation >= 1, s, "inflation",
+               inflation, "inflation >= 1");
+  RequireField(std::isfinite(search_radius) && search_radius > 0, s,
+               "search_radius", search_radius, "search_radius > 0 (m)");
+  RequireField(std::isfinite(surface_tolerance) && surface_tolerance >= 0, s,
+               "surface_tolerance", surface_tolerance,
+               "surface_tolerance >= 0 (m)");
+  RequireField(min_points >= 1, s, "min_points", min_points, "min_points >= 1");
+  RequireField(std::isfinite(quantile) && quantile > 0 && quantile <= 1, s,
+               "quantile", quantile, "0 < quantile <= 1");
+  RequireField(std::isfinite(margin) && margin >= 0, s, "margin", margin,
+               "margin >= 0 (m)");
+  RequireField(std::isfinite(max_radius) && max_radius >= min_radius, s,
+               "max_radius", max_radius, "max_radius >= min_radius (m)");
+}
+
+std::vector<models::Linker> InferLinkers(
+    const std::vector<models::Member>& members, double join_distance,
+    double min_radius, double max_parallel_angle, double inflation) {
+  std::vector<models::Linker> linkers;
+  for (const std::vector<int>& ends :
+       GroupEnds(members, join_distance, max_parallel_angle)) {
+    if (ends.size() < 2) continue;  // a node needs two members
+    linkers.push_back(NodeSphere(members, ends, min_radius, inflation));
+    linkers.back().id = "n" + std::to_string(linkers.size() - 1);
+  }
+  return linkers;
+}
+
+std::vector<models::Linker> ModelLinkers(
+    const PointCloud& cloud, const std::vector<models::Member>& members,
+    const LinkerOptions& options) {
+  options.Validate();
+  std::vector<models::Linker> linkers;
+  for (const std::vector<int>& ends :
+       GroupEnds(members, options.join_distance, options.max_parallel_angle)) {
+    Eigen::Vector3d c0 = Eigen::Vector3d::Zero();
+    for (int e : ends) c0 += End(members, e);
+    c0 /= static_cast<double>(ends.size());
+    // the linker's surface: points near the node on no member's surface
+    std::vector<Eigen::Vector3d> points;
+    for (const Eigen::Vector3f& pf : cloud.points) {
+      const Eigen::Vector3d p = pf.cast<double>();
+      if ((p - c0).norm() > options.search_radius) continue;
+      bool on_member = false;
+      for (const models::Member& m : members) {
+        if (models::SegmentDistance(p, p, m.a, m.b) <=
+            m.radius + options.surface_tolerance) {
+          on_member = true;
+          break;
+        }
+      }
+      if (!on_member) points.push_back(p);
+    }
+    std::optional<models::Linker> l;
+    if (static_cast<int>(points.size()) >= options.min_points) {
+      // a sphere about the points and the ends that holds the given
+      // quantile of the points' distances, plus the margin
+      Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+      for (const Eigen::Vector3d& p : points) centre += p;
+      for (int e : ends) centre += End(members, e);
+      centre /= static_cast<double>(points.size() + ends.size());
+      std::vector<double> d;
+      for (const Eigen::Vector3d& p : points) d.push_back((p - centre).norm());
+      const size_t k = std::min(
+          d.size() - 1, static_cast<size_t>(options.quantile *
+                                            static_cast<double>(d.size())));
+      std::nth_element(d.begin(), d.begin() + static_cast<long>(k), d.end());
+      double radius = d[k] + options.margin;
+      for (int e : ends)
+        radius = std::max(radius, (End(members, e) - centre).norm());
+      l.emplace();
+      l->position = centre;
+      l->shape = models::LinkerShape::kSphere;
+      radius = std::clamp(radius, options.min_radius, options.max_radius);
+      l->size = Eigen::Vector3d(radius, radius, radius);
+    } else if (ends.size() >= 2) {
+      // a junction seen too little to measure: the ends' sphere
+      l = NodeSphere(members, ends, options.min_radius, options.inflation);
+    }
+    if (!l) continue;
+    l->id = "n" + std::to_string(linkers.size());
+    linkers.push_back(*l);
   }
   return linkers;
 }

@@ -150,6 +150,9 @@ void TemOptions::Validate() const {
   RequireField(Finite(refit_max_radius_change) && refit_max_radius_change >= 0,
                s, "refit_max_radius_change", refit_max_radius_change,
                "refit_max_radius_change >= 0 (m)");
+  RequireField(
+      Finite(refit_min_arc) && refit_min_arc >= 0 && refit_min_arc <= 2 * M_PI,
+      s, "refit_min_arc", refit_min_arc, "0 <= refit_min_arc <= 2 pi (rad)");
   RequireField(Finite(refit_max_tilt) && refit_max_tilt > 0 &&
                    refit_max_tilt <= M_PI / 2,
                s, "refit_max_tilt", refit_max_tilt,

@@ -200,6 +200,74 @@ TEST(CropOrientedBox, SelectsThePointsOfARotatedBox) {
 namespace climb::tem {
 namespace {
 
+// Points on the six faces of the cube of half size h at c, every `step`.
+void AddCubeSurface(const Eigen::Vector3d& c, double h, double step,
+                    PointCloud* cloud) {
+  const int n = static_cast<int>(std::lround(2 * h / step));
+  for (int axis = 0; axis < 3; ++axis) {
+    for (const double side : {-h, h}) {
+      for (int i = 0; i <= n; ++i) {
+        for (int j = 0; j <= n; ++j) {
+          Eigen::Vector3d p;
+          p[axis] = side;
+          p[(axis + 1) % 3] = -h + i * step;
+          p[(axis + 2) % 3] = -h + j * step;
+          cloud->points.push_back((c + p).cast<float>());
+        }
+      }
+    }
+  }
+}
+
+TEST(ModelLinkers, SphereAboutTheLinkerSeenInTheCloud) {
+  // a 0.1 m cube linker at (1, 1, 1), two members ending on its faces; a
+  // second junction at (3, 1, 1) with no points; a lone end at (0, 1, 1)
+  const Eigen::Vector3d c(1, 1, 1);
+  std::vector<models::Member> members = {
+      {"m0", {0, 1, 1}, {0.95, 1, 1}, 0.02},
+      {"m1", {1, 1, 1.05}, {1, 1, 2}, 0.02},
+      {"m2", {1.05, 1, 1}, {2.94, 1, 1}, 0.02},
+      {"m3", {3, 1.07, 1}, {3, 2, 1}, 0.02}};
+  PointCloud cloud;
+  AddCubeSurface(c, 0.05, 0.005, &cloud);
+  // member surface points near the node belong to the members
+  for (int k = 0; k < 36; ++k) {
+    const double phi = k * M_PI / 18;
+    for (double x = 0.80; x <= 0.95; x += 0.01)
+      cloud.points.emplace_back(x, 1 + 0.02 * std::cos(phi),
+                                1 + 0.02 * std::sin(phi));
+  }
+  // a few stray points (flying pixels) 0.13 m out
+  for (int k = 0; k < 10; ++k)
+    cloud.points.emplace_back(1.0, 1.13, 1.0 + 0.001 * k);
+  const std::vector<models::Linker> l = ModelLinkers(cloud, members);
+  // the measured cube, the two-member node at (3, 1, 1) from the ends
+  // alone, and nothing at m0.a, m1.b, m3.b
+  ASSERT_EQ(l.size(), 2u);
+  EXPECT_EQ(l[0].id, "n0");
+  EXPECT_EQ(l[1].id, "n1");
+  // the centre: the cube's points are symmetric about c but for the discs
+  // (35 mm radius, ~150 of ~3700 points) hidden under m1 on the +z face
+  // and under m0 and m2 on the ±x faces, which move it by ~2–3 mm; 5 mm
+  // is half the margin
+  EXPECT_LT((l[0].position - c).norm(), 0.005);
+  // it holds the cube's corners (√3 · 0.05 = 86.6 mm): the 95% quantile of
+  // face points lies beyond 80 mm, plus the 10 mm margin; the strays (0.3%
+  // of the points) do not push it to 130 mm
+  EXPECT_GE(l[0].size.x(), std::sqrt(3.0) * 0.05);
+  EXPECT_LE(l[0].size.x(), std::sqrt(3.0) * 0.05 + 0.01);
+  EXPECT_NEAR(l[1].size.x(), 1.5 * std::hypot(0.03, 0.035), 1e-9);
+  // bad options are named
+  LinkerOptions bad;
+  bad.quantile = 1.5;
+  try {
+    ModelLinkers(cloud, members, bad);
+    ADD_FAILURE() << "expected an error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("quantile"), std::string::npos);
+  }
+}
+
 TEST(InferLinkers, OneNodePerJunctionReachingEveryEnd) {
   // three members ending 6–8 cm from a node at (1, 1, 1), plus a free end
   // at the far side of m2 and a separate pair meeting at (3, 1, 1)

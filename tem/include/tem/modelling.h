@@ -156,10 +156,12 @@ struct TemOptions {
   /// within `refit_band` of its surface, not another member's, with a radial
   /// normal. An initial piece is short and seen from few views, so its axis
   /// is tilted by ~0.5° and its radius off by up to ~9 mm, which moves the
-  /// axis as far; a grasp must land within 10 mm of it. When the fit
-  /// changes the radius by more than `refit_max_radius_change`, the points
-  /// cover too narrow an arc to separate radius from axis depth: then only
-  /// the direction is refitted (the points' principal axis). Iterated
+  /// axis as far; a grasp must land within 10 mm of it. Radius and axis
+  /// depth are only told apart by points that cover a wide arc of the
+  /// cross-section: when they cover less than `refit_min_arc` (10° bins of
+  /// at least 3 points around the axis) and the fit changes the radius by
+  /// more than `refit_max_radius_change`, only the direction is refitted
+  /// (the points' principal axis) and the radius kept. Iterated
   /// `refit_iterations` times with the band halved each time (0 = off). A
   /// refit that tilts the axis by more than `refit_max_tilt` or moves it
   /// more than `refit_band` is rejected (the member keeps its axis).
@@ -167,6 +169,7 @@ struct TemOptions {
   double refit_band{0.02};                    // m
   double refit_max_tilt{3.0 * M_PI / 180.0};  // rad
   double refit_max_radius_change{0.003};      // m
+  double refit_min_arc{M_PI};                 // rad (half the section)
 
   /// Throws std::invalid_argument naming the field, value and allowed range.
   void Validate() const;
@@ -269,6 +272,40 @@ std::vector<models::Linker> InferLinkers(
     const std::vector<models::Member>& members, double join_distance = 0.2,
     double min_radius = 0.03, double max_parallel_angle = 10 * M_PI / 180,
     double inflation = 1.5);
+
+struct LinkerOptions {
+  /// Grouping of member ends into nodes, as InferLinkers.
+  double join_distance{0.2};                   // m
+  double max_parallel_angle{10 * M_PI / 180};  // rad
+  /// For a node whose linker is not seen: InferLinkers's sphere.
+  double min_radius{0.03};  // m
+  double inflation{1.5};
+  /// The linker's points: within `search_radius` of the node's ends and
+  /// farther than radius + `surface_tolerance` from every member's axis.
+  double search_radius{0.15};       // m
+  double surface_tolerance{0.015};  // m, ~3σ of Kinect noise at 3 m
+  int min_points{15};
+  /// The sphere holds this quantile of the points (the rest are noise and
+  /// flying pixels), plus `margin`; at most `max_radius`.
+  double quantile{0.95};
+  double margin{0.01};     // m
+  double max_radius{0.2};  // m
+
+  /// Throws std::invalid_argument naming the field, value and allowed range.
+  void Validate() const;
+};
+
+/// Linkers measured in the cloud: member ends grouped into nodes as by
+/// InferLinkers (here a lone end is a node too: a truss member ends at a
+/// linker); a node with at least `min_points` points around it that lie on
+/// no member becomes a sphere about those points and its ends, large enough
+/// for the `quantile` of the points plus `margin` (the linker's shape is
+/// not known, only where it has surface). A two-member node without such
+/// points gets InferLinkers's sphere; a lone end without them, nothing.
+/// Ids "n0", "n1", ... in order of the first member end of each node.
+std::vector<models::Linker> ModelLinkers(
+    const PointCloud& cloud, const std::vector<models::Member>& members,
+    const LinkerOptions& options = {});
 
 /// A right-handed frame M for a member: origin at a, z along a → b.
 Eigen::Isometry3d MemberFrame(const models::Member& member);

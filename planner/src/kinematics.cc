@@ -55,6 +55,16 @@ double WrapAngle(double a) {
   return a <= -M_PI ? a + 2 * M_PI : a;
 }
 
+models::JointVector NearestTurn(const models::ClimbotParams& params,
+                                models::JointVector q,
+                                const models::JointVector& near) {
+  for (int j = 0; j < 5; ++j) {
+    if (params.limits[j].limited) continue;
+    q[j] += 2 * M_PI * std::round((near[j] - q[j]) / (2 * M_PI));
+  }
+  return q;
+}
+
 std::vector<IkSolution> InverseKinematics(const models::ClimbotParams& params,
                                           const Eigen::Isometry3d& X_G1G2,
                                           const IkTolerance& tolerance) {

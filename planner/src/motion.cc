@@ -28,6 +28,7 @@
 #include <cmath>
 #include <functional>
 #include <mutex>
+#include <optional>
 
 #include "models/check.h"
 #include "planner/kinematics.h"
@@ -132,6 +133,8 @@ std::string OmplVersion() {
 }
 
 void MotionOptions::Validate() const {
+  models::RequireField(turn_margin >= 0 && turn_margin <= M_PI, kScope,
+                       "turn_margin", turn_margin, "0 <= rad <= pi");
   models::RequireField(retreat_distance >= 0 && retreat_distance <= 0.5, kScope,
                        "retreat_distance", retreat_distance,
                        "0 <= metres <= 0.5");
@@ -236,8 +239,9 @@ struct MotionPlanner::Impl {
     space = std::make_shared<ob::RealVectorStateSpace>(5);
     ob::RealVectorBounds bounds(5);
     for (int j = 0; j < 5; ++j) {
-      bounds.setLow(j, p.limits[j].lower);
-      bounds.setHigh(j, p.limits[j].upper);
+      const double margin = p.limits[j].limited ? 0.0 : o.turn_margin;
+      bounds.setLow(j, p.limits[j].lower - margin);
+      bounds.setHigh(j, p.limits[j].upper + margin);
     }
     space->setBounds(bounds);
     space->setStateSamplerAllocator([this](const ob::StateSpace* s) {
@@ -370,6 +374,18 @@ struct MotionPlanner::Impl {
 
   // IK samples along the swing gripper's z from its pose at q0 out to
   // `distance`, following q0's branch; appends them to *out
+  // within the joint space OMPL plans in
+  bool InSpace(const JointVector& q) const {
+    for (int j = 0; j < 5; ++j) {
+      const double margin =
+          params.limits[j].limited ? 0.0 : options.turn_margin;
+      if (q[j] < params.limits[j].lower - margin - 1e-9 ||
+          q[j] > params.limits[j].upper + margin + 1e-9)
+        return false;
+    }
+    return true;
+  }
+
   bool Straight(const StepRequest& r, const JointVector& q0, double distance,
                 std::vector<JointVector>* out, std::string* why,
                 bool check_collisions = true) {
@@ -383,12 +399,15 @@ struct MotionPlanner::Impl {
       const Eigen::Isometry3d X_WS = X_WS0 * Eigen::Translation3d(0, 0, d);
       const auto sols =
           InverseKinematics(params, RelativePose(r.base, r.X_WB, X_WS));
-      const IkSolution* best = nullptr;
+      // the I joints turn freely: an I angle that IK wraps across ±π is
+      // the same joint position one turn on
+      std::optional<JointVector> best;
       double best_jump = 0;
       for (const IkSolution& s : sols) {
-        const double jump = (s.q - prev).cwiseAbs().maxCoeff();
+        const JointVector q = NearestTurn(params, s.q, prev);
+        const double jump = (q - prev).cwiseAbs().maxCoeff();
         if (!best || jump < best_jump) {
-          best = &s;
+          best = q;
           best_jump = jump;
         }
       }
@@ -398,12 +417,20 @@ struct MotionPlanner::Impl {
               fmt::format("the straight line leaves the reach at {:.3f} m", d);
         return false;
       }
-      if (check_collisions && !CheckSegment(r, prev, best->q, why)) {
+      if (!InSpace(*best)) {
+        if (why)
+          *why = fmt::format(
+              "the straight line turns an I joint beyond the planner's joint "
+              "space at {:.3f} m",
+              d);
+        return false;
+      }
+      if (check_collisions && !CheckSegment(r, prev, *best, why)) {
         if (why) *why = fmt::format("at {:.3f} m: {}", d, *why);
         return false;
       }
-      out->push_back(best->q);
-      prev = best->q;
+      out->push_back(*best);
+      prev = *best;
     }
     return true;
   }

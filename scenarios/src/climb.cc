@@ -18,25 +18,12 @@ namespace {
 // (rad): the corrections are ~0.02 rad; a flipped grasp differs by π.
 constexpr double kMaxReplanChange = 0.25;
 
-// The copy of each unlimited (I) joint of q, shifted by whole turns, nearest
-// to `near` (the robot's I joints turn freely; IK and the planner's joint
-// space use (−π, π]).
-models::JointVector NearestTurn(const models::ClimbotParams& params,
-                                models::JointVector q,
-                                const models::JointVector& near) {
-  for (int j = 0; j < 5; ++j) {
-    if (params.limits[j].limited) continue;
-    q[j] += 2 * M_PI * std::round((near[j] - q[j]) / (2 * M_PI));
-  }
-  return q;
-}
-
 // The trajectory moved by whole turns of its I joints to start nearest q.
 void ShiftTurns(const models::ClimbotParams& params,
                 const models::JointVector& q, sim::JointTrajectory* t) {
   if (t->q.empty()) return;
   const models::JointVector shift =
-      NearestTurn(params, t->q.front(), q) - t->q.front();
+      planner::NearestTurn(params, t->q.front(), q) - t->q.front();
   for (models::JointVector& w : t->q) w += shift;
 }
 
@@ -114,7 +101,17 @@ std::vector<sim::ExecutionStep> ExecutionSteps(
 struct StepReplanner::Impl {
   Impl(const models::Truss& m, const planner::PlanResult& p,
        const models::ClimbotParams& prm, const planner::PlannerOptions& o)
-      : model(m), plan(p), params(prm), options(o), motion(m, prm, o.motion) {}
+      : model(m),
+        plan(p),
+        params(prm),
+        options(o),
+        motion(m, prm, WithTurnMargin(o.motion)) {}
+
+  // the measured I joints may lie just beyond ±π
+  static planner::MotionOptions WithTurnMargin(planner::MotionOptions o) {
+    o.turn_margin = M_PI / 2;
+    return o;
+  }
 
   const models::Truss& model;
   const planner::PlanResult& plan;
@@ -170,7 +167,8 @@ std::string StepReplanner::operator()(size_t index, const sim::World& world,
                                       p.target.s, r.options.grasps.angle_step);
   const planner::GraspIkSolution* best = nullptr;
   auto change_of = [&](const planner::GraspIkSolution& sol) {
-    return (NearestTurn(r.params, sol.q, p.q.back()) - p.q.back()).norm();
+    return (planner::NearestTurn(r.params, sol.q, p.q.back()) - p.q.back())
+        .norm();
   };
   for (const planner::GraspIkSolution& sol : sols) {
     if (!best || change_of(sol) < change_of(*best)) best = &sol;
@@ -190,21 +188,14 @@ std::string StepReplanner::operator()(size_t index, const sim::World& world,
   request.base_member = r.held;
   request.from_member = index > 0 ? r.plan.steps[index - 1].base.member : "";
   request.target_member = p.target.member;
-  // planned in the planner's joint space, I joints in (−π, π]
+  // planned in the planner's joint space: the I joints from (−π, π] on,
+  // the goal the turn nearest the start
   models::JointVector q_start = q;
   for (int j = 0; j < 5; ++j) {
     if (!r.params.limits[j].limited) q_start[j] = planner::WrapAngle(q[j]);
   }
-  for (int j = 0; j < 5; ++j) {
-    if (!r.params.limits[j].limited &&
-        std::abs(best->q[j] - q_start[j]) > M_PI) {
-      return fmt::format(
-          "kept: {} would turn across ±π, outside the planner's joint space",
-          r.params.joint_names[j]);
-    }
-  }
   request.q_start = q_start;
-  request.q_goal = best->q;
+  request.q_goal = planner::NearestTurn(r.params, best->q, q_start);
   const planner::StepMotion m = r.motion.Plan(
       request, static_cast<std::uint32_t>(r.options.seed + 7919 * (index + 1)));
   if (!m.found) return "kept: re-planning failed: " + m.failure;

@@ -76,4 +76,10 @@ std::vector<GraspIkSolution> GraspInverseKinematics(
 /// Wraps an angle into (−π, π].
 double WrapAngle(double a);
 
+/// q with each unlimited joint (the I joints turn freely) moved by whole
+/// turns to the copy nearest `near`; limited joints unchanged.
+models::JointVector NearestTurn(const models::ClimbotParams& params,
+                                models::JointVector q,
+                                const models::JointVector& near);
+
 }  // namespace climb::planner

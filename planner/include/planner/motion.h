@@ -51,6 +51,14 @@ struct MotionOptions {
   /// OMPL planner: rrtconnect (default), rrt, kpiece1, bkpiece1, lbkpiece1,
   /// est, sbl, prm.
   std::string planner{"rrtconnect"};
+  /// The I joints turn freely, but IK gives them in (−π, π]: OMPL plans
+  /// them in that range widened by this margin on each side (rad), so that
+  /// a step whose I joint sits near ±π (a straight inchworm step has i = π)
+  /// can cross it. The grasp search keeps 0: a wider space slows RRTConnect
+  /// down on every step (exp1 with its members shifted 30 mm spent the
+  /// search's budget at π/2); re-planning one step from the measured
+  /// joints, which may lie just beyond ±π, uses π/2.
+  double turn_margin{0};
   /// Shortcut and vertex reduction of the planned path.
   bool simplify{true};
   /// Waypoint timing: joints move at most this fraction of their speed

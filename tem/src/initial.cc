@@ -214,6 +214,7 @@ InitialResult ModelInitial(const PointCloud& input,
     if (FiniteNormal(rest_normals->points[i])) pool.push_back(int(i));
   }
   int rejected_in_a_row = 0;
+  int iterations = options.cylinder_iterations;
   while (true) {
     if (rejected_in_a_row >= options.max_rejected) {
       result.stop_reason = fmt::format(
@@ -236,7 +237,7 @@ InitialResult ModelInitial(const PointCloud& input,
     seg.setMethodType(pcl::SAC_RANSAC);
     seg.setDistanceThreshold(options.cylinder_threshold);
     seg.setNormalDistanceWeight(options.cylinder_normal_weight);
-    seg.setMaxIterations(options.cylinder_iterations);
+    seg.setMaxIterations(iterations);
     seg.setRadiusLimits(options.radius_min, options.radius_max);
     seg.setOptimizeCoefficients(true);
     seg.setInputCloud(rest);
@@ -248,10 +249,14 @@ InitialResult ModelInitial(const PointCloud& input,
     if (inliers.indices.size() <
             static_cast<size_t>(options.min_cylinder_points) ||
         c.values.size() != 7) {
+      if (iterations < options.cylinder_final_iterations) {
+        iterations = options.cylinder_final_iterations;  // one more, longer
+        continue;
+      }
       result.stop_reason = fmt::format(
           "RANSAC found no cylinder with min_cylinder_points ({}) inliers "
-          "among the {} points left",
-          options.min_cylinder_points, pool.size());
+          "among the {} points left ({} iterations)",
+          options.min_cylinder_points, pool.size(), iterations);
       break;
     }
     // PCL 1.13's optimisation can leave a radius outside the limits or
@@ -294,6 +299,7 @@ InitialResult ModelInitial(const PointCloud& input,
     // a fit without accepted runs still gives up its inliers, so that the
     // loop ends
     if (taken.empty()) taken = inliers.indices;
+    iterations = options.cylinder_iterations;
     if (info.runs > 0) {
       result.cylinders.push_back(info);
       rejected_in_a_row = 0;

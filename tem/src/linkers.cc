@@ -84,6 +84,28 @@ models::Linker NodeSphere(const std::vector<models::Member>& members,
   return l;
 }
 
+// Whether end e faces the end of another, nearly parallel member on its line
+// within `join_distance`: two pieces of one member with a gap between them
+// (an occlusion, e.g. by the robot's own gripper), not a member's end.
+bool FacesAPiece(const std::vector<models::Member>& members, int e,
+                 double join_distance, double max_parallel_angle) {
+  const models::Member& m = members[static_cast<size_t>(e / 2)];
+  const Eigen::Vector3d& p = End(members, e);
+  for (size_t j = 0; j < members.size(); ++j) {
+    if (j == static_cast<size_t>(e / 2)) continue;
+    const models::Member& o = members[j];
+    if (std::abs(o.Direction().dot(m.Direction())) <
+        std::cos(max_parallel_angle))
+      continue;
+    const Eigen::Vector3d u = o.Direction();
+    const double off = ((p - o.a) - (p - o.a).dot(u) * u).norm();
+    if (off > o.radius + m.radius) continue;
+    if ((o.a - p).norm() < join_distance || (o.b - p).norm() < join_distance)
+      return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 void LinkerOptions::Validate() const {
@@ -132,6 +154,9 @@ std::vector<models::Linker> ModelLinkers(
   std::vector<models::Linker> linkers;
   for (const std::vector<int>& ends :
        GroupEnds(members, options.join_distance, options.max_parallel_angle)) {
+    if (ends.size() == 1 && FacesAPiece(members, ends[0], options.join_distance,
+                                        options.max_parallel_angle))
+      continue;
     Eigen::Vector3d c0 = Eigen::Vector3d::Zero();
     for (int e : ends) c0 += End(members, e);
     c0 /= static_cast<double>(ends.size());

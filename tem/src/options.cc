@@ -91,6 +91,9 @@ void InitialOptions::Validate() const {
                "0 <= cylinder_normal_weight <= 1");
   RequireField(cylinder_iterations >= 1, s, "cylinder_iterations",
                cylinder_iterations, "cylinder_iterations >= 1");
+  RequireField(cylinder_final_iterations >= 0, s, "cylinder_final_iterations",
+               cylinder_final_iterations,
+               "cylinder_final_iterations >= 0 (0 = no final run)");
   RequireField(Finite(radius_min) && radius_min > 0, s, "radius_min",
                radius_min, "radius_min > 0 (m)");
   RequireField(Finite(radius_max) && radius_max > radius_min, s, "radius_max",

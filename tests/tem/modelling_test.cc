@@ -257,6 +257,21 @@ TEST(ModelLinkers, SphereAboutTheLinkerSeenInTheCloud) {
   EXPECT_GE(l[0].size.x(), std::sqrt(3.0) * 0.05);
   EXPECT_LE(l[0].size.x(), std::sqrt(3.0) * 0.05 + 0.01);
   EXPECT_NEAR(l[1].size.x(), 1.5 * std::hypot(0.03, 0.035), 1e-9);
+  // two pieces of one member with a 15 cm gap (the robot's gripper hid it)
+  // and stray points in the gap: the pieces' facing ends are no linker,
+  // their far ends (with a cube seen at each) are
+  const std::vector<models::Member> pieces = {
+      {"p0", {0.05, 5, 1}, {0.6, 5, 1}, 0.02},
+      {"p1", {0.75, 5, 1}, {1.35, 5.003, 1}, 0.02}};
+  PointCloud gap;
+  AddCubeSurface({0, 5, 1}, 0.05, 0.005, &gap);
+  AddCubeSurface({1.4, 5, 1}, 0.05, 0.005, &gap);
+  for (int k = 0; k < 40; ++k)
+    gap.points.emplace_back(0.675, 5.0, 1.06 + 0.001 * k);
+  const std::vector<models::Linker> ends = ModelLinkers(gap, pieces);
+  ASSERT_EQ(ends.size(), 2u);
+  EXPECT_LT((ends[0].position - Eigen::Vector3d(0, 5, 1)).norm(), 0.005);
+  EXPECT_LT((ends[1].position - Eigen::Vector3d(1.4, 5, 1)).norm(), 0.005);
   // bad options are named
   LinkerOptions bad;
   bad.quantile = 1.5;

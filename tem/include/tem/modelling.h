@@ -38,6 +38,12 @@ struct InitialOptions {
   double cylinder_threshold{0.01};  // m, about 5 σ of Kinect noise at 2.5 m
   double cylinder_normal_weight{0.05};
   int cylinder_iterations{1000};
+  /// When a RANSAC run finds no cylinder, one more run with this many
+  /// iterations decides whether extraction ends: the last members are a
+  /// small share of the points left, and with the sampled normals' noise few
+  /// of their pairs give a good axis (a 1.2 m bottom member partly hidden by
+  /// the robot was missed at 1000 and found at 5000).
+  int cylinder_final_iterations{8000};
   double radius_min{0.015};  // m
   double radius_max{0.045};  // m
   int min_cylinder_points{150};
@@ -297,12 +303,13 @@ struct LinkerOptions {
 
 /// Linkers measured in the cloud: member ends grouped into nodes as by
 /// InferLinkers (here a lone end is a node too: a truss member ends at a
-/// linker); a node with at least `min_points` points around it that lie on
-/// no member becomes a sphere about those points and its ends, large enough
-/// for the `quantile` of the points plus `margin` (the linker's shape is
-/// not known, only where it has surface). A two-member node without such
-/// points gets InferLinkers's sphere; a lone end without them, nothing.
-/// Ids "n0", "n1", ... in order of the first member end of each node.
+/// linker; not one that faces a nearly parallel piece on its line, across
+/// a gap that an occlusion left); a node with at least `min_points` points
+/// around it that lie on no member becomes a sphere about those points and its
+/// ends, large enough for the `quantile` of the points plus `margin` (the
+/// linker's shape is not known, only where it has surface). A two-member node
+/// without such points gets InferLinkers's sphere; a lone end without them,
+/// nothing. Ids "n0", "n1", ... in order of the first member end of each node.
 std::vector<models::Linker> ModelLinkers(
     const PointCloud& cloud, const std::vector<models::Member>& members,
     const LinkerOptions& options = {});

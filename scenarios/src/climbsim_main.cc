@@ -342,6 +342,7 @@ json ExecutionJson(const sim::ExecutionResult& e) {
           {"wall_seconds", e.wall_seconds},
           {"real_time_factor",
            e.simulated_seconds / std::max(e.wall_seconds, 1e-9)},
+          {"replan_seconds", e.replan_seconds},
           {"max_tracking_error", e.max_tracking_error},
           {"max_radial_offset", e.max_radial_offset},
           {"goal_distance", e.goal_distance},

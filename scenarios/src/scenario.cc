@@ -1038,6 +1038,7 @@ ModellingConfig ReadModelling(const Reader& r, const Item& item) {
          {"max_planes", &o.max_planes, 0, 100},
          {"normal_neighbours", &o.normal_neighbours, 3, 1000},
          {"cylinder_iterations", &o.cylinder_iterations, 1, kMax},
+         {"cylinder_final_iterations", &o.cylinder_final_iterations, 0, kMax},
          {"min_cylinder_points", &o.min_cylinder_points, 3, kMax},
          {"max_cylinders", &o.max_cylinders, 0, 10000},
          {"max_rejected", &o.max_rejected, 1, kMax},

@@ -167,8 +167,13 @@ ExecutionResult ExecuteClimb(World& world, const models::Truss& truth,
     StepRecord record;
     // closed loop: the step re-planned from where the robot really is (both
     // grippers still holding, at rest)
-    if (options.before_step)
+    if (options.before_step) {
+      const auto t0 = std::chrono::steady_clock::now();
       record.replan = options.before_step(k, world, &step);
+      result.replan_seconds +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+              .count();
+    }
     record.swing = step.swing;
     const double t_step = world.time();
     if (world.WeldActive(step.swing)) world.Release(step.swing);

@@ -4,6 +4,9 @@
 //   BM_ExecuteClimb/<scenario>  sim::ExecuteClimb of the scenario's plan on
 //                               its true truss: servos, gravity feed-forward,
 //                               contact/limit/tracking monitoring, captures
+//   BM_ExecuteClimbClosedLoop/<scenario>  the same with every step re-planned
+//                               from the measured joints (StepReplanner, as
+//                               `climbsim run` does)
 //   BM_BareStepping/<scenario>  mj_step only (World::Step), the robot held,
 //                               for the simulated time of that climb
 // Counters: simulated seconds per iteration and real_time_factor
@@ -16,6 +19,7 @@
 
 #include <chrono>
 #include <map>
+#include <optional>
 #include <string>
 
 #include "planner/motion.h"
@@ -30,6 +34,7 @@ namespace {
 
 struct Climb {
   scenarios::Scenario sc;
+  planner::PlanResult plan;
   std::vector<sim::ExecutionStep> steps;
 };
 
@@ -43,9 +48,9 @@ const Climb& Planned(const std::string& name) {
     c.sc = scenarios::LoadScenario(std::string(CLIMB_SOURCE_DIR) +
                                    "/scenarios/" + name + ".yaml");
     planner::PlannerOptions o;
-    const planner::PlanResult plan = planner::PlanClimb(
-        c.sc.truss, c.sc.start, c.sc.goal.point, c.sc.goal.tolerance, {}, o);
-    c.steps = scenarios::ExecutionSteps(plan);
+    c.plan = planner::PlanClimb(c.sc.truss, c.sc.start, c.sc.goal.point,
+                                c.sc.goal.tolerance, {}, o);
+    c.steps = scenarios::ExecutionSteps(c.plan);
     it = cache.emplace(name, std::move(c)).first;
   }
   return it->second;
@@ -56,19 +61,32 @@ double Seconds(std::chrono::steady_clock::time_point t0) {
       .count();
 }
 
-void BM_ExecuteClimb(benchmark::State& state, const std::string& name) {
+void ExecuteClimb(benchmark::State& state, const std::string& name,
+                  bool closed_loop) {
   const Climb& c = Planned(name);
-  double simulated = 0, wall = 0;
+  double simulated = 0, wall = 0, replan = 0;
   bool success = true;
   for (auto _ : state) {
     state.PauseTiming();
     sim::World world(sim::BuildScene(c.sc.truss, c.sc.start));
+    std::optional<scenarios::StepReplanner> replanner;
+    sim::ExecutionOptions options;
+    if (closed_loop) {
+      replanner.emplace(c.sc.truss, c.sc.start, c.plan, models::ClimbotParams{},
+                        planner::PlannerOptions{});
+      options.before_step = [&](size_t k, const sim::World& w,
+                                sim::ExecutionStep* step) {
+        return (*replanner)(k, w, step);
+      };
+    }
     state.ResumeTiming();
     const auto t0 = std::chrono::steady_clock::now();
-    const sim::ExecutionResult r = sim::ExecuteClimb(
-        world, c.sc.truss, c.steps, c.sc.goal.point, c.sc.goal.tolerance);
+    const sim::ExecutionResult r =
+        sim::ExecuteClimb(world, c.sc.truss, c.steps, c.sc.goal.point,
+                          c.sc.goal.tolerance, {}, options);
     wall += Seconds(t0);
     simulated += r.simulated_seconds;
+    replan += r.replan_seconds;
     success = success && r.success;
   }
   state.counters["simulated_s"] =
@@ -76,6 +94,18 @@ void BM_ExecuteClimb(benchmark::State& state, const std::string& name) {
   state.counters["real_time_factor"] = simulated / wall;
   state.counters["success"] = success ? 1 : 0;
   state.counters["steps"] = static_cast<double>(c.steps.size());
+  // wall seconds per climb spent re-planning (closed loop only)
+  state.counters["replan_s"] =
+      benchmark::Counter(replan, benchmark::Counter::kAvgIterations);
+}
+
+void BM_ExecuteClimb(benchmark::State& state, const std::string& name) {
+  ExecuteClimb(state, name, false);
+}
+
+void BM_ExecuteClimbClosedLoop(benchmark::State& state,
+                               const std::string& name) {
+  ExecuteClimb(state, name, true);
 }
 
 void BM_BareStepping(benchmark::State& state, const std::string& name) {
@@ -107,10 +137,16 @@ void BM_BareStepping(benchmark::State& state, const std::string& name) {
 BENCHMARK_CAPTURE(BM_ExecuteClimb, exp1, std::string("exp1"))
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);
+BENCHMARK_CAPTURE(BM_ExecuteClimbClosedLoop, exp1, std::string("exp1"))
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
 BENCHMARK_CAPTURE(BM_BareStepping, exp1, std::string("exp1"))
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);
 BENCHMARK_CAPTURE(BM_ExecuteClimb, ladder, std::string("ladder"))
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+BENCHMARK_CAPTURE(BM_ExecuteClimbClosedLoop, ladder, std::string("ladder"))
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);
 BENCHMARK_CAPTURE(BM_BareStepping, ladder, std::string("ladder"))

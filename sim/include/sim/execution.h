@@ -105,7 +105,9 @@ struct ExecutionResult {
                                   // member m4: 23 mm radial offset"
   std::vector<StepRecord> steps;  // the steps attempted
   double simulated_seconds{0};
-  double wall_seconds{0};
+  double wall_seconds{0};  // everything, before_step included
+  double replan_seconds{
+      0};  // of wall_seconds, in ExecutionOptions::before_step
   double max_tracking_error{0};  // rad
   double max_radial_offset{0};   // m, over the grasps made
   double goal_distance{0};       // last grasp centre to the goal (m)

@@ -99,6 +99,13 @@ TEST(MatchStart, ProjectsOntoTheNearestModelledAxisAndOrientsIt) {
 class Exp1Climb : public ::testing::Test {
  protected:
   static void SetUpTestSuite() { planner::SeedOmpl(1); }
+  Exp1Climb() {
+    // only the planner's check budgets end its OMPL calls, so that the
+    // plans are the same in every build: under the sanitizers a call is ~10x
+    // slower and the 0.5 s wall limit cut it first (a shifted model then
+    // got no plan)
+    options_.planner.motion.planning_time = 30;
+  }
   Scenario sc_ = LoadScenario(kDir + "exp1.yaml");
   ClimbOptions options_;
 };

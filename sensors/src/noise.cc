@@ -1,28 +1,38 @@
 #include "sensors/noise.h"
 
 #include <fmt/format.h>
+#include <immintrin.h>
 
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <stdexcept>
-#include <thread>
 #include <vector>
 
 #include "models/check.h"
+#include "worker.h"
 
 namespace climb::sensors {
 namespace {
 
 // splitmix64: a small, fast generator whose output is the same everywhere
-// (std:: distributions differ between standard libraries)
+// (std:: distributions differ between standard libraries). Its state only
+// ever grows by kGamma, so output k of a stream is SplitMix(state + k γ):
+// the noise loops compute each pixel's output from its index, with no state
+// carried from pixel to pixel, and vectorise.
+constexpr std::uint64_t kGamma = 0x9E3779B97F4A7C15ull;
+constexpr std::uint64_t kMix1 = 0xBF58476D1CE4E5B9ull;
+constexpr std::uint64_t kMix2 = 0x94D049BB133111EBull;
+
+__attribute__((always_inline)) inline std::uint64_t SplitMix(std::uint64_t z) {
+  z = (z ^ (z >> 30)) * kMix1;
+  z = (z ^ (z >> 27)) * kMix2;
+  return z ^ (z >> 31);
+}
+
 struct SplitMix64 {
   std::uint64_t state;
-  std::uint64_t Next() {
-    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
+  std::uint64_t Next() { return SplitMix(state += kGamma); }
   // uniform in [0, 1) from the top 24 bits
   float Uniform() {
     return static_cast<float>(Next() >> 40) * (1.0f / 16777216.0f);
@@ -33,7 +43,7 @@ struct SplitMix64 {
 // lookup in a table that stays in L1 (variance 1 − 5e-4; tails cut at ±3.5σ)
 constexpr int kNormalBits = 12;
 constexpr int kNormalSize = 1 << kNormalBits;
-constexpr std::uint64_t kNormalMask = kNormalSize - 1;
+constexpr std::uint32_t kNormalMask = kNormalSize - 1;
 
 double InverseNormalCdf(double p) {
   // Acklam's rational approximation, refined by one Halley step on erfc
@@ -125,14 +135,14 @@ double AxialSigma(const NoiseParams& p, double z, double theta) {
 
 size_t ApplyRangeLimits(models::DepthImage* depth, double min_range,
                         double max_range) {
+  // branch-free, so that it vectorises
   size_t cleared = 0;
   const float lo = static_cast<float>(min_range),
               hi = static_cast<float>(max_range);
   for (float& z : depth->depth) {
-    if (z > 0 && (z < lo || z > hi)) {
-      z = 0;
-      ++cleared;
-    }
+    const bool out = (z > 0) & ((z < lo) | (z > hi));
+    z = out ? 0.0f : z;
+    cleared += out;
   }
   return cleared;
 }
@@ -191,9 +201,13 @@ __attribute__((always_inline)) inline float SurfaceTerm(
 }
 
 // pass 1 over one row: the interior loop is written so that it vectorises
-// (locals, restrict pointers, selects instead of branches)
-void SurfaceRow(const models::DepthImage& clean, const Geometry& g, int v,
-                float* term_row) {
+// (locals, restrict pointers, selects instead of branches), and compiled
+// twice: with AVX2 (8 lanes) for the machines that have it, chosen when the
+// program loads, and for the baseline x86-64 (4 lanes). Neither contracts to
+// FMA, so both give the same bits.
+__attribute__((target_clones("avx2", "default"))) void SurfaceRow(
+    const models::DepthImage& clean, const Geometry& g, int v,
+    float* term_row) {
   const int W = clean.width, H = clean.height;
   const float* __restrict z = clean.depth.data() + static_cast<size_t>(v) * W;
   const float* __restrict zu =
@@ -224,84 +238,271 @@ void SurfaceRow(const models::DepthImage& clean, const Geometry& g, int v,
 struct Row {
   const Geometry* g;
   const models::DepthImage* clean;
-  const std::vector<float>* term;  // pass 1's result, per pixel
+  const float* term;  // pass 1's result, per pixel
   models::DepthImage* out;
   const NoiseParams* p;
   const float* normal;
-  const std::int8_t* lateral;  // 256 pixel offsets with the jitter's law
+  const std::int32_t* lateral;  // 256 pixel offsets with the jitter's law
+  // the same offsets as a step function of the index (they never fall):
+  // lateral[i] = lateral[0] + #{k : i >= steps[k]}, when there are at most
+  // 8 steps (σ up to about 1.3 px); n_steps = -1 otherwise
+  int n_steps;
+  std::int32_t steps[8];
   float thresh;
   std::uint64_t seed;
 };
 
-// pass 2 over one row; each row has its own generator, so the result does
-// not depend on how rows are split between threads
-void NoiseRow(const Row& r, int v, NoiseSummary* s) {
+// A pixel's random bits: output u + 1 of its row's splitmix64 stream, as
+// its low (a) and high (b) 32 bits. a: [0,12) axial normal, [16,24) u
+// jitter, [24,32) v jitter; b: [8,32) dropout or mixing.
+__attribute__((always_inline)) inline void PixelBits(std::uint64_t row_state,
+                                                     int u, std::uint32_t* a,
+                                                     std::uint32_t* b) {
+  const std::uint64_t bits =
+      SplitMix(row_state + kGamma * static_cast<std::uint64_t>(u + 1));
+  *a = static_cast<std::uint32_t>(bits);
+  *b = static_cast<std::uint32_t>(bits >> 32);
+}
+
+// what pass 2's main loop counts over a row
+struct Counts {
+  std::int32_t returns{0}, grazing{0}, dropped{0}, kept{0}, edges{0};
+};
+
+// pass 2's main loop over pixels [u0, u1) of row v, one at a time: noise,
+// jitter, dropout, and each pixel's pass-1 flag into `flag` (edges are
+// handled after). No branch and no state carried between pixels.
+template <bool kJitter>
+void NoisePixels(const Row& r, std::uint64_t key, int v, int u0, int u1,
+                 float* __restrict flag, Counts* c) {
+  const int W = r.clean->width, H = r.clean->height;
+  const std::uint32_t dropout =
+      static_cast<std::uint32_t>(r.p->dropout * 16777216.0);
+  const float* __restrict term = r.term;
+  const float* __restrict depth = r.clean->depth.data();
+  float* __restrict dst = r.out->depth.data() + static_cast<size_t>(v) * W;
+  for (int u = u0; u < u1; ++u) {
+    std::uint32_t a, b;
+    PixelBits(key, u, &a, &b);
+    // lateral jitter: this pixel reports the depth of a nearby pixel
+    int su = u, sv = v;
+    if (kJitter) {
+      su = std::clamp(u + r.lateral[(a >> 16) & 0xff], 0, W - 1);
+      sv = std::clamp(v + r.lateral[a >> 24], 0, H - 1);
+    }
+    const int src = sv * W + su;
+    const float t = term[src];
+    const bool surface = t >= 0;
+    const bool drop = (b >> 8) < dropout;
+    // axial noise, σ from the Fankhauser model (meaningless off a surface,
+    // where it is not kept); a product then a sum, as the AVX2 loop does
+    const float zo = depth[src] + t * r.normal[a & kNormalMask];
+    const bool keep = surface & !drop & (zo > 0);
+    dst[u] = keep ? zo : 0.0f;
+    flag[u] = t;
+    c->returns += t != kNoReturn;
+    c->grazing += t == kGrazing;
+    c->dropped += surface & drop;
+    c->kept += keep;
+    c->edges += t == kEdge;
+  }
+}
+
+// x · c mod 2^64 in 4 lanes (AVX2 multiplies 32 × 32 → 64 bits)
+__attribute__((target("avx2"), always_inline)) inline __m256i Mul64(
+    __m256i x, std::uint64_t c) {
+  const __m256i c_lo =
+      _mm256_set1_epi64x(static_cast<long long>(c & 0xFFFFFFFFu));
+  const __m256i c_hi = _mm256_set1_epi64x(static_cast<long long>(c >> 32));
+  const __m256i cross =
+      _mm256_add_epi64(_mm256_mul_epu32(_mm256_srli_epi64(x, 32), c_lo),
+                       _mm256_mul_epu32(x, c_hi));
+  return _mm256_add_epi64(_mm256_mul_epu32(x, c_lo),
+                          _mm256_slli_epi64(cross, 32));
+}
+
+// SplitMix in 4 lanes
+__attribute__((target("avx2"), always_inline)) inline __m256i SplitMixAvx2(
+    __m256i z) {
+  z = Mul64(_mm256_xor_si256(z, _mm256_srli_epi64(z, 30)), kMix1);
+  z = Mul64(_mm256_xor_si256(z, _mm256_srli_epi64(z, 27)), kMix2);
+  return _mm256_xor_si256(z, _mm256_srli_epi64(z, 31));
+}
+
+// how many of 8 lanes a compare's mask has set
+__attribute__((target("avx2"), always_inline)) inline int Count(__m256 m) {
+  return __builtin_popcount(static_cast<unsigned>(_mm256_movemask_ps(m)));
+}
+
+// The same, 8 pixels at a time with AVX2 (gathers for the jitter and the
+// normal table; GCC 12 does not vectorise gathers for generic tuning).
+// Same operations in the same order, so the same bits as NoisePixels.
+// Returns the end of what it did (a multiple of 8); the caller does the rest.
+template <bool kJitter>
+__attribute__((target("avx2"))) int NoisePixelsAvx2(const Row& r,
+                                                    std::uint64_t key, int v,
+                                                    float* flag, Counts* c) {
+  const int W = r.clean->width, H = r.clean->height;
+  const int end = W - W % 8;
+  const __m256i dropout =
+      _mm256_set1_epi32(static_cast<std::int32_t>(r.p->dropout * 16777216.0));
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  const __m256i zero_i = _mm256_setzero_si256();
+  const __m256i w_max = _mm256_set1_epi32(W - 1),
+                h_max = _mm256_set1_epi32(H - 1), width = _mm256_set1_epi32(W),
+                vv = _mm256_set1_epi32(v);
+  const __m256i byte = _mm256_set1_epi32(0xff),
+                nmask = _mm256_set1_epi32(static_cast<int>(kNormalMask));
+  const __m256i lateral0 = _mm256_set1_epi32(r.lateral[0]);
+  const auto gamma = [](int k) {
+    return static_cast<long long>(kGamma * static_cast<std::uint64_t>(k));
+  };
+  const __m256i steps0 = _mm256_setr_epi64x(0, gamma(1), gamma(2), gamma(3));
+  const __m256i steps1 =
+      _mm256_setr_epi64x(gamma(4), gamma(5), gamma(6), gamma(7));
+  const __m256 zero = _mm256_setzero_ps();
+  const __m256 no_return = _mm256_set1_ps(kNoReturn),
+               grazing = _mm256_set1_ps(kGrazing), edge = _mm256_set1_ps(kEdge);
+  float* dst = r.out->depth.data() + static_cast<size_t>(v) * W;
+  for (int u0 = 0; u0 < end; u0 += 8) {
+    const __m256i u = _mm256_add_epi32(_mm256_set1_epi32(u0), lane);
+    // outputs u0 + 1 .. u0 + 8 of the row's stream, in two 4-lane halves,
+    // split into their low (a) and high (b) 32 bits, in pixel order
+    const std::uint64_t first =
+        key + kGamma * static_cast<std::uint64_t>(u0 + 1);
+    const __m256i z0 = SplitMixAvx2(_mm256_add_epi64(
+        _mm256_set1_epi64x(static_cast<long long>(first)), steps0));
+    const __m256i z1 = SplitMixAvx2(_mm256_add_epi64(
+        _mm256_set1_epi64x(static_cast<long long>(first)), steps1));
+    const __m256 p0 = _mm256_castsi256_ps(z0), p1 = _mm256_castsi256_ps(z1);
+    const __m256i a = _mm256_permute4x64_epi64(
+        _mm256_castps_si256(_mm256_shuffle_ps(p0, p1, _MM_SHUFFLE(2, 0, 2, 0))),
+        _MM_SHUFFLE(3, 1, 2, 0));
+    const __m256i b = _mm256_permute4x64_epi64(
+        _mm256_castps_si256(_mm256_shuffle_ps(p0, p1, _MM_SHUFFLE(3, 1, 3, 1))),
+        _MM_SHUFFLE(3, 1, 2, 0));
+    __m256 t, z;
+    if (kJitter) {
+      const __m256i iu = _mm256_and_si256(_mm256_srli_epi32(a, 16), byte);
+      const __m256i iv = _mm256_srli_epi32(a, 24);
+      __m256i du, dv;
+      if (r.n_steps >= 0) {
+        // compares instead of two gathers (a compare's true is −1)
+        du = dv = lateral0;
+        for (int k = 0; k < r.n_steps; ++k) {
+          const __m256i below = _mm256_set1_epi32(r.steps[k] - 1);
+          du = _mm256_sub_epi32(du, _mm256_cmpgt_epi32(iu, below));
+          dv = _mm256_sub_epi32(dv, _mm256_cmpgt_epi32(iv, below));
+        }
+      } else {
+        du = _mm256_i32gather_epi32(r.lateral, iu, 4);
+        dv = _mm256_i32gather_epi32(r.lateral, iv, 4);
+      }
+      const __m256i su = _mm256_min_epi32(
+          _mm256_max_epi32(_mm256_add_epi32(u, du), zero_i), w_max);
+      const __m256i sv = _mm256_min_epi32(
+          _mm256_max_epi32(_mm256_add_epi32(vv, dv), zero_i), h_max);
+      const __m256i src = _mm256_add_epi32(_mm256_mullo_epi32(sv, width), su);
+      t = _mm256_i32gather_ps(r.term, src, 4);
+      z = _mm256_i32gather_ps(r.clean->depth.data(), src, 4);
+    } else {
+      const size_t at = static_cast<size_t>(v) * W + u0;
+      t = _mm256_loadu_ps(r.term + at);
+      z = _mm256_loadu_ps(r.clean->depth.data() + at);
+    }
+    const __m256 n =
+        _mm256_i32gather_ps(r.normal, _mm256_and_si256(a, nmask), 4);
+    const __m256 surface = _mm256_cmp_ps(t, zero, _CMP_GE_OQ);
+    // b >> 8 < 2^24, so the signed compare is the unsigned one
+    const __m256 drop = _mm256_castsi256_ps(
+        _mm256_cmpgt_epi32(dropout, _mm256_srli_epi32(b, 8)));
+    const __m256 zo = _mm256_add_ps(z, _mm256_mul_ps(t, n));
+    const __m256 keep = _mm256_and_ps(_mm256_andnot_ps(drop, surface),
+                                      _mm256_cmp_ps(zo, zero, _CMP_GT_OQ));
+    _mm256_storeu_ps(dst + u0, _mm256_and_ps(keep, zo));
+    _mm256_storeu_ps(flag + u0, t);
+    c->returns += Count(_mm256_cmp_ps(t, no_return, _CMP_NEQ_OQ));
+    c->grazing += Count(_mm256_cmp_ps(t, grazing, _CMP_EQ_OQ));
+    c->dropped += Count(_mm256_and_ps(surface, drop));
+    c->kept += Count(keep);
+    c->edges += Count(_mm256_cmp_ps(t, edge, _CMP_EQ_OQ));
+  }
+  return end;
+}
+
+std::atomic<bool> avx2_allowed{true};
+
+bool UseAvx2() {
+  static const bool has = __builtin_cpu_supports("avx2");
+  return has && avx2_allowed.load(std::memory_order_relaxed);
+}
+
+// pass 2 over one row. Each row has its own key, so the result does not
+// depend on how rows are split between threads. Edge pixels are marked in
+// the main loop and mixed or dropped after it.
+template <bool kJitter>
+void NoiseRow(const Row& r, int v, float* flags, NoiseSummary* s) {
   const models::DepthImage& clean = *r.clean;
   const NoiseParams& p = *r.p;
   const int W = clean.width, H = clean.height;
-  SplitMix64 rng{r.seed ^
-                 (0xD1B54A32D192ED03ull * static_cast<std::uint64_t>(v + 1))};
-  const bool jitter = p.lateral_sigma_px > 0;
-  const std::uint32_t dropout =
-      static_cast<std::uint32_t>(p.dropout * 16777216.0);
-  const float* term = r.term->data();
+  const std::uint64_t key =
+      r.seed ^ (0xD1B54A32D192ED03ull * static_cast<std::uint64_t>(v + 1));
+  const std::int32_t* lateral = r.lateral;
+  const float* normal = r.normal;
   float* dst = r.out->depth.data() + static_cast<size_t>(v) * W;
+  float* flag = flags;
+  Counts c;
+  const int done =
+      UseAvx2() ? NoisePixelsAvx2<kJitter>(r, key, v, flag, &c) : 0;
+  NoisePixels<kJitter>(r, key, v, done, W, flag, &c);
+  s->input_returns += c.returns;
+  s->grazing_dropped += c.grazing;
+  s->random_dropped += c.dropped;
+  s->output_returns += c.kept;
+  if (c.edges == 0) return;
+  if (p.drop_flying_pixels) {
+    s->flying_dropped += c.edges;
+    return;
+  }
   for (int u = 0; u < W; ++u) {
-    // bits: [0,16) axial normal, [16,24) u jitter, [24,32) v jitter,
-    // [40,64) dropout or mixing
-    const std::uint64_t bits = rng.Next();
-    // lateral jitter: this pixel reports the depth of a nearby pixel
+    if (flag[u] != kEdge) continue;
+    std::uint32_t a, b;
+    PixelBits(key, u, &a, &b);
     int su = u, sv = v;
-    if (jitter) {
-      su = std::clamp(u + r.lateral[(bits >> 16) & 0xff], 0, W - 1);
-      sv = std::clamp(v + r.lateral[(bits >> 24) & 0xff], 0, H - 1);
+    if (kJitter) {
+      su = std::clamp(u + lateral[(a >> 16) & 0xff], 0, W - 1);
+      sv = std::clamp(v + lateral[a >> 24], 0, H - 1);
     }
-    const size_t src = static_cast<size_t>(sv) * W + su;
-    const float t = term[src];
-    if (t == kNoReturn) continue;
-    ++s->input_returns;
-    const float z = clean.depth[src];
-    const std::uint32_t high = static_cast<std::uint32_t>(bits >> 40);
-    float zo = z, sigma = t;
-    if (t == kGrazing) {
-      ++s->grazing_dropped;
+    const float z = clean.at(su, sv);
+    // a mixed pixel: its depth blends with the neighbour across the
+    // discontinuity (the most different one with a return); an edge
+    // against no return mixes with nothing, so no point is invented
+    // behind the silhouette: the pixel is dropped
+    float zother = z;
+    const int ul = std::max(su - 1, 0), ur = std::min(su + 1, W - 1);
+    const int vu = std::max(sv - 1, 0), vd = std::min(sv + 1, H - 1);
+    for (float zn : {clean.at(ul, sv), clean.at(ur, sv), clean.at(su, vu),
+                     clean.at(su, vd)}) {
+      if (zn > 0 && std::fabs(zn - z) > std::fabs(zother - z)) zother = zn;
+    }
+    if (!(std::fabs(zother - z) > r.thresh)) {
+      ++s->flying_dropped;
       continue;
     }
-    if (t == kEdge) {
-      if (p.drop_flying_pixels) {
-        ++s->flying_dropped;
-        continue;
-      }
-      // a mixed pixel: its depth blends with the neighbour across the
-      // discontinuity (the most different one with a return); an edge
-      // against no return mixes with nothing, so no point is invented
-      // behind the silhouette: the pixel is dropped
-      float zother = z;
-      const int ul = std::max(su - 1, 0), ur = std::min(su + 1, W - 1);
-      const int vu = std::max(sv - 1, 0), vd = std::min(sv + 1, H - 1);
-      for (float zn : {clean.at(ul, sv), clean.at(ur, sv), clean.at(su, vu),
-                       clean.at(su, vd)}) {
-        if (zn > 0 && std::fabs(zn - z) > std::fabs(zother - z)) zother = zn;
-      }
-      if (!(std::fabs(zother - z) > r.thresh)) {
-        ++s->flying_dropped;
-        continue;
-      }
-      zo = z + (high * (1.0f / 16777216.0f)) * (zother - z);
-      sigma = Sigma(*r.g, zo, 0.0f);
-      ++s->flying_mixed;
-    } else if (high < dropout) {
-      // random dropout from the remaining bits
-      ++s->random_dropped;
-      continue;
-    }
-    // axial noise, σ from the Fankhauser model
-    zo += sigma * r.normal[bits & kNormalMask];
+    float zo = z + ((b >> 8) * (1.0f / 16777216.0f)) * (zother - z);
+    zo += Sigma(*r.g, zo, 0.0f) * normal[a & kNormalMask];
+    ++s->flying_mixed;
     dst[u] = zo > 0 ? zo : 0.0f;
+    s->output_returns += zo > 0;
   }
 }
 
 }  // namespace
+
+bool AllowAvx2Noise(bool allowed) {
+  avx2_allowed = allowed;
+  return UseAvx2();
+}
 
 models::DepthImage ApplyNoise(const models::DepthImage& clean,
                               const models::CameraIntrinsics& K,
@@ -325,16 +526,19 @@ void ApplyNoise(const models::DepthImage& clean,
     return;
   }
   // reuse the caller's storage: fresh megabyte buffers per frame cost page
-  // faults that were 40% of the time on this (virtual) machine
+  // faults that were 40% of the time on this (virtual) machine; pass 2
+  // writes every pixel
   out->width = W;
   out->height = H;
-  out->depth.assign(static_cast<size_t>(W) * H, 0.0f);
+  out->depth.resize(static_cast<size_t>(W) * H);
   // the jitter's pixel offsets: the Gaussian's 256 quantiles, rounded
-  std::int8_t lateral[256];
+  std::int32_t lateral[256];
+  int reach = 0;  // the largest offset, in rows
   for (int i = 0; i < 256; ++i) {
     const double o =
         std::round(p.lateral_sigma_px * InverseNormalCdf((i + 0.5) / 256));
-    lateral[i] = static_cast<std::int8_t>(std::clamp(o, -100.0, 100.0));
+    lateral[i] = static_cast<std::int32_t>(std::clamp(o, -100.0, 100.0));
+    reach = std::max(reach, std::abs(lateral[i]));
   }
   const double cg = std::cos(p.grazing_angle);
   const Geometry g{static_cast<float>(1.0 / K.fx),
@@ -347,35 +551,61 @@ void ApplyNoise(const models::DepthImage& clean,
                    static_cast<float>(p.axial_c1),
                    static_cast<float>(p.axial_c2),
                    static_cast<float>(p.axial_c3)};
-  thread_local std::vector<float> term;
-  term.resize(static_cast<size_t>(W) * H);
-  const Row row{&g,      &clean,   &term,
-                out,     &p,       NormalTable().data(),
-                lateral, g.thresh, Mix(seed, frame)};
-  // the bottom half of the image on a second thread (two cores here); pass
-  // 2 of a row reads pass 1 of its neighbours, so both halves finish pass 1
-  // first. Rows have their own generators: the split changes no result.
-  float* term_data = term.data();
+  // the top and the bottom half of the image on two threads (two cores
+  // here). Pass 2 of a row reads pass 1 of the rows within the jitter's
+  // reach, so each thread runs pass 1 on its half and that margin, into its
+  // own buffer, and the threads never wait for each other. Rows have their
+  // own generators: the split changes no result.
+  thread_local std::vector<float> term_top, term_bottom;
+  thread_local std::vector<float> flags_top, flags_bottom;  // a row each
+  flags_top.resize(W);
+  flags_bottom.resize(W);
+  term_top.resize(static_cast<size_t>(W) * H);
+  term_bottom.resize(static_cast<size_t>(W) * H);
+  const std::uint64_t frame_seed = Mix(seed, frame);
+  Row base{&g,      &clean, nullptr, out,      &p,        NormalTable().data(),
+           lateral, -1,     {},      g.thresh, frame_seed};
+  // the offsets' steps, when few (the AVX2 loop compares instead of
+  // gathering)
+  if (lateral[255] - lateral[0] <= 8) {
+    base.n_steps = 0;
+    for (int i = 1; i < 256; ++i) {
+      for (int k = lateral[i - 1]; k < lateral[i]; ++k)
+        base.steps[base.n_steps++] = i;
+    }
+  }
+  const bool jitter = p.lateral_sigma_px > 0;
+  const auto half = [&](int v0, int v1, std::vector<float>* term, float* flags,
+                        NoiseSummary* sum) {
+    for (int v = std::max(v0 - reach, 0); v < std::min(v1 + reach, H); ++v)
+      SurfaceRow(clean, g, v, term->data() + static_cast<size_t>(v) * W);
+    Row row = base;
+    row.term = term->data();
+    for (int v = v0; v < v1; ++v) {
+      if (jitter) {
+        NoiseRow<true>(row, v, flags, sum);
+      } else {
+        NoiseRow<false>(row, v, flags, sum);
+      }
+    }
+  };
   const int split = H / 2;
   NoiseSummary s2;
-  std::thread worker([&] {
-    for (int v = split; v < H; ++v)
-      SurfaceRow(clean, g, v, term_data + size_t(v) * W);
-  });
-  for (int v = 0; v < split; ++v)
-    SurfaceRow(clean, g, v, term_data + size_t(v) * W);
-  worker.join();
-  std::thread worker2([&] {
-    for (int v = split; v < H; ++v) NoiseRow(row, v, &s2);
-  });
-  for (int v = 0; v < split; ++v) NoiseRow(row, v, &s);
-  worker2.join();
+  // the names of thread_local buffers mean the worker's own inside its
+  // lambda: hand it this thread's by pointer. The worker thread is this
+  // thread's, kept from call to call.
+  std::vector<float>* bottom = &term_bottom;
+  float* bottom_flags = flags_bottom.data();
+  thread_local internal::Worker helper;
+  helper.Run([&] { half(split, H, bottom, bottom_flags, &s2); });
+  half(0, split, &term_top, flags_top.data(), &s);
+  helper.Wait();
   s.input_returns += s2.input_returns;
   s.grazing_dropped += s2.grazing_dropped;
   s.flying_dropped += s2.flying_dropped;
   s.flying_mixed += s2.flying_mixed;
   s.random_dropped += s2.random_dropped;
-  s.output_returns = out->ValidCount();
+  s.output_returns += s2.output_returns;
   if (summary) *summary = s;
 }
 

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "models/check.h"
+#include "worker.h"
 
 namespace climb::sensors {
 namespace {
@@ -161,10 +162,23 @@ ScanSummary Scan(sim::World& world, Renderer& renderer,
   }
 
   const double t0 = world.time();
-  models::DepthImage clean, noisy;  // reused: fresh buffers cost page faults
-  for (int i = 0; i < n; ++i) {
+  // two frames in flight: the worker adds noise to one and hands it to the
+  // sink while this thread renders the next (their clean depth and noisy
+  // buffers are reused: fresh ones cost page faults)
+  struct Slot {
     ScanFrame frame;
+    std::vector<float> raw;  // GL depth, as read back
+    models::DepthImage clean;
+  };
+  Slot slots[2];
+  double noise_seconds = 0, sink_seconds = 0;  // the worker's
+  internal::Worker worker;                     // after what its jobs use
+  for (int i = 0; i < n; ++i) {
+    Slot& slot = slots[i % 2];
+    ScanFrame& frame = slot.frame;
     frame.index = i;
+    frame.rgb.reset();
+    frame.mask.reset();
     if (eye_in_hand) {
       // move along the sweep to this frame's time, then look
       const double target_t = n > 1 ? sweep_seconds * i / (n - 1) : 0.0;
@@ -185,27 +199,37 @@ ScanSummary Scan(sim::World& world, Renderer& renderer,
                   cfg.camera.max_range)) {
       ++summary.frames_seeing_truss;
     }
+    // this slot's previous frame (i − 2) was finished before frame i − 1
+    // was handed over, so its buffers are free
     auto t = Clock::now();
-    renderer.RenderDepth(world, frame.X_WO, K, &clean);
+    renderer.RenderRawDepth(world, frame.X_WO, K, &slot.raw);
     if (options.rgb) frame.rgb = renderer.RenderRgb(world, frame.X_WO, K);
     if (options.masks) frame.mask = renderer.RenderLabels(world, frame.X_WO, K);
     summary.render_seconds += Since(t);
-    t = Clock::now();
-    // beyond the range there is no return to add noise to; noise can push a
-    // depth across a limit, so the limits apply again after it
-    ApplyRangeLimits(&clean, cfg.camera.min_range, cfg.camera.max_range);
-    frame.depth = std::move(noisy);
-    ApplyNoise(clean, K, cfg.noise, options.seed, static_cast<std::uint64_t>(i),
-               &frame.depth, &frame.noise);
-    ApplyRangeLimits(&frame.depth, cfg.camera.min_range, cfg.camera.max_range);
-    summary.noise_seconds += Since(t);
-    t = Clock::now();
-    sink(frame);
-    noisy = std::move(frame.depth);  // its storage serves the next frame
-    summary.sink_seconds += Since(t);
+    worker.Run([&, i] {
+      auto t = Clock::now();
+      // metric depth in image order (LinearizeDepth reads only the
+      // renderer's fixed near and far planes, so it may run here while the
+      // renderer draws the next frame); beyond the range there is no return
+      // to add noise to; noise can push a depth across a limit, so the
+      // limits apply again after it
+      renderer.LinearizeDepth(slot.raw, K.width, K.height, &slot.clean);
+      ApplyRangeLimits(&slot.clean, cfg.camera.min_range, cfg.camera.max_range);
+      ApplyNoise(slot.clean, K, cfg.noise, options.seed,
+                 static_cast<std::uint64_t>(i), &frame.depth, &frame.noise);
+      ApplyRangeLimits(&frame.depth, cfg.camera.min_range,
+                       cfg.camera.max_range);
+      noise_seconds += Since(t);
+      t = Clock::now();
+      sink(frame);
+      sink_seconds += Since(t);
+      if (progress) progress(i + 1, n);
+    });
     ++summary.frames;
-    if (progress) progress(i + 1, n);
   }
+  worker.Wait();
+  summary.noise_seconds = noise_seconds;
+  summary.sink_seconds = sink_seconds;
   if (summary.frames_seeing_truss == 0) {
     summary.warnings.push_back(fmt::format(
         "the camera never sees the truss: none of the {} frames has a member "

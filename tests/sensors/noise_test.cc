@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <utility>
 
 namespace climb::sensors {
 namespace {
@@ -187,6 +188,52 @@ TEST(ApplyNoise, DropoutRateIsAsConfigured) {
   const double rate = static_cast<double>(s.random_dropped) / s.input_returns;
   // binomial with n ≈ 2e5: σ ≈ 5e-4
   EXPECT_NEAR(rate, 0.05, 0.003);
+}
+
+TEST(ApplyNoise, Avx2AndBaselineLoopsGiveTheSameBits) {
+  // a scene with everything the loops handle: a slanted plane (axial noise
+  // varying with θ), a box in front of it (silhouettes: mixed pixels), a
+  // hole (no return), jitter (both of the AVX2 loop's ways), dropout; and
+  // widths that leave a remainder after the 8-pixel blocks
+  for (const int width : {512, 509}) {
+    const CameraIntrinsics K =
+        CameraIntrinsics::FromFovy(width, 424, 60.0 * M_PI / 180);
+    DepthImage d(K.width, K.height);
+    for (int v = 0; v < K.height; ++v) {
+      for (int u = 0; u < K.width; ++u) {
+        float z = 2.0f + 0.002f * static_cast<float>(v);
+        if (u > 200 && u < 300 && v > 100 && v < 250) z = 1.2f;
+        if (u > 400 && v > 350) z = 0.0f;
+        d.at(u, v) = z;
+      }
+    }
+    // σ = 1 px: offsets −3..3, found by compares; 3 px: by a gather
+    for (const auto& [drop_flying, sigma] :
+         {std::pair{true, 1.0}, {false, 1.0}, {false, 3.0}}) {
+      NoiseParams p;
+      p.drop_flying_pixels = drop_flying;
+      p.lateral_sigma_px = sigma;
+      p.dropout = 0.01;
+      NoiseSummary s_simd, s_base;
+      const bool simd = AllowAvx2Noise(true);
+      const DepthImage a = ApplyNoise(d, K, p, 11, 2, &s_simd);
+      AllowAvx2Noise(false);
+      const DepthImage b = ApplyNoise(d, K, p, 11, 2, &s_base);
+      AllowAvx2Noise(true);
+      if (!simd) GTEST_LOG_(INFO) << "no AVX2 here: baseline against itself";
+      EXPECT_EQ(a.depth, b.depth) << "width " << width;
+      EXPECT_EQ(s_simd.output_returns, s_base.output_returns);
+      EXPECT_EQ(s_simd.flying_mixed, s_base.flying_mixed);
+      EXPECT_EQ(s_simd.flying_dropped, s_base.flying_dropped);
+      EXPECT_EQ(s_simd.random_dropped, s_base.random_dropped);
+      EXPECT_EQ(s_simd.input_returns, s_base.input_returns);
+      // the scene has what the comparison is meant to cover
+      EXPECT_GT(drop_flying ? s_base.flying_dropped : s_base.flying_mixed,
+                100u);
+      EXPECT_GT(s_base.random_dropped, 100u);
+      EXPECT_EQ(s_base.output_returns, b.ValidCount());
+    }
+  }
 }
 
 TEST(ApplyNoise, RejectsBadParameters) {

@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <stdexcept>
+#include <thread>
+
 #include "sensors/dataset.h"
 #include "sim/scene.h"
 
@@ -75,6 +79,52 @@ TEST(Scan, SameSeedGivesIdenticalPngBytes) {
   EXPECT_NE(a, c);
 }
 
+TEST(Scan, EachFrameReachesTheSinkInOrderWithItsOwnDepth) {
+  // frames are noised and handed over on a worker while the next renders;
+  // a slow sink makes every frame overlap the next one's rendering. Each
+  // must still be exactly the frame its pose and index give when made alone.
+  sim::World world(sim::BuildScene(Frame(), {"m0", 1.0, M_PI / 2, 1}));
+  Renderer renderer(world);
+  ScanOptions o = SmallOrbit();
+  o.sensor.trajectory.frames = 6;
+  std::vector<ScanFrame> got;
+  Scan(world, renderer, Frame(), o, [&](const ScanFrame& f) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    got.push_back(f);
+  });
+  ASSERT_EQ(got.size(), 6u);
+  const models::CameraIntrinsics K = Intrinsics(o.sensor.camera);
+  const auto poses = TrajectoryPoses(o.sensor.trajectory);
+  const auto& cam = o.sensor.camera;
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_EQ(got[i].index, i);
+    EXPECT_TRUE(got[i].X_WO.isApprox(poses[i], 1e-12));
+    models::DepthImage clean = renderer.RenderDepth(world, poses[i], K);
+    ApplyRangeLimits(&clean, cam.min_range, cam.max_range);
+    models::DepthImage alone = ApplyNoise(clean, K, o.sensor.noise, o.seed, i);
+    ApplyRangeLimits(&alone, cam.min_range, cam.max_range);
+    EXPECT_EQ(got[i].depth.depth, alone.depth) << "frame " << i;
+  }
+}
+
+TEST(Scan, AnErrorInTheSinkEndsTheScanAndReachesTheCaller) {
+  sim::World world(sim::BuildScene(Frame(), {"m0", 1.0, M_PI / 2, 1}));
+  Renderer renderer(world);
+  int calls = 0;
+  try {
+    Scan(world, renderer, Frame(), SmallOrbit(), [&](const ScanFrame& f) {
+      ++calls;
+      if (f.index == 1) throw std::runtime_error("disk full");
+    });
+    FAIL() << "the sink's error was lost";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "disk full");
+  }
+  // frame 2 may have rendered meanwhile, but no frame after the failure
+  // reaches the sink
+  EXPECT_EQ(calls, 2);
+}
+
 TEST(Scan, WarnsWhenTheCameraNeverSeesTheTruss) {
   sim::World world(sim::BuildScene(Frame(), {"m0", 1.0, M_PI / 2, 1}));
   Renderer renderer(world);
@@ -106,15 +156,13 @@ TEST(Scan, EyeInHandPosesComeFromTheSimulatedGripper) {
   o.sensor.trajectory.arc = 0.8;
   o.sensor.trajectory.frames = 3;
   std::vector<Eigen::Isometry3d> poses;
-  std::vector<Eigen::Isometry3d> grippers;
-  Scan(world, renderer, Frame(), o, [&](const ScanFrame& f) {
-    poses.push_back(f.X_WO);
-    grippers.push_back(world.GraspPose(2));
-  });
+  // the sink runs while the robot moves on to the next frame, so only the
+  // last frame's gripper pose is the world's after the scan
+  Scan(world, renderer, Frame(), o,
+       [&](const ScanFrame& f) { poses.push_back(f.X_WO); });
   ASSERT_EQ(poses.size(), 3u);
-  for (size_t i = 0; i < poses.size(); ++i) {
-    EXPECT_TRUE(poses[i].isApprox(grippers[i] * EyeInHandMount(), 1e-12));
-  }
+  EXPECT_TRUE(
+      poses.back().isApprox(world.GraspPose(2) * EyeInHandMount(), 1e-12));
   // the sweep moved the camera between frames (0.4 rad about i1)
   EXPECT_GT((poses[0].translation() - poses[2].translation()).norm(), 0.1);
   // the gripper holding the robot cannot carry the camera

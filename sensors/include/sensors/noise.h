@@ -40,6 +40,11 @@ void ApplyNoise(const models::DepthImage& clean,
                 std::uint64_t seed, std::uint64_t frame,
                 models::DepthImage* out, NoiseSummary* summary = nullptr);
 
+/// For tests: allows (the default) or forbids the AVX2 loops of ApplyNoise;
+/// both give the same bits. Returns whether AVX2 is now used (false on a
+/// machine without it).
+bool AllowAvx2Noise(bool allowed);
+
 /// Sets depths outside [min_range, max_range] to 0 (no return); returns how
 /// many were cleared.
 size_t ApplyRangeLimits(models::DepthImage* depth, double min_range,

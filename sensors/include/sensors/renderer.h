@@ -74,7 +74,9 @@ class Renderer {
                       std::vector<float>* raw);
 
   /// Converts a raw buffer from RenderRawDepth into metric depth in image
-  /// order (flips rows, linearises, 0 for no hit).
+  /// order (flips rows, linearises, 0 for no hit). Reads only the options
+  /// fixed at construction, so it may run on another thread while this
+  /// renderer draws.
   models::DepthImage LinearizeDepth(const std::vector<float>& raw, int width,
                                     int height) const;
   /// Same, into `out` (its storage is reused between frames).

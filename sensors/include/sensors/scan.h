@@ -66,6 +66,11 @@ struct ScanSummary {
 /// joint over [arc_start, arc_start + arc] while the camera on the free
 /// gripper records. `truth` is used for the "camera never sees the truss"
 /// warning. `progress(i, n)` is called after each frame.
+///
+/// The noise model, `sink` and `progress` run on a worker thread while the
+/// next frame renders: they are called one at a time and in frame order,
+/// but not on the caller's thread, and must not touch `world` or
+/// `renderer`. An exception from `sink` ends the scan and is rethrown.
 ScanSummary Scan(sim::World& world, Renderer& renderer,
                  const models::Truss& truth, const ScanOptions& options,
                  const std::function<void(const ScanFrame&)>& sink,

@@ -510,19 +510,38 @@ struct MotionPlanner::Impl {
       return false;
     }
     retreat->push_back(r.q_start);
-    if (!r.from_member.empty() &&
-        !Straight(r, r.q_start, options.retreat_distance, retreat, &w)) {
-      *why = "straight retreat failed: " + w;
-      return false;
-    }
+    if (!StraightEnd(r, /*retreat=*/true, retreat, why)) return false;
     // the approach is planned backwards from the grasp
     approach->push_back(r.q_goal);
-    if (!Straight(r, r.q_goal, options.approach_distance, approach, &w)) {
-      *why = "straight approach failed: " + w;
-      return false;
-    }
+    if (!StraightEnd(r, /*retreat=*/false, approach, why)) return false;
     std::reverse(approach->begin(), approach->end());
     return true;
+  }
+
+  // one straight end of a step with its collision checks, appended to *q:
+  // the retreat from q_start (none when nothing is held), or the approach
+  // to q_goal, walked backwards from it
+  bool StraightEnd(const StepRequest& r, bool retreat,
+                   std::vector<JointVector>* q, std::string* why) {
+    if (retreat && r.from_member.empty()) return true;
+    std::string w;
+    const bool ok =
+        retreat ? Straight(r, r.q_start, options.retreat_distance, q, &w)
+                : Straight(r, r.q_goal, options.approach_distance, q, &w);
+    if (!ok && why) {
+      *why = fmt::format("straight {} failed: {}",
+                         retreat ? "retreat" : "approach", w);
+    }
+    return ok;
+  }
+
+  // StraightEnd for a search that only wants to know
+  bool StraightEndValid(const StepRequest& r, bool retreat, std::string* why) {
+    SetContext(r);
+    std::vector<JointVector> q;
+    const bool ok = StraightEnd(r, retreat, &q, why);
+    ctx.request = nullptr;
+    return ok;
   }
 };
 
@@ -551,16 +570,11 @@ bool MotionPlanner::Valid(const StepRequest& request,
 }
 
 bool MotionPlanner::RetreatValid(const StepRequest& r, std::string* why) {
-  Impl& im = *impl_;
-  im.SetContext(r);
-  std::vector<JointVector> q;
-  std::string w;
-  const bool ok =
-      r.from_member.empty() ||
-      im.Straight(r, r.q_start, im.options.retreat_distance, &q, &w);
-  if (!ok && why) *why = "straight retreat failed: " + w;
-  im.ctx.request = nullptr;
-  return ok;
+  return impl_->StraightEndValid(r, /*retreat=*/true, why);
+}
+
+bool MotionPlanner::ApproachValid(const StepRequest& r, std::string* why) {
+  return impl_->StraightEndValid(r, /*retreat=*/false, why);
 }
 
 bool MotionPlanner::ApproachReachable(const StepRequest& r) {

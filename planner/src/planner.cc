@@ -62,6 +62,7 @@ struct Edge {
   int swing{2};
   double cost{1};
   EdgeStatus status{EdgeStatus::kUnknown};
+  bool approach_checked{false};  // its straight approach is collision-free
   PlanStep step;
 };
 
@@ -627,11 +628,29 @@ PlanResult PlanClimb(const models::Truss& truss,
         stats.edges_failed, last_failure());
   };
 
-  // lazy search: plan the motions of the current shortest path's steps in
-  // order; a failed step is removed and the search runs again
+  // lazy search over the current shortest path's unknown steps: first the
+  // straight approaches of all of them (cheap, and the search checked only
+  // their kinematics: a colliding approach then costs no OMPL call on the
+  // steps before it), then their motions in order. A failed step is removed
+  // and the search runs again.
   std::vector<int> path;
   std::string stop;
   bool solved = false;
+  auto request_of = [&](const Edge& e) {
+    return request_for(nodes[e.from], e.swing, nodes[e.to].hold[e.swing - 1],
+                       nodes[e.to].q);
+  };
+  auto fail = [&](Edge* e, const std::string& why) {
+    e->status = EdgeStatus::kInvalid;
+    ++stats.edges_failed;
+    if (result.failed_steps.size() < kMaxFailedSteps) {
+      result.failed_steps.push_back(
+          fmt::format("swing {} {} -> {}: {}", e->swing,
+                      Describe(truss, nodes[e->from].hold[e->swing - 1]),
+                      Describe(truss, nodes[e->to].hold[e->swing - 1]), why));
+    }
+    solved = false;
+  };
   while (!solved) {
     if (!shortest_path(&path)) {
       if (timed_out) {
@@ -649,15 +668,27 @@ PlanResult PlanClimb(const models::Truss& truss,
     solved = true;
     for (const int eid : path) {
       Edge& e = edges[eid];
+      if (e.status == EdgeStatus::kValid || e.approach_checked) continue;
+      if (over_budget()) {
+        timed_out = true;
+        break;
+      }
+      std::string why;
+      if (!motion.ApproachValid(request_of(e), &why)) {
+        fail(&e, why);
+        break;
+      }
+      e.approach_checked = true;
+    }
+    for (auto it = path.begin(); solved && !timed_out && it != path.end();
+         ++it) {
+      Edge& e = edges[*it];
       if (e.status == EdgeStatus::kValid) continue;
       if (over_budget()) {
         timed_out = true;
         break;
       }
-      const Node& from = nodes[e.from];
-      const Node& to = nodes[e.to];
-      const StepRequest r =
-          request_for(from, e.swing, to.hold[e.swing - 1], to.q);
+      const StepRequest r = request_of(e);
       const std::uint32_t seed = static_cast<std::uint32_t>(
           options.seed * 2654435761ull +
           static_cast<std::uint64_t>(stats.ompl_calls) * 40503ull + 1);
@@ -665,23 +696,15 @@ PlanResult PlanClimb(const models::Truss& truss,
       ++stats.ompl_calls;
       stats.ompl_seconds.push_back(m.ompl_seconds);
       if (!m.found) {
-        e.status = EdgeStatus::kInvalid;
-        ++stats.edges_failed;
-        if (result.failed_steps.size() < kMaxFailedSteps) {
-          result.failed_steps.push_back(
-              fmt::format("swing {} {} -> {}: {}", e.swing,
-                          Describe(truss, from.hold[e.swing - 1]),
-                          Describe(truss, to.hold[e.swing - 1]), m.failure));
-        }
-        solved = false;
+        fail(&e, m.failure);
         break;
       }
       e.status = EdgeStatus::kValid;
       ++stats.edges_validated;
       PlanStep& step = e.step;
       step.swing = e.swing;
-      step.base = ToGrasp(truss, from.hold[r.base - 1], r.base);
-      step.target = ToGrasp(truss, to.hold[e.swing - 1], e.swing);
+      step.base = ToGrasp(truss, nodes[e.from].hold[r.base - 1], r.base);
+      step.target = ToGrasp(truss, nodes[e.to].hold[e.swing - 1], e.swing);
       step.t = m.t;
       step.q = m.q;
       step.ompl_seconds = m.ompl_seconds;

@@ -133,6 +133,10 @@ class MotionPlanner {
   /// the line, no collision checks).
   bool RetreatValid(const StepRequest& request, std::string* why = nullptr);
   bool ApproachReachable(const StepRequest& request);
+  /// The straight approach of `request` with its collision checks, as Plan()
+  /// checks it: the search runs it on a candidate path's steps before any of
+  /// them goes to OMPL.
+  bool ApproachValid(const StepRequest& request, std::string* why = nullptr);
 
   /// The joint-space step (Euclidean, rad) between validity checks.
   double Resolution() const;

@@ -97,17 +97,28 @@ const std::vector<std::string>& PlannerNames() {
   return names;
 }
 
+// `planner` with its range set (0 keeps OMPL's default)
+template <typename P>
+ob::PlannerPtr WithRange(std::shared_ptr<P> planner, double range) {
+  if (range > 0) planner->setRange(range);
+  return planner;
+}
+
 ob::PlannerPtr MakePlanner(const std::string& name,
                            const ob::SpaceInformationPtr& si,
-                           std::uint32_t seed) {
+                           std::uint32_t seed, double range) {
   if (name == "rrtconnect")
-    return std::make_shared<Seeded<og::RRTConnect>>(si, seed);
-  if (name == "rrt") return std::make_shared<Seeded<og::RRT>>(si, seed);
-  if (name == "kpiece1") return std::make_shared<og::KPIECE1>(si);
-  if (name == "bkpiece1") return std::make_shared<og::BKPIECE1>(si);
-  if (name == "lbkpiece1") return std::make_shared<og::LBKPIECE1>(si);
-  if (name == "est") return std::make_shared<og::EST>(si);
-  if (name == "sbl") return std::make_shared<og::SBL>(si);
+    return WithRange(std::make_shared<Seeded<og::RRTConnect>>(si, seed), range);
+  if (name == "rrt")
+    return WithRange(std::make_shared<Seeded<og::RRT>>(si, seed), range);
+  if (name == "kpiece1")
+    return WithRange(std::make_shared<og::KPIECE1>(si), range);
+  if (name == "bkpiece1")
+    return WithRange(std::make_shared<og::BKPIECE1>(si), range);
+  if (name == "lbkpiece1")
+    return WithRange(std::make_shared<og::LBKPIECE1>(si), range);
+  if (name == "est") return WithRange(std::make_shared<og::EST>(si), range);
+  if (name == "sbl") return WithRange(std::make_shared<og::SBL>(si), range);
   if (name == "prm") return std::make_shared<og::PRM>(si);
   throw std::invalid_argument(fmt::format(
       "planner.motion.planner = '{}' is not allowed; expected one of: {}", name,
@@ -158,6 +169,8 @@ void MotionOptions::Validate() const {
                        "planning_time", planning_time, "0 < seconds <= 600");
   models::RequireField(max_iterations >= 1, kScope, "max_iterations",
                        max_iterations, "at least 1");
+  models::RequireField(std::isfinite(range) && range >= 0 && range <= 10,
+                       kScope, "range", range, "0 <= rad <= 10 (0: OMPL's)");
   models::RequireField(max_checks >= 1, kScope, "max_checks", max_checks,
                        "at least 1");
   models::RequireField(speed_fraction > 0 && speed_fraction <= 1, kScope,
@@ -446,7 +459,8 @@ struct MotionPlanner::Impl {
     FromJoints(qb, goal.get());
     auto pdef = std::make_shared<ob::ProblemDefinition>(si);
     pdef->setStartAndGoalStates(start, goal);
-    ob::PlannerPtr planner = MakePlanner(options.planner, si, seed);
+    ob::PlannerPtr planner =
+        MakePlanner(options.planner, si, seed, options.range);
     planner->setProblemDefinition(pdef);
     planner->setup();
     int iterations = 0;
@@ -639,7 +653,7 @@ bool MotionPlanner::BenchmarkStep(const StepRequest& r,
   ompl::tools::Benchmark benchmark(ss, experiment);
   std::uint32_t seed = 1;
   for (const std::string& name : planners) {
-    benchmark.addPlanner(MakePlanner(name, im.si, seed++));
+    benchmark.addPlanner(MakePlanner(name, im.si, seed++, im.options.range));
   }
   const ompl::tools::Benchmark::Request request(
       max_time, 1024.0, static_cast<unsigned>(runs), 0.05,

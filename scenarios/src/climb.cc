@@ -188,14 +188,21 @@ std::string StepReplanner::operator()(size_t index, const sim::World& world,
   request.base_member = r.held;
   request.from_member = index > 0 ? r.plan.steps[index - 1].base.member : "";
   request.target_member = p.target.member;
-  // planned in the planner's joint space: the I joints from (−π, π] on,
-  // the goal the turn nearest the start
+  // planned in the planner's joint space, (−π, π] widened by its turn
+  // margin for the I joints: the goal the turn nearest the start, then both
+  // moved by whole turns so that their midpoint lies in (−π, π] (with the
+  // start wrapped instead, a goal up to π further on could leave the space)
   models::JointVector q_start = q;
+  models::JointVector q_goal = planner::NearestTurn(r.params, best->q, q);
   for (int j = 0; j < 5; ++j) {
-    if (!r.params.limits[j].limited) q_start[j] = planner::WrapAngle(q[j]);
+    if (r.params.limits[j].limited) continue;
+    const double mid = 0.5 * (q_start[j] + q_goal[j]);
+    const double shift = planner::WrapAngle(mid) - mid;
+    q_start[j] += shift;
+    q_goal[j] += shift;
   }
   request.q_start = q_start;
-  request.q_goal = planner::NearestTurn(r.params, best->q, q_start);
+  request.q_goal = q_goal;
   const planner::StepMotion m = r.motion.Plan(
       request, static_cast<std::uint32_t>(r.options.seed + 7919 * (index + 1)));
   if (!m.found) return "kept: re-planning failed: " + m.failure;

@@ -225,6 +225,15 @@ TEST(PlanClimb, BadOptionsNameTheField) {
               std::string::npos)
         << e.what();
   }
+  o = PlannerOptions();
+  o.motion.range = -1;
+  try {
+    Plan(sc, o);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("range"), std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

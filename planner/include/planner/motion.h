@@ -51,6 +51,13 @@ struct MotionOptions {
   /// OMPL planner: rrtconnect (default), rrt, kpiece1, bkpiece1, lbkpiece1,
   /// est, sbl, prm.
   std::string planner{"rrtconnect"};
+  /// The longest motion the planner adds to its tree in one go (rad in the
+  /// 5-D joint space; 0 = OMPL's default, 20% of the space's extent, here
+  /// 2.3 rad). Every such motion is checked at the resolution below, so a
+  /// long one that fails wastes its checks: on exp1's plan over seeds 1–5,
+  /// 0.5 rad needed 8 OMPL calls every time (0.53–0.64 s), OMPL's default
+  /// 8–24 (0.6–2.6 s). prm has no range and ignores it.
+  double range{0.5};
   /// The I joints turn freely, but IK gives them in (−π, π]: OMPL plans
   /// them in that range widened by this margin on each side (rad), so that
   /// a step whose I joint sits near ±π (a straight inchworm step has i = π)

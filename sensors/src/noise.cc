@@ -334,8 +334,9 @@ __attribute__((target("avx2"), always_inline)) inline int Count(__m256 m) {
   return __builtin_popcount(static_cast<unsigned>(_mm256_movemask_ps(m)));
 }
 
-// The same, 8 pixels at a time with AVX2 (gathers for the jitter and the
-// normal table; GCC 12 does not vectorise gathers for generic tuning).
+// The same, 8 pixels at a time with AVX2: gathers for the jittered source
+// pixels and the normal table (GCC 12 does not vectorise gathers for
+// generic tuning), the jitter's offsets by compares when they are few.
 // Same operations in the same order, so the same bits as NoisePixels.
 // Returns the end of what it did (a multiple of 8); the caller does the rest.
 template <bool kJitter>

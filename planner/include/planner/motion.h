@@ -54,10 +54,12 @@ struct MotionOptions {
   /// The longest motion the planner adds to its tree in one go (rad in the
   /// 5-D joint space; 0 = OMPL's default, 20% of the space's extent, here
   /// 2.3 rad). Every such motion is checked at the resolution below, so a
-  /// long one that fails wastes its checks: on exp1's plan over seeds 1–5,
-  /// 0.5 rad needed 8 OMPL calls every time (0.53–0.64 s), OMPL's default
-  /// 8–24 (0.6–2.6 s). prm has no range and ignores it.
-  double range{0.5};
+  /// long one that fails wastes its checks: exp1's plan over seeds 1–5 took
+  /// 0.53–0.64 s with 0.5 rad (8 OMPL calls each) against 0.6–2.6 s with
+  /// OMPL's default (8–24 calls); but on the shipped sweep with TEM models
+  /// 0.5 rad gave 44/50 climbs against 46/50, so the default stays OMPL's
+  /// until more seeds decide. prm has no range and ignores it.
+  double range{0};
   /// The I joints turn freely, but IK gives them in (−π, π]: OMPL plans
   /// them in that range widened by this margin on each side (rad), so that
   /// a step whose I joint sits near ±π (a straight inchworm step has i = π)

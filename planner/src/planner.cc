@@ -658,8 +658,9 @@ PlanResult PlanClimb(const models::Truss& truss,
       } else {
         stop = fmt::format(
             "no plan: every sequence of steps the search could reach failed "
-            "({} expansions, {} candidate steps, {} failed in motion "
-            "planning){}",
+            "({} expansions, {} candidate steps, {} failed in their approach "
+            "or "
+            "motion planning){}",
             stats.expansions, stats.graph_edges, stats.edges_failed,
             last_failure());
       }

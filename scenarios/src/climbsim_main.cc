@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -59,7 +60,10 @@ using cli::Versions;
 
 // SIGINT / SIGTERM: set by the handler, checked between frames and steps;
 // unwinding then removes the staging folder (nothing half-written is left)
-volatile std::sig_atomic_t g_signal = 0;
+// set by the handler, read on any thread (Scan's progress runs on its worker)
+std::atomic<int> g_signal{0};
+static_assert(std::atomic<int>::is_always_lock_free,
+              "the signal handler needs a lock-free atomic");
 extern "C" void OnSignal(int sig) { g_signal = sig; }
 
 struct Interrupted {

@@ -245,7 +245,7 @@ struct Row {
   const std::int32_t* lateral;  // 256 pixel offsets with the jitter's law
   // the same offsets as a step function of the index (they never fall):
   // lateral[i] = lateral[0] + #{k : i >= steps[k]}, when there are at most
-  // 8 steps (σ up to about 1.3 px); n_steps = -1 otherwise
+  // 8 steps (σ below about 1.55 px); n_steps = -1 otherwise
   int n_steps;
   std::int32_t steps[8];
   float thresh;
@@ -422,7 +422,7 @@ __attribute__((target("avx2"))) int NoisePixelsAvx2(const Row& r,
                                       _mm256_cmp_ps(zo, zero, _CMP_GT_OQ));
     _mm256_storeu_ps(dst + u0, _mm256_and_ps(keep, zo));
     _mm256_storeu_ps(flag + u0, t);
-    c->returns += Count(_mm256_cmp_ps(t, no_return, _CMP_NEQ_OQ));
+    c->returns += Count(_mm256_cmp_ps(t, no_return, _CMP_NEQ_UQ));
     c->grazing += Count(_mm256_cmp_ps(t, grazing, _CMP_EQ_OQ));
     c->dropped += Count(_mm256_and_ps(surface, drop));
     c->kept += Count(keep);
@@ -568,7 +568,9 @@ void ApplyNoise(const models::DepthImage& clean,
            lateral, -1,     {},      g.thresh, frame_seed};
   // the offsets' steps, when few (the AVX2 loop compares instead of
   // gathering)
-  if (lateral[255] - lateral[0] <= 8) {
+  bool rising = true;
+  for (int i = 1; i < 256; ++i) rising = rising && lateral[i] >= lateral[i - 1];
+  if (rising && lateral[255] - lateral[0] <= 8) {
     base.n_steps = 0;
     for (int i = 1; i < 256; ++i) {
       for (int k = lateral[i - 1]; k < lateral[i]; ++k)
@@ -599,7 +601,16 @@ void ApplyNoise(const models::DepthImage& clean,
   float* bottom_flags = flags_bottom.data();
   thread_local internal::Worker helper;
   helper.Run([&] { half(split, H, bottom, bottom_flags, &s2); });
-  half(0, split, &term_top, flags_top.data(), &s);
+  try {
+    half(0, split, &term_top, flags_top.data(), &s);
+  } catch (...) {
+    // the helper's half uses this frame's locals: let it finish first
+    try {
+      helper.Wait();
+    } catch (...) {
+    }
+    throw;
+  }
   helper.Wait();
   s.input_returns += s2.input_returns;
   s.grazing_dropped += s2.grazing_dropped;

@@ -61,7 +61,7 @@ struct PlanStatistics {
   int graph_edges{0};      // candidate steps generated (IK-reachable)
   int expansions{0};       // nodes whose successors were generated
   int edges_validated{0};  // steps that motion planning confirmed
-  int edges_failed{0};     // steps removed after motion planning failed
+  int edges_failed{0};     // steps removed: approach or motion planning failed
   int ompl_calls{0};
   std::vector<double> ompl_seconds;  // per call, in call order
   long long validity_checks{0};

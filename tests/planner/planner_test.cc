@@ -183,6 +183,7 @@ TEST(PlanClimb, TimeLimitEndsTheSearchWithAReason) {
   const auto sc = Shipped("exp1");
   PlannerOptions o;
   o.time_limit = 0.3;
+  o.motion.planning_time = 0.5;
   const auto t0 = std::chrono::steady_clock::now();
   const PlanResult r = Plan(sc, o);
   const double seconds =

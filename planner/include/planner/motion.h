@@ -42,10 +42,12 @@ struct MotionOptions {
   double gripper_extent{0.10};
   double gripper_radial{0.07};
   /// Time limit of one OMPL call (s), its iteration limit and its budget of
-  /// state validity checks (the check budget makes a failure reproducible
-  /// and, at ~25 µs a check, binds first on this machine: 12000 checks take
-  /// ~0.3 s; the time limit only bounds a slow or loaded machine).
-  double planning_time{0.5};
+  /// state validity checks. The check budget makes a failure reproducible:
+  /// at ~25 µs a check, 12000 checks take ~0.3 s here, and ~2.5 s under
+  /// the sanitizers; the time limit is well above both, so that it binds
+  /// only on a stalled machine and the same seed gives the same plan (at
+  /// 0.5 s it cut calls under AddressSanitizer, and two runs differed).
+  double planning_time{5.0};
   int max_iterations{20000};
   int max_checks{12000};
   /// OMPL planner: rrtconnect (default), rrt, kpiece1, bkpiece1, lbkpiece1,

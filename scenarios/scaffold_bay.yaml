@@ -17,9 +17,15 @@ truss:
     radius_max: 0.030   # standards
 
 robot:
-  # a standard is vertical, so angle 0 is world +x (into the front face,
-  # where the brace runs); angle π points the robot out of the bay along -x
-  start: {member: standard0_0, s: 0.7, angle: 3.14159, gripper: 1}
+  # a standard is vertical, so angle 0 is world +x and π/2 is +y. At 3π/4
+  # the robot stands out of the bay's front-left corner, between the left
+  # face and the back. It used to start at π, normal to the left face: the
+  # I-T-T-T-I chain keeps both grasp axes in one plane, so every step from
+  # there lands on the left face normal to it again, and the back ledger
+  # needs the first T joint beyond its limit. A plan existed only through
+  # the 2.65 µrad by which 3.14159 misses π, turned into 30° by 37 steps of
+  # near-singular transfers.
+  start: {member: standard0_0, s: 0.7, angle: 2.356194, gripper: 1}
 
 goal:
   member: ledger1_1

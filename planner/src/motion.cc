@@ -158,6 +158,8 @@ void MotionOptions::Validate() const {
                        "cartesian_step", cartesian_step, "0 < metres <= 0.1");
   models::RequireField(max_point_step > 0 && max_point_step <= 0.1, kScope,
                        "max_point_step", max_point_step, "0 < metres <= 0.1");
+  models::RequireField(recheck_divisor >= 1 && recheck_divisor <= 100, kScope,
+                       "recheck_divisor", recheck_divisor, "1 to 100");
   models::RequireField(lever > 0 && lever <= 10, kScope, "lever", lever,
                        "0 < metres <= 10");
   models::RequireField(gripper_extent > 0 && gripper_extent <= 1, kScope,
@@ -321,6 +323,10 @@ struct MotionPlanner::Impl {
     world.SetRootPose(X_WG1);
     world.SetJointPositions(q);
     world.UpdateCollisions();
+    if (world.ContactBufferFull()) {
+      if (why) *why = "MuJoCo's contact buffer is full (contacts may be lost)";
+      return false;
+    }
     const auto self = world.SelfContacts();
     if (!self.empty()) {
       if (why)
@@ -352,12 +358,13 @@ struct MotionPlanner::Impl {
   // the number of equal parts of qa → qb in which no robot point moves
   // farther than max_point_step: Σ_j lever_j·|δq_j| bounds the path length
   // of every point (its speed is at most Σ_j |q̇_j|·its distance from axis j)
-  int Steps(int base, const JointVector& qa, const JointVector& qb) const {
+  int Steps(int base, const JointVector& qa, const JointVector& qb,
+            int divisor = 1) const {
     double travel = 0;
     for (int j = 0; j < 5; ++j)
       travel += lever[base - 1][j] * std::abs(qb[j] - qa[j]);
-    return std::max(
-        1, static_cast<int>(std::ceil(travel / options.max_point_step)));
+    return std::max(1, static_cast<int>(std::ceil(travel * divisor /
+                                                  options.max_point_step)));
   }
 
   // qa valid: the states after it on qa → qb in order; when one is invalid,
@@ -376,8 +383,8 @@ struct MotionPlanner::Impl {
 
   // every configuration on the joint-space segment qa → qb at those steps
   bool CheckSegment(const StepRequest& r, const JointVector& qa,
-                    const JointVector& qb, std::string* why) {
-    const int n = Steps(r.base, qa, qb);
+                    const JointVector& qb, std::string* why, int divisor = 1) {
+    const int n = Steps(r.base, qa, qb, divisor);
     for (int i = 1; i <= n; ++i) {
       if (!Check(r, qa + (static_cast<double>(i) / n) * (qb - qa), why))
         return false;
@@ -628,6 +635,17 @@ StepMotion MotionPlanner::Plan(const StepRequest& r, std::uint32_t seed) {
   out.q = retreat;
   out.q.insert(out.q.end(), middle.begin(), middle.end());
   out.q.insert(out.q.end(), approach.begin() + 1, approach.end());
+  // the whole path again, finer: a touch between the checks above fails
+  // the step here rather than in the executed climb
+  for (size_t i = 1; i < out.q.size(); ++i) {
+    if (!im.CheckSegment(r, out.q[i - 1], out.q[i], &why,
+                         im.options.recheck_divisor)) {
+      return finish(fmt::format(
+          "the planned path touches when re-checked {}x finer (segment {} of "
+          "{}): {}",
+          im.options.recheck_divisor, i, out.q.size() - 1, why));
+    }
+  }
   out.t = im.Times(out.q);
   return finish("");
 }

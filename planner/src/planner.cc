@@ -25,6 +25,9 @@ using Clock = std::chrono::steady_clock;
 constexpr const char* kScope = "planner";
 constexpr int kUnreachable = std::numeric_limits<int>::max();
 constexpr size_t kMaxFailedSteps = 20;
+constexpr int kNoTurnPenalty = 2;
+// the estimate of a grasp from which the search found no step
+constexpr int kDeadEnd = 1000;
 
 double Seconds(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
@@ -39,13 +42,16 @@ struct Hold {
   double angle{0};
   bool flipped{false};  // the jaws' x axis runs b → a (GraspIkSolution)
   Eigen::Vector3d p_W{Eigen::Vector3d::Zero()};
+  // the grasp frame's pose, exact (GripperPose, not the forward kinematics
+  // of the steps that led here): every node with this grasp sees the same
+  // base, and the IK residuals of earlier steps do not add up
+  Eigen::Isometry3d X_W{Eigen::Isometry3d::Identity()};
 };
 
 // a node of the search graph: both grippers and the robot's configuration
 // (one node per IK branch: the next steps start from this q)
 struct Node {
   std::array<Hold, 2> hold;
-  Eigen::Isometry3d X_WG1{Eigen::Isometry3d::Identity()};
   JointVector q{JointVector::Zero()};
   int moved{0};  // the gripper the last step moved (0 at the start)
   int h{0};      // heuristic: reach-limited hops to the goal
@@ -75,12 +81,15 @@ HoldKey KeyOf(const Hold& h) {
   return {static_cast<int>(h.member), std::llround(h.s * 1e3),
           std::llround(WrapAngle(h.angle) * 180 / M_PI) % 360};
 }
-// configurations closer than 1 mrad per joint are the same node, if the
+// the same configuration (to 1 nrad: round-off) is the same node, if the
 // same gripper moved last (that decides which one swings next: without it,
-// the first of two such nodes hid the other's successors)
+// the first of two such nodes hid the other's successors). Merging nearby
+// configurations (it was 1 mrad) made a step that reached a node from
+// another path end where that path's IK put the joints, up to microns off
+// its own target grasp
 NodeKey KeyOf(const std::array<Hold, 2>& h, const JointVector& q, int moved) {
   std::array<long long, 5> k;
-  for (int j = 0; j < 5; ++j) k[j] = std::llround(q[j] * 1e3);
+  for (int j = 0; j < 5; ++j) k[j] = std::llround(q[j] * 1e9);
   return {KeyOf(h[0]), KeyOf(h[1]), k, moved};
 }
 
@@ -162,6 +171,127 @@ bool MayReach(const models::Truss& truss, const ChainReach& c,
   return lo - margin <= c.r_max && hi + margin >= c.r_min;
 }
 
+// Hop counts over grasp orientations as well as positions. For the
+// I-T-T-T-I chain both approach axes lie in the T-plane, so a base grasp at
+// p with approach axis z reaches a grasp at q on another member only with
+// the swing approach axis normal to z × (q − p): two angles (opposite) per
+// target position, generically. A state is (candidate, angle bin); a step
+// joins two states when the swing angle is one of those two, open there,
+// and the shoulder-to-wrist distance within the elbow's reach (the T joint
+// limits are left out: a relaxation). Sampled at bin centres, so it is an
+// estimate, not a bound; the search uses it only as its heuristic.
+class OrientationHops {
+ public:
+  static constexpr int kBins = 72;  // 5°
+
+  OrientationHops(const models::Truss& truss,
+                  const std::vector<GraspCandidate>& cands,
+                  const std::vector<std::vector<int>>& links,
+                  const std::vector<int>& hops, const ChainReach& chain)
+      : truss_(truss), cands_(cands), chain_(chain) {
+    const size_t n = cands.size();
+    hops_.assign(n * kBins, kUnreachable);
+    std::deque<int> queue;
+    for (size_t c = 0; c < n; ++c) {
+      if (hops[c] != 0) continue;
+      for (int k = 0; k < kBins; ++k) {
+        if (!cands[c].AngleOpen(BinAngle(k))) continue;
+        hops_[State(c, k)] = 0;
+        queue.push_back(State(c, k));
+      }
+    }
+    // breadth first from the goal's states: the relation is symmetric
+    // (coplanar axes, a distance) up to the chain's two ends, which the
+    // steps test both ways
+    while (!queue.empty()) {
+      const int s = queue.front();
+      queue.pop_front();
+      const size_t c = static_cast<size_t>(s / kBins);
+      const Eigen::Vector3d z = Axis(cands[c].member, BinAngle(s % kBins));
+      ForEachStep(cands[c].p_W, z, links[c], [&](int next) {
+        if (hops_[next] == kUnreachable) {
+          hops_[next] = hops_[s] + 1;
+          queue.push_back(next);
+        }
+      });
+    }
+  }
+
+  // hops from candidate c held at `angle` (the nearest bins: the sampling)
+  int From(int c, double angle) const {
+    const int k = Bin(angle);
+    int best = kUnreachable;
+    for (const int d : {-1, 0, 1})
+      best = std::min(best, hops_[State(c, (k + d + kBins) % kBins)]);
+    return best;
+  }
+  // hops from a grasp that is no candidate (the start): one more than the
+  // best state one step reaches
+  int FromPose(const Eigen::Vector3d& p, const Eigen::Vector3d& z,
+               const std::vector<int>& near) const {
+    int best = kUnreachable;
+    ForEachStep(p, z, near, [&](int next) {
+      const int c = next / kBins;
+      const int h = From(c, BinAngle(next % kBins));
+      if (h != kUnreachable) best = std::min(best, h + 1);
+    });
+    return best;
+  }
+
+ private:
+  static double BinAngle(int k) { return -M_PI + k * (2 * M_PI / kBins); }
+  static int Bin(double angle) {
+    const int k = static_cast<int>(
+        std::lround((WrapAngle(angle) + M_PI) / (2 * M_PI / kBins)));
+    return ((k % kBins) + kBins) % kBins;
+  }
+  static int State(size_t c, int k) { return static_cast<int>(c) * kBins + k; }
+  Eigen::Vector3d Axis(size_t member, double angle) const {
+    return models::GraspFrame(truss_.members[member], 0, angle).linear().col(2);
+  }
+  bool InReach(const Eigen::Vector3d& p, const Eigen::Vector3d& z,
+               const Eigen::Vector3d& q, const Eigen::Vector3d& zq) const {
+    for (const bool swapped : {false, true}) {
+      const double db = swapped ? chain_.d_swing : chain_.d_base;
+      const double ds = swapped ? chain_.d_base : chain_.d_swing;
+      const double r = ((p + db * z) - (q + ds * zq)).norm();
+      if (r >= chain_.r_min - 1e-9 && r <= chain_.r_max + 1e-9) return true;
+    }
+    return false;
+  }
+  template <typename F>
+  void ForEachStep(const Eigen::Vector3d& p, const Eigen::Vector3d& z,
+                   const std::vector<int>& near, F&& f) const {
+    for (const int j : near) {
+      const GraspCandidate& to = cands_[j];
+      const Eigen::Vector3d axis = truss_.members[to.member].Direction();
+      const Eigen::Vector3d e0 = models::ReferencePerpendicular(axis);
+      const Eigen::Vector3d e1 = axis.cross(e0);
+      const Eigen::Vector3d nrm = z.cross(to.p_W - p);
+      const double n0 = e0.dot(nrm), n1 = e1.dot(nrm);
+      if (std::hypot(n0, n1) <= 1e-9) {
+        // the target lies on the base's approach axis: every angle
+        for (int k = 0; k < kBins; ++k) {
+          const double b = BinAngle(k);
+          const Eigen::Vector3d zq = std::cos(b) * e0 + std::sin(b) * e1;
+          if (to.AngleOpen(b) && InReach(p, z, to.p_W, zq)) f(State(j, k));
+        }
+        continue;
+      }
+      const double a = std::atan2(-n0, n1);
+      for (const double b : {a, a + M_PI}) {
+        const Eigen::Vector3d zq = std::cos(b) * e0 + std::sin(b) * e1;
+        if (to.AngleOpen(b) && InReach(p, z, to.p_W, zq)) f(State(j, Bin(b)));
+      }
+    }
+  }
+
+  const models::Truss& truss_;
+  const std::vector<GraspCandidate>& cands_;
+  ChainReach chain_;
+  std::vector<int> hops_;
+};
+
 }  // namespace
 
 void PlannerOptions::Validate() const {
@@ -207,13 +337,15 @@ PlanResult PlanClimb(const models::Truss& truss,
       sim::PlacementPose(truss, start, params);
   const size_t start_member = *truss.FindMember(start.member);
   Node root;
-  root.X_WG1 = X_WG1_start;
   Hold& h0 = root.hold[start.gripper - 1];
   h0.holding = true;
   h0.member = start_member;
   h0.s = start.s;
   h0.angle = start.angle;
   h0.p_W = truss.members[start_member].PointAt(start.s);
+  h0.X_W = start.gripper == 1
+               ? X_WG1_start
+               : X_WG1_start * models::ForwardKinematics(params, root.q);
 
   // grasp candidates and the hop-count heuristic over them
   const GraspCandidates found =
@@ -289,6 +421,7 @@ PlanResult PlanClimb(const models::Truss& truss,
     if (may_reach(nullptr, h0.p_W, start_axis, cands[j]))
       start_links.push_back(static_cast<int>(j));
   }
+  const OrientationHops turns(truss, cands, links, hops, chain);
   stats.candidates_seconds = Seconds(t0);
   auto hops_from = [&](const Hold& h) -> int {
     if (!h.holding) return kUnreachable;
@@ -298,6 +431,23 @@ PlanResult PlanClimb(const models::Truss& truss,
     for (const int j : start_links)
       if (hops[j] != kUnreachable) best = std::min(best, hops[j] + 1);
     return best;
+  };
+  const Eigen::Vector3d start_z =
+      models::GraspFrame(truss.members[start_member], start.s, start.angle)
+          .linear()
+          .col(2);
+  auto turns_from = [&](const Hold& h) -> int {
+    if (!h.holding) return kUnreachable;
+    if ((h.p_W - goal).norm() <= goal_tolerance) return 0;
+    const int by_position = hops_from(h);
+    if (by_position == kUnreachable) return kUnreachable;
+    const int by_turn = h.candidate >= 0
+                            ? turns.From(h.candidate, h.angle)
+                            : turns.FromPose(h.p_W, start_z, start_links);
+    // no route over the sampled orientations: the position's count, made
+    // worse (the sampling may have missed one)
+    if (by_turn == kUnreachable) return by_position + kNoTurnPenalty;
+    return std::max(by_turn, by_position);
   };
   auto is_goal = [&](const std::array<Hold, 2>& h) {
     for (const Hold& x : h)
@@ -309,8 +459,8 @@ PlanResult PlanClimb(const models::Truss& truss,
   // last) is k hops from the goal, at least k steps remain
   auto heuristic = [&](const std::array<Hold, 2>& h, int moved) {
     if (is_goal(h)) return 0;
-    if (moved == 0) return std::min(hops_from(h[0]), hops_from(h[1]));
-    return hops_from(h[moved - 1]);
+    if (moved == 0) return std::min(turns_from(h[0]), turns_from(h[1]));
+    return turns_from(h[moved - 1]);
   };
   if (heuristic(root.hold, 0) == kUnreachable) {
     return finish(fmt::format(
@@ -323,8 +473,7 @@ PlanResult PlanClimb(const models::Truss& truss,
 
   MotionPlanner motion(truss, params, options.motion);
   auto base_pose = [&](const Node& node, int base) {
-    return base == 1 ? node.X_WG1
-                     : node.X_WG1 * models::ForwardKinematics(params, node.q);
+    return node.hold[base - 1].X_W;
   };
   auto request_for = [&](const Node& from, int swing, const Hold& target,
                          const JointVector& q_goal) {
@@ -344,6 +493,24 @@ PlanResult PlanClimb(const models::Truss& truss,
   std::vector<Node> nodes;
   std::vector<Edge> edges;
   std::map<NodeKey, int> index;
+  // what the search learned of a base grasp: every step from it leads to
+  // a grasp at least this many steps from the goal, plus one (the
+  // best successor's estimate when the grasp was expanded); it raises the
+  // estimate of every node with that base, so that a region the estimate
+  // misjudges is left once it has been tried, not once per configuration
+  using BaseKey = std::tuple<int, int, bool, long long>;
+  auto base_key = [](const Hold& h, int base) {
+    return BaseKey{base, h.candidate, h.flipped,
+                   std::llround(WrapAngle(h.angle) * 1e9)};
+  };
+  std::map<BaseKey, int> learned;
+  auto estimate = [&](const Node& nd) {
+    if (nd.moved == 0 || nd.h == 0) return nd.h;
+    const Hold& b = nd.hold[nd.moved - 1];
+    if (b.candidate < 0) return nd.h;
+    const auto it = learned.find(base_key(b, nd.moved));
+    return it == learned.end() ? nd.h : std::max(nd.h, it->second);
+  };
   // for the reason when there is no plan: how close the grasps the search
   // reached came to the goal
   std::set<size_t> reached_members;
@@ -379,7 +546,6 @@ PlanResult PlanClimb(const models::Truss& truss,
     std::vector<GraspIkSolution> sols;
     std::vector<signed char> ok;  // −1 not yet checked, 0 no, 1 yes
   };
-  using BaseKey = std::tuple<int, int, bool, long long>;
   std::map<BaseKey, std::vector<Target>> targets_of;
   auto targets_for = [&](const Hold& base_hold, int base,
                          const Eigen::Isometry3d& X_WB) {
@@ -433,8 +599,7 @@ PlanResult PlanClimb(const models::Truss& truss,
       std::vector<Target> fresh;
       std::vector<Target>* targets = &fresh;
       if (base_hold.candidate >= 0) {
-        const BaseKey key{base, base_hold.candidate, base_hold.flipped,
-                          std::llround(WrapAngle(base_hold.angle) * 1e9)};
+        const BaseKey key = base_key(base_hold, base);
         auto it = targets_of.find(key);
         if (it == targets_of.end())
           it =
@@ -443,6 +608,7 @@ PlanResult PlanClimb(const models::Truss& truss,
       } else {
         fresh = targets_for(base_hold, base, X_WB);
       }
+      int best = kUnreachable;  // the best successor's estimate
       for (Target& t : *targets) {
         const GraspCandidate& cand = cands[t.candidate];
         const double moved_by = old.holding
@@ -471,6 +637,7 @@ PlanResult PlanClimb(const models::Truss& truss,
           if (seen) continue;
           target.angle = sol.angle;
           target.flipped = sol.flipped;
+          target.X_W = sol.X_WS;
           // the grasp itself must be collision-free and its straight approach
           // within reach (cheap, before OMPL); near the old grasp the swing
           // gripper may still touch the member it leaves, which depends on
@@ -494,12 +661,9 @@ PlanResult PlanClimb(const models::Truss& truss,
           next.hold = node.hold;
           next.hold[swing - 1] = target;
           next.q = sol.q;
-          next.X_WG1 =
-              base == 1
-                  ? X_WB
-                  : X_WB * models::ForwardKinematics(params, sol.q).inverse();
           next.moved = swing;
           const int to = add_node(std::move(next));
+          best = std::min(best, estimate(nodes[to]));
           Edge e;
           e.from = id;
           e.to = to;
@@ -509,6 +673,10 @@ PlanResult PlanClimb(const models::Truss& truss,
           nodes[id].out.push_back(static_cast<int>(edges.size()) - 1);
           ++stats.graph_edges;
         }
+      }
+      if (base_hold.candidate >= 0) {
+        int& l = learned[base_key(base_hold, base)];
+        l = std::max(l, best == kUnreachable ? kDeadEnd : best + 1);
       }
     }
   };
@@ -557,7 +725,7 @@ PlanResult PlanClimb(const models::Truss& truss,
     long long order = 0;
     g[0] = 0;
     const double w = options.heuristic_weight;
-    open.push({w * nodes[0].h, 0.0, order++, 0});
+    open.push({w * estimate(nodes[0]), 0.0, order++, 0});
     while (!open.empty()) {
       if (over_budget()) {
         timed_out = true;
@@ -565,7 +733,13 @@ PlanResult PlanClimb(const models::Truss& truss,
       }
       const Open o = open.top();
       open.pop();
-      if (done[o.node]) continue;
+      if (done[o.node] || o.g > g[o.node]) continue;
+      // the estimate may have risen since the node was queued
+      const double f = o.g + w * estimate(nodes[o.node]);
+      if (f > o.f) {
+        open.push({f, o.g, order++, o.node});
+        continue;
+      }
       done[o.node] = 1;
       if (is_goal(nodes[o.node].hold)) {
         path->clear();
@@ -588,7 +762,7 @@ PlanResult PlanClimb(const models::Truss& truss,
         if (ng < g[e.to]) {
           g[e.to] = ng;
           via[e.to] = eid;
-          open.push({ng + w * nodes[e.to].h, ng, order++, e.to});
+          open.push({ng + w * estimate(nodes[e.to]), ng, order++, e.to});
         }
       }
     }

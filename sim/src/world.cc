@@ -565,6 +565,8 @@ std::vector<std::pair<std::string, std::string>> World::SelfContacts() const {
   return out;
 }
 
+bool World::ContactBufferFull() const { return data_->ncon >= model_->nconmax; }
+
 std::vector<std::string> World::Warnings() const {
   std::vector<std::string> out;
   for (int i = 0; i < mjNWARNING; ++i) {

@@ -109,10 +109,18 @@ void CheckPlan(const scenarios::Scenario& sc, const PlanResult& r) {
     const models::Member& target = truss.MemberById(step.target.member);
     const Eigen::Isometry3d X_WT =
         models::GraspFrame(target, step.target.s, step.target.angle);
-    EXPECT_LT((X_WS.translation() - X_WT.translation()).norm(), 1e-6);
-    EXPECT_LT((X_WS.linear().col(2) - X_WT.linear().col(2)).norm(), 1e-6);
+    EXPECT_LT((X_WS.translation() - X_WT.translation()).norm(), 1e-6)
+        << sc.name << " step " << k;
+    EXPECT_LT((X_WS.linear().col(2) - X_WT.linear().col(2)).norm(), 1e-6)
+        << sc.name << " step " << k;
     EXPECT_LT(std::abs(X_WS.linear().col(0).dot(target.Direction())) - 1, 1e-6);
-    X_W[step.swing - 1] = X_WS;
+    // the gripper now holds its grasp: the planner takes the grasp frame
+    // (jaws either way round) as the next step's base, not the forward
+    // kinematics, so that IK residuals do not add up over the steps
+    X_W[step.swing - 1] =
+        X_WS.linear().col(0).dot(X_WT.linear().col(0)) > 0
+            ? X_WT
+            : X_WT * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ());
     held[step.swing - 1] = step.target.member;
     q_prev = step.q.back();
   }
@@ -134,7 +142,7 @@ TEST(PlanClimb, Exp1TrueTruss) {
 }
 
 TEST(PlanClimb, ShippedScenariosWithReachableGoals) {
-  for (const char* name : {"ladder", "random", "exp2"}) {
+  for (const char* name : {"ladder", "random", "exp2", "scaffold_bay"}) {
     const auto sc = Shipped(name);
     const PlanResult r = Plan(sc);
     ASSERT_TRUE(r.found) << name << ": " << r.reason;

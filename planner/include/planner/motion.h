@@ -29,8 +29,14 @@ struct MotionOptions {
   /// checked every max_point_step of the bound Σ_j lever_j·|δq_j| on the
   /// path length of any robot point, where lever_j bounds the distance of
   /// the geometry that joint j moves from its axis (from the DH lengths and
-  /// `gripper_extent`, for the base gripper of the step).
+  /// `gripper_extent`, for the base gripper of the step). A shallow touch
+  /// between two checks can still slip through: every planned path is
+  /// checked again at max_point_step / recheck_divisor before it is
+  /// accepted (exp1's plan re-checked 10× finer found a 0.0 mm touch of a
+  /// finger with the target member, between the planner's checks, before
+  /// this re-check).
   double max_point_step{0.02};
+  int recheck_divisor{4};
   /// Bound on the distance of any robot point from any joint axis (m): the
   /// far gripper is at most d + a2 + a3 ≈ 0.93 m from a T axis, plus ~0.06 m
   /// of fingers. Sets Resolution(), the Euclidean joint step at which a

@@ -118,6 +118,10 @@ class World {
   /// Robot–robot contacts (pairs of geom names).
   std::vector<std::pair<std::string, std::string>> SelfContacts() const;
 
+  /// Whether the last collision update filled MuJoCo's contact buffer
+  /// (then contacts may be missing).
+  bool ContactBufferFull() const;
+
   /// MuJoCo warnings raised since construction (counts by kind, then the
   /// messages that the warning handler received).
   std::vector<std::string> Warnings() const;

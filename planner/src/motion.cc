@@ -307,6 +307,10 @@ struct MotionPlanner::Impl {
 
   void SetContext(const StepRequest& r) {
     ctx.request = &r;
+    // the base gripper's contacts with its member are allowed: MuJoCo need
+    // not compute them (the rule below skips them too)
+    world.IgnoreContacts(r.base, r.base_member);
+    world.IgnoreContacts(3 - r.base, "");
     ctx.p_target = SwingPose(params, r.base, r.X_WB, r.q_goal).translation();
     ctx.p_from = SwingPose(params, r.base, r.X_WB, r.q_start).translation();
   }
@@ -605,7 +609,8 @@ bool MotionPlanner::ApproachReachable(const StepRequest& r) {
                      /*check_collisions=*/false);
 }
 
-StepMotion MotionPlanner::Plan(const StepRequest& r, std::uint32_t seed) {
+StepMotion MotionPlanner::Plan(const StepRequest& r, std::uint32_t seed,
+                               int max_checks) {
   const auto t0 = std::chrono::steady_clock::now();
   Impl& im = *impl_;
   im.SetContext(r);
@@ -626,11 +631,14 @@ StepMotion MotionPlanner::Plan(const StepRequest& r, std::uint32_t seed) {
   // the free motion between the end of the retreat and the approach
   std::vector<JointVector> middle;
   const auto t_ompl = std::chrono::steady_clock::now();
-  const bool ok =
-      im.Ompl(retreat.back(), approach.front(), seed, im.options.max_checks,
-              &middle, &out.ompl_states, &why);
+  const bool ok = im.Ompl(retreat.back(), approach.front(), seed,
+                          max_checks > 0 ? max_checks : im.options.max_checks,
+                          &middle, &out.ompl_states, &why);
   out.ompl_seconds = Seconds(t_ompl);
-  if (!ok) return finish(why);
+  if (!ok) {
+    out.ompl_exhausted = true;
+    return finish(why);
+  }
 
   out.q = retreat;
   out.q.insert(out.q.end(), middle.begin(), middle.end());

@@ -50,6 +50,7 @@ std::string PlanToJson(const PlanResult& r) {
                      {"expansions", st.expansions},
                      {"edges_validated", st.edges_validated},
                      {"edges_failed", st.edges_failed},
+                     {"edges_deferred", st.edges_deferred},
                      {"ompl_calls", st.ompl_calls},
                      {"ompl_seconds", st.ompl_seconds},
                      {"ompl_seconds_total", ompl_total},

@@ -69,6 +69,7 @@ struct Edge {
   double cost{1};
   EdgeStatus status{EdgeStatus::kUnknown};
   bool approach_checked{false};  // its straight approach is collision-free
+  bool deferred{false};          // a first OMPL call with a small budget failed
   PlanStep step;
 };
 
@@ -308,6 +309,10 @@ void PlannerOptions::Validate() const {
   models::RequireField(heuristic_weight >= 1 && heuristic_weight <= 100, kScope,
                        "heuristic_weight", heuristic_weight,
                        "1 <= weight <= 100");
+  models::RequireField(first_call_checks >= 0, kScope, "first_call_checks",
+                       first_call_checks, ">= 0 (0: the motion's max_checks)");
+  models::RequireField(deferred_cost >= 0 && deferred_cost <= 100, kScope,
+                       "deferred_cost", deferred_cost, "0 <= steps <= 100");
   models::RequireField(motion_cost >= 0 && motion_cost <= 0.1, kScope,
                        "motion_cost", motion_cost,
                        "0 <= cost per radian <= 0.1 (a step costs 1)");
@@ -867,9 +872,20 @@ PlanResult PlanClimb(const models::Truss& truss,
       const std::uint32_t seed = static_cast<std::uint32_t>(
           options.seed * 2654435761ull +
           static_cast<std::uint64_t>(stats.ompl_calls) * 40503ull + 1);
-      const StepMotion m = motion.Plan(r, seed);
+      const bool first_call =
+          !e.deferred && options.first_call_checks > 0 &&
+          options.first_call_checks < options.motion.max_checks;
+      const StepMotion m =
+          motion.Plan(r, seed, first_call ? options.first_call_checks : 0);
       ++stats.ompl_calls;
       stats.ompl_seconds.push_back(m.ompl_seconds);
+      if (!m.found && first_call && m.ompl_exhausted) {
+        e.deferred = true;
+        e.cost += options.deferred_cost;
+        ++stats.edges_deferred;
+        solved = false;
+        break;
+      }
       if (!m.found) {
         fail(&e, m.failure);
         break;

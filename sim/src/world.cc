@@ -5,6 +5,7 @@
 
 #include <Eigen/LU>
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -46,18 +47,19 @@ std::unordered_map<const mjData*, const World*>& Registry() {
   static std::unordered_map<const mjData*, const World*> r;
   return r;
 }
+// bumped (under the mutex) whenever the registry changes: a thread's last
+// lookup stays good while it is unchanged (the filter runs for every geom
+// pair MuJoCo considers, hundreds per collision update)
+std::atomic<unsigned long> g_registry_generation{0};
+void RegistryChanged() {
+  g_registry_generation.fetch_add(1, std::memory_order_release);
+}
 
 void InstallHooks();
 
 }  // namespace
 
 int ContactFilterTrampoline(const mjModel* m, mjData* d, int g1, int g2) {
-  const World* world = nullptr;
-  {
-    std::lock_guard<std::mutex> lock(RegistryMutex());
-    auto it = Registry().find(d);
-    if (it != Registry().end()) world = it->second;
-  }
   // MuJoCo's default rules: contype/conaffinity, same body, parent-child
   if (!((m->geom_contype[g1] & m->geom_conaffinity[g2]) ||
         (m->geom_contype[g2] & m->geom_conaffinity[g1]))) {
@@ -71,7 +73,19 @@ int ContactFilterTrampoline(const mjModel* m, mjData* d, int g1, int g2) {
     const int p2 = m->body_weldid[m->body_parentid[w2]];
     if ((w2 != 0 && p1 == w2) || (w1 != 0 && p2 == w1)) return 1;
   }
-  return world != nullptr && world->RejectPair(g1, g2) ? 1 : 0;
+  thread_local const mjData* last_data = nullptr;
+  thread_local const World* last_world = nullptr;
+  thread_local unsigned long last_generation = ~0ul;
+  const unsigned long generation =
+      g_registry_generation.load(std::memory_order_acquire);
+  if (d != last_data || generation != last_generation) {
+    std::lock_guard<std::mutex> lock(RegistryMutex());
+    auto it = Registry().find(d);
+    last_world = it != Registry().end() ? it->second : nullptr;
+    last_data = d;
+    last_generation = g_registry_generation.load(std::memory_order_relaxed);
+  }
+  return last_world != nullptr && last_world->RejectPair(g1, g2) ? 1 : 0;
 }
 
 namespace {
@@ -131,6 +145,7 @@ World::World(const std::string& mjcf, const std::string& name) {
   {
     std::lock_guard<std::mutex> lock(RegistryMutex());
     Registry()[data_.get()] = this;
+    RegistryChanged();
   }
   Classify();
   mj_forward(model_.get(), data_.get());
@@ -141,6 +156,7 @@ World::~World() {
   if (data_) {
     std::lock_guard<std::mutex> lock(RegistryMutex());
     Registry().erase(data_.get());
+    RegistryChanged();
   }
 }
 
@@ -159,9 +175,11 @@ World& World::operator=(World&& other) noexcept {
   member_ids_ = std::move(other.member_ids_);
   member_radius_ = std::move(other.member_radius_);
   held_ = other.held_;
+  ignored_ = other.ignored_;
   gravity_compensation_ = other.gravity_compensation_;
   compensation_ = other.compensation_;
   if (data_) Registry()[data_.get()] = this;
+  RegistryChanged();
   return *this;
 }
 
@@ -306,13 +324,16 @@ World::GeomInfo World::Geom(int geom_id) const {
 }
 
 bool World::RejectPair(int g1, int g2) const {
-  // a gripper never collides with the member it holds
+  // a gripper never collides with the member it holds (or is told to
+  // ignore)
   for (int k = 0; k < 2; ++k) {
-    if (held_[k] < 0) continue;
     const GeomKind gk = k == 0 ? GeomKind::kGripper1 : GeomKind::kGripper2;
-    if ((geom_kind_[g1] == gk && geom_member_[g2] == held_[k]) ||
-        (geom_kind_[g2] == gk && geom_member_[g1] == held_[k])) {
-      return true;
+    for (const int member : {held_[k], ignored_[k]}) {
+      if (member < 0) continue;
+      if ((geom_kind_[g1] == gk && geom_member_[g2] == member) ||
+          (geom_kind_[g2] == gk && geom_member_[g1] == member)) {
+        return true;
+      }
     }
   }
   return false;
@@ -493,6 +514,22 @@ void World::Grasp(int gripper, const std::string& member_id,
     if (robot_.finger_actuator[k][f] >= 0)
       data_->ctrl[robot_.finger_actuator[k][f]] = closing;
   }
+}
+
+void World::IgnoreContacts(int gripper, const std::string& member_id) {
+  if (gripper != 1 && gripper != 2) {
+    throw std::invalid_argument(fmt::format(
+        "World::IgnoreContacts: gripper {} is not 1 or 2", gripper));
+  }
+  int member = -1;
+  for (size_t i = 0; i < member_ids_.size(); ++i) {
+    if (member_ids_[i] == member_id) member = static_cast<int>(i);
+  }
+  if (member < 0 && !member_id.empty()) {
+    throw std::invalid_argument(fmt::format(
+        "World::IgnoreContacts: the scene has no member '{}'", member_id));
+  }
+  ignored_[gripper - 1] = member;
 }
 
 void World::Release(int gripper) {

@@ -150,6 +150,26 @@ TEST(PlanClimb, ShippedScenariosWithReachableGoals) {
   }
 }
 
+TEST(PlanClimb, AStepWhoseFirstCallRunsOutIsDeferredNotDropped) {
+  // first OMPL calls of 50 checks are too small for most of exp1's steps
+  // (they spend 800-7000): the steps are deferred, then planned with the
+  // full budget, and the plan is still found
+  const auto sc = Shipped("exp1");
+  PlannerOptions o = TestOptions();
+  o.first_call_checks = 50;
+  const PlanResult r = Plan(sc, o);
+  ASSERT_TRUE(r.found) << r.reason;
+  CheckPlan(sc, r);
+  EXPECT_GE(r.statistics.edges_deferred, 3);
+  EXPECT_GT(r.statistics.ompl_calls,
+            static_cast<int>(r.steps.size()) + r.statistics.edges_failed);
+  // without first calls nothing is deferred
+  o.first_call_checks = 0;
+  const PlanResult full = Plan(sc, o);
+  ASSERT_TRUE(full.found) << full.reason;
+  EXPECT_EQ(full.statistics.edges_deferred, 0);
+}
+
 TEST(PlanClimb, SameSeedSamePlan) {
   const auto sc = Shipped("ladder");
   PlannerOptions o = TestOptions();

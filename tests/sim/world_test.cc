@@ -140,6 +140,38 @@ TEST(World, RobotTrussContactsIgnoreTheHeldMemberOnly) {
   EXPECT_TRUE(hit_m0);
 }
 
+TEST(World, IgnoredContactsAreNotGeneratedUntilCleared) {
+  World w = TwoPostWorld();
+  w.Release(1);  // m0 no longer held: G1's contacts with it show
+  // push G1 3 cm further onto m0 (along its approach axis, into the pole)
+  w.Forward();
+  const Eigen::Isometry3d X_WG1 = w.GraspPose(1);
+  w.SetRootPose(X_WG1 * Eigen::Translation3d(0, 0, -0.03));
+  w.UpdateCollisions();
+  auto g1_on_m0 = [&] {
+    int n = 0;
+    for (const auto& c : w.RobotTrussContacts())
+      n += c.truss_object == "m0" && c.gripper == 1;
+    return n;
+  };
+  ASSERT_GT(g1_on_m0(), 0);
+  w.IgnoreContacts(1, "m0");
+  w.UpdateCollisions();
+  EXPECT_EQ(g1_on_m0(), 0);
+  // another gripper or member is not affected
+  w.IgnoreContacts(1, "m1");
+  w.UpdateCollisions();
+  EXPECT_GT(g1_on_m0(), 0);
+  w.IgnoreContacts(2, "m0");
+  w.UpdateCollisions();
+  EXPECT_GT(g1_on_m0(), 0);
+  w.IgnoreContacts(1, "");
+  w.UpdateCollisions();
+  EXPECT_GT(g1_on_m0(), 0);
+  EXPECT_THROW(w.IgnoreContacts(1, "nope"), std::invalid_argument);
+  EXPECT_THROW(w.IgnoreContacts(0, "m0"), std::invalid_argument);
+}
+
 TEST(World, GraspAndReleaseRejectBadArguments) {
   World w = TwoPostWorld();
   EXPECT_THROW(w.Grasp(3, "m0"), std::invalid_argument);

@@ -114,7 +114,10 @@ struct StepMotion {
   double ompl_seconds{0};   // the OMPL call (planning + simplification)
   double total_seconds{0};  // the whole step
   int ompl_states{0};       // path states before simplification
-  int validity_checks{0};   // configurations checked in this step
+  /// OMPL ran out of its budget without a path (rather than the straight
+  /// ends, or the re-check, failing): a larger budget might find one.
+  bool ompl_exhausted{false};
+  int validity_checks{0};  // configurations checked in this step
 };
 
 /// Plans single steps in a MuJoCo scene of the given truss (collision
@@ -136,7 +139,9 @@ class MotionPlanner {
   /// Retreat, OMPL in joint space, approach. `seed` seeds this call's
   /// sampler, planner and simplifier, so the result depends only on the
   /// request and the seed (unless the time limit cuts the search).
-  StepMotion Plan(const StepRequest& request, std::uint32_t seed);
+  /// `max_checks` > 0 replaces MotionOptions::max_checks for this call.
+  StepMotion Plan(const StepRequest& request, std::uint32_t seed,
+                  int max_checks = 0);
 
   /// The validity rule above for one configuration of `request`'s step;
   /// when invalid, `why` (if given) names the contact.

@@ -33,6 +33,16 @@ struct PlannerOptions {
   /// admissible); larger weights search greedily toward the goal and find
   /// plans at most `heuristic_weight` times longer, much faster.
   double heuristic_weight{3.0};
+  /// A step's first OMPL call may spend this many validity checks (0: the
+  /// motion options' max_checks). When it runs out, the step is not dropped
+  /// but made `deferred_cost` steps dearer, so that the search tries the
+  /// other routes first; a step it comes back to gets a call with the full
+  /// budget. exp1's steps that succeeded spent 800–7100 checks, and each
+  /// step that failed the whole 12,000, three per plan; with 3000 and 4
+  /// steps exp1's plans over seeds 1–5 took 48–71k checks (median 56k)
+  /// instead of 85–101k (5000 and 2: 68–87k; 2000 and 4: 47–67k).
+  int first_call_checks{3000};
+  double deferred_cost{4.0};
   /// Seeds the per-step OMPL calls (with the step's index in the search).
   std::uint64_t seed{1};
 
@@ -62,6 +72,7 @@ struct PlanStatistics {
   int expansions{0};       // nodes whose successors were generated
   int edges_validated{0};  // steps that motion planning confirmed
   int edges_failed{0};     // steps removed: approach or motion planning failed
+  int edges_deferred{0};   // steps whose first, smaller OMPL call failed
   int ompl_calls{0};
   std::vector<double> ompl_seconds;  // per call, in call order
   long long validity_checks{0};

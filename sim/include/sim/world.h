@@ -107,6 +107,13 @@ class World {
              const std::optional<Eigen::Isometry3d>& X_WG = std::nullopt);
   /// Disables gripper g's weld and opens its fingers.
   void Release(int gripper);
+  /// Contacts between gripper g (its geoms, fingers included) and member
+  /// `member_id` are not generated at all, as for a held member but with no
+  /// weld; "" ends that. For collision queries that allow a contact (the
+  /// planner's base gripper on its member): MuJoCo then skips the pair's
+  /// narrow phase. Throws std::invalid_argument for an unknown gripper or
+  /// member.
+  void IgnoreContacts(int gripper, const std::string& member_id);
   /// The member gripper g holds, if any (empty optional when released).
   std::optional<std::string> HeldMember(int gripper) const;
   bool WeldActive(int gripper) const;
@@ -185,7 +192,8 @@ class World {
   std::vector<int> geom_linker_;  // linker index per geom, −1 otherwise
   std::vector<std::string> member_ids_;
   std::vector<double> member_radius_;
-  std::array<int, 2> held_{{-1, -1}};  // member index per gripper
+  std::array<int, 2> held_{{-1, -1}};     // member index per gripper
+  std::array<int, 2> ignored_{{-1, -1}};  // IgnoreContacts, per gripper
   bool gravity_compensation_{false};
   models::JointVector compensation_{models::JointVector::Zero()};
 };

@@ -14,6 +14,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "models/truss.h"
 #include "sim/scene.h"
 
 namespace climb::sim {
@@ -57,6 +58,79 @@ void RegistryChanged() {
 
 void InstallHooks();
 
+// A capsule (the segment a–b, radius r) that contains geom g in its current
+// pose, or false for planes and height fields (unbounded). A cylinder or
+// capsule is its own axis; a box lies within the capsule along its longest
+// axis with the radius of its cross-section's diagonal; other shapes lie
+// within MuJoCo's bounding sphere.
+bool BoundingCapsule(const mjModel* m, const mjData* d, int g,
+                     Eigen::Vector3d* a, Eigen::Vector3d* b, double* r) {
+  const mjtNum* size = m->geom_size + 3 * g;
+  const mjtNum* xmat = d->geom_xmat + 9 * g;  // row-major
+  const Eigen::Vector3d p(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1],
+                          d->geom_xpos[3 * g + 2]);
+  int axis = -1;
+  double half = 0.0;
+  switch (m->geom_type[g]) {
+    case mjGEOM_PLANE:
+    case mjGEOM_HFIELD:
+      return false;
+    case mjGEOM_SPHERE:
+      *r = size[0];
+      break;
+    case mjGEOM_CAPSULE:
+    case mjGEOM_CYLINDER:
+      axis = 2;
+      half = size[1];
+      *r = size[0];
+      break;
+    case mjGEOM_BOX:
+      axis = static_cast<int>(std::max_element(size, size + 3) - size);
+      half = size[axis];
+      {
+        const double x = size[(axis + 1) % 3], y = size[(axis + 2) % 3];
+        *r = std::sqrt(x * x + y * y);
+      }
+      break;
+    default:
+      *r = m->geom_rbound[g];
+      break;
+  }
+  Eigen::Vector3d u = Eigen::Vector3d::Zero();
+  if (axis >= 0)
+    u = Eigen::Vector3d(xmat[axis], xmat[3 + axis], xmat[6 + axis]);
+  *a = p - half * u;
+  *b = p + half * u;
+  return true;
+}
+
+// True when geoms g1 and g2 cannot touch, not even within their margins:
+// their bounding capsules are apart. MuJoCo 2.2.2 hands every pair whose
+// bounding spheres overlap to its narrow phase, and for cylinders that is
+// libccd's MPR, the largest cost of a collision update; a truss member's
+// bounding sphere is half its length wide.
+bool BoundingCapsulesApart(const mjModel* m, const mjData* d, int g1, int g2) {
+  const double margin = m->geom_margin[g1] + m->geom_margin[g2];
+  // the bounding spheres first: most pairs end here
+  const double spheres = m->geom_rbound[g1] + m->geom_rbound[g2] + margin;
+  if (m->geom_rbound[g1] > 0 && m->geom_rbound[g2] > 0 &&
+      (Eigen::Map<const Eigen::Vector3d>(d->geom_xpos + 3 * g1) -
+       Eigen::Map<const Eigen::Vector3d>(d->geom_xpos + 3 * g2))
+              .squaredNorm() > spheres * spheres) {
+    return true;
+  }
+  Eigen::Vector3d a1, b1, a2, b2;
+  double r1 = 0, r2 = 0;
+  if (!BoundingCapsule(m, d, g1, &a1, &b1, &r1) ||
+      !BoundingCapsule(m, d, g2, &a2, &b2, &r2)) {
+    return false;
+  }
+  // 1 µm of slack covers the rounding of the closest-point computation
+  constexpr double kSlack = 1e-6;
+  const double reach = r1 + r2 + margin + kSlack;
+  return models::SegmentDistance(a1, b1, a2, b2) > reach;
+}
+
 }  // namespace
 
 int ContactFilterTrampoline(const mjModel* m, mjData* d, int g1, int g2) {
@@ -84,6 +158,10 @@ int ContactFilterTrampoline(const mjModel* m, mjData* d, int g1, int g2) {
     last_world = it != Registry().end() ? it->second : nullptr;
     last_data = d;
     last_generation = g_registry_generation.load(std::memory_order_relaxed);
+  }
+  if ((last_world == nullptr || last_world->capsule_prefilter_) &&
+      BoundingCapsulesApart(m, d, g1, g2)) {
+    return 1;
   }
   return last_world != nullptr && last_world->RejectPair(g1, g2) ? 1 : 0;
 }

@@ -2,7 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <map>
+#include <random>
+#include <set>
+#include <string>
+#include <vector>
 
 #include "sim/scene.h"
 
@@ -170,6 +176,71 @@ TEST(World, IgnoredContactsAreNotGeneratedUntilCleared) {
   EXPECT_GT(g1_on_m0(), 0);
   EXPECT_THROW(w.IgnoreContacts(1, "nope"), std::invalid_argument);
   EXPECT_THROW(w.IgnoreContacts(0, "m0"), std::invalid_argument);
+}
+
+TEST(World, CapsulePrefilterChangesNoContact) {
+  // the two posts, with members and linkers of both shapes in the arm's
+  // reach at odd angles, so that random configurations hit all of them
+  models::Truss t = TwoPosts();
+  const double L = models::ClimbotParams().StraightLength();
+  t.members.push_back({"h", {-0.8, 0.3, 1.4}, {L + 0.8, 0.3, 1.4}, 0.03});
+  t.members.push_back({"d", {-0.5, -0.6, 0.4}, {0.9, -0.5, 2.0}, 0.02});
+  t.members.push_back({"v", {0.4, -0.35, 0.3}, {0.45, -0.3, 2.3}, 0.04});
+  models::Linker box{
+      "lb", {0.35, 0.3, 1.4}, models::LinkerShape::kBox, {0.06, 0.05, 0.07}};
+  models::Linker ball{
+      "ls", {0.3, -0.2, 1.2}, models::LinkerShape::kSphere, {0.07, 0.07, 0.07}};
+  t.linkers = {box, ball};
+  RobotPlacement start;
+  start.member = "m0";
+  start.s = 1.0;
+  SceneOptions options;
+  options.validate_truss = false;  // the extra members cross the posts
+  World w(BuildScene(t, start, options));
+  w.Release(1);  // so that G1's contacts with m0 count too
+  w.Forward();
+  const Eigen::Isometry3d X_WG1 = w.GraspPose(1);
+  const models::ClimbotParams p;
+  std::mt19937 rng(7);
+  const auto contacts = [&](bool prefilter) {
+    w.SetCapsulePrefilter(prefilter);
+    w.UpdateCollisions();
+    std::vector<std::string> names;
+    for (const auto& c : w.RobotTrussContacts())
+      names.push_back(c.robot_geom + "~" + c.truss_object);
+    for (const auto& [a, b] : w.SelfContacts()) names.push_back(a + "~" + b);
+    std::sort(names.begin(), names.end());
+    names.erase(std::unique(names.begin(), names.end()), names.end());
+    return names;
+  };
+  std::map<std::string, int> hits;  // configurations touching each object
+  int with_self = 0;
+  for (int i = 0; i < 10000; ++i) {
+    JointVector q;
+    for (int j = 0; j < 5; ++j) {
+      q[j] = std::uniform_real_distribution<double>(p.limits[j].lower,
+                                                    p.limits[j].upper)(rng);
+    }
+    // jitter the base so that G1's own contacts with m0 vary too (±1 cm)
+    const Eigen::Vector3d jitter(
+        std::uniform_real_distribution<double>(-0.01, 0.01)(rng),
+        std::uniform_real_distribution<double>(-0.01, 0.01)(rng),
+        std::uniform_real_distribution<double>(-0.01, 0.01)(rng));
+    w.SetRootPose(Eigen::Translation3d(jitter) * X_WG1);
+    w.SetJointPositions(q);
+    const auto exact = contacts(false);
+    const auto filtered = contacts(true);
+    ASSERT_EQ(exact, filtered) << "configuration " << i;
+    std::set<std::string> touched;
+    for (const auto& c : w.RobotTrussContacts()) touched.insert(c.truss_object);
+    for (const auto& o : touched) ++hits[o];
+    with_self += !w.SelfContacts().empty();
+  }
+  // the comparison means something only where contacts happen: every
+  // member and linker is touched in dozens of the 10000 configurations
+  for (const char* id : {"m0", "m1", "h", "d", "v", "lb", "ls"})
+    EXPECT_GE(hits[id], 30) << id;
+  EXPECT_GE(with_self, 300);
 }
 
 TEST(World, GraspAndReleaseRejectBadArguments) {

@@ -114,6 +114,12 @@ class World {
   /// narrow phase. Throws std::invalid_argument for an unknown gripper or
   /// member.
   void IgnoreContacts(int gripper, const std::string& member_id);
+  /// Whether the contact filter drops geom pairs whose bounding capsules
+  /// are apart before MuJoCo's narrow phase (on by default). The capsules
+  /// contain the geoms, so this changes no contact; it saves libccd's MPR
+  /// for pairs within each other's bounding spheres but not near (a 1 m
+  /// member's sphere is 1 m wide). Off is for checking exactly that.
+  void SetCapsulePrefilter(bool on) { capsule_prefilter_ = on; }
   /// The member gripper g holds, if any (empty optional when released).
   std::optional<std::string> HeldMember(int gripper) const;
   bool WeldActive(int gripper) const;
@@ -194,6 +200,7 @@ class World {
   std::vector<double> member_radius_;
   std::array<int, 2> held_{{-1, -1}};     // member index per gripper
   std::array<int, 2> ignored_{{-1, -1}};  // IgnoreContacts, per gripper
+  bool capsule_prefilter_ = true;         // SetCapsulePrefilter
   bool gravity_compensation_{false};
   models::JointVector compensation_{models::JointVector::Zero()};
 };

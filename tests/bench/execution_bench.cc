@@ -9,8 +9,14 @@
 //                               `climbsim run` does)
 //   BM_BareStepping/<scenario>  mj_step only (World::Step), the robot held,
 //                               for the simulated time of that climb
+//   BM_CollisionUpdate/<scenario>/prefilter:1  World::UpdateCollisions
+//                               (kinematics + contacts) at 1000 random joint
+//                               configurations from the start grasp, the
+//                               robot–truss check the planner makes;
+//                               prefilter:0 turns the bounding-capsule
+//                               test off (the baseline: MuJoCo alone)
 // Counters: simulated seconds per iteration and real_time_factor
-// (simulated / wall seconds).
+// (simulated / wall seconds); s_per_update and contacts per update.
 //
 //   build/tests/bench/execution_bench --benchmark_out=execution_bench.json
 //     --benchmark_out_format=json
@@ -20,6 +26,7 @@
 #include <chrono>
 #include <map>
 #include <optional>
+#include <random>
 #include <string>
 
 #include "planner/motion.h"
@@ -134,6 +141,44 @@ void BM_BareStepping(benchmark::State& state, const std::string& name) {
   state.counters["real_time_factor"] = simulated / wall;
 }
 
+void BM_CollisionUpdate(benchmark::State& state, const std::string& name) {
+  const scenarios::Scenario sc = scenarios::LoadScenario(
+      std::string(CLIMB_SOURCE_DIR) + "/scenarios/" + name + ".yaml");
+  sim::World world(sim::BuildScene(sc.truss, sc.start));
+  world.SetCapsulePrefilter(state.range(0) != 0);
+  const models::ClimbotParams p;
+  std::mt19937 rng(1);
+  std::vector<models::JointVector> qs(1000);
+  for (auto& q : qs) {
+    for (int j = 0; j < 5; ++j) {
+      q[j] = std::uniform_real_distribution<double>(p.limits[j].lower,
+                                                    p.limits[j].upper)(rng);
+    }
+  }
+  double contacts = 0;
+  for (auto _ : state) {
+    for (const auto& q : qs) {
+      world.SetJointPositions(q);
+      world.UpdateCollisions();
+      contacts += world.RobotTrussContacts().size();
+    }
+  }
+  const double updates = static_cast<double>(state.iterations() * qs.size());
+  state.counters["s_per_update"] = benchmark::Counter(
+      updates, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["contacts"] = contacts / updates;
+}
+
+BENCHMARK_CAPTURE(BM_CollisionUpdate, exp1, std::string("exp1"))
+    ->ArgName("prefilter")
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_CollisionUpdate, random, std::string("random"))
+    ->ArgName("prefilter")
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_ExecuteClimb, exp1, std::string("exp1"))
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);

@@ -398,14 +398,17 @@ struct MotionPlanner::Impl {
 
   // IK samples along the swing gripper's z from its pose at q0 out to
   // `distance`, following q0's branch; appends them to *out
-  // within the joint space OMPL plans in
-  bool InSpace(const JointVector& q) const {
+  // within the joint space OMPL plans in (to 1 nrad, then clamped into it:
+  // an I angle one turn on can round to 1 ulp past π, and OMPL refuses a
+  // start out of its bounds by even that)
+  bool IntoSpace(JointVector* q) const {
     for (int j = 0; j < 5; ++j) {
       const double margin =
           params.limits[j].limited ? 0.0 : options.turn_margin;
-      if (q[j] < params.limits[j].lower - margin - 1e-9 ||
-          q[j] > params.limits[j].upper + margin + 1e-9)
-        return false;
+      const double lo = params.limits[j].lower - margin;
+      const double hi = params.limits[j].upper + margin;
+      if ((*q)[j] < lo - 1e-9 || (*q)[j] > hi + 1e-9) return false;
+      (*q)[j] = std::clamp((*q)[j], lo, hi);
     }
     return true;
   }
@@ -441,7 +444,7 @@ struct MotionPlanner::Impl {
               fmt::format("the straight line leaves the reach at {:.3f} m", d);
         return false;
       }
-      if (!InSpace(*best)) {
+      if (!IntoSpace(&*best)) {
         if (why)
           *why = fmt::format(
               "the straight line turns an I joint beyond the planner's joint "

@@ -25,6 +25,9 @@ using Clock = std::chrono::steady_clock;
 constexpr const char* kScope = "planner";
 constexpr int kUnreachable = std::numeric_limits<int>::max();
 constexpr size_t kMaxFailedSteps = 20;
+// steps added to a grasp's position-only estimate when no route over the
+// sampled (5°) orientations reaches the goal: the sampling may have missed
+// one, so the grasp stays in the search, behind those with a route
 constexpr int kNoTurnPenalty = 2;
 // the estimate of a grasp from which the search found no step
 constexpr int kDeadEnd = 1000;
@@ -54,7 +57,7 @@ struct Node {
   std::array<Hold, 2> hold;
   JointVector q{JointVector::Zero()};
   int moved{0};  // the gripper the last step moved (0 at the start)
-  int h{0};      // heuristic: reach-limited hops to the goal
+  int h{0};      // heuristic: steps to the goal (position and orientation)
   bool expanded{false};
   std::vector<int> out;  // edges
 };

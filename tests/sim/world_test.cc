@@ -161,19 +161,16 @@ TEST(World, IgnoredContactsAreNotGeneratedUntilCleared) {
     return n;
   };
   ASSERT_GT(g1_on_m0(), 0);
-  w.IgnoreContacts(1, "m0");
-  w.UpdateCollisions();
-  EXPECT_EQ(g1_on_m0(), 0);
-  // another gripper or member is not affected
-  w.IgnoreContacts(1, "m1");
-  w.UpdateCollisions();
-  EXPECT_GT(g1_on_m0(), 0);
-  w.IgnoreContacts(2, "m0");
-  w.UpdateCollisions();
-  EXPECT_GT(g1_on_m0(), 0);
-  w.IgnoreContacts(1, "");
-  w.UpdateCollisions();
-  EXPECT_GT(g1_on_m0(), 0);
+  auto g1_on_m0_ignoring = [&](int gripper, const std::string& member) {
+    w.IgnoreContacts(gripper, member);
+    w.UpdateCollisions();
+    return g1_on_m0();
+  };
+  EXPECT_EQ(g1_on_m0_ignoring(1, "m0"), 0);
+  // another gripper or member is not affected, and "" clears
+  EXPECT_GT(g1_on_m0_ignoring(1, "m1"), 0);
+  EXPECT_GT(g1_on_m0_ignoring(2, "m0"), 0);
+  EXPECT_GT(g1_on_m0_ignoring(1, ""), 0);
   EXPECT_THROW(w.IgnoreContacts(1, "nope"), std::invalid_argument);
   EXPECT_THROW(w.IgnoreContacts(0, "m0"), std::invalid_argument);
 }

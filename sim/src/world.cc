@@ -104,21 +104,25 @@ bool BoundingCapsule(const mjModel* m, const mjData* d, int g,
   return true;
 }
 
-// True when geoms g1 and g2 cannot touch, not even within their margins:
-// their bounding capsules are apart. MuJoCo 2.2.2 hands every pair whose
+// True when geoms g1 and g2 cannot touch, not even within their margins
+// (both are summed: MuJoCo uses the larger), because their bounding spheres
+// are apart: MuJoCo's own first test, done here before anything else the
+// filter does (a truss is one body, so every truss geom meets every robot
+// geom here, about a thousand pairs per update on a 30-member truss)
+bool BoundingSpheresApart(const mjModel* m, const mjData* d, int g1, int g2) {
+  const double reach = m->geom_rbound[g1] + m->geom_rbound[g2] +
+                       m->geom_margin[g1] + m->geom_margin[g2];
+  return m->geom_rbound[g1] > 0 && m->geom_rbound[g2] > 0 &&
+         (Eigen::Map<const Eigen::Vector3d>(d->geom_xpos + 3 * g1) -
+          Eigen::Map<const Eigen::Vector3d>(d->geom_xpos + 3 * g2))
+                 .squaredNorm() > reach * reach;
+}
+
+// The same for the bounding capsules. MuJoCo 2.2.2 hands every pair whose
 // bounding spheres overlap to its narrow phase, and for cylinders that is
 // libccd's MPR, the largest cost of a collision update; a truss member's
 // bounding sphere is half its length wide.
 bool BoundingCapsulesApart(const mjModel* m, const mjData* d, int g1, int g2) {
-  const double margin = m->geom_margin[g1] + m->geom_margin[g2];
-  // the bounding spheres first: most pairs end here
-  const double spheres = m->geom_rbound[g1] + m->geom_rbound[g2] + margin;
-  if (m->geom_rbound[g1] > 0 && m->geom_rbound[g2] > 0 &&
-      (Eigen::Map<const Eigen::Vector3d>(d->geom_xpos + 3 * g1) -
-       Eigen::Map<const Eigen::Vector3d>(d->geom_xpos + 3 * g2))
-              .squaredNorm() > spheres * spheres) {
-    return true;
-  }
   Eigen::Vector3d a1, b1, a2, b2;
   double r1 = 0, r2 = 0;
   if (!BoundingCapsule(m, d, g1, &a1, &b1, &r1) ||
@@ -127,7 +131,8 @@ bool BoundingCapsulesApart(const mjModel* m, const mjData* d, int g1, int g2) {
   }
   // 1 µm of slack covers the rounding of the closest-point computation
   constexpr double kSlack = 1e-6;
-  const double reach = r1 + r2 + margin + kSlack;
+  const double reach =
+      r1 + r2 + m->geom_margin[g1] + m->geom_margin[g2] + kSlack;
   return models::SegmentDistance(a1, b1, a2, b2) > reach;
 }
 
@@ -147,6 +152,7 @@ int ContactFilterTrampoline(const mjModel* m, mjData* d, int g1, int g2) {
     const int p2 = m->body_weldid[m->body_parentid[w2]];
     if ((w2 != 0 && p1 == w2) || (w1 != 0 && p2 == w1)) return 1;
   }
+  if (BoundingSpheresApart(m, d, g1, g2)) return 1;
   thread_local const mjData* last_data = nullptr;
   thread_local const World* last_world = nullptr;
   thread_local unsigned long last_generation = ~0ul;

@@ -252,10 +252,14 @@ void LimitFrames(int frames, sensors::SensorTrajectory* t) {
 }
 
 int RunDataset(const DatasetArgs& args) {
-  scenarios::Scenario sc = Load(args.scenario);
+  // --seed is the scenario's seed, as for `run`
+  scenarios::Scenario sc =
+      args.seed >= 0
+          ? Load(args.scenario, static_cast<std::uint64_t>(args.seed))
+          : Load(args.scenario);
   sensors::ScanOptions scan;
   scan.sensor = sc.sensor;
-  scan.seed = args.seed >= 0 ? static_cast<std::uint64_t>(args.seed) : sc.seed;
+  scan.seed = sc.seed;
   scan.rgb = args.rgb;
   scan.masks = args.masks;
   if (args.noise == "none") scan.sensor.noise.enabled = false;
@@ -640,7 +644,9 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"none", "kinect2"}));
   dataset
       ->add_option("--seed", dataset_args.seed,
-                   "noise seed (default: the scenario's seed)")
+                   "the scenario's seed, as for `run`: the noise's, and the "
+                   "truss's for a generator without a seed of its own "
+                   "(default: the scenario's seed)")
       ->check(IntegerIn(0, std::numeric_limits<long long>::max(),
                         "a non-negative integer"));
 

@@ -30,7 +30,9 @@ CLI::App* AddPlanCommand(CLI::App& app, PlanArgs* args) {
   plan->add_option("--out", args->out, "output directory (plan.json)")
       ->required();
   plan->add_option("--seed", args->seed,
-                   "planner seed (default: the scenario's seed)")
+                   "the scenario's seed, as for `run`: the planner's, and the "
+                   "truss's for a generator without a seed of its own "
+                   "(default: the scenario's seed)")
       ->check(IntegerIn(0, std::numeric_limits<std::uint32_t>::max(),
                         "an integer in 0..4294967295"));
   plan->add_option("--time-limit", args->time_limit,
@@ -44,11 +46,15 @@ int RunPlan(const PlanArgs& args) {
     throw UsageError(fmt::format(
         "--time-limit {}: expected 0 < seconds <= 3600", args.time_limit));
   }
-  const scenarios::Scenario sc = Load(args.scenario);
+  // --seed is the scenario's seed, as for `run`: a sweep's run and its plan
+  // of one seed are on the same truss
+  const scenarios::Scenario sc =
+      args.seed >= 0
+          ? Load(args.scenario, static_cast<std::uint64_t>(args.seed))
+          : Load(args.scenario);
   const models::Truss truss =
       args.members.empty() ? sc.truss : models::ReadTrussFile(args.members);
-  const std::uint64_t seed =
-      args.seed >= 0 ? static_cast<std::uint64_t>(args.seed) : sc.seed;
+  const std::uint64_t seed = sc.seed;
   // one OMPL seed per process, before any OMPL object exists
   planner::SeedOmpl(static_cast<std::uint32_t>(seed));
   scenarios::StagedOutputDir out(args.out);

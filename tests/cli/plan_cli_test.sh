@@ -23,6 +23,25 @@ expect_exit 0 "plan ladder again" -- "$bin" plan ladder --out "$work/p2" --seed 
 [ "$(plan_part "$work/p1/plan.json")" = "$(plan_part "$work/p2/plan.json")" ] \
   && pass "same seed, same plan across processes" || fail "plans differ for one seed"
 
+# --seed is the scenario's seed, as for `run`: a generator without a seed of
+# its own builds that seed's truss (so --seed 2 plans what `seed: 2` in the
+# file plans, and another truss than --seed 1)
+cat > "$work/gen.yaml" <<'Y'
+truss:
+  generator: {type: random, members: 6}
+Y
+(cat "$work/gen.yaml"; echo "seed: 2") > "$work/gen2.yaml"
+goal_part() {
+  python3 -c 'import json,sys; j=json.load(open(sys.argv[1])); print(json.dumps([j["goal"], j["found"], j["grasps"], j["steps"]]))' "$1"
+}
+expect_exit 0 "plan a generated truss, --seed 1" -- "$bin" plan "$work/gen.yaml" --seed 1 --out "$work/g1"
+expect_exit 0 "plan a generated truss, --seed 2" -- "$bin" plan "$work/gen.yaml" --seed 2 --out "$work/g2"
+expect_exit 0 "plan a generated truss, seed: 2 in the file" -- "$bin" plan "$work/gen2.yaml" --out "$work/g2f"
+[ "$(goal_part "$work/g2/plan.json")" = "$(goal_part "$work/g2f/plan.json")" ] \
+  && pass "--seed 2 plans the truss of seed 2" || fail "--seed 2 and seed: 2 differ"
+[ "$(goal_part "$work/g1/plan.json")" != "$(goal_part "$work/g2/plan.json")" ] \
+  && pass "--seed 1 and --seed 2 plan different trusses" || fail "--seed did not change the truss"
+
 # --members: the same truss from a file gives a plan too
 "$bin" scene ladder --out "$work/scene" > /dev/null 2>&1
 expect_exit 0 "plan on a truss.json" -- "$bin" plan ladder --members "$work/scene/truss.json" --out "$work/p3" --seed 3

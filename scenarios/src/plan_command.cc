@@ -38,6 +38,10 @@ CLI::App* AddPlanCommand(CLI::App& app, PlanArgs* args) {
   plan->add_option("--time-limit", args->time_limit,
                    "seconds for the whole search")
       ->capture_default_str();
+  plan->add_option("--max-checks", args->max_checks,
+                   "validity checks for the whole search (its budget)")
+      ->check(IntegerIn(1, 1000000000, "an integer in 1..1000000000"))
+      ->capture_default_str();
   return plan;
 }
 
@@ -62,6 +66,7 @@ int RunPlan(const PlanArgs& args) {
   planner::PlannerOptions options;
   options.seed = seed;
   options.time_limit = args.time_limit;
+  options.max_validity_checks = args.max_checks;
   planner::PlanResult result;
   if (!truss.FindMember(sc.start.member)) {
     // a modelled truss may lack the start member: a result, not bad input

@@ -6,6 +6,8 @@
 #include <CLI/CLI.hpp>
 #include <string>
 
+#include "planner/planner.h"
+
 namespace climb::cli {
 
 struct PlanArgs {
@@ -14,6 +16,7 @@ struct PlanArgs {
   std::string out;
   long long seed{-1};  // default: the scenario's
   double time_limit{60.0};
+  long long max_checks{planner::PlannerOptions().max_validity_checks};
 };
 
 /// Adds the `plan` subcommand to `app`, parsing into *args.

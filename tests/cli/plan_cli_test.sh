@@ -84,6 +84,12 @@ expect_exit 2 "negative seed" -- "$bin" plan ladder --out "$work/b4" --seed -1
 expect_text "negative seed explained" "expected an integer in 0..4294967295"
 expect_exit 2 "bad time limit" -- "$bin" plan ladder --out "$work/b5" --time-limit 0
 expect_text "bad time limit explained" "--time-limit 0"
+expect_exit 2 "bad check budget" -- "$bin" plan ladder --out "$work/b6" --max-checks 0
+expect_text "bad check budget explained" "expected an integer in 1..1000000000"
+# a budget too small for any step: no plan, and the reason says so
+expect_exit 0 "tiny check budget exits 0" -- "$bin" plan ladder --out "$work/tiny" --max-checks 50
+grep -q "budget of 50 validity checks" "$work/tiny/plan.json" \
+  && pass "the spent budget is the reason" || fail "tiny budget: reason missing"
 expect_exit 2 "plan needs --out" -- "$bin" plan ladder
 
 if [ "$failures" -ne 0 ]; then echo "$failures plan CLI check(s) failed" >&2; exit 1; fi

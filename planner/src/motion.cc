@@ -396,8 +396,6 @@ struct MotionPlanner::Impl {
     return true;
   }
 
-  // IK samples along the swing gripper's z from its pose at q0 out to
-  // `distance`, following q0's branch; appends them to *out
   // within the joint space OMPL plans in (to 1 nrad, then clamped into it:
   // an I angle one turn on can round to 1 ulp past π, and OMPL refuses a
   // start out of its bounds by even that)
@@ -413,6 +411,8 @@ struct MotionPlanner::Impl {
     return true;
   }
 
+  // IK samples along the swing gripper's z from its pose at q0 out to
+  // `distance`, following q0's branch; appends them to *out
   bool Straight(const StepRequest& r, const JointVector& q0, double distance,
                 std::vector<JointVector>* out, std::string* why,
                 bool check_collisions = true) {

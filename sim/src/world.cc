@@ -121,7 +121,7 @@ bool BoundingSpheresApart(const mjModel* m, const mjData* d, int g1, int g2) {
 // The same for the bounding capsules. MuJoCo 2.2.2 hands every pair whose
 // bounding spheres overlap to its narrow phase, and for cylinders that is
 // libccd's MPR, the largest cost of a collision update; a truss member's
-// bounding sphere is half its length wide.
+// bounding sphere is as wide as the member is long.
 bool BoundingCapsulesApart(const mjModel* m, const mjData* d, int g1, int g2) {
   Eigen::Vector3d a1, b1, a2, b2;
   double r1 = 0, r2 = 0;

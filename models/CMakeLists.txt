@@ -2,6 +2,7 @@ add_library(climb_models
   src/camera.cc
   src/check.cc
   src/climbot.cc
+  src/files.cc
   src/truss.cc
 )
 target_include_directories(climb_models PUBLIC include PRIVATE src)

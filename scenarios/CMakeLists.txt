@@ -1,29 +1,40 @@
+# the loop and its tools, as a library: scenario files, the stages, the run
+# loop and its record, batch evaluation and reports
 add_library(climb_scenarios
   src/climb.cc
+  src/eval.cc
   src/generators.cc
+  src/model_outputs.cc
+  src/model_stage.cc
+  src/output_dir.cc
+  src/process.cc
+  src/report.cc
+  src/run.cc
+  src/run_record.cc
+  src/scan_stage.cc
   src/scenario.cc
 )
 target_include_directories(climb_scenarios PUBLIC include PRIVATE src)
-target_link_libraries(climb_scenarios PUBLIC climb_models climb_sim climb_sensors climb_tem climb_planner PRIVATE yaml-cpp fmt::fmt)
+target_link_libraries(climb_scenarios
+  PUBLIC climb_models climb_sim climb_sensors climb_tem climb_planner nlohmann_json::nlohmann_json
+  PRIVATE yaml-cpp fmt::fmt)
+target_compile_definitions(climb_scenarios PRIVATE CLIMBSIM_VERSION="${PROJECT_VERSION}")
 
-# the subcommands, as a library the CLI tests link too
-add_library(climb_cli STATIC
-  src/cli_common.cc
-  src/eval_command.cc
-  src/model_command.cc
-  src/output_dir.cc
-  src/plan_command.cc
-  src/report_command.cc
-  src/video.cc
+# the climbsim CLI: one file per subcommand (cli/command.h)
+add_executable(climbsim
+  cli/common.cc
+  cli/dataset.cc
+  cli/eval.cc
+  cli/main.cc
+  cli/map.cc
+  cli/model.cc
+  cli/plan.cc
+  cli/report.cc
+  cli/run.cc
+  cli/scene.cc
+  cli/video.cc
 )
-target_include_directories(climb_cli PUBLIC src ${CLI11_INCLUDE_DIR})
-target_link_libraries(climb_cli PUBLIC climb_planner climb_scenarios climb_sensors climb_sim climb_models
-  nlohmann_json::nlohmann_json PRIVATE mujoco::mujoco spdlog::spdlog fmt::fmt)
-target_compile_definitions(climb_cli PRIVATE CLIMBSIM_VERSION="${PROJECT_VERSION}"
-  CLIMB_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
-
-add_executable(climbsim src/climbsim_main.cc)
-target_link_libraries(climbsim PRIVATE climb_cli climb_planner climb_scenarios climb_sensors climb_sim climb_models
-  mujoco::mujoco spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json)
+target_include_directories(climbsim PRIVATE cli ${CLI11_INCLUDE_DIR})
+target_link_libraries(climbsim PRIVATE climb_scenarios spdlog::spdlog fmt::fmt)
 target_compile_definitions(climbsim PRIVATE CLIMBSIM_VERSION="${PROJECT_VERSION}"
   CLIMB_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")

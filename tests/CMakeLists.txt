@@ -16,11 +16,12 @@ climb_test(sim_test
 climb_test(scenarios_test
   SOURCES scenarios/scenario_test.cc scenarios/generators_test.cc
   LIBS climb_scenarios climb_sim climb_models)
-climb_test(cli_test
+climb_test(batch_test
   SOURCES scenarios/eval_test.cc scenarios/report_test.cc
-  LIBS climb_cli)
+    scenarios/run_record_test.cc
+  LIBS climb_scenarios)
 climb_test(climb_test
-  SOURCES scenarios/climb_test.cc
+  SOURCES scenarios/climb_test.cc scenarios/run_test.cc
   LIBS climb_scenarios climb_planner climb_sim climb_models)
 
 # end-to-end tests of the CLI (bash, run against the built binary)

@@ -1,10 +1,11 @@
-#include "output_dir.h"
+#include "scenarios/output_dir.h"
 
 #include <fmt/format.h>
 #include <unistd.h>
 
-#include <fstream>
 #include <stdexcept>
+
+#include "models/files.h"
 
 namespace climb::scenarios {
 
@@ -56,15 +57,7 @@ void StagedOutputDir::WriteFile(const std::string& name,
                                 const std::string& content) const {
   const fs::path target = staging_ / name;
   fs::create_directories(target.parent_path());
-  const fs::path tmp = target.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out << content;
-    out.flush();
-    if (!out)
-      throw std::runtime_error(fmt::format("cannot write {}", tmp.string()));
-  }
-  fs::rename(tmp, target);
+  models::WriteFileAtomically(target, content);
 }
 
 void StagedOutputDir::Commit() {

@@ -10,6 +10,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "models/files.h"
+
 namespace climb::sensors {
 
 namespace fs = std::filesystem;
@@ -190,15 +192,7 @@ void DatasetWriter::Write(const std::string& relative,
                           const std::vector<std::uint8_t>& bytes) {
   const fs::path target = dir_ / relative;
   fs::create_directories(target.parent_path());
-  const fs::path tmp = target.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out.write(reinterpret_cast<const char*>(bytes.data()),
-              static_cast<std::streamsize>(bytes.size()));
-    if (!out)
-      throw std::runtime_error(fmt::format("cannot write {}", tmp.string()));
-  }
-  fs::rename(tmp, target);
+  models::WriteFileAtomically(target, bytes.data(), bytes.size());
   bytes_ += bytes.size();
 }
 

@@ -768,4 +768,10 @@ TrackingSummary FollowTrajectory(World& world,
   return summary;
 }
 
+std::string MujocoVersion() {
+  const int v = mj_version();
+  return std::to_string(v / 100) + "." + std::to_string(v / 10 % 10) + "." +
+         std::to_string(v % 10);
+}
+
 }  // namespace climb::sim

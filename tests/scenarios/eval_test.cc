@@ -1,3 +1,5 @@
+#include "scenarios/eval.h"
+
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -17,10 +19,10 @@
 #include <thread>
 #include <vector>
 
-#include "cli_common.h"
-#include "eval_command.h"
+#include "scenarios/run_record.h"
+#include "scenarios/scenario.h"
 
-namespace climb::cli {
+namespace climb::scenarios {
 namespace {
 
 namespace fs = std::filesystem;
@@ -231,8 +233,12 @@ class TempDir {
 TEST(Eval, ValidResultRejectsTruncatedAndForeignFiles) {
   TempDir tmp;
   const fs::path file = tmp.path() / "r.json";
-  const std::string good =
-      json{{"outcome", "success"}, {"run_id", "exp1__s1__truth"}}.dump(2);
+  RunRecord record;
+  record.scenario = "exp1";
+  record.model_source = "truth";
+  record.outcome = "success";
+  record.eval = EvalRecord{"exp1__s1__truth", 1.0, "logs/x.log", {}, {}, {}};
+  const std::string good = RunRecordToJson(record);
   WriteText(file, good);
   EXPECT_TRUE(ValidResult(file, "exp1__s1__truth"));
   EXPECT_FALSE(ValidResult(file, "exp1__s2__truth"));
@@ -242,6 +248,10 @@ TEST(Eval, ValidResultRejectsTruncatedAndForeignFiles) {
   WriteText(file, "");
   EXPECT_FALSE(ValidResult(file, "exp1__s1__truth"));
   WriteText(file, R"({"run_id": "exp1__s1__truth"})");
+  EXPECT_FALSE(ValidResult(file, "exp1__s1__truth"));
+  // a run's own report.json, without eval's part
+  record.eval.reset();
+  WriteText(file, RunRecordToJson(record));
   EXPECT_FALSE(ValidResult(file, "exp1__s1__truth"));
   WriteText(file, R"([{"outcome": "success", "run_id": "exp1__s1__truth"}])");
   EXPECT_FALSE(ValidResult(file, "exp1__s1__truth"));
@@ -267,17 +277,33 @@ done
 echo "fake run of $scenario seed $seed model $model into $out limit $limit"
 )";
 
+// A run record with placeholders that the fake runner fills in with sed:
+// the one definition of the record, as `climbsim run` writes it.
+std::string RecordTemplate() {
+  RunRecord r;
+  r.scenario = "@SCENARIO@";
+  r.scenario_file = "@SCENARIO@";
+  r.seed = 987654321;
+  r.model_source = "@MODEL@";
+  r.execution_mode = "closed loop";
+  r.outcome = "@OUTCOME@";
+  r.failure_reason = "no grasp";
+  return RunRecordToJson(r);
+}
+
 // Writes a report after `sleep` seconds: success, or a failed climb for tem.
 std::string ReportingRunner(double sleep) {
+  std::string record = RecordTemplate();
+  // a heredoc keeps the JSON's quotes as they are
   return fmt::format(R"(sleep {}
 mkdir -p "$out"
 outcome=success
 [ "$model" = tem ] && outcome=failure
-printf '{{"outcome": "%s", "failure_reason": "no grasp", "scenario": "%s", '\
-'"seed": %s, "model_source": "%s"}}\n' "$outcome" "$scenario" "$seed" \
-"$model" > "$out/report.json"
+sed -e "s|@SCENARIO@|$scenario|g" -e "s|@MODEL@|$model|" \
+    -e "s|@OUTCOME@|$outcome|" -e "s|987654321|$seed|" > "$out/report.json" <<'RECORD'
+{}RECORD
 )",
-                     sleep);
+                     sleep, record);
 }
 
 fs::path WriteRunner(const fs::path& dir, const std::string& body) {
@@ -306,7 +332,7 @@ struct Evaluation {
     args.jobs = 2;
   }
   int Evaluate(const fs::path& runner) const {
-    return cli::Evaluate(args, runner, Resolve);
+    return scenarios::Evaluate(args, runner, Resolve);
   }
   static std::string Resolve(const std::string& arg) {
     if (!fs::exists(arg)) throw UsageError("scenario '" + arg + "' not found");
@@ -329,7 +355,7 @@ struct Evaluation {
   }
 
   TempDir tmp;
-  EvalArgs args;
+  EvalOptions args;
 };
 
 TEST(Eval, EngineWritesOneResultPerRun) {
@@ -426,7 +452,7 @@ esac
 TEST(Eval, EngineRejectsBadInputBeforeRunning) {
   Evaluation setup;
   const fs::path runner = WriteRunner(setup.tmp.path(), ReportingRunner(0));
-  EvalArgs& args = setup.args;
+  EvalOptions& args = setup.args;
   args.scenarios.push_back("no_such.yaml");
   EXPECT_EQ(UsageErrorOf([&] { setup.Evaluate(runner); }),
             "scenario 'no_such.yaml' not found");
@@ -502,7 +528,7 @@ TEST(Eval, ResumeFinishesAnEvalThatWasKilled) {
 
   // what a kill can leave: a corrupt result and a temporary file
   WriteText(setup.Result(ids[0]), R"({"outcome": "succ)");
-  WriteText(setup.out() / "runs" / ("." + ids[1] + ".json.tmp"), "{");
+  WriteText(setup.out() / "runs" / (ids[1] + ".json.tmp-12345"), "{");
   setup.args.resume = true;
   EXPECT_EQ(setup.Evaluate(WriteRunner(setup.tmp.path(), ReportingRunner(0))),
             0);
@@ -537,4 +563,4 @@ TEST(Eval, SigtermStopsTheRunsWithoutResults) {
 }
 
 }  // namespace
-}  // namespace climb::cli
+}  // namespace climb::scenarios

@@ -1,3 +1,5 @@
+#include "scenarios/report.h"
+
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -11,10 +13,10 @@
 #include <string>
 #include <vector>
 
-#include "cli_common.h"
-#include "report_command.h"
+#include "scenarios/run_record.h"
+#include "scenarios/scenario.h"
 
-namespace climb::cli {
+namespace climb::scenarios {
 namespace {
 
 namespace fs = std::filesystem;
@@ -56,6 +58,41 @@ json Planned(double seconds, bool found = true) {
 json Merged(json a, const json& b) {
   a.merge_patch(b);
   return a;
+}
+
+// The run record of a test result: the parts it gives start from their
+// defaults, the others are absent, and eval's part is there when it has a
+// run_id.
+RunRecord ToRecord(const json& result) {
+  json full = json::parse(RunRecordToJson(RunRecord{}));
+  RunRecord defaults;
+  defaults.plan.emplace();
+  defaults.modelling.emplace();
+  defaults.execution.emplace();
+  defaults.failure.emplace();
+  defaults.eval.emplace();
+  const json parts = json::parse(RunRecordToJson(defaults));
+  for (const char* part : {"plan", "modelling", "execution", "failure"}) {
+    if (result.contains(part) && result[part].is_object())
+      full[part] = parts[part];
+  }
+  if (result.contains("run_id")) {
+    for (const char* key : {"run_id", "wall_seconds", "log"})
+      full[key] = parts[key];
+  }
+  full.merge_patch(result);
+  return ParseRunRecord(full.dump(), "test result");
+}
+
+std::vector<RunRecord> ToRecords(const std::vector<json>& results) {
+  std::vector<RunRecord> records;
+  for (const json& r : results) records.push_back(ToRecord(r));
+  return records;
+}
+
+json Summarize(const std::vector<json>& results,
+               const std::vector<std::string>& sources = {}) {
+  return scenarios::Summarize(ToRecords(results), sources);
 }
 
 // the message of the UsageError that summarizing `results` throws
@@ -297,45 +334,33 @@ TEST(Report, SummarizeIsIndependentOfInputOrder) {
   EXPECT_EQ(Summarize(results).dump(2), expected);
 }
 
-TEST(Report, SummarizeToleratesMissingOptionalFields) {
-  // only the required fields, and optional ones of the wrong type
-  const json s =
-      Summarize({Result("random", 3, "tem", "success",
-                        {{"plan", {{"seconds", "fast"}, {"found", 1}}},
-                         {"execution", nullptr},
-                         {"modelling", {{"recall", "all"}}}}),
-                 Result("random", 4, "tem", "failure")});
+TEST(Report, SummarizeLeavesOutWhatARunDidNotRecord) {
+  // a run without a plan, an execution or eval's part, and a failure
+  // without a failure record
+  const json s = Summarize({Result("random", 3, "tem", "success",
+                                   {{"modelling", {{"recall", 0.5}}}}),
+                            Result("random", 4, "tem", "failure")});
   const json& tem = s["models"]["tem"];
   EXPECT_EQ(tem["runs"], 2);
   EXPECT_EQ(tem["plan_found"], 0);
   EXPECT_TRUE(tem["planning_seconds"].is_null());
   EXPECT_TRUE(tem["real_time_factor_median"].is_null());
-  EXPECT_TRUE(tem["modelling_vs_success"]["success"]["recall"].is_null());
+  EXPECT_EQ(tem["modelling_vs_success"]["success"]["recall"], 0.5);
+  EXPECT_TRUE(tem["modelling_vs_success"]["failure"]["recall"].is_null());
   EXPECT_EQ(tem["failures"], json({{"unknown", 1}}));
 }
 
 TEST(Report, SummarizeRejectsBadResults) {
-  json no_outcome = Result("random", 3, "tem", "success");
-  no_outcome.erase("outcome");
-  EXPECT_EQ(ErrorOf({no_outcome}, {"runs/random__s3__tem.json"}),
-            "runs/random__s3__tem.json: missing \"outcome\"; a run result "
-            "needs scenario, seed, model_source and outcome");
+  // the record's reader refuses mistyped fields (RunRecord tests); what is
+  // left to the summary: names and duplicates
+  EXPECT_EQ(
+      ErrorOf({Result("", 3, "tem", "success")}, {"runs/random__s3__tem.json"}),
+      "runs/random__s3__tem.json: \"scenario\" is empty; a run result "
+      "names its scenario and model source");
   // without sources the message names the index
-  EXPECT_TRUE(Contains(ErrorOf({Batch()[0], no_outcome}),
-                       "results[1]: missing \"outcome\""));
-  EXPECT_TRUE(Contains(ErrorOf({Result("random", 3, "tem", "ok")}),
-                       "\"outcome\" is \"ok\" (string); expected \"success\", "
-                       "\"failure\" or \"crash\""));
-  EXPECT_TRUE(Contains(
-      ErrorOf({Result("random", 3, "tem", "success", {{"seed", "3"}})}),
-      "\"seed\" is \"3\" (string); expected a non-negative integer"));
-  EXPECT_TRUE(Contains(
-      ErrorOf({Result("random", 3, "tem", "success", {{"seed", 2.5}})}),
-      "\"seed\" is 2.5 (number)"));
   EXPECT_TRUE(
-      Contains(ErrorOf({Result("random", 3, "tem", "success", {{"seed", -1}})}),
-               "expected a non-negative integer"));
-  EXPECT_TRUE(Contains(ErrorOf({json::array()}), "expected a JSON object"));
+      Contains(ErrorOf({Batch()[0], Result("random", 3, "", "success")}),
+               "results[1]: \"model_source\" is empty"));
 
   // a second run of the same case names both files
   EXPECT_EQ(ErrorOf({Result("random", 3, "tem", "success"),
@@ -344,7 +369,7 @@ TEST(Report, SummarizeRejectsBadResults) {
             "runs/a.json and runs/b.json: both are the run of scenario "
             "'random', seed 3, model source 'tem'; keep one of them (or "
             "report them from separate folders)");
-  EXPECT_THROW(Summarize({}), UsageError);
+  EXPECT_THROW(Summarize(std::vector<json>{}), UsageError);
 }
 
 // -------------------------------------------------------- CSV, Markdown --
@@ -383,7 +408,11 @@ TEST(Report, MarkdownTablesNameModelsAndReasons) {
                        "goal not reached (1) |\n"))
       << md;
   EXPECT_TRUE(Contains(md, "| missed grasp | 0 | 0 | 2 | 0 |\n")) << md;
-  EXPECT_TRUE(Contains(md, "- tem: successes: midpoint 10.0 mm")) << md;
+  EXPECT_TRUE(Contains(md, "- tem: successes: axis offset ")) << md;
+  EXPECT_TRUE(Contains(md,
+                       "midpoint 10.0 mm, length error 2.00%, recall 100% "
+                       "(n = 1)"))
+      << md;
   EXPECT_TRUE(Contains(md, "- truth vs tem: 4 cases, 2 differ")) << md;
 }
 
@@ -402,20 +431,29 @@ TEST(Report, ReadResultsSkipsPartialFilesAndNamesBadOnes) {
   } catch (const UsageError& e) {
     EXPECT_TRUE(Contains(e.what(), "holds no result file")) << e.what();
   }
-  WriteFile(dir / "runs" / "c.json", Batch()[0].dump());
-  const ResultFiles files = ReadResults(dir.string());
-  ASSERT_EQ(files.results.size(), 1u);
-  EXPECT_EQ(files.files[0], (dir / "runs" / "c.json").string());
-
+  // a folder of bad records only: an error that names the first
   WriteFile(dir / "runs" / "d.json", "{\"scenario\": ");
   try {
     ReadResults(dir.string());
-    ADD_FAILURE() << "no UsageError for truncated JSON";
+    ADD_FAILURE() << "no UsageError for a folder of truncated JSON";
   } catch (const UsageError& e) {
-    EXPECT_TRUE(
-        Contains(e.what(), (dir / "runs" / "d.json").string() + ": not valid"))
+    EXPECT_TRUE(Contains(e.what(), "none of the 1 files")) << e.what();
+    EXPECT_TRUE(Contains(e.what(), (dir / "runs" / "d.json").string()))
         << e.what();
   }
+  // a good record among bad ones: read, and the bad ones named
+  WriteFile(dir / "runs" / "c.json", RunRecordToJson(ToRecord(Batch()[0])));
+  WriteFile(dir / "runs" / "e.json", R"({"outcome": "success"})");
+  const ResultFiles files = ReadResults(dir.string());
+  ASSERT_EQ(files.results.size(), 1u);
+  EXPECT_EQ(files.files[0], (dir / "runs" / "c.json").string());
+  ASSERT_EQ(files.skipped.size(), 2u);
+  EXPECT_TRUE(Contains(files.skipped[0], (dir / "runs" / "d.json").string() +
+                                             ": not a run "
+                                             "record"))
+      << files.skipped[0];
+  EXPECT_TRUE(Contains(files.skipped[1], "schema_version missing"))
+      << files.skipped[1];
   fs::remove_all(dir);
 }
 
@@ -426,15 +464,14 @@ TEST(Report, RunReportWritesTheSameFilesTwice) {
     const std::string id = r["run_id"];
     std::string name = id;
     std::replace(name.begin(), name.end(), '/', '_');
-    WriteFile(dir / "runs" / (name + ".json"), r.dump(2));
+    WriteFile(dir / "runs" / (name + ".json"), RunRecordToJson(ToRecord(r)));
   }
-  ReportArgs args;
+  ReportOptions args;
   args.dir = dir.string();
   args.out = (dir / "out").string();
   args.plots = false;
-  testing::internal::CaptureStdout();
-  EXPECT_EQ(RunReport(args), 0);
-  const std::string printed = testing::internal::GetCapturedStdout();
+  const ReportOutput report = WriteReport(args);
+  const std::string printed = report.markdown;
   const fs::path out = dir / "out";
   const std::string summary = ReadFile(out / "summary.json");
   EXPECT_EQ(json::parse(summary), Summarize(Batch()));
@@ -444,33 +481,10 @@ TEST(Report, RunReportWritesTheSameFilesTwice) {
   EXPECT_FALSE(fs::exists(out / "summary.json.tmp"));
 
   // the same inputs give byte-identical outputs
-  testing::internal::CaptureStdout();
-  RunReport(args);
-  testing::internal::GetCapturedStdout();
+  WriteReport(args);
   EXPECT_EQ(ReadFile(out / "summary.json"), summary);
   fs::remove_all(dir);
 }
 
-TEST(Report, CommandParsesItsOptions) {
-  CLI::App app;
-  ReportArgs args;
-  CLI::App* report = AddReportCommand(app, &args);
-  const char* argv[] = {"climbsim", "report", "batch",
-                        "--out",    "o",      "--no-plots"};
-  app.parse(6, const_cast<char**>(argv));
-  EXPECT_TRUE(report->parsed());
-  EXPECT_EQ(args.dir, "batch");
-  EXPECT_EQ(args.out, "o");
-  EXPECT_FALSE(args.plots);
-
-  // the folder is required
-  CLI::App app2;
-  ReportArgs args2;
-  AddReportCommand(app2, &args2);
-  const char* argv2[] = {"climbsim", "report"};
-  EXPECT_THROW(app2.parse(2, const_cast<char**>(argv2)), CLI::ParseError);
-  EXPECT_TRUE(args2.plots);
-}
-
 }  // namespace
-}  // namespace climb::cli
+}  // namespace climb::scenarios

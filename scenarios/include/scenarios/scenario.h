@@ -23,6 +23,14 @@ class ScenarioError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// Other bad input to the loop's tools: an option, a folder, a results
+/// folder. The message names it, its value and what is allowed; the CLI
+/// exits with code 2 on it.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 /// Parameters of a truss generator (scenario key truss.generator).
 struct GeneratorParams {
   std::string type{"random"};  // "random", "ladder", "scaffold_bay"

@@ -22,6 +22,9 @@ class MujocoError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// The version of the MuJoCo library in use ("2.2.2").
+std::string MujocoVersion();
+
 /// An unplanned robot–truss contact reported by World::RobotTrussContacts.
 struct RobotContact {
   std::string robot_geom;    // e.g. "t2_link"

@@ -1,10 +1,11 @@
 #pragma once
 
 // climbsim run --video: the climb rendered off-screen (OSMesa) and encoded
-// to MP4 by ffmpeg (Debian package ffmpeg), read through a pipe.
+// to MP4 by ffmpeg (Debian package ffmpeg), fed through a pipe.
+
+#include <sys/types.h>
 
 #include <Eigen/Geometry>
-#include <cstdio>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -46,7 +47,8 @@ class VideoWriter {
   std::filesystem::path path_;
   std::filesystem::path partial_;
   VideoOptions options_;
-  std::FILE* pipe_{nullptr};
+  pid_t pid_{-1};  // ffmpeg
+  int input_{-1};  // the write end of its stdin
   int frames_{0};
 };
 

@@ -1,10 +1,12 @@
 #pragma once
 
-// climbsim eval: runs `climbsim run` over scenarios x seeds x model sources,
-// one child process per run, and collects one result file per run:
+// Batch evaluation (`climbsim eval`): runs `climbsim run` over scenarios x
+// seeds x model sources, one child process per run, and collects one result
+// file per run:
 //
 //   DIR/eval.json          what was asked (command line, run list, shard)
-//   DIR/runs/<id>.json     the run's report.json + run_id, wall_seconds, log
+//   DIR/runs/<id>.json     the run's RunRecord with eval's part (run_id,
+//                          wall_seconds, log); a crashed run's record says so
 //   DIR/logs/<id>.log      the run's stdout and stderr
 //   DIR/work/<id>/         the run's --out (removed after a good run)
 //
@@ -12,16 +14,15 @@
 // into shards (--shard i/n, or a Slurm job array) that write into the same
 // DIR; an interrupted evaluation is finished with --resume.
 
-#include <CLI/CLI.hpp>
 #include <filesystem>
 #include <functional>
 #include <map>
 #include <string>
 #include <vector>
 
-namespace climb::cli {
+namespace climb::scenarios {
 
-struct EvalArgs {
+struct EvalOptions {
   /// Scenario files or shipped scenario names, in run-list order.
   std::vector<std::string> scenarios;
   /// "A..B", "N" or a comma list of those ("1,3,5", "1..3,7").
@@ -43,15 +44,8 @@ struct EvalArgs {
   double time_limit{0};
 };
 
-/// Adds the `eval` subcommand to `app`, parsing into *args.
-CLI::App* AddEvalCommand(CLI::App& app, EvalArgs* args);
-
-/// Runs it with this executable (/proc/self/exe) as the runner and
-/// ResolveScenario() for the scenario arguments. Returns the exit code (see
-/// Evaluate). Throws UsageError on bad input.
-int RunEval(const EvalArgs& args);
-
-// ------------------------------------------------- the testable pieces --
+/// Runs `climbsim run` processes of at most this many at a time.
+inline constexpr int kMaxEvalJobs = 64;
 
 /// One run of the list: `runner run <scenario> --seed <seed> --model <model>`.
 struct RunSpec {
@@ -99,8 +93,8 @@ Shard ParseShard(const std::string& text,
 /// The runs of `runs` that belong to `shard`, in list order.
 std::vector<RunSpec> SelectShard(const std::vector<RunSpec>& runs, Shard shard);
 
-/// True when `file` parses as a JSON object with a string "outcome" and
-/// "run_id" == run_id. False for a missing, truncated or foreign file.
+/// True when `file` is a run record (ReadRunRecord) with eval's part and
+/// run_id == `run_id`. False for a missing, truncated or foreign file.
 bool ValidResult(const std::filesystem::path& file, const std::string& run_id);
 
 /// The engine behind RunEval: expands and shards the run list, runs each
@@ -117,7 +111,7 @@ bool ValidResult(const std::filesystem::path& file, const std::string& run_id);
 /// input: options, environment, scenarios, or results in DIR/runs without
 /// --resume.
 int Evaluate(
-    const EvalArgs& args, const std::filesystem::path& runner,
+    const EvalOptions& args, const std::filesystem::path& runner,
     const std::function<std::string(const std::string&)>& resolve_scenario);
 
-}  // namespace climb::cli
+}  // namespace climb::scenarios

@@ -1,22 +1,21 @@
 #include "video.h"
 
 #include <fmt/format.h>
-#include <sys/wait.h>
+#include <signal.h>
+#include <unistd.h>
 
-#include <cstdlib>
+#include <cerrno>
 #include <stdexcept>
 #include <system_error>
 
-#include "cli_common.h"
+#include "scenarios/process.h"
 #include "sensors/renderer.h"
 
 namespace climb::cli {
 
 namespace fs = std::filesystem;
 
-bool HaveFfmpeg() {
-  return std::system("command -v ffmpeg > /dev/null 2>&1") == 0;
-}
+bool HaveFfmpeg() { return !scenarios::FindProgram("ffmpeg").empty(); }
 
 VideoWriter::VideoWriter(fs::path path, const VideoOptions& options)
     : path_(std::move(path)), options_(options) {
@@ -29,48 +28,69 @@ VideoWriter::VideoWriter(fs::path path, const VideoOptions& options)
   }
   partial_ = path_;
   partial_ += ".partial.mp4";
-  const std::string command = fmt::format(
-      "ffmpeg -y -loglevel error -f rawvideo -pix_fmt rgb24 -s {}x{} -r {} "
-      "-i - -an -c:v libx264 -preset veryfast -pix_fmt yuv420p {}",
-      options.width, options.height, options.fps,
-      ShellQuote(partial_.string()));
-  pipe_ = popen(command.c_str(), "w");
-  if (!pipe_)
-    throw std::runtime_error("video: cannot start ffmpeg (" + command + ")");
+  scenarios::ProcessSpec ffmpeg;
+  ffmpeg.argv = {
+      "ffmpeg",    "-y",
+      "-loglevel", "error",
+      "-f",        "rawvideo",
+      "-pix_fmt",  "rgb24",
+      "-s",        fmt::format("{}x{}", options.width, options.height),
+      "-r",        fmt::format("{}", options.fps),
+      "-i",        "-",
+      "-an",       "-c:v",
+      "libx264",   "-preset",
+      "veryfast",  "-pix_fmt",
+      "yuv420p",   partial_.string()};
+  ffmpeg.pipe_input = true;
+  ffmpeg.die_with_parent = true;
+  // a writer that outlives ffmpeg gets EPIPE, not a deadly SIGPIPE
+  ::signal(SIGPIPE, SIG_IGN);
+  const scenarios::Process p = scenarios::StartProcess(ffmpeg);
+  pid_ = p.pid;
+  input_ = p.input;
 }
 
 VideoWriter::~VideoWriter() {
-  if (pipe_) {
-    pclose(pipe_);
+  if (pid_ > 0) {
+    ::close(input_);
+    ::kill(pid_, SIGKILL);
+    scenarios::WaitProcess(pid_);
     std::error_code ec;
     fs::remove(partial_, ec);
   }
 }
 
 void VideoWriter::Add(const models::RgbImage& frame) {
-  if (!pipe_) throw std::runtime_error("video: the writer is finished");
+  if (pid_ <= 0) throw std::runtime_error("video: the writer is finished");
   if (frame.width != options_.width || frame.height != options_.height) {
     throw std::invalid_argument(
         fmt::format("video: a {}x{} frame for a {}x{} video", frame.width,
                     frame.height, options_.width, options_.height));
   }
-  if (std::fwrite(frame.rgb.data(), 1, frame.rgb.size(), pipe_) !=
-      frame.rgb.size()) {
-    throw std::runtime_error("video: ffmpeg stopped reading frames");
+  const char* data = reinterpret_cast<const char*>(frame.rgb.data());
+  std::size_t left = frame.rgb.size();
+  while (left > 0) {
+    const ssize_t n = ::write(input_, data, left);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0)
+      throw std::runtime_error("video: ffmpeg stopped reading frames");
+    data += n;
+    left -= static_cast<std::size_t>(n);
   }
   ++frames_;
 }
 
 void VideoWriter::Finish() {
-  std::FILE* pipe = pipe_;
-  pipe_ = nullptr;
-  const int status = pipe ? pclose(pipe) : -1;
-  if (status == -1 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+  if (pid_ <= 0) throw std::runtime_error("video: the writer is finished");
+  ::close(input_);
+  const int status = scenarios::WaitProcess(pid_);
+  pid_ = -1;
+  if (!scenarios::Succeeded(status)) {
     std::error_code ec;
     fs::remove(partial_, ec);
-    throw std::runtime_error(
-        fmt::format("video: ffmpeg failed (status {}) writing {}", status,
-                    partial_.string()));
+    throw std::runtime_error(fmt::format("video: ffmpeg {} writing {}",
+                                         scenarios::DescribeWaitStatus(status),
+                                         partial_.string()));
   }
   fs::rename(partial_, path_);
 }

@@ -1,33 +1,40 @@
 #pragma once
 
-// climbsim report: summarizes a batch of runs (DIR/runs/*.json, one result
-// file per run) into success rates per model source with Wilson intervals,
-// failure kinds, planning times and modelling error vs. outcome; writes
-// summary.json, summary.csv, summary.md and (with gnuplot) plots/*.png.
+// Reports of a batch (`climbsim report`): a batch of runs (DIR/runs/*.json,
+// one run record per run) summarized into success rates per model source with
+// Wilson intervals, failure kinds, planning times and modelling error vs.
+// outcome; writes summary.json, summary.csv, summary.md and (with gnuplot)
+// plots/*.png.
 
-#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
-namespace climb::cli {
+#include "scenarios/run_record.h"
 
-struct ReportArgs {
+namespace climb::scenarios {
+
+struct ReportOptions {
   std::string dir;   // the batch folder, holding runs/*.json
   std::string out;   // output folder; empty = dir
   bool plots{true};  // false with --no-plots
 };
 
-/// Adds the `report` subcommand to `app`, parsing into *args.
-CLI::App* AddReportCommand(CLI::App& app, ReportArgs* args);
+/// What WriteReport wrote.
+struct ReportOutput {
+  std::string markdown;  // summary.md
+  int runs{0};
+  std::vector<std::string> written;  // files, relative to dir
+  std::vector<std::string> skipped;  // result files left out, and why
+  std::string dir;
+};
 
 /// Reads args.dir/runs/*.json, writes summary.json, summary.csv, summary.md
 /// (each through a temporary name) and, with args.plots and gnuplot on the
 /// PATH, plots/*.png with their .dat and .gp files into args.out (created
-/// when missing). Prints the Markdown to stdout and what it wrote to stderr.
-/// Returns the exit code (0). Throws UsageError on bad input (see
-/// ReadResults and Summarize).
-int RunReport(const ReportArgs& args);
+/// when missing). Throws UsageError on bad input (see ReadResults and
+/// Summarize).
+ReportOutput WriteReport(const ReportOptions& args);
 
 /// A closed interval [lo, hi] of proportions.
 struct Interval {
@@ -43,22 +50,22 @@ Interval WilsonInterval(int successes, int runs, double z = 1.959963984540054);
 
 /// The result files of a batch, sorted by file name.
 struct ResultFiles {
-  std::vector<nlohmann::json> results;
-  std::vector<std::string> files;  // the path each result was read from
+  std::vector<RunRecord> results;
+  std::vector<std::string> files;    // the path each result was read from
+  std::vector<std::string> skipped;  // why a file is not among them
 };
 
-/// Reads every dir/runs/*.json, skipping names that start with '.' or end in
-/// ".tmp" (runs still being written). Throws UsageError when dir or
-/// dir/runs is not a folder, when it holds no result file, or when a file
-/// cannot be read or is not valid JSON (naming the file).
+/// Reads every dir/runs/*.json (names that start with '.' and runs still
+/// being written are not *.json). A file that is not a valid run record
+/// (unreadable, truncated, of another schema) is left out and named in
+/// `skipped`. Throws UsageError when dir or dir/runs is not a folder, when
+/// it holds no result file, or when none of them is valid.
 ResultFiles ReadResults(const std::string& dir);
 
-/// Throws UsageError naming `source` unless `result` is an object with
-/// "scenario" (non-empty string), "seed" (non-negative integer),
-/// "model_source" (non-empty string) and "outcome" ("success", "failure"
-/// or "crash"). Other fields are optional: a missing, null or mistyped one
-/// is left out of the statistics that use it.
-void ValidateResult(const nlohmann::json& result, const std::string& source);
+/// Throws UsageError naming `source` unless `result` names its scenario and
+/// model source and its seed fits a long long (ParseRunRecord checked the
+/// rest).
+void ValidateResult(const RunRecord& result, const std::string& source);
 
 /// The content of summary.json: per model source ("models", ordered as in
 /// "model_order": truth, initial, tem, then the others alphabetically) the
@@ -73,7 +80,7 @@ void ValidateResult(const nlohmann::json& result, const std::string& source);
 /// each result in error messages. Throws UsageError for an invalid result
 /// (see ValidateResult), for two results of the same (scenario, seed,
 /// model_source) (naming both) and when `results` is empty.
-nlohmann::json Summarize(const std::vector<nlohmann::json>& results,
+nlohmann::json Summarize(const std::vector<RunRecord>& results,
                          const std::vector<std::string>& sources = {});
 
 /// summary.csv: a header and one row per model, in model order:
@@ -85,4 +92,4 @@ std::string SummaryCsv(const nlohmann::json& summary);
 /// modelling error of successes vs. failures and the paired outcomes.
 std::string SummaryMarkdown(const nlohmann::json& summary);
 
-}  // namespace climb::cli
+}  // namespace climb::scenarios

@@ -1,4 +1,4 @@
-#include "eval_command.h"
+#include "scenarios/eval.h"
 
 #include <fcntl.h>
 #include <fmt/format.h>
@@ -26,9 +26,12 @@
 #include <stdexcept>
 #include <system_error>
 
-#include "cli_common.h"
+#include "models/files.h"
+#include "scenarios/process.h"
+#include "scenarios/run_record.h"
+#include "scenarios/scenario.h"
 
-namespace climb::cli {
+namespace climb::scenarios {
 namespace {
 
 namespace fs = std::filesystem;
@@ -39,14 +42,13 @@ constexpr std::size_t kMaxSeeds = 100000;
 // what `climbsim run --seed` and `--time-limit` accept
 constexpr long long kMaxSeed = 4294967295;
 constexpr double kMaxTimeLimit = 3600;
-constexpr int kMaxJobs = 64;
 // after the first SIGINT/SIGTERM, children that are still running after
 // this long get SIGKILL
 constexpr double kTermGraceSeconds = 10;
 // the longest log line quoted in a crash reason
 constexpr std::size_t kMaxReasonLine = 300;
-// what a child exits with when it cannot become the run
-constexpr int kExitExecFailed = 127;
+// what `climbsim run` exits with on bad input
+constexpr int kExitBadInput = 2;
 const std::vector<std::string> kModels{"truth", "initial", "tem"};
 
 double SecondsSince(Clock::time_point t0) {
@@ -145,103 +147,37 @@ int SlurmValue(const std::map<std::string, std::string>& env,
 
 // ---------------------------------------------------------- results --
 
-// Reads `file` as a JSON object; nullopt with *problem set otherwise.
-std::optional<json> ReadJsonObject(const fs::path& file, std::string* problem) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) {
-    *problem = "it is missing or unreadable";
-    return std::nullopt;
-  }
-  std::ostringstream text;
-  text << in.rdbuf();
-  json j;
+// The run record in `file`; none, with *problem set, when there is no
+// valid one (missing, truncated, of another schema, not a run record).
+std::optional<RunRecord> TryReadRecord(const fs::path& file,
+                                       std::string* problem) {
   try {
-    j = json::parse(text.str());
-  } catch (const json::parse_error& e) {
-    *problem = fmt::format("it is not JSON ({})", e.what());
+    return ReadRunRecord(file.string());
+  } catch (const RunRecordError& e) {
+    *problem = e.what();
     return std::nullopt;
   }
-  if (!j.is_object()) {
-    *problem = "it is not a JSON object";
-    return std::nullopt;
-  }
-  return j;
-}
-
-// A run's report.json or a result file: an object with a string "outcome".
-std::optional<json> ReadReport(const fs::path& file, std::string* problem) {
-  std::optional<json> report = ReadJsonObject(file, problem);
-  if (report &&
-      !(report->contains("outcome") && (*report)["outcome"].is_string())) {
-    *problem = "it has no \"outcome\" string";
-    return std::nullopt;
-  }
-  return report;
 }
 
 // Why `file` is not a valid result for run_id; empty when it is.
 std::string ResultProblem(const fs::path& file, const std::string& run_id) {
   std::string problem;
-  const std::optional<json> result = ReadReport(file, &problem);
+  const std::optional<RunRecord> result = TryReadRecord(file, &problem);
   if (!result) return problem;
-  const json id = result->value("run_id", json());
-  if (id != run_id) {
-    return fmt::format("its run_id is {}, expected \"{}\"", id.dump(), run_id);
+  if (!result->eval) return "it has no run_id (it is not an eval result)";
+  if (result->eval->run_id != run_id) {
+    return fmt::format("its run_id is \"{}\", expected \"{}\"",
+                       result->eval->run_id, run_id);
   }
   return "";
 }
 
-std::string StringField(const json& j, const std::string& key) {
-  const auto it = j.find(key);
-  return it != j.end() && it->is_string() ? it->get<std::string>() : "";
-}
-
 // Why a result is not a success, for the progress line.
-std::string ReasonOf(const json& result) {
-  std::string reason = StringField(result, "failure_reason");
-  if (reason.empty() && result.contains("failure") &&
-      result["failure"].is_object())
-    reason = StringField(result["failure"], "reason");
+std::string ReasonOf(const RunRecord& result) {
+  std::string reason = result.failure_reason;
+  if (reason.empty() && result.failure) reason = result.failure->reason;
   return reason.empty() ? "no reason given" : reason;
 }
-
-// Writes `content` to `file` through `temp` in the same directory: written,
-// fsynced, renamed, and the directory fsynced, so a reader (or a resume
-// after SIGKILL or a power cut) sees the old file or the whole new one.
-void WriteAtomically(const fs::path& file, const fs::path& temp,
-                     const std::string& content) {
-  const auto fail = [&](const char* what) {
-    throw std::runtime_error(
-        fmt::format("{} {}: {}", what, temp.string(), std::strerror(errno)));
-  };
-  const int fd =
-      ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) fail("cannot create");
-  std::size_t written = 0;
-  while (written < content.size()) {
-    const ssize_t n =
-        ::write(fd, content.data() + written, content.size() - written);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) {
-      ::close(fd);
-      fail("cannot write");
-    }
-    written += static_cast<std::size_t>(n);
-  }
-  if (::fsync(fd) != 0) {
-    ::close(fd);
-    fail("cannot fsync");
-  }
-  ::close(fd);
-  if (std::rename(temp.c_str(), file.c_str()) != 0) fail("cannot rename");
-  const int dir = ::open(file.parent_path().c_str(), O_RDONLY | O_CLOEXEC);
-  if (dir >= 0) {
-    ::fsync(dir);
-    ::close(dir);
-  }
-}
-
-std::string Dump(const json& j) { return j.dump(2) + "\n"; }
 
 // The last non-empty line of a log (for a crash reason), shortened.
 std::string LastLine(const fs::path& log) {
@@ -296,23 +232,26 @@ struct Layout {
   explicit Layout(const fs::path& dir)
       : out(dir), runs(dir / "runs"), logs(dir / "logs"), work(dir / "work") {}
   fs::path Result(const std::string& id) const { return runs / (id + ".json"); }
-  fs::path Temp(const std::string& id) const {
-    return runs / ("." + id + ".json.tmp");
-  }
   fs::path Log(const std::string& id) const { return logs / (id + ".log"); }
   fs::path Work(const std::string& id) const { return work / id; }
 
   fs::path out, runs, logs, work;
 };
 
+// what models::WriteFileAtomically leaves when it is killed:
+// "<name>.tmp-<pid>"
 bool IsTempFile(const fs::path& p) {
-  const std::string name = p.filename().string();
-  return name.size() > 4 && name[0] == '.' &&
-         name.compare(name.size() - 4, 4, ".tmp") == 0;
+  return p.filename().string().find(".tmp-") != std::string::npos;
 }
 
 bool IsResultFile(const fs::path& p) {
   return p.extension() == ".json" && p.filename().string()[0] != '.';
+}
+
+// the run id of a result file or of its temporary file
+std::string RunIdOf(const fs::path& p) {
+  const std::string name = p.filename().string();
+  return name.substr(0, name.find(".json"));
 }
 
 // Removes what an earlier, killed attempt of a run left in DIR/work: its
@@ -367,62 +306,16 @@ class BlockedSignals {
   struct sigaction old_chld_ {};
 };
 
-// ---------------------------------------------------------- children --
-
-// Everything a child needs, prepared before fork() so that the child only
-// makes async-signal-safe calls.
-struct ChildPlan {
-  std::vector<std::string> argv;
-  int log_fd{-1};
-  pid_t parent{0};
-  const sigset_t* mask{nullptr};
-  std::string exec_error;  // written to the log when execv fails
-};
-
-[[noreturn]] void BecomeRun(const ChildPlan& plan, char* const argv[]) {
-  // die with eval, even when eval is SIGKILLed; if eval died before the
-  // prctl, we are already orphaned and the signal would never come
-  prctl(PR_SET_PDEATHSIG, SIGKILL);
-  if (getppid() != plan.parent) _exit(kExitExecFailed);
-  // stdout and stderr to the log, nothing to read
-  dup2(plan.log_fd, STDOUT_FILENO);
-  dup2(plan.log_fd, STDERR_FILENO);
-  const int null = open("/dev/null", O_RDONLY);
-  if (null >= 0) dup2(null, STDIN_FILENO);
-  pthread_sigmask(SIG_SETMASK, plan.mask, nullptr);
-  execv(argv[0], argv);
-  const ssize_t ignored =
-      write(STDERR_FILENO, plan.exec_error.data(), plan.exec_error.size());
-  (void)ignored;
-  _exit(kExitExecFailed);
-}
-
-// Forks and execs plan.argv; returns the child's pid.
-pid_t StartChild(const ChildPlan& plan) {
-  std::vector<char*> argv;
-  for (const std::string& a : plan.argv)
-    argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  std::fflush(stdout);
-  std::fflush(stderr);
-  const pid_t pid = fork();
-  if (pid == 0) BecomeRun(plan, argv.data());
-  if (pid < 0)
-    throw std::runtime_error(fmt::format("fork: {}", std::strerror(errno)));
-  return pid;
-}
-
 // ------------------------------------------------------------ engine --
 
 // Counts of the shard's results (the ones run now and the earlier ones).
 struct Tally {
-  void Add(const json& result, bool earlier) {
-    const std::string outcome = StringField(result, "outcome");
-    if (outcome == "success") {
+  void Add(const RunRecord& result, bool earlier) {
+    if (result.outcome == "success") {
       ++success;
-    } else if (outcome == "crash") {
+    } else if (result.outcome == "crash") {
       ++crash;
-      if (result.value("exit_code", json()) == kExitBadInput) ++bad_input;
+      if (result.eval && result.eval->exit_code == kExitBadInput) ++bad_input;
     } else {
       ++failure;
     }
@@ -440,14 +333,14 @@ struct Plan {
   std::map<std::string, std::string> files;  // scenario argument -> file
 };
 
-void CheckArgs(const EvalArgs& args) {
+void CheckArgs(const EvalOptions& args) {
   if (args.scenarios.empty())
     throw UsageError("eval: no scenario given; name one or more scenarios");
   if (args.out.empty())
     throw UsageError("--out is empty: give the output directory");
-  if (args.jobs < 1 || args.jobs > kMaxJobs) {
+  if (args.jobs < 1 || args.jobs > kMaxEvalJobs) {
     throw UsageError(fmt::format("--jobs {}: expected an integer in 1..{}",
-                                 args.jobs, kMaxJobs));
+                                 args.jobs, kMaxEvalJobs));
   }
   if (!(args.time_limit >= 0 && args.time_limit <= kMaxTimeLimit)) {
     throw UsageError(fmt::format(
@@ -457,7 +350,7 @@ void CheckArgs(const EvalArgs& args) {
 }
 
 Plan MakePlan(
-    const EvalArgs& args,
+    const EvalOptions& args,
     const std::function<std::string(const std::string&)>& resolve_scenario) {
   CheckArgs(args);
   Plan plan;
@@ -487,7 +380,7 @@ Plan MakePlan(
 
 class Engine {
  public:
-  Engine(const EvalArgs& args, const fs::path& runner, Plan plan)
+  Engine(const EvalOptions& args, const fs::path& runner, Plan plan)
       : args_(args),
         runner_(runner),
         plan_(std::move(plan)),
@@ -561,14 +454,15 @@ class Engine {
         layout_.out.string(), layout_.runs.string(), found.size(), found[0]));
   }
 
+  // a shard removes only the temporary files of its own runs: the others
+  // may be being written by another shard right now
   void RemoveStaleTempFiles() const {
-    if (sharded_) {
-      for (const RunSpec& run : plan_.runs) fs::remove(layout_.Temp(run.id));
-      return;
-    }
+    std::set<std::string> ours;
+    for (const RunSpec& run : plan_.runs) ours.insert(run.id);
     std::vector<fs::path> stale;
     for (const fs::directory_entry& e : fs::directory_iterator(layout_.runs)) {
-      if (IsTempFile(e.path())) stale.push_back(e.path());
+      if (IsTempFile(e.path()) && (!sharded_ || ours.count(RunIdOf(e.path()))))
+        stale.push_back(e.path());
     }
     for (const fs::path& p : stale) fs::remove(p);
   }
@@ -581,8 +475,7 @@ class Engine {
       if (args_.resume && fs::exists(file)) {
         const std::string problem = ResultProblem(file, run.id);
         if (problem.empty()) {
-          std::string ignored;
-          tally_.Add(*ReadReport(file, &ignored), /*earlier=*/true);
+          tally_.Add(ReadRunRecord(file.string()), /*earlier=*/true);
           continue;
         }
         fmt::print("eval: {} is not a valid result ({}): rerunning {}\n",
@@ -624,8 +517,8 @@ class Engine {
         sharded_ ? fmt::format("eval.shard-{}-of-{}.json", plan_.shard.index,
                                plan_.shard.count)
                  : "eval.json";
-    WriteAtomically(layout_.out / name, layout_.out / ("." + name + ".tmp"),
-                    Dump(record));
+    models::WriteFileAtomically(layout_.out / name, record.dump(2) + "\n",
+                                /*durable=*/true);
   }
 
   // --- the runs
@@ -656,8 +549,8 @@ class Engine {
 
   void Start(const RunSpec& run, const BlockedSignals& signals) {
     RemoveStaleWork(layout_, run.id);
-    ChildPlan plan;
-    plan.argv = {runner_.string(),
+    ProcessSpec spec;
+    spec.argv = {runner_.string(),
                  "run",
                  plan_.files.at(run.scenario),
                  "--seed",
@@ -667,31 +560,17 @@ class Engine {
                  "--out",
                  layout_.Work(run.id).string()};
     if (args_.time_limit > 0) {
-      plan.argv.push_back("--time-limit");
-      plan.argv.push_back(fmt::format("{}", args_.time_limit));
+      spec.argv.push_back("--time-limit");
+      spec.argv.push_back(fmt::format("{}", args_.time_limit));
     }
-    plan.parent = getpid();
-    plan.mask = &signals.old_mask();
-    plan.exec_error =
-        fmt::format("climbsim eval: cannot execute {}\n", runner_.string());
-    // the log is opened (truncated) here so that an error shows in eval
-    const fs::path log = layout_.Log(run.id);
-    plan.log_fd =
-        ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (plan.log_fd < 0) {
-      throw std::runtime_error(fmt::format("cannot create {}: {}", log.string(),
-                                           std::strerror(errno)));
-    }
+    // the log is created (truncated) here, so that an error shows in eval;
+    // the run dies with eval, even when eval is SIGKILLed
+    spec.output = layout_.Log(run.id);
+    spec.die_with_parent = true;
+    spec.signal_mask = &signals.old_mask();
     const Clock::time_point start = Clock::now();
-    pid_t pid = -1;
-    try {
-      pid = StartChild(plan);
-    } catch (...) {
-      ::close(plan.log_fd);
-      throw;
-    }
-    ::close(plan.log_fd);
-    running_[pid] = Child{run, start};
+    const Process child = StartProcess(spec);
+    running_[child.pid] = Child{run, start};
   }
 
   void ReapFinished() {
@@ -738,38 +617,42 @@ class Engine {
     const RunSpec& run = child.run;
     const fs::path report_file = layout_.Work(run.id) / "report.json";
     std::string problem = "no report";
-    std::optional<json> report;
-    const bool exited_ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
-    if (exited_ok) report = ReadReport(report_file, &problem);
+    std::optional<RunRecord> report;
+    const bool exited_ok = Succeeded(status);
+    if (exited_ok) report = TryReadRecord(report_file, &problem);
     // a run that did not finish by itself after the signal gets no result
     if (interrupt_ != 0 && !report) {
       fmt::print("eval: {}: interrupted, no result\n", run.id);
       std::fflush(stdout);
       return;
     }
-    json result;
-    if (report) {
-      result = *report;
-      result["run_id"] = run.id;
-      result["wall_seconds"] = seconds;
-      result["log"] = "logs/" + run.id + ".log";
-    } else {
-      result = CrashResult(run, status, seconds, exited_ok, problem);
+    RunRecord result = report ? std::move(*report)
+                              : CrashResult(run, status, exited_ok, problem);
+    EvalRecord& e = result.eval.emplace();
+    e.run_id = run.id;
+    e.wall_seconds = seconds;
+    e.log = "logs/" + run.id + ".log";
+    if (!report) {
+      e.work = "work/" + run.id;
+      e.exit_code = exited_ok           ? 0
+                    : WIFEXITED(status) ? WEXITSTATUS(status)
+                                        : std::optional<int>();
+      if (WIFSIGNALED(status)) e.signal = WTERMSIG(status);
     }
-    WriteAtomically(layout_.Result(run.id), layout_.Temp(run.id), Dump(result));
+    models::WriteFileAtomically(layout_.Result(run.id), RunRecordToJson(result),
+                                /*durable=*/true);
     // keep the work of a crashed run for debugging
     if (report && !args_.keep_work) fs::remove_all(layout_.Work(run.id));
     tally_.Add(result, /*earlier=*/false);
     PrintFinished(run, result, seconds);
   }
 
-  json CrashResult(const RunSpec& run, int status, double seconds,
-                   bool exited_ok, const std::string& problem) const {
+  // the record of a run that left no valid report of its own
+  RunRecord CrashResult(const RunSpec& run, int status, bool exited_ok,
+                        const std::string& problem) const {
     const std::string report_name = "work/" + run.id + "/report.json";
     std::string reason;
-    json exit_code, signal;
     if (exited_ok) {
-      exit_code = 0;
       reason = fs::exists(layout_.Work(run.id) / "report.json")
                    ? fmt::format(
                          "runner exited with code 0 but {} is not a "
@@ -778,45 +661,30 @@ class Engine {
                    : fmt::format("runner exited with code 0 but wrote no {}",
                                  report_name);
     } else {
-      if (WIFEXITED(status)) {
-        exit_code = WEXITSTATUS(status);
-        reason = fmt::format("runner exited with code {}", WEXITSTATUS(status));
-      } else {
-        signal = WTERMSIG(status);
-        reason = fmt::format("runner killed by signal {} ({})",
-                             WTERMSIG(status), strsignal(WTERMSIG(status)));
-      }
+      reason = "runner " + DescribeWaitStatus(status);
       const std::string last = LastLine(layout_.Log(run.id));
       if (!last.empty()) reason += ": " + last;
     }
-    return {{"outcome", "crash"},
-            {"failure",
-             {{"kind", "crash"},
-              {"step", nullptr},
-              {"member", nullptr},
-              {"reason", reason}}},
-            {"failure_reason", reason},
-            {"scenario", ScenarioStem(run.scenario)},
-            {"scenario_file", plan_.files.at(run.scenario)},
-            {"seed", run.seed},
-            {"model_source", run.model},
-            {"run_id", run.id},
-            {"wall_seconds", seconds},
-            {"log", "logs/" + run.id + ".log"},
-            {"work", "work/" + run.id},
-            {"exit_code", exit_code},
-            {"signal", signal}};
+    RunRecord r;
+    r.scenario = ScenarioStem(run.scenario);
+    r.scenario_file = plan_.files.at(run.scenario);
+    r.seed = static_cast<std::uint64_t>(run.seed);
+    r.model_source = run.model;
+    r.outcome = "crash";
+    r.failure_reason = reason;
+    r.failure = FailureRecord{"crash", std::nullopt, std::nullopt, reason};
+    return r;
   }
 
-  void PrintFinished(const RunSpec& run, const json& result, double seconds) {
-    const std::string outcome = StringField(result, "outcome");
+  void PrintFinished(const RunSpec& run, const RunRecord& result,
+                     double seconds) {
     ++done_;
-    if (outcome == "success") {
+    if (result.outcome == "success") {
       fmt::print("[{}/{}] {}: success ({:.1f} s)\n", done_, todo_count_, run.id,
                  seconds);
     } else {
       fmt::print("[{}/{}] {}: {}: {} ({:.1f} s)\n", done_, todo_count_, run.id,
-                 outcome, ReasonOf(result), seconds);
+                 result.outcome, ReasonOf(result), seconds);
     }
     std::fflush(stdout);
   }
@@ -851,7 +719,7 @@ class Engine {
     return tally_.crash > 0 ? 1 : 0;
   }
 
-  const EvalArgs& args_;
+  const EvalOptions& args_;
   const fs::path runner_;
   const Plan plan_;
   const Layout layout_;
@@ -983,7 +851,7 @@ bool ValidResult(const fs::path& file, const std::string& run_id) {
 }
 
 int Evaluate(
-    const EvalArgs& args, const fs::path& runner,
+    const EvalOptions& args, const fs::path& runner,
     const std::function<std::string(const std::string&)>& resolve_scenario) {
   Plan plan = MakePlan(args, resolve_scenario);
   if (!fs::exists(runner)) {
@@ -994,62 +862,4 @@ int Evaluate(
   return engine.Run();
 }
 
-int RunEval(const EvalArgs& args) {
-  const fs::path runner = fs::read_symlink("/proc/self/exe");
-  return Evaluate(args, runner, ResolveScenario);
-}
-
-CLI::App* AddEvalCommand(CLI::App& app, EvalArgs* args) {
-  CLI::App* eval = app.add_subcommand(
-      "eval",
-      "evaluate: run `climbsim run` for every scenario x seed x model "
-      "source, each in its own process (--jobs at a time), and collect one "
-      "result per run in DIR/runs/<scenario>__s<seed>__<model>.json (logs in "
-      "DIR/logs). A failed climb is a result (exit 0); any crashed run "
-      "exits 1. Splits into shards for a Slurm job array");
-  eval->add_option("scenarios", args->scenarios,
-                   "scenario files or shipped scenario names")
-      ->required();
-  eval->add_option("--seeds", args->seeds,
-                   "seeds: A..B, N, or a comma list like 1,3,5 or 1..3,7")
-      ->required();
-  eval->add_option("--models", args->models,
-                   "model sources the planner sees, comma-separated: truth, "
-                   "initial, tem")
-      ->capture_default_str();
-  eval->add_option("--out", args->out,
-                   "output directory DIR (eval.json, runs/, logs/, work/)")
-      ->required();
-  eval->add_option("--shard", args->shard,
-                   "i/n: run only the runs k (0-based, in list order) with "
-                   "k % n == i. Default: the Slurm job array "
-                   "(SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN of "
-                   "SLURM_ARRAY_TASK_COUNT), else every run");
-  eval->add_flag("--resume", args->resume,
-                 "skip runs with a valid result in DIR/runs; rerun the others "
-                 "(interrupted, killed or corrupt)");
-  eval->add_option("--jobs", args->jobs, "runs at a time")
-      ->check(
-          IntegerIn(1, kMaxJobs, fmt::format("an integer in 1..{}", kMaxJobs)))
-      ->capture_default_str();
-  eval->add_flag("--keep-work", args->keep_work,
-                 "keep each run's output in DIR/work/<id> (kept anyway when "
-                 "the run crashed)");
-  eval->add_option("--time-limit", args->time_limit,
-                   "seconds, passed to every run as --time-limit (0: the "
-                   "run's default)")
-      ->capture_default_str();
-  eval->footer(
-      "Slurm: in a job array every task runs its shard into the same DIR, "
-      "e.g.\n"
-      "  #SBATCH --array=0-9\n"
-      "  climbsim eval exp1 random --seeds 1..50 --out out/eval --jobs 4 "
-      "--resume\n"
-      "--resume lets a requeued task finish its shard; the array must be "
-      "contiguous (no step). Each shard writes DIR/eval.shard-<i>-of-<n>.json "
-      "(DIR/eval.json when not sharded). SIGINT/SIGTERM stop the running runs "
-      "(no results for them) and exit 128+signal.");
-  return eval;
-}
-
-}  // namespace climb::cli
+}  // namespace climb::scenarios

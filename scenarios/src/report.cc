@@ -1,4 +1,4 @@
-#include "report_command.h"
+#include "scenarios/report.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -19,9 +19,11 @@
 #include <tuple>
 #include <utility>
 
-#include "cli_common.h"
+#include "models/files.h"
+#include "scenarios/process.h"
+#include "scenarios/scenario.h"
 
-namespace climb::cli {
+namespace climb::scenarios {
 namespace {
 
 namespace fs = std::filesystem;
@@ -83,39 +85,29 @@ json Distribution(std::vector<double> values) {
 
 // ------------------------------------------------------- result fields --
 
-// j[key] when j is an object holding key, else null
-const json& At(const json& j, const char* key) {
-  static const json kNull;
-  if (!j.is_object()) return kNull;
-  const auto it = j.find(key);
-  return it == j.end() ? kNull : *it;
+// the planning time of a run: plan.seconds, else timings.plan
+std::optional<double> PlanningSeconds(const RunRecord& r) {
+  if (r.plan) return r.plan->seconds;
+  return r.timings.plan;
 }
 
-// the finite number at j[key]; none when missing, null or not a number
-std::optional<double> NumberAt(const json& j, const char* key) {
-  const json& v = At(j, key);
-  if (!v.is_number()) return std::nullopt;
-  const double x = v.get<double>();
-  if (!std::isfinite(x)) return std::nullopt;
-  return x;
-}
-
-// the string at j[key]; "" when missing or not a string
-std::string StringAt(const json& j, const char* key) {
-  const json& v = At(j, key);
-  return v.is_string() ? v.get<std::string>() : std::string();
-}
-
-// a short rendering of a bad value for an error message
-std::string Shown(const json& v) {
-  std::string text = v.dump();
-  if (text.size() > 40) text = text.substr(0, 37) + "...";
-  return fmt::format("{} ({})", text, v.type_name());
+// the modelling metrics that the summary averages, by name
+using Metric = double ModelQuality::*;
+const std::vector<std::pair<const char*, Metric>>& ModellingMetrics() {
+  static const std::vector<std::pair<const char*, Metric>> metrics = {
+      {"max_axis_offset", &ModelQuality::max_axis_offset},
+      {"mean_axis_offset", &ModelQuality::mean_axis_offset},
+      {"mean_midpoint_distance", &ModelQuality::mean_midpoint_distance},
+      {"mean_relative_length_error", &ModelQuality::mean_relative_length_error},
+      {"mean_axis_angle", &ModelQuality::mean_axis_angle},
+      {"recall", &ModelQuality::recall},
+      {"precision", &ModelQuality::precision}};
+  return metrics;
 }
 
 // one validated run result, with the fields the summary groups by
 struct Run {
-  const json* result{nullptr};
+  const RunRecord* result{nullptr};
   std::string source;
   std::string scenario;
   long long seed{0};
@@ -127,30 +119,29 @@ struct Run {
 
 // "run_id", or the scenario and seed when it has none
 std::string RunName(const Run& r) {
-  const std::string id = StringAt(*r.result, "run_id");
+  const std::string id = r.result->eval ? r.result->eval->run_id : "";
   return id.empty() ? fmt::format("{} seed {} {}", r.scenario, r.seed, r.model)
                     : id;
 }
 
-Run ParseRun(const json& result, const std::string& source) {
+Run ParseRun(const RunRecord& result, const std::string& source) {
   ValidateResult(result, source);
   Run r;
   r.result = &result;
   r.source = source;
-  r.scenario = result.at("scenario").get<std::string>();
-  r.seed = result.at("seed").get<long long>();
-  r.model = result.at("model_source").get<std::string>();
-  r.outcome = result.at("outcome").get<std::string>();
+  r.scenario = result.scenario;
+  r.seed = static_cast<long long>(result.seed);
+  r.model = result.model_source;
+  r.outcome = result.outcome;
   if (r.outcome == "success") return r;
   // the reason: failure.reason, else the flat failure_reason
-  const json& failure = At(result, "failure");
-  r.reason = StringAt(failure, "reason");
-  if (r.reason.empty()) r.reason = StringAt(result, "failure_reason");
+  if (result.failure) r.reason = result.failure->reason;
+  if (r.reason.empty()) r.reason = result.failure_reason;
   // a crash counts as its own kind, whatever the runner managed to record
   if (r.outcome == "crash") {
     r.kind = "crash";
   } else {
-    r.kind = StringAt(failure, "kind");
+    r.kind = result.failure ? result.failure->kind : "";
     if (r.kind.empty()) r.kind = "unknown";
   }
   if (r.reason.empty()) r.reason = r.kind;
@@ -158,7 +149,7 @@ Run ParseRun(const json& result, const std::string& source) {
 }
 
 // validated runs sorted by (scenario, seed, model); throws on duplicates
-std::vector<Run> ParseRuns(const std::vector<json>& results,
+std::vector<Run> ParseRuns(const std::vector<RunRecord>& results,
                            const std::vector<std::string>& sources) {
   if (!sources.empty() && sources.size() != results.size()) {
     throw std::invalid_argument(fmt::format(
@@ -211,24 +202,16 @@ std::vector<std::string> ModelOrder(const std::vector<Run>& runs) {
 
 // mean modelling error over the runs that carry a "modelling" object
 json ModellingMeans(const std::vector<const Run*>& runs) {
-  const char* const metrics[] = {"max_axis_offset",
-                                 "mean_axis_offset",
-                                 "mean_midpoint_distance",
-                                 "mean_relative_length_error",
-                                 "mean_axis_angle",
-                                 "recall",
-                                 "precision"};
   json means = json::object();
   int with_modelling = 0;
-  for (const Run* r : runs)
-    with_modelling += At(*r->result, "modelling").is_object();
-  for (const char* metric : metrics) {
+  for (const Run* r : runs) with_modelling += r->result->modelling.has_value();
+  for (const auto& [name, metric] : ModellingMetrics()) {
     std::vector<double> values;
     for (const Run* r : runs) {
-      if (auto v = NumberAt(At(*r->result, "modelling"), metric))
-        values.push_back(*v);
+      if (r->result->modelling)
+        values.push_back(r->result->modelling->quality.*metric);
     }
-    means[metric] = Mean(values);
+    means[name] = Mean(values);
   }
   means["runs"] = with_modelling;
   return means;
@@ -241,7 +224,7 @@ json ModellingVsSuccess(const std::vector<const Run*>& runs) {
   std::vector<const Run*> failures;
   bool modelled = false;
   for (const Run* r : runs) {
-    modelled |= At(*r->result, "modelling").is_object();
+    modelled |= r->result->modelling.has_value();
     if (r->outcome == "success") successes.push_back(r);
     if (r->outcome == "failure") failures.push_back(r);
   }
@@ -273,16 +256,12 @@ json SummarizeModel(const std::vector<const Run*>& runs) {
   std::vector<double> wall;
   std::vector<double> real_time_factor;
   for (const Run* r : runs) {
-    const json& result = *r->result;
-    const json& plan = At(result, "plan");
-    plan_found +=
-        At(plan, "found").is_boolean() && At(plan, "found").get<bool>();
-    std::optional<double> seconds = NumberAt(plan, "seconds");
-    if (!seconds) seconds = NumberAt(At(result, "timings"), "plan");
-    if (seconds) planning.push_back(*seconds);
-    if (auto w = NumberAt(result, "wall_seconds")) wall.push_back(*w);
-    if (auto f = NumberAt(At(result, "execution"), "real_time_factor"))
-      real_time_factor.push_back(*f);
+    const RunRecord& result = *r->result;
+    plan_found += result.plan && result.plan->found;
+    if (auto seconds = PlanningSeconds(result)) planning.push_back(*seconds);
+    if (result.eval) wall.push_back(result.eval->wall_seconds);
+    if (result.execution)
+      real_time_factor.push_back(result.execution->real_time_factor);
   }
 
   return {{"runs", n},
@@ -346,14 +325,10 @@ json Paired(const std::vector<Run>& runs,
 }
 
 // the sorted distinct versions of each component over all runs
-json Versions(const std::vector<Run>& runs) {
+json VersionsSeen(const std::vector<Run>& runs) {
   std::map<std::string, std::set<std::string>> seen;
   for (const Run& r : runs) {
-    const json& versions = At(*r.result, "versions");
-    if (!versions.is_object()) continue;
-    for (const auto& [name, v] : versions.items()) {
-      if (v.is_string()) seen[name].insert(v.get<std::string>());
-    }
+    for (const auto& [name, v] : r.result->versions) seen[name].insert(v);
   }
   json j = json::object();
   for (const auto& [name, values] : seen) j[name] = values;
@@ -481,9 +456,7 @@ Plot PlanningTimesPlot(const std::vector<Run>& runs,
     std::vector<double> seconds;
     for (const Run& r : runs) {
       if (r.model != model) continue;
-      std::optional<double> s = NumberAt(At(*r.result, "plan"), "seconds");
-      if (!s) s = NumberAt(At(*r.result, "timings"), "plan");
-      if (s) seconds.push_back(*s);
+      if (auto s = PlanningSeconds(*r.result)) seconds.push_back(*s);
     }
     if (seconds.empty()) continue;
     std::sort(seconds.begin(), seconds.end());
@@ -536,8 +509,8 @@ Plot ModellingErrorPlot(const std::vector<Run>& runs,
       int k = 0;
       for (const Run& r : runs) {
         if (r.model != model || r.outcome != outcome) continue;
-        const auto d = NumberAt(At(*r.result, "modelling"), "max_axis_offset");
-        if (!d) continue;
+        if (!r.result->modelling) continue;
+        const double* d = &r.result->modelling->quality.max_axis_offset;
         // golden-ratio sequence: evenly spread, the same on every run
         const double jitter = 0.5 * (std::fmod(k * 0.6180339887, 1.0) - 0.5);
         points += fmt::format("{:.4f} {:.6g} {}\n", group + jitter, 1e3 * *d,
@@ -590,18 +563,18 @@ std::string WritePlot(const fs::path& dir, const Plot& p, bool render) {
                p.why_empty);
     return "";
   }
-  WriteText(dir, p.name + ".dat", p.data);
-  WriteText(dir, p.name + ".gp", p.script);
+  models::WriteFileAtomically(dir / (p.name + ".dat"), p.data);
+  models::WriteFileAtomically(dir / (p.name + ".gp"), p.script);
   if (!render) {
     RemoveIfThere(png);
     return fmt::format("plots/{}.gp", p.name);
   }
   const std::string tmp = p.name + ".png.tmp";
-  const std::string cmd = fmt::format(
-      "cd {} && gnuplot -e {} {} > /dev/null 2>&1", ShellQuote(dir.string()),
-      ShellQuote(fmt::format("outfile='{}'", tmp)), ShellQuote(p.name + ".gp"));
-  const int rc = std::system(cmd.c_str());
-  if (rc != 0 || !fs::exists(dir / tmp)) {
+  ProcessSpec gnuplot;
+  gnuplot.argv = {"gnuplot", "-e", fmt::format("outfile='{}'", tmp),
+                  p.name + ".gp"};
+  gnuplot.working_dir = dir;
+  if (!Succeeded(RunProcess(gnuplot)) || !fs::exists(dir / tmp)) {
     RemoveIfThere(dir / tmp);
     RemoveIfThere(png);
     fmt::print(stderr,
@@ -619,7 +592,7 @@ std::vector<std::string> WritePlots(const fs::path& out, const json& summary,
                                     const std::vector<Run>& runs) {
   const fs::path dir = out / "plots";
   fs::create_directories(dir);
-  const bool render = std::system("command -v gnuplot > /dev/null 2>&1") == 0;
+  const bool render = !FindProgram("gnuplot").empty();
   if (!render) {
     fmt::print(stderr,
                "report: warning: gnuplot not found (Debian package "
@@ -639,7 +612,7 @@ std::vector<std::string> WritePlots(const fs::path& out, const json& summary,
 }
 
 // a writable output folder (created when missing)
-fs::path OutputDir(const ReportArgs& args) {
+fs::path OutputDir(const ReportOptions& args) {
   const fs::path out(args.out.empty() ? args.dir : args.out);
   std::error_code ec;
   if (fs::exists(out, ec) && !fs::is_directory(out, ec)) {
@@ -687,49 +660,21 @@ Interval WilsonInterval(int successes, int runs, double z) {
 
 // -------------------------------------------------------------- input --
 
-void ValidateResult(const json& result, const std::string& source) {
-  if (!result.is_object()) {
-    throw UsageError(fmt::format(
-        "{}: expected a JSON object (one climbsim run result), got {}", source,
-        Shown(result)));
-  }
-  const auto require = [&](const char* key) -> const json& {
-    const auto it = result.find(key);
-    if (it == result.end() || it->is_null()) {
-      throw UsageError(
-          fmt::format("{}: missing \"{}\"; a run result needs scenario, seed, "
-                      "model_source and outcome",
-                      source, key));
-    }
-    return *it;
-  };
-  for (const char* key : {"scenario", "model_source"}) {
-    const json& v = require(key);
-    if (!v.is_string() || v.get<std::string>().empty()) {
-      throw UsageError(
-          fmt::format("{}: \"{}\" is {}; expected a non-empty string", source,
-                      key, Shown(v)));
+void ValidateResult(const RunRecord& result, const std::string& source) {
+  for (const auto& [key, value] : {std::pair<const char*, const std::string*>{
+                                       "scenario", &result.scenario},
+                                   {"model_source", &result.model_source}}) {
+    if (value->empty()) {
+      throw UsageError(fmt::format(
+          "{}: \"{}\" is empty; a run result names its scenario and model "
+          "source",
+          source, key));
     }
   }
-  const json& seed = require("seed");
-  const bool seed_ok = seed.is_number_integer() &&
-                       (seed.is_number_unsigned()
-                            ? seed.get<std::uint64_t>() <=
-                                  static_cast<std::uint64_t>(
-                                      std::numeric_limits<long long>::max())
-                            : seed.get<long long>() >= 0);
-  if (!seed_ok) {
+  if (result.seed >
+      static_cast<std::uint64_t>(std::numeric_limits<long long>::max())) {
     throw UsageError(
-        fmt::format("{}: \"seed\" is {}; expected a non-negative integer",
-                    source, Shown(seed)));
-  }
-  const json& outcome = require("outcome");
-  const std::string o = outcome.is_string() ? outcome.get<std::string>() : "";
-  if (o != "success" && o != "failure" && o != "crash") {
-    throw UsageError(fmt::format(
-        "{}: \"outcome\" is {}; expected \"success\", \"failure\" or "
-        "\"crash\"",
-        source, Shown(outcome)));
+        fmt::format("{}: \"seed\" {} is out of range", source, result.seed));
   }
 }
 
@@ -763,29 +708,28 @@ ResultFiles ReadResults(const std::string& dir) {
         "report {}: {} holds no result file (*.json); run the batch first", dir,
         runs.string()));
   }
+  // a file that is not a valid record is named and left out
   ResultFiles files;
   for (const fs::path& path : paths) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in.is_open()) {
-      throw UsageError(fmt::format("{}: cannot open the file", path.string()));
-    }
-    std::stringstream text;
-    text << in.rdbuf();
     try {
-      files.results.push_back(json::parse(text.str()));
-    } catch (const json::parse_error& e) {
-      throw UsageError(
-          fmt::format("{}: not valid JSON ({}); delete or rerun that run",
-                      path.string(), e.what()));
+      files.results.push_back(ReadRunRecord(path.string()));
+      files.files.push_back(path.string());
+    } catch (const RunRecordError& e) {
+      files.skipped.push_back(e.what());
     }
-    files.files.push_back(path.string());
+  }
+  if (files.results.empty()) {
+    throw UsageError(fmt::format(
+        "report {}: none of the {} files in {} is a valid run record (the "
+        "first: {}); rerun them with eval --resume",
+        dir, paths.size(), runs.string(), files.skipped.front()));
   }
   return files;
 }
 
 // ------------------------------------------------------------ summary --
 
-json Summarize(const std::vector<json>& results,
+json Summarize(const std::vector<RunRecord>& results,
                const std::vector<std::string>& sources) {
   if (results.empty()) {
     throw UsageError("Summarize: no run results to summarize");
@@ -822,7 +766,7 @@ json Summarize(const std::vector<json>& results,
           {"seeds", {seed_min, seed_max}},
           {"failure_examples", examples},
           {"paired", Paired(runs, models)},
-          {"versions", Versions(runs)}};
+          {"versions", VersionsSeen(runs)}};
 }
 
 std::string SummaryCsv(const json& summary) {
@@ -966,50 +910,29 @@ std::string SummaryMarkdown(const json& summary) {
   return md;
 }
 
-// ------------------------------------------------------------ command --
+// ------------------------------------------------------------- report --
 
-CLI::App* AddReportCommand(CLI::App& app, ReportArgs* args) {
-  CLI::App* report = app.add_subcommand(
-      "report",
-      "summarize a batch of runs (DIR/runs/*.json): success rate per model "
-      "source with 95% Wilson intervals, failure kinds, planning times, "
-      "modelling error vs. outcome and paired outcomes; writes summary.json, "
-      "summary.csv, summary.md and plots/*.png (gnuplot) and prints the "
-      "Markdown");
-  report->add_option("dir", args->dir, "batch folder holding runs/*.json")
-      ->required();
-  report->add_option("--out", args->out,
-                     "output folder (default: DIR; created when missing)");
-  report->add_flag_callback(
-      "--no-plots", [args]() { args->plots = false; },
-      "do not write plots/ (no gnuplot call)");
-  return report;
-}
-
-int RunReport(const ReportArgs& args) {
+ReportOutput WriteReport(const ReportOptions& args) {
   const ResultFiles files = ReadResults(args.dir);
   const json summary = Summarize(files.results, files.files);
   const fs::path out = OutputDir(args);
 
-  const std::string md = SummaryMarkdown(summary);
-  WriteText(out, "summary.json", summary.dump(2) + "\n");
-  WriteText(out, "summary.csv", SummaryCsv(summary));
-  WriteText(out, "summary.md", md);
-  std::vector<std::string> written = {"summary.json", "summary.csv",
-                                      "summary.md"};
+  ReportOutput report;
+  report.markdown = SummaryMarkdown(summary);
+  report.runs = summary["runs"].get<int>();
+  report.skipped = files.skipped;
+  report.dir = out.string();
+  models::WriteFileAtomically(out / "summary.json", summary.dump(2) + "\n");
+  models::WriteFileAtomically(out / "summary.csv", SummaryCsv(summary));
+  models::WriteFileAtomically(out / "summary.md", report.markdown);
+  report.written = {"summary.json", "summary.csv", "summary.md"};
   if (args.plots) {
     // the runs again, for the per-run figures (already validated)
     const std::vector<Run> runs = ParseRuns(files.results, files.files);
     for (const std::string& f : WritePlots(out, summary, runs))
-      written.push_back(f);
+      report.written.push_back(f);
   }
-
-  // the summary on stdout, what was written on stderr
-  fmt::print("{}", md);
-  fmt::print(stderr, "report: {} runs; wrote {} in {}\n",
-             summary["runs"].get<int>(),
-             fmt::format("{}", fmt::join(written, ", ")), out.string());
-  return 0;
+  return report;
 }
 
-}  // namespace climb::cli
+}  // namespace climb::scenarios

@@ -1,0 +1,127 @@
+#include "common.h"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+
+#include "models/files.h"
+#include "models/truss.h"
+#include "scenarios/process.h"
+#include "scenarios/run_record.h"
+#include "sensors/dataset.h"
+#include "sensors/renderer.h"
+#include "sim/world.h"
+#include "tem/point_cloud.h"
+
+#ifndef CLIMB_SCENARIO_DIR
+#define CLIMB_SCENARIO_DIR "scenarios"
+#endif
+
+namespace climb::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// set by the handler, read on any thread (Scan's progress runs on its worker)
+std::atomic<int> g_signal{0};
+static_assert(std::atomic<int>::is_always_lock_free,
+              "the signal handler needs a lock-free atomic");
+extern "C" void OnSignal(int sig) { g_signal = sig; }
+
+double Now() {
+  return std::chrono::duration<double>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+}  // namespace
+
+bool IsBadInput(const std::exception& e) {
+  return dynamic_cast<const scenarios::ScenarioError*>(&e) ||
+         dynamic_cast<const scenarios::UsageError*>(&e) ||
+         dynamic_cast<const scenarios::RunRecordError*>(&e) ||
+         dynamic_cast<const models::TrussError*>(&e) ||
+         dynamic_cast<const models::FileError*>(&e) ||
+         dynamic_cast<const std::invalid_argument*>(&e) ||
+         dynamic_cast<const sensors::RenderError*>(&e) ||
+         dynamic_cast<const sensors::DatasetError*>(&e) ||
+         dynamic_cast<const sim::MujocoError*>(&e) ||
+         dynamic_cast<const tem::CloudError*>(&e);
+}
+
+std::string ResolveScenario(const std::string& arg) {
+  if (fs::exists(arg)) return arg;
+  const fs::path shipped = fs::path(CLIMB_SCENARIO_DIR) / (arg + ".yaml");
+  if (arg.find('/') == std::string::npos && fs::exists(shipped))
+    return shipped.string();
+  throw UsageError(fmt::format(
+      "scenario '{}' not found: give a path to a .yaml file or the name of a "
+      "shipped scenario in {}",
+      arg, CLIMB_SCENARIO_DIR));
+}
+
+scenarios::Scenario Load(const std::string& arg,
+                         std::optional<std::uint64_t> seed) {
+  return scenarios::LoadScenario(ResolveScenario(arg), seed);
+}
+
+CLI::Validator IntegerIn(long long lo, long long hi, const std::string& what) {
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        try {
+          size_t used = 0;
+          const long long v = std::stoll(text, &used);
+          if (used == text.size() && v >= lo && v <= hi) return "";
+        } catch (const std::exception&) {
+        }
+        return fmt::format("'{}' is not allowed; expected {}", text, what);
+      },
+      what);
+}
+
+void LimitFrames(int frames, sensors::SensorTrajectory* t) {
+  if (frames < 0) return;
+  if (frames < 1 || frames > 100000)
+    throw UsageError(fmt::format("--frames {}: expected 1..100000", frames));
+  if (t->type == "poses") {
+    if (frames > static_cast<int>(t->poses.size())) {
+      throw UsageError(
+          fmt::format("--frames {}: the scenario lists only {} poses", frames,
+                      t->poses.size()));
+    }
+    t->poses.resize(frames);
+  }
+  t->frames = frames;
+}
+
+void CatchInterrupts() {
+  for (int sig : {SIGINT, SIGTERM}) std::signal(sig, OnSignal);
+}
+
+void CheckInterrupted() {
+  if (g_signal != 0) throw Interrupted{g_signal};
+}
+
+Progress::Progress(std::string label)
+    : label_(std::move(label)), tty_(isatty(2)), start_(Now()) {}
+
+void Progress::Update(int done, int total) {
+  CheckInterrupted();
+  const double seconds = Now() - start_;
+  const double fps = seconds > 0 ? done / seconds : 0.0;
+  if (tty_) {
+    fmt::print(stderr, "\r{} {}/{} frames ({:.1f} frames/s)", label_, done,
+               total, fps);
+    if (done == total) fmt::print(stderr, "\n");
+  } else if (done == total || done * 10 / total != (done - 1) * 10 / total) {
+    fmt::print(stderr, "{} {}/{} frames ({:.1f} frames/s)\n", label_, done,
+               total, fps);
+  }
+}
+
+}  // namespace climb::cli

@@ -1,0 +1,64 @@
+#pragma once
+
+// What the climbsim subcommands share: exit codes, bad-input errors,
+// scenario arguments, option validators, progress lines and the interrupt
+// flag set by SIGINT/SIGTERM.
+
+#include <CLI/CLI.hpp>
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+#include "scenarios/scenario.h"
+#include "sensors/sensor_config.h"
+
+namespace climb::cli {
+
+inline constexpr int kExitBadInput = 2;
+inline constexpr const char* kDefaultScenario = "exp1";
+
+using scenarios::UsageError;
+
+/// Errors a user causes with their input (files, options, scenes).
+bool IsBadInput(const std::exception& e);
+
+/// A scenario argument is a path to a file, or the name of a shipped
+/// scenario ("exp1"). Throws UsageError when it is neither.
+std::string ResolveScenario(const std::string& arg);
+/// `seed` replaces the scenario's seed (see scenarios::LoadScenario).
+scenarios::Scenario Load(const std::string& arg,
+                         std::optional<std::uint64_t> seed = std::nullopt);
+
+/// A CLI11 validator for an integer option in [lo, hi], with a plain
+/// message ("'x' is not allowed; expected <what>").
+CLI::Validator IntegerIn(long long lo, long long hi, const std::string& what);
+
+/// --frames N: the first N frames of the trajectory (N < 0: all). Throws
+/// UsageError for N out of range or beyond a pose list.
+void LimitFrames(int frames, sensors::SensorTrajectory* trajectory);
+
+/// Thrown by CheckInterrupted after SIGINT or SIGTERM; main() reports it
+/// and exits with 128 + signal (unwinding removes staging folders).
+struct Interrupted {
+  int signal;
+};
+/// Installs the SIGINT/SIGTERM handlers that CheckInterrupted reads.
+void CatchInterrupts();
+/// Throws Interrupted when a signal arrived (any thread may call it).
+void CheckInterrupted();
+
+/// A progress line on stderr that rewrites itself on a terminal and prints
+/// plain lines (every 10%) otherwise; also checks for an interrupt.
+class Progress {
+ public:
+  explicit Progress(std::string label);
+  void Update(int done, int total);
+
+ private:
+  std::string label_;
+  bool tty_;
+  double start_;
+};
+
+}  // namespace climb::cli

@@ -1,0 +1,207 @@
+#pragma once
+
+// RunRecord: the one definition of a run's result, the content of a run's
+// report.json and of an eval result file (DIR/runs/<id>.json). `run` writes
+// it, `eval` and `report` read it, all through RunRecordToJson and
+// ParseRunRecord; scenarios/README.md describes the fields.
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace climb::scenarios {
+
+/// The schema version written into every record. A record of another
+/// version is refused: raise it when a field changes meaning or type.
+inline constexpr int kRunRecordSchemaVersion = 1;
+
+/// How well a truss model matches the truth (tem::Evaluation's averages).
+struct ModelQuality {
+  int members{0};  // modelled members
+  double recall{0};
+  double precision{0};
+  int split{0};
+  int merged{0};
+  double mean_relative_length_error{0};
+  double mean_length_error{0};       // m
+  double mean_midpoint_distance{0};  // m
+  double mean_axis_angle{0};         // rad
+  double mean_radius_error{0};       // m
+  double mean_axis_offset{0};        // m, at the true midpoint
+  double max_axis_offset{0};         // m
+};
+
+/// The model the planner saw, against the truth (none for "truth").
+struct ModellingRecord {
+  ModelQuality quality;
+  double ground_height{0};  // m, of the model
+  std::string ground_from;  // where ground_height came from
+};
+
+struct PlanRecord {
+  bool found{false};
+  std::string reason;  // why there is no plan ("" when found)
+  int steps{0};
+  int grasps{0};
+  double seconds{0};
+  int ompl_calls{0};
+  int graph_nodes{0};
+  int graph_edges{0};
+  int edges_failed{0};
+  std::string file;  // plan.json, relative to the run folder
+};
+
+/// One executed step (sim::StepRecord).
+struct StepRecordJson {
+  int swing_gripper{2};
+  std::string member;       // the true member grasped ("" when missed)
+  double radial_offset{0};  // m
+  double angle_offset{0};   // rad
+  double s{0};              // m along the member from a
+  double simulated_seconds{0};
+  double max_tracking_error{0};  // rad
+  int touches{0};
+  std::string replan;  // what closed-loop re-planning did
+};
+
+struct ExecutionRecord {
+  bool success{false};
+  int steps_executed{0};
+  double simulated_seconds{0};
+  double wall_seconds{0};
+  double real_time_factor{0};
+  double replan_seconds{0};
+  double max_tracking_error{0};  // rad
+  double max_radial_offset{0};   // m
+  double goal_distance{0};       // m
+  std::vector<StepRecordJson> steps;
+};
+
+struct FailureRecord {
+  /// "no plan", "missed grasp", "collision", ..., or "crash" (eval).
+  std::string kind;
+  std::optional<int> step;  // 1-based, when the failure is at a step
+  std::optional<std::string> member;
+  std::string reason;
+};
+
+struct ScanStageRecord {
+  std::string dataset;  // folder, relative to the run folder
+  int frames{0};
+  int frames_seeing_truss{0};
+  std::uint64_t bytes{0};
+  std::vector<std::string> warnings;
+};
+
+/// What mapping did (tem::MappingSummary and the options it ran with).
+struct MapStageRecord {
+  int frames{0};
+  std::string poses;  // truth | odometry
+  bool icp{false};
+  double leaf{0};  // m
+  std::uint64_t points_back_projected{0};
+  std::uint64_t points_fused{0};
+  std::uint64_t points_kept{0};
+  int icp_converged{0};
+  double seconds_back_projection{0};
+  double seconds_fusion{0};
+  double seconds_icp{0};
+  double seconds_outliers{0};
+  std::optional<double> ate_rmse;  // m, against the true poses
+  std::optional<double> ate_max;   // m
+  std::string cloud;               // file, relative to the run folder
+};
+
+/// Stage timings of the modelling (s).
+struct ModelTimings {
+  double normals{0};
+  double planes{0};
+  double cylinders{0};
+  double initial_total{0};
+  double sliding{0};
+  double merging{0};
+  double tem_total{0};
+};
+
+struct ModelStageRecord {
+  std::string dir;  // the model's folder, relative to the run folder
+  ModelQuality initial;
+  ModelQuality tem;
+  ModelTimings timings;
+};
+
+struct VideoRecord {
+  std::string file;
+  int frames{0};
+  double fps{0};
+  std::string overlay;
+};
+
+/// The stages before planning; each is there when it ran.
+struct StageRecords {
+  std::optional<ScanStageRecord> scan;
+  std::optional<MapStageRecord> map;
+  std::optional<ModelStageRecord> model;
+};
+
+/// Wall-clock seconds per stage; a stage that did not run has none.
+struct RunTimings {
+  std::optional<double> scene, scan, map, model, plan, execute, total;
+};
+
+/// What `eval` adds to a run's record in DIR/runs/<id>.json.
+struct EvalRecord {
+  std::string run_id;
+  double wall_seconds{0};  // of the child process
+  std::string log;         // relative to DIR
+  // crashed runs only
+  std::optional<std::string> work;
+  std::optional<int> exit_code;
+  std::optional<int> signal;
+};
+
+struct RunRecord {
+  int schema_version{kRunRecordSchemaVersion};
+  std::string scenario;  // name
+  std::string scenario_file;
+  std::uint64_t seed{0};
+  std::string model_source;    // truth | initial | tem
+  std::string execution_mode;  // "closed loop" | "open loop" ("" for crash)
+  std::map<std::string, std::string> versions;
+  /// "success", "failure", or "crash" (a run eval saw die).
+  std::string outcome;
+  std::string failure_reason;                // "" on success
+  std::optional<FailureRecord> failure;      // none on success
+  std::optional<PlanRecord> plan;            // none for a crash
+  std::optional<ExecutionRecord> execution;  // when there was a plan
+  std::optional<ModellingRecord> modelling;  // when a model was made
+  StageRecords stages;
+  std::optional<VideoRecord> video;
+  RunTimings timings;
+  std::optional<EvalRecord> eval;
+};
+
+/// A record that cannot be read: names the source, the field and why.
+class RunRecordError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// The record as JSON text (2-space indented, a final newline). Keys are
+/// sorted, so equal records give equal bytes.
+std::string RunRecordToJson(const RunRecord& record);
+
+/// Parses a record written by RunRecordToJson. Throws RunRecordError naming
+/// `source` for text that is not JSON, a record of another schema version
+/// (or none: records from before versioning) and a missing or mistyped
+/// field.
+RunRecord ParseRunRecord(const std::string& text, const std::string& source);
+
+/// ParseRunRecord of a file's content; throws RunRecordError naming the file
+/// when it cannot be read.
+RunRecord ReadRunRecord(const std::string& path);
+
+}  // namespace climb::scenarios

@@ -1,0 +1,106 @@
+#pragma once
+
+// The stages of the loop before planning, as the `run` loop and the
+// `dataset`, `map` and `model` subcommands share them: scan a scenario into
+// a TUM RGB-D dataset, map a dataset into a cloud, model a cloud (initial
+// modelling + TEM, evaluated against a truth) and write the model's files.
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+
+#include "models/camera.h"
+#include "models/truss.h"
+#include "scenarios/run_record.h"
+#include "scenarios/scenario.h"
+#include "sensors/dataset.h"
+#include "sensors/scan.h"
+#include "tem/evaluation.h"
+#include "tem/mapping.h"
+#include "tem/modelling.h"
+#include "tem/point_cloud.h"
+
+namespace climb::scenarios {
+
+/// Called after each frame: (frames done, frames in all).
+using ProgressFn = std::function<void(int, int)>;
+
+/// The versions of climbsim and MuJoCo ({"climbsim": "0.1.0", "mujoco":
+/// "2.2.2"}).
+std::map<std::string, std::string> Versions();
+
+struct ScanOutcome {
+  sensors::ScanSummary summary;
+  std::uint64_t bytes{0};  // written
+  models::CameraIntrinsics K;
+};
+
+/// Renders the scenario's sensor trajectory in its true scene (the robot at
+/// its start) and writes it into `dir` as a TUM RGB-D dataset with its
+/// meta.json (scenario, seed, camera, noise, versions, warnings). Throws
+/// std::invalid_argument for a bad camera or noise model.
+ScanOutcome ScanToDataset(const Scenario& scenario,
+                          const sensors::ScanOptions& options,
+                          const std::filesystem::path& dir,
+                          const ProgressFn& progress);
+
+/// Fuses every frame of `dataset` (which needs a pose for each frame);
+/// with `remove_robot`, the pixels that a frame's mask labels as robot are
+/// dropped first. Throws std::invalid_argument naming the frame when one
+/// has no pose.
+tem::MapResult MapDataset(const sensors::Dataset& dataset,
+                          const tem::MappingOptions& options, bool remove_robot,
+                          const ProgressFn& progress);
+
+/// The record of a mapping run.
+MapStageRecord MapRecordOf(const tem::MappingSummary& summary,
+                           const tem::MappingOptions& options);
+
+/// Initial modelling and TEM of one cloud, evaluated against the truth
+/// when one was given.
+struct Modelled {
+  tem::InitialResult initial;
+  tem::TemResult tem;
+  double tem_seconds{0};
+  std::optional<tem::Evaluation> initial_eval;
+  std::optional<tem::Evaluation> tem_eval;
+};
+
+/// Runs initial modelling and TEM on `cloud` and, with `truth`, evaluates
+/// both. Throws std::invalid_argument for bad options.
+Modelled ModelCloud(const tem::PointCloud& cloud, const ModellingConfig& config,
+                    const models::Truss* truth);
+
+/// Where the modelled cloud came from, for the model's report.json.
+struct CloudInfo {
+  std::string file;
+  std::size_t points{0};  // modelled
+  std::optional<std::size_t> points_in_file;
+  std::optional<std::size_t> dropped_nonfinite;
+};
+
+/// Writes a model's files into `dir`: initial.json and members.json (the
+/// truss schema), report.json (parameters, points, planes, cylinders, what
+/// TEM did, timings and, with an evaluation, the errors per member) and,
+/// with an evaluation, metrics.csv and figures/*.png (gnuplot, when it is
+/// installed). Throws models::FileError when a file cannot be written.
+void WriteModelOutputs(const std::filesystem::path& dir, const Modelled& m,
+                       const ModellingConfig& config, const CloudInfo& cloud);
+
+/// The model's stage timings.
+ModelTimings ModelTimingsOf(const Modelled& m);
+
+/// One line per modelling stage, for a log.
+std::string ModelSummary(const Modelled& m);
+
+/// The averages of an evaluation.
+ModelQuality QualityOf(const tem::Evaluation& e);
+
+/// The height of the ground seen by the modelling: the lowest
+/// near-horizontal plane it removed (none when it removed none).
+std::optional<double> GroundFromPlanes(const tem::InitialResult& initial);
+
+}  // namespace climb::scenarios

@@ -1,0 +1,158 @@
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "scenarios/stages.h"
+#include "sensors/renderer.h"
+
+namespace climb::scenarios {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+tem::MapResult MapDataset(const sensors::Dataset& dataset,
+                          const tem::MappingOptions& options, bool remove_robot,
+                          const ProgressFn& progress) {
+  for (size_t i = 0; i < dataset.frames.size(); ++i) {
+    if (!dataset.frames[i].X_WO) {
+      throw std::invalid_argument(fmt::format(
+          "{}: depth frame {} ({}) has no pose within 20 ms in "
+          "groundtruth.txt; mapping needs X_WO of every frame (--poses truth "
+          "uses it, --poses odometry simulates drift from it)",
+          dataset.dir.string(), i, dataset.frames[i].depth_file));
+    }
+  }
+  tem::Mapper mapper(dataset.K, options);
+  const int total = static_cast<int>(dataset.frames.size());
+  for (int i = 0; i < total; ++i) {
+    models::DepthImage depth = dataset.LoadDepth(i);
+    // robot self-filtering: the robot's own body is not truss (the
+    // simulated Climbot knows where it is; the masks say which pixels)
+    if (remove_robot && !dataset.frames[i].mask_file.empty()) {
+      const models::LabelImage mask = dataset.LoadMask(i);
+      for (size_t p = 0; p < depth.depth.size(); ++p) {
+        const int label = mask.label[p];
+        if (label >= sensors::kLabelRobotBase &&
+            label < sensors::kLabelRobotBase + 10000) {
+          depth.depth[p] = 0.0f;
+        }
+      }
+    }
+    mapper.Add(depth, *dataset.frames[i].X_WO);
+    if (progress) progress(i + 1, total);
+  }
+  return mapper.Finish();
+}
+
+MapStageRecord MapRecordOf(const tem::MappingSummary& s,
+                           const tem::MappingOptions& options) {
+  MapStageRecord r;
+  r.frames = static_cast<int>(s.frames);
+  r.poses = tem::ToString(options.poses);
+  r.icp = options.icp;
+  r.leaf = options.leaf;
+  r.points_back_projected = s.points_back_projected;
+  r.points_fused = s.points_fused;
+  r.points_kept = s.points_kept;
+  r.icp_converged = static_cast<int>(s.icp_converged);
+  r.seconds_back_projection = s.seconds_back_projection;
+  r.seconds_fusion = s.seconds_fusion;
+  r.seconds_icp = s.seconds_icp;
+  r.seconds_outliers = s.seconds_outliers;
+  r.ate_rmse = s.ate_rmse;
+  r.ate_max = s.ate_max;
+  return r;
+}
+
+Modelled ModelCloud(const tem::PointCloud& cloud, const ModellingConfig& config,
+                    const models::Truss* truth) {
+  Modelled m;
+  m.initial = tem::ModelInitial(cloud, config.initial);
+  const auto t0 = Clock::now();
+  m.tem = tem::CompleteMembers(m.initial.cloud, m.initial.members,
+                               m.initial.member_points, config.tem,
+                               m.initial.normals);
+  m.tem_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  if (truth) {
+    m.initial_eval =
+        tem::Evaluate(*truth, m.initial.members, &cloud, config.evaluation);
+    m.tem_eval =
+        tem::Evaluate(*truth, m.tem.members, &cloud, config.evaluation);
+  }
+  return m;
+}
+
+ModelTimings ModelTimingsOf(const Modelled& m) {
+  ModelTimings t;
+  t.normals = m.initial.seconds_normals;
+  t.planes = m.initial.seconds_planes;
+  t.cylinders = m.initial.seconds_cylinders;
+  t.initial_total = m.initial.seconds_total;
+  t.sliding = m.tem.seconds_sliding;
+  t.merging = m.tem.seconds_merging;
+  t.tem_total = m.tem_seconds;
+  return t;
+}
+
+std::string ModelSummary(const Modelled& m) {
+  std::string s = fmt::format(
+      "  initial  {} planes, {} cylinders, {} members from {} points in "
+      "{:.2f} s (normals {:.2f}, planes {:.2f}, cylinders {:.2f})\n",
+      m.initial.planes.size(), m.initial.cylinders.size(),
+      m.initial.members.size(), m.initial.points_in, m.initial.seconds_total,
+      m.initial.seconds_normals, m.initial.seconds_planes,
+      m.initial.seconds_cylinders);
+  s += fmt::format(
+      "  tem      {} members in {:.2f} s (sliding {:.2f}, merging {:.3f})\n",
+      m.tem.members.size(), m.tem.seconds_sliding + m.tem.seconds_merging,
+      m.tem.seconds_sliding, m.tem.seconds_merging);
+  if (m.initial.members.empty()) {
+    s += fmt::format("  empty model: {}\n", m.initial.stop_reason);
+  }
+  if (m.tem_eval) {
+    const auto line = [](const char* name, const tem::Evaluation& e) {
+      return fmt::format(
+          "  {:<8} length error {:.2f}% ({:.1f} mm), midpoint {:.1f} mm, "
+          "angle {:.2f} deg, radius {:.1f} mm; recall {:.0f}% precision "
+          "{:.0f}%, {} split, {} merged\n",
+          name, 100 * e.mean_relative_length_error, 1e3 * e.mean_length_error,
+          1e3 * e.mean_midpoint_distance, e.mean_axis_angle * 180 / M_PI,
+          1e3 * e.mean_radius_error, 100 * e.recall, 100 * e.precision, e.split,
+          e.merged);
+    };
+    s += line("initial", *m.initial_eval);
+    s += line("TEM", *m.tem_eval);
+  }
+  return s;
+}
+
+ModelQuality QualityOf(const tem::Evaluation& e) {
+  ModelQuality q;
+  q.members = static_cast<int>(e.model_members);
+  q.recall = e.recall;
+  q.precision = e.precision;
+  q.split = static_cast<int>(e.split);
+  q.merged = static_cast<int>(e.merged);
+  q.mean_relative_length_error = e.mean_relative_length_error;
+  q.mean_length_error = e.mean_length_error;
+  q.mean_midpoint_distance = e.mean_midpoint_distance;
+  q.mean_axis_angle = e.mean_axis_angle;
+  q.mean_radius_error = e.mean_radius_error;
+  q.mean_axis_offset = e.mean_axis_offset;
+  q.max_axis_offset = e.max_axis_offset;
+  return q;
+}
+
+std::optional<double> GroundFromPlanes(const tem::InitialResult& initial) {
+  std::optional<double> ground;
+  for (const tem::PlaneInfo& p : initial.planes) {
+    const Eigen::Vector3d n = p.coefficients.head<3>();
+    if (std::abs(n.z()) < 0.95 * n.norm()) continue;
+    const double z = -p.coefficients[3] / n.z();
+    if (!ground || z < *ground) ground = z;
+  }
+  return ground;
+}
+
+}  // namespace climb::scenarios

@@ -1,0 +1,317 @@
+#include "scenarios/run.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <nlohmann/json.hpp>
+
+#include "models/check.h"
+#include "models/files.h"
+#include "planner/motion.h"
+#include "planner/planner.h"
+#include "scenarios/climb.h"
+#include "scenarios/stages.h"
+#include "sensors/dataset.h"
+#include "sim/scene.h"
+#include "tem/modelling.h"
+#include "tem/point_cloud.h"
+
+namespace climb::scenarios {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+constexpr const char* kScope = "RunOptions";
+
+// Seconds since the last lap (or construction).
+class Laps {
+ public:
+  double Lap() {
+    const auto now = Clock::now();
+    const double s = std::chrono::duration<double>(now - last_).count();
+    last_ = now;
+    return s;
+  }
+  double Total() const {
+    return std::chrono::duration<double>(Clock::now() - start_).count();
+  }
+
+ private:
+  Clock::time_point start_{Clock::now()};
+  Clock::time_point last_{start_};
+};
+
+// scene: the true truss with the robot at its start, proved to compile
+void WriteScene(const Scenario& sc, const fs::path& dir) {
+  const std::string xml = sim::BuildScene(sc.truss, sc.start);
+  { const sim::World world(xml, sc.source); }
+  models::WriteFileAtomically(dir / "scene.xml", xml);
+  models::WriteFileAtomically(dir / "truss.json",
+                              models::TrussToJson(sc.truss));
+}
+
+// scan: the sensor trajectory in the true scene, as a TUM RGB-D dataset
+void Scan(const Scenario& sc, const fs::path& dir, RunObserver& observer,
+          RunRecord* record) {
+  sensors::ScanOptions scan_options;
+  scan_options.sensor = sc.sensor;
+  scan_options.seed = sc.seed;
+  scan_options.masks = true;  // for robot self-filtering in the map
+  observer.OnStageStart("scan");
+  Laps laps;
+  const ScanOutcome scan = ScanToDataset(
+      sc, scan_options, dir / "scan",
+      [&](int done, int total) { observer.OnProgress("scan", done, total); });
+  const double seconds = laps.Lap();
+  record->timings.scan = seconds;
+  ScanStageRecord& r = record->stages.scan.emplace();
+  r.dataset = "scan";
+  r.frames = scan.summary.frames;
+  r.frames_seeing_truss = scan.summary.frames_seeing_truss;
+  r.bytes = scan.bytes;
+  r.warnings = scan.summary.warnings;
+  observer.OnStageEnd("scan", seconds,
+                      fmt::format("  scan     {} frames in {:.2f} s ({} see "
+                                  "the truss)\n",
+                                  r.frames, seconds, r.frames_seeing_truss));
+}
+
+// map: the frames fused into one cloud (robot pixels filtered out)
+tem::PointCloud Map(const Scenario& sc, const fs::path& dir,
+                    RunObserver& observer, RunRecord* record) {
+  observer.OnStageStart("map");
+  Laps laps;
+  const sensors::Dataset dataset = sensors::ReadDataset(dir / "scan");
+  tem::MapResult map = MapDataset(
+      dataset, sc.modelling.mapping, true,
+      [&](int done, int total) { observer.OnProgress("map", done, total); });
+  tem::WriteCloud(map.cloud, dir / "cloud.pcd");
+  const double seconds = laps.Lap();
+  record->timings.map = seconds;
+  MapStageRecord& r = record->stages.map.emplace(
+      MapRecordOf(map.summary, sc.modelling.mapping));
+  r.cloud = "cloud.pcd";
+  observer.OnStageEnd("map", seconds,
+                      fmt::format("  map      {} points in {:.2f} s\n",
+                                  map.cloud.size(), seconds));
+  return std::move(map.cloud);
+}
+
+// model: initial modelling and TEM, evaluated against the truth; the
+// linkers measured in the cloud at the members' ends, the ground from the
+// planes removed
+models::Truss Model(const Scenario& sc, const tem::PointCloud& cloud,
+                    const RunOptions& options, RunObserver& observer,
+                    RunRecord* record) {
+  observer.OnStageStart("model");
+  Laps laps;
+  const fs::path dir = options.out_dir / "model";
+  fs::create_directories(dir);
+  const Modelled m = ModelCloud(cloud, sc.modelling, &sc.truss);
+  CloudInfo info;
+  info.file = "cloud.pcd";
+  info.points = cloud.size();
+  WriteModelOutputs(dir, m, sc.modelling, info);
+  const bool tem = options.model_source == "tem";
+  models::Truss model = sc.truss;
+  model.members = tem ? m.tem.members : m.initial.members;
+  // TEM models members only: the linkers are measured at their ends, in
+  // the cloud without its planes
+  model.linkers = tem::ModelLinkers(m.initial.cloud, model.members);
+  const std::optional<double> ground = GroundFromPlanes(m.initial);
+  model.ground_height = ground.value_or(sc.truss.ground_height);
+  const double seconds = laps.Lap();
+  record->timings.model = seconds;
+
+  ModellingRecord& modelling = record->modelling.emplace();
+  modelling.quality = QualityOf(tem ? *m.tem_eval : *m.initial_eval);
+  modelling.ground_height = model.ground_height;
+  modelling.ground_from = ground ? "the lowest horizontal plane removed"
+                                 : "the true truss (no plane found)";
+  record->stages.model =
+      ModelStageRecord{"model", QualityOf(*m.initial_eval),
+                       QualityOf(*m.tem_eval), ModelTimingsOf(m)};
+  observer.OnStageEnd("model", seconds, ModelSummary(m));
+  return model;
+}
+
+PlanRecord PlanRecordOf(const ClimbResult& climb) {
+  const planner::PlanStatistics& st = climb.plan.statistics;
+  PlanRecord p;
+  p.found = climb.plan.found;
+  p.reason = climb.plan.reason;
+  p.steps = static_cast<int>(climb.plan.steps.size());
+  p.grasps = static_cast<int>(climb.plan.grasps.size());
+  p.seconds = climb.plan_seconds;
+  p.ompl_calls = st.ompl_calls;
+  p.graph_nodes = st.graph_nodes;
+  p.graph_edges = st.graph_edges;
+  p.edges_failed = st.edges_failed;
+  p.file = "plan.json";
+  return p;
+}
+
+ExecutionRecord ExecutionRecordOf(const sim::ExecutionResult& e) {
+  ExecutionRecord r;
+  r.success = e.success;
+  r.steps_executed = static_cast<int>(e.steps.size());
+  r.simulated_seconds = e.simulated_seconds;
+  r.wall_seconds = e.wall_seconds;
+  r.real_time_factor = e.simulated_seconds / std::max(e.wall_seconds, 1e-9);
+  r.replan_seconds = e.replan_seconds;
+  r.max_tracking_error = e.max_tracking_error;
+  r.max_radial_offset = e.max_radial_offset;
+  r.goal_distance = e.goal_distance;
+  for (const sim::StepRecord& s : e.steps) {
+    r.steps.push_back({s.swing, s.member, s.radial_offset, s.angle_offset, s.s,
+                       s.simulated_seconds, s.max_tracking_error, s.touches,
+                       s.replan});
+  }
+  return r;
+}
+
+// plan.json: the plan, with the model it was made on and the start's match
+std::string PlanFile(const ClimbResult& climb,
+                     const std::string& model_source) {
+  json plan = json::parse(planner::PlanToJson(climb.plan));
+  plan["model_source"] = model_source;
+  plan["start_match"] = {{"found", climb.start.found},
+                         {"reason", climb.start.reason},
+                         {"member", climb.start.placement.member},
+                         {"s", climb.start.placement.s},
+                         {"angle", climb.start.placement.angle},
+                         {"offset", climb.start.offset},
+                         {"axis_angle", climb.start.angle}};
+  return plan.dump(2) + "\n";
+}
+
+// the climb's outcome, plan and execution into the record
+void RecordClimb(const ClimbResult& climb, RunRecord* record) {
+  record->timings.plan = climb.plan_seconds;
+  record->timings.execute = climb.execute_seconds;
+  record->plan = PlanRecordOf(climb);
+  if (climb.execution) record->execution = ExecutionRecordOf(*climb.execution);
+  record->outcome = climb.outcome;
+  record->failure_reason = climb.reason;
+  if (climb.outcome != "success") {
+    FailureRecord& f = record->failure.emplace();
+    f.kind = climb.failure_kind;
+    if (climb.failed_step > 0) f.step = climb.failed_step;
+    if (!climb.failure_member.empty()) f.member = climb.failure_member;
+    f.reason = climb.reason;
+  }
+}
+
+// the one-line summaries of planning and execution
+void ReportClimb(const ClimbResult& climb, RunObserver& observer) {
+  if (climb.plan.found) {
+    observer.OnStageEnd(
+        "plan", climb.plan_seconds,
+        fmt::format(
+            "  plan     {} steps over {} grasps in {:.2f} s ({} OMPL calls)\n",
+            climb.plan.steps.size(), climb.plan.grasps.size(),
+            climb.plan_seconds, climb.plan.statistics.ompl_calls));
+  }
+  if (climb.execution) {
+    const sim::ExecutionResult& e = *climb.execution;
+    observer.OnStageEnd(
+        "execute", climb.execute_seconds,
+        fmt::format("  execute  {} of {} steps, {:.1f} s simulated in {:.2f} "
+                    "s ({:.0f}x real time), grasps within {:.1f} mm of the "
+                    "axis\n",
+                    e.steps.size(), climb.plan.steps.size(),
+                    e.simulated_seconds, e.wall_seconds,
+                    e.simulated_seconds / std::max(e.wall_seconds, 1e-9),
+                    e.max_radial_offset * 1e3));
+  }
+}
+
+// plan on the model, execute on the truth
+ClimbResult PlanAndExecute(const Scenario& sc, const models::Truss& model,
+                           const RunOptions& options, RunObserver& observer) {
+  ClimbOptions climb;
+  climb.planner.seed = sc.seed;
+  climb.planner.time_limit = options.time_limit;
+  climb.closed_loop = options.closed_loop;
+  if (options.overlay_model && options.model_source != "truth")
+    climb.scene.overlay = model.members;
+  if (observer.frame_period() > 0) {
+    climb.execution.on_frame = [&observer](sim::World& world) {
+      observer.OnExecutionFrame(world);
+    };
+    climb.execution.frame_period = observer.frame_period();
+  }
+  observer.OnStageStart("plan");
+  return Climb(sc.truss, model, sc.start, sc.goal.point, sc.goal.tolerance, {},
+               climb);
+}
+
+}  // namespace
+
+void RunOptions::Validate() const {
+  if (model_source != "truth" && model_source != "initial" &&
+      model_source != "tem") {
+    throw std::invalid_argument(fmt::format(
+        "{}.model_source = \"{}\" is not allowed; expected truth, initial or "
+        "tem",
+        kScope, model_source));
+  }
+  if (!fs::is_directory(out_dir)) {
+    throw std::invalid_argument(fmt::format(
+        "{}.out_dir = \"{}\" is not allowed; expected an existing folder",
+        kScope, out_dir.string()));
+  }
+  models::RequireField(time_limit > 0 && time_limit <= 3600, kScope,
+                       "time_limit", time_limit, "0 < seconds <= 3600");
+}
+
+RunRecord RunScenario(const Scenario& sc, const RunOptions& options,
+                      RunObserver* observer) {
+  options.Validate();
+  RunObserver silent;
+  RunObserver& obs = observer ? *observer : silent;
+  Laps laps;
+  RunRecord record;
+  record.scenario = sc.name;
+  record.scenario_file = sc.source;
+  record.seed = sc.seed;
+  record.model_source = options.model_source;
+  record.execution_mode = options.closed_loop ? "closed loop" : "open loop";
+  record.versions = Versions();
+  record.versions["ompl"] = planner::OmplVersion();
+
+  obs.OnStageStart("scene");
+  WriteScene(sc, options.out_dir);
+  record.timings.scene = laps.Lap();
+  obs.OnStageEnd("scene", *record.timings.scene,
+                 fmt::format("  scene    {} members, {} linkers\n",
+                             sc.truss.members.size(), sc.truss.linkers.size()));
+
+  // the truss model the planner sees
+  models::Truss model = sc.truss;
+  if (options.model_source != "truth") {
+    Scan(sc, options.out_dir, obs, &record);
+    const tem::PointCloud cloud = Map(sc, options.out_dir, obs, &record);
+    model = Model(sc, cloud, options, obs, &record);
+  }
+  models::WriteFileAtomically(options.out_dir / "model_truss.json",
+                              models::TrussToJson(model));
+
+  const ClimbResult climb = PlanAndExecute(sc, model, options, obs);
+  RecordClimb(climb, &record);
+  models::WriteFileAtomically(options.out_dir / "plan.json",
+                              PlanFile(climb, options.model_source));
+  ReportClimb(climb, obs);
+  record.timings.total = laps.Total();
+  return record;
+}
+
+void WriteRunRecord(const fs::path& dir, const RunRecord& record) {
+  models::WriteFileAtomically(dir / "report.json", RunRecordToJson(record));
+}
+
+}  // namespace climb::scenarios

@@ -1,0 +1,324 @@
+#include "scenarios/run_record.h"
+
+#include <fmt/format.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+// std::optional as JSON: null when empty
+namespace nlohmann {
+template <typename T>
+struct adl_serializer<std::optional<T>> {
+  static void to_json(json& j, const std::optional<T>& o) {
+    j = o ? json(*o) : json(nullptr);
+  }
+  static void from_json(const json& j, std::optional<T>& o) {
+    if (j.is_null()) {
+      o.reset();
+    } else {
+      o = j.get<T>();
+    }
+  }
+};
+}  // namespace nlohmann
+
+namespace climb::scenarios {
+
+using nlohmann::json;
+
+// the parts written as they are declared (every key present)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ModelQuality, members, recall, precision,
+                                   split, merged, mean_relative_length_error,
+                                   mean_length_error, mean_midpoint_distance,
+                                   mean_axis_angle, mean_radius_error,
+                                   mean_axis_offset, max_axis_offset)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(PlanRecord, found, reason, steps, grasps,
+                                   seconds, ompl_calls, graph_nodes,
+                                   graph_edges, edges_failed, file)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(StepRecordJson, swing_gripper, member,
+                                   radial_offset, angle_offset, s,
+                                   simulated_seconds, max_tracking_error,
+                                   touches, replan)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ExecutionRecord, success, steps_executed,
+                                   simulated_seconds, wall_seconds,
+                                   real_time_factor, replan_seconds,
+                                   max_tracking_error, max_radial_offset,
+                                   goal_distance, steps)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(FailureRecord, kind, step, member, reason)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ScanStageRecord, dataset, frames,
+                                   frames_seeing_truss, bytes, warnings)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ModelTimings, normals, planes, cylinders,
+                                   initial_total, sliding, merging, tem_total)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ModelStageRecord, dir, initial, tem, timings)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(VideoRecord, file, frames, fps, overlay)
+
+// ------------------------------------------- the parts laid out by hand --
+
+// the model's quality and its ground in one object
+void to_json(json& j, const ModellingRecord& m) {
+  j = m.quality;
+  j["ground_height"] = m.ground_height;
+  j["ground_from"] = m.ground_from;
+}
+void from_json(const json& j, ModellingRecord& m) {
+  j.get_to(m.quality);
+  j.at("ground_height").get_to(m.ground_height);
+  j.at("ground_from").get_to(m.ground_from);
+}
+
+// the mapping's timings grouped under "seconds"
+void to_json(json& j, const MapStageRecord& m) {
+  j = {{"frames", m.frames},
+       {"poses", m.poses},
+       {"icp", m.icp},
+       {"leaf", m.leaf},
+       {"points_back_projected", m.points_back_projected},
+       {"points_fused", m.points_fused},
+       {"points_kept", m.points_kept},
+       {"icp_converged", m.icp_converged},
+       {"seconds",
+        {{"back_projection", m.seconds_back_projection},
+         {"fusion", m.seconds_fusion},
+         {"icp", m.seconds_icp},
+         {"outliers", m.seconds_outliers}}},
+       {"ate_rmse", m.ate_rmse},
+       {"ate_max", m.ate_max},
+       {"cloud", m.cloud}};
+}
+void from_json(const json& j, MapStageRecord& m) {
+  j.at("frames").get_to(m.frames);
+  j.at("poses").get_to(m.poses);
+  j.at("icp").get_to(m.icp);
+  j.at("leaf").get_to(m.leaf);
+  j.at("points_back_projected").get_to(m.points_back_projected);
+  j.at("points_fused").get_to(m.points_fused);
+  j.at("points_kept").get_to(m.points_kept);
+  j.at("icp_converged").get_to(m.icp_converged);
+  const json& s = j.at("seconds");
+  s.at("back_projection").get_to(m.seconds_back_projection);
+  s.at("fusion").get_to(m.seconds_fusion);
+  s.at("icp").get_to(m.seconds_icp);
+  s.at("outliers").get_to(m.seconds_outliers);
+  j.at("ate_rmse").get_to(m.ate_rmse);
+  j.at("ate_max").get_to(m.ate_max);
+  j.at("cloud").get_to(m.cloud);
+}
+
+namespace {
+
+// an optional value: written when present, read when present and not null
+template <typename T>
+void Put(json& j, const char* key, const std::optional<T>& v) {
+  if (v) j[key] = *v;
+}
+template <typename T>
+void Get(const json& j, const char* key, std::optional<T>* v) {
+  const auto it = j.find(key);
+  if (it == j.end() || it->is_null()) {
+    v->reset();
+  } else {
+    *v = it->template get<T>();
+  }
+}
+
+json TimingsJson(const RunTimings& t) {
+  json j = json::object();
+  Put(j, "scene", t.scene);
+  Put(j, "scan", t.scan);
+  Put(j, "map", t.map);
+  Put(j, "model", t.model);
+  Put(j, "plan", t.plan);
+  Put(j, "execute", t.execute);
+  Put(j, "total", t.total);
+  return j;
+}
+
+RunTimings TimingsFrom(const json& j) {
+  RunTimings t;
+  Get(j, "scene", &t.scene);
+  Get(j, "scan", &t.scan);
+  Get(j, "map", &t.map);
+  Get(j, "model", &t.model);
+  Get(j, "plan", &t.plan);
+  Get(j, "execute", &t.execute);
+  Get(j, "total", &t.total);
+  return t;
+}
+
+json StagesJson(const StageRecords& s) {
+  json j = json::object();
+  Put(j, "scan", s.scan);
+  Put(j, "map", s.map);
+  Put(j, "model", s.model);
+  return j;
+}
+
+StageRecords StagesFrom(const json& j) {
+  StageRecords s;
+  Get(j, "scan", &s.scan);
+  Get(j, "map", &s.map);
+  Get(j, "model", &s.model);
+  return s;
+}
+
+// eval's fields sit at the top level of a result file, next to the run's
+void PutEval(json& j, const EvalRecord& e) {
+  j["run_id"] = e.run_id;
+  j["wall_seconds"] = e.wall_seconds;
+  j["log"] = e.log;
+  Put(j, "work", e.work);
+  Put(j, "exit_code", e.exit_code);
+  Put(j, "signal", e.signal);
+}
+
+std::optional<EvalRecord> EvalFrom(const json& j) {
+  if (!j.contains("run_id")) return std::nullopt;
+  EvalRecord e;
+  j.at("run_id").get_to(e.run_id);
+  j.at("wall_seconds").get_to(e.wall_seconds);
+  j.at("log").get_to(e.log);
+  Get(j, "work", &e.work);
+  Get(j, "exit_code", &e.exit_code);
+  Get(j, "signal", &e.signal);
+  return e;
+}
+
+// The path of the first field of `given` whose JSON type differs from the
+// one in `shape` (a record with every part present); "" when none does.
+// nlohmann's type errors do not name the field, so the reader looks it up.
+std::string FirstMismatch(const json& shape, const json& given,
+                          const std::string& path) {
+  if (shape.is_null()) return "";  // optional: any type is checked later
+  const auto kind = [](const json& v) {
+    return v.is_number() ? std::string("number") : std::string(v.type_name());
+  };
+  if (kind(shape) != kind(given)) return path.empty() ? "(the record)" : path;
+  if (shape.is_object()) {
+    for (const auto& [key, value] : shape.items()) {
+      const std::string here = path.empty() ? key : path + "." + key;
+      const auto it = given.find(key);
+      if (it == given.end()) return here + " (missing)";
+      if (!(value.is_null() || it->is_null())) {
+        const std::string bad = FirstMismatch(value, *it, here);
+        if (!bad.empty()) return bad;
+      }
+    }
+  }
+  return "";
+}
+
+// A record with every optional part present, as the shape of the schema.
+json FullShape();
+
+json RecordJson(const RunRecord& r) {
+  json j = {{"schema_version", r.schema_version},
+            {"scenario", r.scenario},
+            {"scenario_file", r.scenario_file},
+            {"seed", r.seed},
+            {"model_source", r.model_source},
+            {"execution_mode", r.execution_mode},
+            {"versions", r.versions},
+            {"outcome", r.outcome},
+            {"failure_reason", r.failure_reason},
+            {"failure", r.failure},
+            {"plan", r.plan},
+            {"execution", r.execution},
+            {"modelling", r.modelling},
+            {"stages", StagesJson(r.stages)},
+            {"video", r.video},
+            {"timings", TimingsJson(r.timings)}};
+  if (r.eval) PutEval(j, *r.eval);
+  return j;
+}
+
+RunRecord RecordFrom(const json& j) {
+  RunRecord r;
+  j.at("schema_version").get_to(r.schema_version);
+  j.at("scenario").get_to(r.scenario);
+  j.at("scenario_file").get_to(r.scenario_file);
+  j.at("seed").get_to(r.seed);
+  j.at("model_source").get_to(r.model_source);
+  j.at("execution_mode").get_to(r.execution_mode);
+  j.at("versions").get_to(r.versions);
+  j.at("outcome").get_to(r.outcome);
+  j.at("failure_reason").get_to(r.failure_reason);
+  j.at("failure").get_to(r.failure);
+  j.at("plan").get_to(r.plan);
+  j.at("execution").get_to(r.execution);
+  j.at("modelling").get_to(r.modelling);
+  r.stages = StagesFrom(j.at("stages"));
+  j.at("video").get_to(r.video);
+  r.timings = TimingsFrom(j.at("timings"));
+  r.eval = EvalFrom(j);
+  return r;
+}
+
+json FullShape() {
+  RunRecord r;
+  r.failure.emplace();
+  r.plan.emplace();
+  r.execution.emplace();
+  r.modelling.emplace();
+  return RecordJson(r);
+}
+
+}  // namespace
+
+std::string RunRecordToJson(const RunRecord& record) {
+  return RecordJson(record).dump(2) + "\n";
+}
+
+RunRecord ParseRunRecord(const std::string& text, const std::string& source) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw RunRecordError(fmt::format(
+        "{}: not a run record: it is not JSON ({})", source, e.what()));
+  }
+  if (!j.is_object()) {
+    throw RunRecordError(
+        fmt::format("{}: not a run record: expected a JSON object, got {}",
+                    source, j.type_name()));
+  }
+  // the version first: a record of another schema is refused as a whole
+  const auto version = j.find("schema_version");
+  if (version == j.end() || !version->is_number_integer() ||
+      version->get<long long>() != kRunRecordSchemaVersion) {
+    throw RunRecordError(fmt::format(
+        "{}: run record schema_version {}, this climbsim reads version {}; "
+        "re-run it with this climbsim (eval --resume reruns it)",
+        source, version == j.end() ? "missing" : version->dump(),
+        kRunRecordSchemaVersion));
+  }
+  RunRecord r;
+  try {
+    r = RecordFrom(j);
+  } catch (const json::exception& e) {
+    const std::string field = FirstMismatch(FullShape(), j, "");
+    throw RunRecordError(fmt::format("{}: not a valid run record: {}{}", source,
+                                     field.empty() ? "" : field + ": ",
+                                     e.what()));
+  }
+  if (r.outcome != "success" && r.outcome != "failure" &&
+      r.outcome != "crash") {
+    throw RunRecordError(fmt::format(
+        "{}: outcome \"{}\": expected \"success\", \"failure\" or \"crash\"",
+        source, r.outcome));
+  }
+  return r;
+}
+
+RunRecord ReadRunRecord(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    throw RunRecordError(fmt::format(
+        "{}: cannot read the run record (missing or unreadable)", path));
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  return ParseRunRecord(text.str(), path);
+}
+
+}  // namespace climb::scenarios

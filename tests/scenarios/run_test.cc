@@ -1,0 +1,137 @@
+// The closed loop as a library (scenarios/run.h), without the CLI.
+
+#include "scenarios/run.h"
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "planner/motion.h"
+#include "scenarios/scenario.h"
+
+namespace climb::scenarios {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kDir = CLIMB_SOURCE_DIR "/scenarios/";
+
+// a fresh folder for one test's run
+fs::path Folder(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() /
+                       fmt::format("climb_run_test_{}_{}", getpid(), name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// Records the events of a run; throws at the start of `stop_at`.
+class Recorder : public RunObserver {
+ public:
+  explicit Recorder(std::string stop_at = "") : stop_at_(std::move(stop_at)) {}
+  void OnStageStart(std::string_view stage) override {
+    events.push_back("start " + std::string(stage));
+    if (stage == stop_at_) throw std::runtime_error("stopped by the observer");
+  }
+  void OnProgress(std::string_view stage, int, int) override {
+    ++progress[std::string(stage)];
+  }
+  void OnStageEnd(std::string_view stage, double seconds,
+                  const std::string& summary) override {
+    events.push_back("end " + std::string(stage));
+    EXPECT_GE(seconds, 0);
+    EXPECT_EQ(summary.rfind("  ", 0), 0u) << summary;
+    EXPECT_EQ(summary.back(), '\n') << summary;
+  }
+  std::vector<std::string> events;
+  std::map<std::string, int> progress;
+
+ private:
+  std::string stop_at_;
+};
+
+TEST(RunScenario, ClimbsTheTrueLadderAndRecordsIt) {
+  const Scenario sc = LoadScenario(kDir + "ladder.yaml");
+  planner::SeedOmpl(static_cast<std::uint32_t>(sc.seed));
+  RunOptions options;
+  options.model_source = "truth";
+  options.out_dir = Folder("ladder");
+  Recorder recorder;
+  const RunRecord r = RunScenario(sc, options, &recorder);
+
+  EXPECT_EQ(r.outcome, "success") << r.failure_reason;
+  EXPECT_EQ(r.scenario, "ladder");
+  EXPECT_EQ(r.seed, sc.seed);
+  EXPECT_EQ(r.execution_mode, "closed loop");
+  ASSERT_TRUE(r.plan && r.execution);
+  EXPECT_TRUE(r.plan->found);
+  EXPECT_EQ(r.execution->steps_executed, r.plan->steps);
+  EXPECT_FALSE(r.failure);
+  // the truth is not scanned: no modelling, no scan stages or timings
+  EXPECT_FALSE(r.modelling || r.stages.scan || r.stages.map || r.stages.model);
+  EXPECT_FALSE(r.timings.scan);
+  ASSERT_TRUE(r.timings.plan && r.timings.execute && r.timings.total);
+  EXPECT_GE(*r.timings.total, *r.timings.plan + *r.timings.execute);
+  EXPECT_EQ(r.versions.at("mujoco"), "2.2.2");
+  // the run's files, and not the record: the caller writes it
+  for (const char* file :
+       {"scene.xml", "truss.json", "model_truss.json", "plan.json"})
+    EXPECT_TRUE(fs::exists(options.out_dir / file)) << file;
+  EXPECT_FALSE(fs::exists(options.out_dir / "report.json"));
+  WriteRunRecord(options.out_dir, r);
+  EXPECT_EQ(RunRecordToJson(
+                ReadRunRecord((options.out_dir / "report.json").string())),
+            RunRecordToJson(r));
+  EXPECT_EQ(recorder.events,
+            (std::vector<std::string>{"start scene", "end scene", "start plan",
+                                      "end plan", "end execute"}));
+  fs::remove_all(options.out_dir);
+}
+
+TEST(RunScenario, AnObserverThatThrowsStopsTheRun) {
+  const Scenario sc = LoadScenario(kDir + "exp1.yaml");
+  RunOptions options;
+  options.model_source = "tem";
+  options.out_dir = Folder("stop");
+  Recorder recorder("scan");
+  EXPECT_THROW(RunScenario(sc, options, &recorder), std::runtime_error);
+  EXPECT_EQ(recorder.events, (std::vector<std::string>{
+                                 "start scene", "end scene", "start scan"}));
+  // nothing after the scene was written
+  EXPECT_TRUE(fs::exists(options.out_dir / "scene.xml"));
+  EXPECT_FALSE(fs::exists(options.out_dir / "scan"));
+  EXPECT_FALSE(fs::exists(options.out_dir / "plan.json"));
+  fs::remove_all(options.out_dir);
+}
+
+TEST(RunScenario, BadOptionsAreNamed) {
+  const Scenario sc = LoadScenario(kDir + "ladder.yaml");
+  const auto error = [&](const RunOptions& o) -> std::string {
+    try {
+      RunScenario(sc, o);
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "";
+  };
+  RunOptions o;
+  o.out_dir = Folder("bad");
+  o.model_source = "online";
+  EXPECT_EQ(error(o),
+            "RunOptions.model_source = \"online\" is not allowed; expected "
+            "truth, initial or tem");
+  o.model_source = "truth";
+  o.time_limit = 0;
+  EXPECT_NE(error(o).find("RunOptions.time_limit"), std::string::npos);
+  o.time_limit = 1;
+  o.out_dir = "/nonexistent/run";
+  EXPECT_NE(error(o).find("expected an existing folder"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace climb::scenarios

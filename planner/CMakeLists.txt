@@ -1,9 +1,11 @@
 add_library(climb_planner
+  src/grasp_search.cc
   src/grasps.cc
   src/kinematics.cc
   src/motion.cc
   src/plan_json.cc
   src/planner.cc
+  src/reach.cc
 )
 target_include_directories(climb_planner PUBLIC include PRIVATE src)
 # OMPL has no CMake target: its include directories stay private (OMPL types

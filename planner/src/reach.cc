@@ -1,0 +1,179 @@
+#include "reach.h"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+
+#include "planner/kinematics.h"
+
+namespace climb::planner::internal {
+
+ChainReach ChainReachOf(const models::ClimbotParams& p) {
+  ChainReach c;
+  c.d_base = p.dh[0].d;
+  c.d_swing = p.dh[4].d;
+  const double a2 = p.dh[1].a, a3 = p.dh[2].a;
+  const models::JointLimit& l = p.limits[2];
+  const double off = p.dh[2].theta_offset;
+  // cos θ3 over the elbow's range: largest nearest 0, smallest farthest
+  double lo = l.limited ? l.lower + off : -M_PI;
+  double hi = l.limited ? l.upper + off : M_PI;
+  lo = std::max(lo, -M_PI);
+  hi = std::min(hi, M_PI);
+  const double c_max =
+      (lo <= 0 && hi >= 0) ? 1.0 : std::max(std::cos(lo), std::cos(hi));
+  const double c_min = std::min(std::cos(lo), std::cos(hi));
+  c.r_max = std::sqrt(a2 * a2 + a3 * a3 + 2 * a2 * a3 * c_max);
+  c.r_min = std::sqrt(std::max(0.0, a2 * a2 + a3 * a3 + 2 * a2 * a3 * c_min));
+  return c;
+}
+
+// The base angle is sampled every kReachAngleStep and the bound widened by
+// the chord d_base·step/2, so that the test never rejects a pair that IK
+// could join.
+constexpr double kReachAngleStep = M_PI / 36;
+
+bool MayReach(const models::Truss& truss, const ChainReach& c,
+              const GraspCandidate* from_cand, const Eigen::Vector3d& p_from,
+              const Eigen::Vector3d& axis_from, const GraspCandidate& to) {
+  const Eigen::Vector3d d = to.p_W - p_from;
+  if (d.norm() > c.d_base + c.d_swing + c.r_max + 1e-9) return false;
+  const Eigen::Vector3d n = truss.members[to.member].Direction();
+  const Eigen::Vector3d e0 = models::ReferencePerpendicular(axis_from);
+  const Eigen::Vector3d e1 = axis_from.cross(e0);
+  const double margin = c.d_base * kReachAngleStep / 2 + 1e-9;
+  const int k = static_cast<int>(std::lround(2 * M_PI / kReachAngleStep));
+  double lo = std::numeric_limits<double>::infinity(), hi = 0;
+  for (int i = 0; i < k; ++i) {
+    const double a = -M_PI + i * kReachAngleStep;
+    // orientations whose nearest bin is open, or next to one (the samples
+    // then lie within half a step of every open orientation)
+    if (from_cand && !from_cand->AngleOpen(a) &&
+        !from_cand->AngleOpen(a - kReachAngleStep) &&
+        !from_cand->AngleOpen(a + kReachAngleStep))
+      continue;
+    // the shoulder, relative to the swing grasp centre
+    const Eigen::Vector3d v =
+        -d + c.d_base * (std::cos(a) * e0 + std::sin(a) * e1);
+    const double h = v.dot(n);
+    const double rho = (v - h * n).norm();
+    lo = std::min(lo, std::hypot(h, rho - c.d_swing));
+    hi = std::max(hi, std::hypot(h, rho + c.d_swing));
+  }
+  return lo - margin <= c.r_max && hi + margin >= c.r_min;
+}
+
+double OrientationHops::BinAngle(int k) {
+  return -M_PI + k * (2 * M_PI / kBins);
+}
+
+int OrientationHops::Bin(double angle) {
+  const int k = static_cast<int>(
+      std::lround((WrapAngle(angle) + M_PI) / (2 * M_PI / kBins)));
+  return ((k % kBins) + kBins) % kBins;
+}
+
+int OrientationHops::State(size_t c, int k) {
+  return static_cast<int>(c) * kBins + k;
+}
+
+Eigen::Vector3d OrientationHops::Axis(size_t member, double angle) const {
+  return models::GraspFrame(truss_.members[member], 0, angle).linear().col(2);
+}
+
+bool OrientationHops::InReach(const Eigen::Vector3d& p,
+                              const Eigen::Vector3d& z,
+                              const Eigen::Vector3d& q,
+                              const Eigen::Vector3d& zq) const {
+  for (const bool swapped : {false, true}) {
+    const double db = swapped ? chain_.d_swing : chain_.d_base;
+    const double ds = swapped ? chain_.d_base : chain_.d_swing;
+    const double r = ((p + db * z) - (q + ds * zq)).norm();
+    if (r >= chain_.r_min - 1e-9 && r <= chain_.r_max + 1e-9) return true;
+  }
+  return false;
+}
+
+template <typename F>
+void OrientationHops::ForEachStep(const Eigen::Vector3d& p,
+                                  const Eigen::Vector3d& z,
+                                  const std::vector<int>& near, F&& f) const {
+  for (const int j : near) {
+    const GraspCandidate& to = cands_[j];
+    const Eigen::Vector3d axis = truss_.members[to.member].Direction();
+    const Eigen::Vector3d e0 = models::ReferencePerpendicular(axis);
+    const Eigen::Vector3d e1 = axis.cross(e0);
+    const Eigen::Vector3d nrm = z.cross(to.p_W - p);
+    const double n0 = e0.dot(nrm), n1 = e1.dot(nrm);
+    if (std::hypot(n0, n1) <= 1e-9) {
+      // the target lies on the base's approach axis: every angle
+      for (int k = 0; k < kBins; ++k) {
+        const double b = BinAngle(k);
+        const Eigen::Vector3d zq = std::cos(b) * e0 + std::sin(b) * e1;
+        if (to.AngleOpen(b) && InReach(p, z, to.p_W, zq)) f(State(j, k));
+      }
+      continue;
+    }
+    const double a = std::atan2(-n0, n1);
+    for (const double b : {a, a + M_PI}) {
+      const Eigen::Vector3d zq = std::cos(b) * e0 + std::sin(b) * e1;
+      if (to.AngleOpen(b) && InReach(p, z, to.p_W, zq)) f(State(j, Bin(b)));
+    }
+  }
+}
+
+OrientationHops::OrientationHops(const models::Truss& truss,
+                                 const std::vector<GraspCandidate>& cands,
+                                 const std::vector<std::vector<int>>& links,
+                                 const std::vector<int>& hops,
+                                 const ChainReach& chain)
+    : truss_(truss), cands_(cands), chain_(chain) {
+  const size_t n = cands.size();
+  hops_.assign(n * kBins, kUnreachable);
+  std::deque<int> queue;
+  for (size_t c = 0; c < n; ++c) {
+    if (hops[c] != 0) continue;
+    for (int k = 0; k < kBins; ++k) {
+      if (!cands[c].AngleOpen(BinAngle(k))) continue;
+      hops_[State(c, k)] = 0;
+      queue.push_back(State(c, k));
+    }
+  }
+  // breadth first from the goal's states: the relation is symmetric
+  // (coplanar axes, a distance) up to the chain's two ends, which the
+  // steps test both ways
+  while (!queue.empty()) {
+    const int s = queue.front();
+    queue.pop_front();
+    const size_t c = static_cast<size_t>(s / kBins);
+    const Eigen::Vector3d z = Axis(cands[c].member, BinAngle(s % kBins));
+    ForEachStep(cands[c].p_W, z, links[c], [&](int next) {
+      if (hops_[next] == kUnreachable) {
+        hops_[next] = hops_[s] + 1;
+        queue.push_back(next);
+      }
+    });
+  }
+}
+
+int OrientationHops::From(int c, double angle) const {
+  const int k = Bin(angle);
+  int best = kUnreachable;
+  for (const int d : {-1, 0, 1})
+    best = std::min(best, hops_[State(c, (k + d + kBins) % kBins)]);
+  return best;
+}
+
+int OrientationHops::FromPose(const Eigen::Vector3d& p,
+                              const Eigen::Vector3d& z,
+                              const std::vector<int>& near) const {
+  int best = kUnreachable;
+  ForEachStep(p, z, near, [&](int next) {
+    const int c = next / kBins;
+    const int h = From(c, BinAngle(next % kBins));
+    if (h != kUnreachable) best = std::min(best, h + 1);
+  });
+  return best;
+}
+
+}  // namespace climb::planner::internal

@@ -1,0 +1,85 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <limits>
+#include <vector>
+
+#include "models/climbot.h"
+#include "models/truss.h"
+#include "planner/grasps.h"
+
+namespace climb::planner::internal {
+
+/// A hop count (or an estimate) for a grasp from which the goal cannot be
+/// reached.
+constexpr int kUnreachable = std::numeric_limits<int>::max();
+
+/// The shoulder-to-wrist reach of the I-T-T-T-I chain: the first T axis lies
+/// d_base along the base grasp's approach axis z (from the pole into the
+/// robot), the wrist d_swing along the swing grasp's, and their distance is
+/// |a2 + a3·e^{iθ3}| for the elbow angle θ3 within its limits.
+struct ChainReach {
+  double d_base{0}, d_swing{0};
+  double r_min{0}, r_max{0};
+};
+
+ChainReach ChainReachOf(const models::ClimbotParams& p);
+
+/// Whether a gripper at candidate `from` (any of its open orientations; or,
+/// when `from` is null, any orientation at p_from on a member along
+/// axis_from) could reach candidate `to` in one step, by a bound on the
+/// chain's geometry alone: the shoulder circle around `from` (radius d_base,
+/// normal to its member) and the wrist circle around `to` must have points
+/// whose distance lies in [r_min, r_max]. It is a relaxation: it never
+/// rejects a pair that IK could join, so it serves as an admissible
+/// heuristic and a safe pre-filter.
+bool MayReach(const models::Truss& truss, const ChainReach& c,
+              const GraspCandidate* from_cand, const Eigen::Vector3d& p_from,
+              const Eigen::Vector3d& axis_from, const GraspCandidate& to);
+
+/// Hop counts over grasp orientations as well as positions. For the
+/// I-T-T-T-I chain both approach axes lie in the T-plane, so a base grasp at
+/// p with approach axis z reaches a grasp at q on another member only with
+/// the swing approach axis normal to z × (q − p): two angles (opposite) per
+/// target position, generically. A state is (candidate, angle bin); a step
+/// joins two states when the swing angle is one of those two, open there,
+/// and the shoulder-to-wrist distance within the elbow's reach (the T joint
+/// limits are left out: a relaxation). Sampled at bin centres, so it is an
+/// estimate, not a bound; the search uses it only as its heuristic. Keeps
+/// references to `truss` and `cands`.
+class OrientationHops {
+ public:
+  static constexpr int kBins = 72;  // 5°
+
+  /// `links[c]`: the candidates one step from c may reach; `hops[c]`: the
+  /// position-only hop count of c (0 at the goal).
+  OrientationHops(const models::Truss& truss,
+                  const std::vector<GraspCandidate>& cands,
+                  const std::vector<std::vector<int>>& links,
+                  const std::vector<int>& hops, const ChainReach& chain);
+
+  /// Hops from candidate c held at `angle` (the nearest bins: the sampling).
+  int From(int c, double angle) const;
+  /// Hops from a grasp that is no candidate (the start) at p with approach
+  /// axis z: one more than the best state one step reaches among `near`.
+  int FromPose(const Eigen::Vector3d& p, const Eigen::Vector3d& z,
+               const std::vector<int>& near) const;
+
+ private:
+  static double BinAngle(int k);
+  static int Bin(double angle);
+  static int State(size_t c, int k);
+  Eigen::Vector3d Axis(size_t member, double angle) const;
+  bool InReach(const Eigen::Vector3d& p, const Eigen::Vector3d& z,
+               const Eigen::Vector3d& q, const Eigen::Vector3d& zq) const;
+  template <typename F>
+  void ForEachStep(const Eigen::Vector3d& p, const Eigen::Vector3d& z,
+                   const std::vector<int>& near, F&& f) const;
+
+  const models::Truss& truss_;
+  const std::vector<GraspCandidate>& cands_;
+  ChainReach chain_;
+  std::vector<int> hops_;
+};
+
+}  // namespace climb::planner::internal

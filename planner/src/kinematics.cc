@@ -119,10 +119,11 @@ std::vector<IkSolution> InverseKinematics(const models::ClimbotParams& params,
       JointVector qs = q;
       if (!WithinLimits(params, &qs)) continue;
       // the chain has five joints: keep only exact solutions of the 6-DoF pose
-      const Eigen::Isometry3d X = models::ForwardKinematics(params, qs);
-      if ((X.translation() - X_G1G2.translation()).norm() >
+      const Eigen::Isometry3d X_G1G2_qs = models::ForwardKinematics(params, qs);
+      if ((X_G1G2_qs.translation() - X_G1G2.translation()).norm() >
               tolerance.position ||
-          RotationError(X.linear(), X_G1G2.linear()) > tolerance.rotation) {
+          RotationError(X_G1G2_qs.linear(), X_G1G2.linear()) >
+              tolerance.rotation) {
         continue;
       }
       const bool duplicate =
@@ -137,12 +138,12 @@ std::vector<IkSolution> InverseKinematics(const models::ClimbotParams& params,
 
 Eigen::Isometry3d GripperPose(const models::Member& member, double s,
                               double angle, bool flipped) {
-  Eigen::Isometry3d X = models::GraspFrame(member, s, angle);
+  Eigen::Isometry3d X_WG = models::GraspFrame(member, s, angle);
   if (flipped) {
-    X = X *
-        Eigen::Isometry3d(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()));
+    X_WG = X_WG *
+           Eigen::Isometry3d(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()));
   }
-  return X;
+  return X_WG;
 }
 
 Eigen::Isometry3d RelativePose(int base, const Eigen::Isometry3d& X_WB,

@@ -60,15 +60,15 @@ TEST(InverseKinematics, RoundTripsOverRandomPosesForEveryBranch) {
   constexpr int kTrials = 2000;
   for (int trial = 0; trial < kTrials; ++trial) {
     const JointVector q = RandomQ(rng, p);
-    const Eigen::Isometry3d X = models::ForwardKinematics(p, q);
-    const auto sols = InverseKinematics(p, X);
+    const Eigen::Isometry3d X_G1G2 = models::ForwardKinematics(p, q);
+    const auto sols = InverseKinematics(p, X_G1G2);
     ASSERT_FALSE(sols.empty()) << "trial " << trial << " q " << q.transpose();
     bool own = false;
     for (const auto& s : sols) {
       // every branch reproduces the pose: the IK keeps only solutions within
       // its 1e-6 residual, far above double rounding (~1e-15 per matrix
       // product over a ~1 m chain)
-      EXPECT_LT(PoseError(models::ForwardKinematics(p, s.q), X), 1e-6)
+      EXPECT_LT(PoseError(models::ForwardKinematics(p, s.q), X_G1G2), 1e-6)
           << "branch " << s.branch;
       for (int j = 1; j <= 3; ++j) {
         EXPECT_GE(s.q[j], p.limits[j].lower);
@@ -92,16 +92,18 @@ TEST(InverseKinematics, RoundTripsOverRandomPosesForEveryBranch) {
 
 TEST(InverseKinematics, UnreachablePosesHaveNoSolution) {
   const ClimbotParams p;
-  Eigen::Isometry3d far = models::ForwardKinematics(p, JointVector::Zero());
-  far.translation() *= 1.01;  // beyond the straight chain
-  EXPECT_TRUE(InverseKinematics(p, far).empty());
+  Eigen::Isometry3d X_G1G2_far =
+      models::ForwardKinematics(p, JointVector::Zero());
+  X_G1G2_far.translation() *= 1.01;  // beyond the straight chain
+  EXPECT_TRUE(InverseKinematics(p, X_G1G2_far).empty());
   // a twist about the chain's straight axis that no joint provides: turn
   // G2 about its own x (along the pole) by 0.3 rad
   JointVector q;
   q << 0.3, 0.5, 0.8, -0.4, 0.2;
-  Eigen::Isometry3d twisted = models::ForwardKinematics(p, q) *
-                              Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX());
-  EXPECT_TRUE(InverseKinematics(p, twisted).empty());
+  const Eigen::Isometry3d X_G1G2_twisted =
+      models::ForwardKinematics(p, q) *
+      Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX());
+  EXPECT_TRUE(InverseKinematics(p, X_G1G2_twisted).empty());
 }
 
 TEST(InverseKinematics, RejectsAnotherChainStructure) {

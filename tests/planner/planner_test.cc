@@ -62,10 +62,9 @@ void CheckPlan(const scenarios::Scenario& sc, const PlanResult& r) {
   }
 
   // replay the poses of both grippers through the steps
-  std::array<Eigen::Isometry3d, 2> X_W;
-  const Eigen::Isometry3d X_WG1 = sim::PlacementPose(truss, sc.start, params);
-  X_W[0] = X_WG1;
-  X_W[1] = X_WG1 * models::ForwardKinematics(params, JointVector::Zero());
+  std::array<Eigen::Isometry3d, 2> X_WG;  // X_WG1, X_WG2
+  X_WG[0] = sim::PlacementPose(truss, sc.start, params);
+  X_WG[1] = X_WG[0] * models::ForwardKinematics(params, JointVector::Zero());
   std::array<std::string, 2> held;
   held[sc.start.gripper - 1] = sc.start.member;
   MotionPlanner checker(truss, params, o.motion);
@@ -81,7 +80,7 @@ void CheckPlan(const scenarios::Scenario& sc, const PlanResult& r) {
     EXPECT_EQ(step.base.member, held[base - 1]);
     StepRequest req;
     req.base = base;
-    req.X_WB = X_W[base - 1];
+    req.X_WB = X_WG[base - 1];
     req.base_member = held[base - 1];
     req.from_member = held[step.swing - 1];
     req.target_member = step.target.member;
@@ -113,11 +112,15 @@ void CheckPlan(const scenarios::Scenario& sc, const PlanResult& r) {
         << sc.name << " step " << k;
     EXPECT_LT((X_WS.linear().col(2) - X_WT.linear().col(2)).norm(), 1e-6)
         << sc.name << " step " << k;
-    EXPECT_LT(std::abs(X_WS.linear().col(0).dot(target.Direction())) - 1, 1e-6);
+    // the jaws' x axis lies along the member, either way round
+    EXPECT_LT(
+        std::abs(std::abs(X_WS.linear().col(0).dot(target.Direction())) - 1),
+        1e-6)
+        << sc.name << " step " << k;
     // the gripper now holds its grasp: the planner takes the grasp frame
     // (jaws either way round) as the next step's base, not the forward
     // kinematics, so that IK residuals do not add up over the steps
-    X_W[step.swing - 1] =
+    X_WG[step.swing - 1] =
         X_WS.linear().col(0).dot(X_WT.linear().col(0)) > 0
             ? X_WT
             : X_WT * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ());

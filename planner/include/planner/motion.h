@@ -32,9 +32,7 @@ struct MotionOptions {
   /// `gripper_extent`, for the base gripper of the step). A shallow touch
   /// between two checks can still slip through: every planned path is
   /// checked again at max_point_step / recheck_divisor before it is
-  /// accepted (exp1's plan re-checked 10× finer found a 0.0 mm touch of a
-  /// finger with the target member, between the planner's checks, before
-  /// this re-check).
+  /// accepted.
   double max_point_step{0.02};
   int recheck_divisor{4};
   /// Bound on the distance of any robot point from any joint axis (m): the
@@ -48,11 +46,10 @@ struct MotionOptions {
   double gripper_extent{0.10};
   double gripper_radial{0.07};
   /// Time limit of one OMPL call (s), its iteration limit and its budget of
-  /// state validity checks. The check budget makes a failure reproducible:
-  /// at ~25 µs a check, 12000 checks take ~0.3 s here, and ~2.5 s under
-  /// the sanitizers; the time limit is well above both, so that it binds
-  /// only on a stalled machine and the same seed gives the same plan (at
-  /// 0.5 s it cut calls under AddressSanitizer, and two runs differed).
+  /// state validity checks. The check budget makes a failure reproducible;
+  /// the time limit is a safety net far above what the check budget takes,
+  /// under the sanitizers too, so that it binds only on a stalled machine
+  /// and the same seed gives the same plan.
   double planning_time{5.0};
   int max_iterations{20000};
   int max_checks{12000};
@@ -62,18 +59,15 @@ struct MotionOptions {
   /// The longest motion the planner adds to its tree in one go (rad in the
   /// 5-D joint space; 0 = OMPL's default, 20% of the space's extent, here
   /// 2.3 rad). Every such motion is checked at the resolution below, so a
-  /// long one that fails wastes its checks: exp1's plan over seeds 1–5 took
-  /// 0.53–0.64 s with 0.5 rad (8 OMPL calls each) against 0.6–2.6 s with
-  /// OMPL's default (8–24 calls); but on the shipped sweep with TEM models
-  /// 0.5 rad gave 44/50 climbs against 46/50, so the default stays OMPL's
-  /// until more seeds decide. prm has no range and ignores it.
+  /// long one that fails wastes its checks; shorter ranges did not help
+  /// every scenario (README), so 0 is the default. prm has no range and
+  /// ignores it.
   double range{0};
   /// The I joints turn freely, but IK gives them in (−π, π]: OMPL plans
   /// them in that range widened by this margin on each side (rad), so that
   /// a step whose I joint sits near ±π (a straight inchworm step has i = π)
-  /// can cross it. The grasp search keeps 0: a wider space slows RRTConnect
-  /// down on every step (exp1 with its members shifted 30 mm spent the
-  /// search's budget at π/2); re-planning one step from the measured
+  /// can cross it. The grasp search keeps 0, because a wider space slows
+  /// RRTConnect down on every step; re-planning one step from the measured
   /// joints, which may lie just beyond ±π, uses π/2.
   double turn_margin{0};
   /// Shortcut and vertex reduction of the planned path.

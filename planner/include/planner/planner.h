@@ -20,7 +20,7 @@ struct PlannerOptions {
   /// safety net. The search's deterministic budget comes first, so that the
   /// same seed gives the same plan (or the same "no plan") on a loaded
   /// machine: at most `max_validity_checks` configurations checked by motion
-  /// planning (~25 µs each here: 400k ≈ 10 s) and `max_expansions` nodes.
+  /// planning and `max_expansions` nodes expanded.
   double time_limit{60.0};
   long long max_validity_checks{400000};
   int max_expansions{20000};
@@ -37,10 +37,9 @@ struct PlannerOptions {
   /// motion options' max_checks). When it runs out, the step is not dropped
   /// but made `deferred_cost` steps dearer, so that the search tries the
   /// other routes first; a step it comes back to gets a call with the full
-  /// budget. exp1's steps that succeeded spent 800–7100 checks, and each
-  /// step that failed the whole 12,000, three per plan; with 3000 and 4
-  /// steps exp1's plans over seeds 1–5 took 48–71k checks (median 56k)
-  /// instead of 85–101k (5000 and 2: 68–87k; 2000 and 4: 47–67k).
+  /// budget. A step that has a motion usually needs a fraction of the full
+  /// budget, while one that has none spends all of it: the small first call
+  /// keeps the steps that fail cheap.
   int first_call_checks{3000};
   double deferred_cost{4.0};
   /// Seeds the per-step OMPL calls (with the step's index in the search).

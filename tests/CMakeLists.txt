@@ -8,7 +8,7 @@ function(climb_test name)
 endfunction()
 
 climb_test(models_test
-  SOURCES models/truss_test.cc models/climbot_test.cc
+  SOURCES models/truss_test.cc models/climbot_test.cc models/check_test.cc
   LIBS climb_models mujoco::mujoco)
 climb_test(sim_test
   SOURCES sim/scene_test.cc sim/world_test.cc

@@ -267,8 +267,10 @@ void CheckKeys(const json& j, const std::set<std::string>& allowed,
   }
 }
 
-const json& Require(const json& j, const std::string& key,
-                    const std::string& where) {
+// the value of a key the JSON schema requires (not an options check: those
+// are RequireField in models/check.h)
+const json& RequireKey(const json& j, const std::string& key,
+                       const std::string& where) {
   if (!j.contains(key)) {
     throw TrussError(fmt::format("{}: missing key '{}'", where, key));
   }
@@ -297,7 +299,7 @@ Truss TrussFromJson(const std::string& text, const std::string& source) {
     }
     truss.ground_height = root["ground_height"].get<double>();
   }
-  const json& members = Require(root, "members", source);
+  const json& members = RequireKey(root, "members", source);
   if (!members.is_array()) {
     throw TrussError(fmt::format("{}: members must be an array", source));
   }
@@ -306,12 +308,12 @@ Truss TrussFromJson(const std::string& text, const std::string& source) {
     const json& jm = members[i];
     CheckKeys(jm, {"id", "a", "b", "radius"}, where);
     Member m;
-    const json& id = Require(jm, "id", where);
+    const json& id = RequireKey(jm, "id", where);
     if (!id.is_string()) throw TrussError(where + ": id must be a string");
     m.id = id.get<std::string>();
-    m.a = ReadVec3(Require(jm, "a", where), where + ".a");
-    m.b = ReadVec3(Require(jm, "b", where), where + ".b");
-    const json& r = Require(jm, "radius", where);
+    m.a = ReadVec3(RequireKey(jm, "a", where), where + ".a");
+    m.b = ReadVec3(RequireKey(jm, "b", where), where + ".b");
+    const json& r = RequireKey(jm, "radius", where);
     if (!r.is_number()) throw TrussError(where + ".radius must be a number");
     m.radius = r.get<double>();
     truss.members.push_back(m);
@@ -326,19 +328,19 @@ Truss TrussFromJson(const std::string& text, const std::string& source) {
       const json& jl = linkers[i];
       CheckKeys(jl, {"id", "position", "shape", "size"}, where);
       Linker l;
-      const json& id = Require(jl, "id", where);
+      const json& id = RequireKey(jl, "id", where);
       if (!id.is_string()) throw TrussError(where + ": id must be a string");
       l.id = id.get<std::string>();
       l.position =
-          ReadVec3(Require(jl, "position", where), where + ".position");
-      const json& shape = Require(jl, "shape", where);
+          ReadVec3(RequireKey(jl, "position", where), where + ".position");
+      const json& shape = RequireKey(jl, "shape", where);
       try {
         l.shape = LinkerShapeFromString(
             shape.is_string() ? shape.get<std::string>() : shape.dump());
       } catch (const std::invalid_argument& e) {
         throw TrussError(where + ".shape: " + e.what());
       }
-      const json& size = Require(jl, "size", where);
+      const json& size = RequireKey(jl, "size", where);
       if (l.shape == LinkerShape::kSphere) {
         if (!size.is_array() || size.size() != 1 || !size[0].is_number()) {
           throw TrussError(where + ".size: a sphere takes [radius]");

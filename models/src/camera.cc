@@ -30,18 +30,17 @@ double CameraIntrinsics::Fovx() const {
 }
 
 void CameraIntrinsics::Validate() const {
-  const auto require = [](bool ok, const char* field, double value,
-                          const char* rule) {
-    models::RequireField(ok, "CameraIntrinsics", field, value, rule);
-  };
-  require(width >= 1 && width <= 8192, "width", width, "1..8192 pixels");
-  require(height >= 1 && height <= 8192, "height", height, "1..8192 pixels");
-  require(std::isfinite(fx) && fx > 0, "fx", fx,
-          "a finite number > 0 (pixels)");
-  require(std::isfinite(fy) && fy > 0, "fy", fy,
-          "a finite number > 0 (pixels)");
-  require(std::isfinite(cx), "cx", cx, "a finite number (pixels)");
-  require(std::isfinite(cy), "cy", cy, "a finite number (pixels)");
+  const char* s = "CameraIntrinsics";
+  RequireField(width >= 1 && width <= 8192, s, "width", width,
+               "1..8192 pixels");
+  RequireField(height >= 1 && height <= 8192, s, "height", height,
+               "1..8192 pixels");
+  RequireField(std::isfinite(fx) && fx > 0, s, "fx", fx,
+               "a finite number > 0 (pixels)");
+  RequireField(std::isfinite(fy) && fy > 0, s, "fy", fy,
+               "a finite number > 0 (pixels)");
+  RequireField(std::isfinite(cx), s, "cx", cx, "a finite number (pixels)");
+  RequireField(std::isfinite(cy), s, "cy", cy, "a finite number (pixels)");
 }
 
 size_t DepthImage::ValidCount() const {

@@ -179,12 +179,11 @@ void MotionOptions::Validate() const {
                        "speed_fraction", speed_fraction, "0 < fraction <= 1");
   models::RequireField(min_dt > 0 && min_dt <= 10, kScope, "min_dt", min_dt,
                        "0 < seconds <= 10");
-  if (std::find(PlannerNames().begin(), PlannerNames().end(), planner) ==
-      PlannerNames().end()) {
-    throw std::invalid_argument(fmt::format(
-        "planner.motion.planner = '{}' is not allowed; expected one of: {}",
-        planner, fmt::join(PlannerNames(), ", ")));
-  }
+  models::RequireField(
+      std::find(PlannerNames().begin(), PlannerNames().end(), planner) !=
+          PlannerNames().end(),
+      kScope, "planner", planner,
+      fmt::format("one of: {}", fmt::join(PlannerNames(), ", ")));
 }
 
 // ------------------------------------------------------------------ Impl --

@@ -96,33 +96,28 @@ std::uint64_t Mix(std::uint64_t seed, std::uint64_t frame) {
 }  // namespace
 
 void ValidateNoise(const NoiseParams& p) {
-  const auto require = [](bool ok, const char* field, double value,
-                          const char* rule) {
-    models::RequireField(ok, "sensor.noise", field, value, rule);
-  };
-  if (p.model != "kinect2") {
-    throw std::invalid_argument(fmt::format(
-        "sensor.noise.model = '{}' is not allowed; expected 'kinect2'",
-        p.model));
-  }
-  require(std::isfinite(p.axial_c0), "axial_c0", p.axial_c0,
-          "a finite number (mm)");
-  require(std::isfinite(p.axial_c1), "axial_c1", p.axial_c1,
-          "a finite number (mm/m)");
-  require(std::isfinite(p.axial_c2), "axial_c2", p.axial_c2,
-          "a finite number (mm/m²)");
-  require(std::isfinite(p.axial_c3) && p.axial_c3 >= 0, "axial_c3", p.axial_c3,
-          "a finite number >= 0");
-  require(std::isfinite(p.lateral_sigma_px) && p.lateral_sigma_px >= 0 &&
-              p.lateral_sigma_px <= 10,
-          "lateral_sigma_px", p.lateral_sigma_px, "0..10 pixels");
-  require(p.grazing_angle > 0 && p.grazing_angle <= M_PI / 2, "grazing_angle",
-          p.grazing_angle, "0 < angle <= pi/2 rad");
-  require(
+  const char* s = "sensor.noise";
+  models::RequireField(p.model == "kinect2", s, "model", p.model, "'kinect2'");
+  models::RequireField(std::isfinite(p.axial_c0), s, "axial_c0", p.axial_c0,
+                       "a finite number (mm)");
+  models::RequireField(std::isfinite(p.axial_c1), s, "axial_c1", p.axial_c1,
+                       "a finite number (mm/m)");
+  models::RequireField(std::isfinite(p.axial_c2), s, "axial_c2", p.axial_c2,
+                       "a finite number (mm/m²)");
+  models::RequireField(std::isfinite(p.axial_c3) && p.axial_c3 >= 0, s,
+                       "axial_c3", p.axial_c3, "a finite number >= 0");
+  models::RequireField(std::isfinite(p.lateral_sigma_px) &&
+                           p.lateral_sigma_px >= 0 && p.lateral_sigma_px <= 10,
+                       s, "lateral_sigma_px", p.lateral_sigma_px,
+                       "0..10 pixels");
+  models::RequireField(p.grazing_angle > 0 && p.grazing_angle <= M_PI / 2, s,
+                       "grazing_angle", p.grazing_angle,
+                       "0 < angle <= pi/2 rad");
+  models::RequireField(
       std::isfinite(p.flying_pixel_threshold) && p.flying_pixel_threshold > 0,
-      "flying_pixel_threshold", p.flying_pixel_threshold, "> 0 m");
-  require(p.dropout >= 0 && p.dropout < 1, "dropout", p.dropout,
-          "0 <= dropout < 1");
+      s, "flying_pixel_threshold", p.flying_pixel_threshold, "> 0 m");
+  models::RequireField(p.dropout >= 0 && p.dropout < 1, s, "dropout", p.dropout,
+                       "0 <= dropout < 1");
 }
 
 double AxialSigma(const NoiseParams& p, double z, double theta) {

@@ -10,6 +10,8 @@
 #include <mutex>
 #include <set>
 
+#include "models/check.h"
+
 namespace climb::sensors {
 namespace {
 
@@ -20,11 +22,11 @@ constexpr int kPbufferSize = 16;  // MuJoCo renders into its own framebuffer
 }  // namespace
 
 void RendererOptions::Validate() const {
-  if (!(std::isfinite(near) && near > 0 && std::isfinite(far) && far > near)) {
-    throw std::invalid_argument(fmt::format(
-        "RendererOptions near = {}, far = {}: expected 0 < near < far (metres)",
-        near, far));
-  }
+  const char* s = "RendererOptions";
+  models::RequireField(std::isfinite(near) && near > 0, s, "near", near,
+                       "0 < near < far (metres)");
+  models::RequireField(std::isfinite(far) && far > near, s, "far", far,
+                       fmt::format("far > near = {} (metres)", near));
 }
 
 struct Renderer::Impl {

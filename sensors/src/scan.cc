@@ -20,19 +20,17 @@ double Since(Clock::time_point t) {
 }  // namespace
 
 void ValidateCamera(const CameraParams& c) {
-  const auto require = [](bool ok, const char* field, double value,
-                          const char* rule) {
-    models::RequireField(ok, "sensor.camera", field, value, rule);
-  };
-  require(c.width >= 16 && c.width <= 4096, "width", c.width,
-          "16..4096 pixels");
-  require(c.height >= 16 && c.height <= 4096, "height", c.height,
-          "16..4096 pixels");
-  require(c.fovy > 0 && c.fovy < M_PI, "fovy", c.fovy, "0 < fovy < pi rad");
-  require(std::isfinite(c.min_range) && c.min_range > 0, "min_range",
-          c.min_range, "> 0 m");
-  require(std::isfinite(c.max_range) && c.max_range > c.min_range, "max_range",
-          c.max_range, "> min_range");
+  const char* s = "sensor.camera";
+  models::RequireField(c.width >= 16 && c.width <= 4096, s, "width", c.width,
+                       "16..4096 pixels");
+  models::RequireField(c.height >= 16 && c.height <= 4096, s, "height",
+                       c.height, "16..4096 pixels");
+  models::RequireField(c.fovy > 0 && c.fovy < M_PI, s, "fovy", c.fovy,
+                       "0 < fovy < pi rad");
+  models::RequireField(std::isfinite(c.min_range) && c.min_range > 0, s,
+                       "min_range", c.min_range, "> 0 m");
+  models::RequireField(std::isfinite(c.max_range) && c.max_range > c.min_range,
+                       s, "max_range", c.max_range, "> min_range");
 }
 
 models::CameraIntrinsics Intrinsics(const CameraParams& c) {

@@ -9,18 +9,14 @@
 #include <optional>
 #include <stdexcept>
 
+#include "models/check.h"
 #include "sim/scene.h"
 
 namespace climb::sim {
 
 namespace {
 
-void Require(bool ok, const char* field, double value, const char* allowed) {
-  if (!ok) {
-    throw std::invalid_argument(fmt::format(
-        "ExecutionOptions.{} = {}: expected {}", field, value, allowed));
-  }
-}
+constexpr const char* kScope = "ExecutionOptions";
 
 // Distance from p to the segment of `member` and the axial position of the
 // closest point (m from a, clamped to the member).
@@ -39,26 +35,28 @@ double Millimetres(double metres) { return metres * 1e3; }
 }  // namespace
 
 void ExecutionOptions::Validate() const {
-  Require(capture.radial > 0 && capture.radial < 0.5, "capture.radial",
-          capture.radial, "0 < m < 0.5");
-  Require(capture.angle > 0 && capture.angle < M_PI / 2, "capture.angle",
-          capture.angle, "0 < rad < π/2");
-  Require(settle_time >= 0 && settle_time <= 10, "settle_time", settle_time,
-          "0..10 s");
-  Require(grasp_time >= 0 && grasp_time <= 10, "grasp_time", grasp_time,
-          "0..10 s");
-  Require(start_settle >= 0 && start_settle <= 10, "start_settle", start_settle,
-          "0..10 s");
-  Require(contact_zone >= 0 && contact_zone < 0.5, "contact_zone", contact_zone,
-          "0 <= m < 0.5");
-  Require(collision_depth >= 0 && collision_depth < 0.1, "collision_depth",
-          collision_depth, "0 <= m < 0.1");
-  Require(max_tracking_error > 0 && max_tracking_error <= M_PI,
-          "max_tracking_error", max_tracking_error, "0 < rad <= π");
-  Require(joint_limit_margin >= 0 && joint_limit_margin < 1,
-          "joint_limit_margin", joint_limit_margin, "0 <= rad < 1");
-  Require(frame_period > 0 && frame_period <= 10, "frame_period", frame_period,
-          "0 < s <= 10");
+  models::RequireField(capture.radial > 0 && capture.radial < 0.5, kScope,
+                       "capture.radial", capture.radial, "0 < m < 0.5");
+  models::RequireField(capture.angle > 0 && capture.angle < M_PI / 2, kScope,
+                       "capture.angle", capture.angle, "0 < rad < π/2");
+  models::RequireField(settle_time >= 0 && settle_time <= 10, kScope,
+                       "settle_time", settle_time, "0..10 s");
+  models::RequireField(grasp_time >= 0 && grasp_time <= 10, kScope,
+                       "grasp_time", grasp_time, "0..10 s");
+  models::RequireField(start_settle >= 0 && start_settle <= 10, kScope,
+                       "start_settle", start_settle, "0..10 s");
+  models::RequireField(contact_zone >= 0 && contact_zone < 0.5, kScope,
+                       "contact_zone", contact_zone, "0 <= m < 0.5");
+  models::RequireField(collision_depth >= 0 && collision_depth < 0.1, kScope,
+                       "collision_depth", collision_depth, "0 <= m < 0.1");
+  models::RequireField(max_tracking_error > 0 && max_tracking_error <= M_PI,
+                       kScope, "max_tracking_error", max_tracking_error,
+                       "0 < rad <= π");
+  models::RequireField(joint_limit_margin >= 0 && joint_limit_margin < 1,
+                       kScope, "joint_limit_margin", joint_limit_margin,
+                       "0 <= rad < 1");
+  models::RequireField(frame_period > 0 && frame_period <= 10, kScope,
+                       "frame_period", frame_period, "0 < s <= 10");
 }
 
 CaptureCheck CheckCapture(const models::Truss& truss,

@@ -72,19 +72,20 @@ constexpr double kGroundGridSpacing = 2.0;
 }  // namespace
 
 void SceneOptions::Validate() const {
-  const auto require = [](bool ok, const char* field, double value,
-                          const char* rule) {
-    models::RequireField(ok, "SceneOptions", field, value, rule);
-  };
-  require(std::isfinite(timestep) && timestep > 0 && timestep <= 0.01,
-          "timestep", timestep, "0 < timestep <= 0.01 s");
-  require(offscreen_width >= 16 && offscreen_width <= 8192, "offscreen_width",
-          offscreen_width, "16..8192 pixels");
-  require(offscreen_height >= 16 && offscreen_height <= 8192,
-          "offscreen_height", offscreen_height, "16..8192 pixels");
-  require(std::isfinite(extent) && extent > 0, "extent", extent, "> 0 m");
-  require(znear > 0 && znear < zfar, "znear", znear, "0 < znear < zfar");
-  require(std::isfinite(zfar) && zfar > znear, "zfar", zfar, "zfar > znear");
+  const char* s = "SceneOptions";
+  models::RequireField(
+      std::isfinite(timestep) && timestep > 0 && timestep <= 0.01, s,
+      "timestep", timestep, "0 < timestep <= 0.01 s");
+  models::RequireField(offscreen_width >= 16 && offscreen_width <= 8192, s,
+                       "offscreen_width", offscreen_width, "16..8192 pixels");
+  models::RequireField(offscreen_height >= 16 && offscreen_height <= 8192, s,
+                       "offscreen_height", offscreen_height, "16..8192 pixels");
+  models::RequireField(std::isfinite(extent) && extent > 0, s, "extent", extent,
+                       "> 0 m");
+  models::RequireField(znear > 0 && znear < zfar, s, "znear", znear,
+                       "0 < znear < zfar");
+  models::RequireField(std::isfinite(zfar) && zfar > znear, s, "zfar", zfar,
+                       "zfar > znear");
 }
 
 Eigen::Isometry3d PlacementPose(const models::Truss& truss,

@@ -95,6 +95,14 @@ double SegmentDistance(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1,
   return ((p0 + s * d1) - (q0 + t * d2)).norm();
 }
 
+double DistanceToAxis(const Eigen::Vector3d& p, const Member& member,
+                      double* s) {
+  double t = 0.0;
+  const double d = SegmentDistance(p, p, member.a, member.b, nullptr, &t);
+  if (s) *s = t * member.Length();
+  return d;
+}
+
 void ValidateTruss(const Truss& truss, const TrussValidationOptions& options) {
   if (!std::isfinite(truss.ground_height)) {
     throw TrussError(

@@ -16,7 +16,7 @@ constexpr const char* kScope = "planner.grasps";
 // distance from a point to the surface of a member (negative inside)
 double MemberSurfaceDistance(const models::Member& m,
                              const Eigen::Vector3d& p) {
-  return models::SegmentDistance(p, p, m.a, m.b) - m.radius;
+  return models::DistanceToAxis(p, m) - m.radius;
 }
 
 bool BodyClear(const models::Truss& truss, size_t member,

@@ -46,7 +46,7 @@ StartMatch MatchStart(const models::Truss& truth,
   double best_distance = std::numeric_limits<double>::infinity();
   for (size_t i = 0; i < model.members.size(); ++i) {
     const models::Member& m = model.members[i];
-    const double d = models::SegmentDistance(p, p, m.a, m.b);
+    const double d = models::DistanceToAxis(p, m);
     if (d < best_distance) {
       best_distance = d;
       best = i;

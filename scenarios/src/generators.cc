@@ -140,8 +140,7 @@ bool FitsIn(const models::Member& candidate, const models::Truss& truss,
   if (local.members.size() == 1) return true;
   // only linkers near the candidate can excuse a contact with it
   for (const models::Linker& l : truss.linkers) {
-    const double d = models::SegmentDistance(l.position, l.position,
-                                             candidate.a, candidate.b);
+    const double d = models::DistanceToAxis(l.position, candidate);
     if (d < l.BoundingRadius() + 0.1) local.linkers.push_back(l);
   }
   local.linkers.push_back(to);

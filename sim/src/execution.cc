@@ -18,18 +18,6 @@ namespace {
 
 constexpr const char* kScope = "ExecutionOptions";
 
-// Distance from p to the segment of `member` and the axial position of the
-// closest point (m from a, clamped to the member).
-double SegmentPointDistance(const models::Member& member,
-                            const Eigen::Vector3d& p, double* s) {
-  const Eigen::Vector3d d = member.b - member.a;
-  const double length2 = d.squaredNorm();
-  const double u =
-      length2 > 0 ? std::clamp((p - member.a).dot(d) / length2, 0.0, 1.0) : 0;
-  *s = u * std::sqrt(length2);
-  return (member.a + u * d - p).norm();
-}
-
 double Millimetres(double metres) { return metres * 1e3; }
 
 }  // namespace
@@ -68,7 +56,7 @@ CaptureCheck CheckCapture(const models::Truss& truss,
   double best = std::numeric_limits<double>::infinity();
   for (size_t i = 0; i < truss.members.size(); ++i) {
     double s = 0;
-    const double d = SegmentPointDistance(truss.members[i], p, &s);
+    const double d = models::DistanceToAxis(p, truss.members[i], &s);
     if (d < best) {
       best = d;
       check.member = static_cast<int>(i);
@@ -209,9 +197,8 @@ ExecutionResult ExecuteClimb(World& world, const models::Truss& truth,
         if (c.gripper == step.swing && c.is_member) {
           // grasping or releasing: the centre is at that member's axis
           const auto index = truth.FindMember(c.truss_object);
-          double s = 0;
-          if (index && SegmentPointDistance(truth.members[*index], p_swing,
-                                            &s) <= options.contact_zone) {
+          if (index && models::DistanceToAxis(p_swing, truth.members[*index]) <=
+                           options.contact_zone) {
             ++record.touches;
             continue;
           }

@@ -14,10 +14,6 @@ double AxisAngle(const models::Member& p, const models::Member& q) {
 
 Eigen::Vector3d Midpoint(const models::Member& m) { return 0.5 * (m.a + m.b); }
 
-double PointSegmentDistance(const Eigen::Vector3d& p, const models::Member& m) {
-  return models::SegmentDistance(p, p, m.a, m.b);
-}
-
 // the share of the true member's axis (21 samples) within max_distance of
 // the modelled member's axis segment
 double Coverage(const models::Member& model, const models::Member& truth,
@@ -27,7 +23,7 @@ double Coverage(const models::Member& model, const models::Member& truth,
   for (int k = 0; k < kSamples; ++k) {
     const Eigen::Vector3d p =
         truth.a + (truth.b - truth.a) * (k / double(kSamples - 1));
-    near += PointSegmentDistance(p, model) <= max_distance ? 1 : 0;
+    near += models::DistanceToAxis(p, model) <= max_distance ? 1 : 0;
   }
   return near / double(kSamples);
 }
@@ -68,7 +64,7 @@ Evaluation Evaluate(const models::Truss& truth,
     for (size_t t = 0; t < truth.members.size(); ++t) {
       if (AxisAngle(model[k], truth.members[t]) > options.max_angle) continue;
       const double d =
-          PointSegmentDistance(Midpoint(model[k]), truth.members[t]);
+          models::DistanceToAxis(Midpoint(model[k]), truth.members[t]);
       if (d <= best) {
         best = d;
         match[k] = static_cast<int>(t);

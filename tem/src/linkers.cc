@@ -167,7 +167,7 @@ std::vector<models::Linker> ModelLinkers(
       if ((p - c0).norm() > options.search_radius) continue;
       bool on_member = false;
       for (const models::Member& m : members) {
-        if (models::SegmentDistance(p, p, m.a, m.b) <=
+        if (models::DistanceToAxis(p, m) <=
             m.radius + options.surface_tolerance) {
           on_member = true;
           break;

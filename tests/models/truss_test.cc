@@ -129,6 +129,20 @@ TEST(SegmentDistance, KnownConfigurations) {
               1e-15);
 }
 
+TEST(DistanceToAxis, IsSegmentDistanceFromAPoint) {
+  const Member m{"m", {0, 0, 1}, {2, 0, 1}, 0.03};
+  // beside the middle: 0.4 off the axis, 0.5 along it
+  double s = -1;
+  EXPECT_NEAR(DistanceToAxis({0.5, 0.4, 1}, m, &s), 0.4, 1e-15);
+  EXPECT_NEAR(s, 0.5, 1e-15);
+  // beyond end b: the distance to b, s clamped to the length
+  EXPECT_NEAR(DistanceToAxis({3, 0, 1}, m, &s), 1.0, 1e-15);
+  EXPECT_EQ(s, 2.0);
+  // the same bits as SegmentDistance with the point as the first segment
+  const Eigen::Vector3d p(0.3, -0.7, 1.9);
+  EXPECT_EQ(DistanceToAxis(p, m), SegmentDistance(p, p, m.a, m.b));
+}
+
 TEST(GraspFrame, AxesFollowConvention) {
   const Member horizontal{"h", {0, 0, 1}, {2, 0, 1}, 0.03};
   // angle 0: z up (world +z off the axis); x along a → b; right-handed

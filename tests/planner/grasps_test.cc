@@ -24,7 +24,7 @@ TEST(GraspCandidates, LieOnMemberAxesClearOfLinkersAndEnds) {
     EXPECT_GE(c.s, options.end_clearance - 1e-12);
     EXPECT_LE(c.s, m.Length() - options.end_clearance + 1e-12);
     // on the axis: p = a + s·(b − a)/|b − a| to rounding
-    EXPECT_LT(models::SegmentDistance(c.p_W, c.p_W, m.a, m.b), 1e-12);
+    EXPECT_LT(models::DistanceToAxis(c.p_W, m), 1e-12);
     for (const models::Linker& l : truss.linkers) {
       EXPECT_GE((c.p_W - l.position).norm() - l.BoundingRadius(),
                 options.linker_clearance - 1e-12);

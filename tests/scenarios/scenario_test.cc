@@ -606,8 +606,7 @@ TEST(ShippedScenarios, LoadAndStartClearOfTheTruss) {
       EXPECT_GT(p_WQ.z(), truss.ground_height + 0.05);
       for (const models::Member& m : truss.members) {
         if (m.id == held.id) continue;
-        EXPECT_GT(models::SegmentDistance(p_WQ, p_WQ, m.a, m.b),
-                  m.radius + 0.05)
+        EXPECT_GT(models::DistanceToAxis(p_WQ, m), m.radius + 0.05)
             << "robot point " << p_WQ.transpose() << " hits " << m.id;
       }
     }
@@ -616,8 +615,7 @@ TEST(ShippedScenarios, LoadAndStartClearOfTheTruss) {
     size_t goal_member = truss.members.size();
     for (size_t i = 0; i < truss.members.size(); ++i) {
       const auto& m = truss.members[i];
-      if (models::SegmentDistance(sc.goal.point, sc.goal.point, m.a, m.b) <
-          1e-9) {
+      if (models::DistanceToAxis(sc.goal.point, m) < 1e-9) {
         goal_member = i;
       }
     }

@@ -93,6 +93,13 @@ double SegmentDistance(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1,
                        const Eigen::Vector3d& q0, const Eigen::Vector3d& q1,
                        double* s = nullptr, double* t = nullptr);
 
+/// Distance from point p to the member's axis segment [a, b] (metres; the
+/// surface is `member.radius` nearer). Writes `s`, how far along the axis
+/// from a the closest point lies (0..Length()). SegmentDistance with a
+/// point for the first segment.
+double DistanceToAxis(const Eigen::Vector3d& p, const Member& member,
+                      double* s = nullptr);
+
 /// Unit vector perpendicular to the member's axis that defines angle 0 around
 /// it: world +z projected off the axis, or world +x for (near-)vertical
 /// members (|axis·z| > 0.99).

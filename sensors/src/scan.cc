@@ -30,7 +30,27 @@ void ValidateCamera(const CameraParams& c) {
   models::RequireField(std::isfinite(c.min_range) && c.min_range > 0, s,
                        "min_range", c.min_range, "> 0 m");
   models::RequireField(std::isfinite(c.max_range) && c.max_range > c.min_range,
-                       s, "max_range", c.max_range, "> min_range");
+                       s, "max_range", c.max_range,
+                       fmt::format("> min_range = {} m", c.min_range));
+}
+
+void ValidateTrajectory(const SensorTrajectory& t) {
+  const char* s = "sensor.trajectory";
+  models::RequireField(
+      t.type == "orbit" || t.type == "poses" || t.type == "eye_in_hand", s,
+      "type", t.type, "one of: orbit, poses, eye_in_hand");
+  models::RequireField(std::isfinite(t.radius) && t.radius > 0, s, "radius",
+                       t.radius, "radius > 0 (m)");
+  models::RequireField(std::isfinite(t.height), s, "height", t.height,
+                       "a finite number (m)");
+  models::RequireField(std::isfinite(t.arc_start), s, "arc_start", t.arc_start,
+                       "a finite number (rad)");
+  models::RequireField(t.arc >= -2 * M_PI && t.arc <= 2 * M_PI, s, "arc", t.arc,
+                       "-2 pi <= arc <= 2 pi (rad)");
+  models::RequireField(t.frames >= 1 && t.frames <= 100000, s, "frames",
+                       t.frames, "1 <= frames <= 100000");
+  models::RequireField(t.gripper == 1 || t.gripper == 2, s, "gripper",
+                       t.gripper, "1 or 2");
 }
 
 models::CameraIntrinsics Intrinsics(const CameraParams& c) {
@@ -38,15 +58,11 @@ models::CameraIntrinsics Intrinsics(const CameraParams& c) {
 }
 
 std::vector<Eigen::Isometry3d> TrajectoryPoses(const SensorTrajectory& t) {
+  ValidateTrajectory(t);
   std::vector<Eigen::Isometry3d> poses;
   if (t.type == "poses") {
     poses = t.poses;
   } else if (t.type == "orbit") {
-    if (t.frames < 1) {
-      throw std::invalid_argument(fmt::format(
-          "sensor.trajectory.frames = {}: an orbit needs at least 1 frame",
-          t.frames));
-    }
     // evenly spaced over the arc, looking at the target
     for (int i = 0; i < t.frames; ++i) {
       const double a =
@@ -55,15 +71,10 @@ std::vector<Eigen::Isometry3d> TrajectoryPoses(const SensorTrajectory& t) {
                               t.target.y() + t.radius * std::sin(a), t.height);
       poses.push_back(models::LookAtOptical(p, t.target));
     }
-  } else if (t.type == "eye_in_hand") {
+  } else {
     throw std::invalid_argument(
         "sensor.trajectory.type = eye_in_hand: poses come from the simulation "
         "(use Scan)");
-  } else {
-    throw std::invalid_argument(
-        fmt::format("sensor.trajectory.type = '{}' is not allowed; expected "
-                    "orbit, poses or eye_in_hand",
-                    t.type));
   }
   if (poses.empty()) {
     throw std::invalid_argument(
@@ -103,6 +114,7 @@ ScanSummary Scan(sim::World& world, Renderer& renderer,
   const auto start = Clock::now();
   const SensorConfig& cfg = options.sensor;
   ValidateCamera(cfg.camera);
+  ValidateTrajectory(cfg.trajectory);
   ValidateNoise(cfg.noise);
   const models::CameraIntrinsics K = Intrinsics(cfg.camera);
   if (K.width > renderer.max_width() || K.height > renderer.max_height()) {
@@ -124,21 +136,12 @@ ScanSummary Scan(sim::World& world, Renderer& renderer,
   if (eye_in_hand) {
     if (!world.has_robot())
       throw std::invalid_argument("eye_in_hand needs a robot in the scene");
-    if (camera_gripper != 1 && camera_gripper != 2) {
-      throw std::invalid_argument(fmt::format(
-          "sensor.trajectory.gripper = {} is not allowed; expected 1 or 2",
-          camera_gripper));
-    }
     if (world.HeldMember(camera_gripper)) {
       throw std::invalid_argument(
           fmt::format("sensor.trajectory.gripper = {}: that gripper holds the "
                       "robot at the start; the "
                       "eye-in-hand camera must ride on the free gripper ({})",
                       camera_gripper, 3 - camera_gripper));
-    }
-    if (cfg.trajectory.frames < 1) {
-      throw std::invalid_argument(
-          "sensor.trajectory.frames must be at least 1");
     }
     n = cfg.trajectory.frames;
     // fold the three T joints by 0.7 rad each (the free gripper turns back

@@ -100,21 +100,16 @@ Eigen::Isometry3d PlacementPose(const models::Truss& truss,
                     placement.member, ids));
   }
   const models::Member& m = truss.members[*index];
-  if (!(placement.s >= 0.0 && placement.s <= m.Length())) {
-    throw std::invalid_argument(
-        fmt::format("robot start s = {} is outside member '{}'; expected 0 <= "
-                    "s <= {:.6g} m",
-                    placement.s, m.id, m.Length()));
-  }
-  if (!std::isfinite(placement.angle)) {
-    throw std::invalid_argument(
-        fmt::format("robot start angle = {} is not finite", placement.angle));
-  }
-  if (placement.gripper != 1 && placement.gripper != 2) {
-    throw std::invalid_argument(
-        fmt::format("robot start gripper = {} is not allowed; expected 1 or 2",
-                    placement.gripper));
-  }
+  const char* s = "robot.start";
+  models::RequireField(placement.s >= 0.0 && placement.s <= m.Length(), s, "s",
+                       placement.s,
+                       fmt::format("0 <= s <= {:.6g} (metres from end a of "
+                                   "'{}', its length)",
+                                   m.Length(), m.id));
+  models::RequireField(std::isfinite(placement.angle), s, "angle",
+                       placement.angle, "a finite number (radians)");
+  models::RequireField(placement.gripper == 1 || placement.gripper == 2, s,
+                       "gripper", placement.gripper, "1 or 2");
   const Eigen::Isometry3d X_WG =
       models::GraspFrame(m, placement.s, placement.angle);
   if (placement.gripper == 1) return X_WG;

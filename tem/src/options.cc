@@ -1,4 +1,6 @@
 // Validation of the tem stages' options (no PCL here).
+#include <fmt/format.h>
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -35,7 +37,8 @@ void MappingOptions::Validate() const {
   RequireField(Finite(min_range) && min_range >= 0, s, "min_range", min_range,
                "min_range >= 0 (m)");
   RequireField(Finite(max_range) && max_range > min_range, s, "max_range",
-               max_range, "max_range > min_range (m)");
+               max_range,
+               fmt::format("max_range > min_range = {} (m)", min_range));
   RequireField(outlier_neighbours >= 0 && outlier_neighbours <= 1000, s,
                "outlier_neighbours", outlier_neighbours,
                "0 (off) <= outlier_neighbours <= 1000");
@@ -62,7 +65,8 @@ void MappingOptions::Validate() const {
   RequireField(icp_iterations >= 1 && icp_iterations <= 1000, s,
                "icp_iterations", icp_iterations, "1 <= icp_iterations <= 1000");
   RequireField(Finite(icp_leaf) && icp_leaf >= leaf && icp_leaf <= 0.5, s,
-               "icp_leaf", icp_leaf, "leaf <= icp_leaf <= 0.5 (m)");
+               "icp_leaf", icp_leaf,
+               fmt::format("leaf = {} <= icp_leaf <= 0.5 (m)", leaf));
 }
 
 void InitialOptions::Validate() const {
@@ -97,7 +101,8 @@ void InitialOptions::Validate() const {
   RequireField(Finite(radius_min) && radius_min > 0, s, "radius_min",
                radius_min, "radius_min > 0 (m)");
   RequireField(Finite(radius_max) && radius_max > radius_min, s, "radius_max",
-               radius_max, "radius_max > radius_min (m)");
+               radius_max,
+               fmt::format("radius_max > radius_min = {} (m)", radius_min));
   RequireField(min_cylinder_points >= 3, s, "min_cylinder_points",
                min_cylinder_points, "min_cylinder_points >= 3");
   RequireField(max_cylinders >= 0 && max_cylinders <= 10000, s, "max_cylinders",

@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "models/check.h"
 #include "sensors/dataset.h"
 #include "sim/scene.h"
 
@@ -45,6 +46,32 @@ TEST(TrajectoryPoses, OrbitLooksAtTheTargetFromTheRadius) {
     const Eigen::Vector3d to_target = (t.target - X.translation()).normalized();
     EXPECT_TRUE(X.linear().col(2).isApprox(to_target, 1e-12));
   }
+}
+
+TEST(ValidateTrajectory, OwnsTheRangesOfTheScenarioKeys) {
+  EXPECT_NO_THROW(ValidateTrajectory(SensorTrajectory{}));
+  // the field, its value and the rule, for a library caller as for the
+  // scenario loader (which points at the key of the field)
+  SensorTrajectory t;
+  t.arc = 7;
+  try {
+    ValidateTrajectory(t);
+    FAIL() << "no FieldError";
+  } catch (const models::FieldError& e) {
+    EXPECT_EQ(e.field(), "arc");
+    EXPECT_STREQ(e.what(),
+                 "sensor.trajectory.arc = 7 is not allowed; expected -2 pi "
+                 "<= arc <= 2 pi (rad)");
+  }
+  t = SensorTrajectory{};
+  t.frames = 0;
+  EXPECT_THROW(TrajectoryPoses(t), models::FieldError);
+  t = SensorTrajectory{};
+  t.radius = 0;
+  EXPECT_THROW(TrajectoryPoses(t), models::FieldError);
+  t = SensorTrajectory{};
+  t.gripper = 3;
+  EXPECT_THROW(ValidateTrajectory(t), models::FieldError);
 }
 
 TEST(TrajectoryPoses, EmptyTrajectoryIsAClearError) {

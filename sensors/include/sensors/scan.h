@@ -18,12 +18,18 @@ namespace climb::sensors {
 
 /// Intrinsics of the configured camera (square pixels, centred).
 models::CameraIntrinsics Intrinsics(const CameraParams& camera);
-/// Throws std::invalid_argument naming the bad field (sensor.camera.*).
+/// Throws models::FieldError (a std::invalid_argument) naming the bad field
+/// (sensor.camera.*), its value and the allowed range.
 void ValidateCamera(const CameraParams& camera);
+/// The same for the trajectory (sensor.trajectory.*): a known type, radius
+/// > 0, |arc| <= 2π, 1..100000 frames, gripper 1 or 2, finite numbers.
+/// Whether the poses fit the type is TrajectoryPoses's and Scan's to check.
+void ValidateTrajectory(const SensorTrajectory& trajectory);
 
 /// X_WO of every frame of an orbit or explicit-poses trajectory. Throws
-/// std::invalid_argument for an empty trajectory or an unknown type
-/// (eye_in_hand poses come from the simulation: see Scan).
+/// std::invalid_argument for a field ValidateTrajectory rejects, an empty
+/// trajectory or eye_in_hand (those poses come from the simulation: see
+/// Scan).
 std::vector<Eigen::Isometry3d> TrajectoryPoses(
     const SensorTrajectory& trajectory);
 

@@ -52,7 +52,8 @@ struct SceneOptions {
 
 /// The pose X_WG1 of gripper 1's grasp frame when the robot is placed as
 /// `placement` says (straight, held by placement.gripper). Throws
-/// std::invalid_argument for an unknown member, s outside [0, length] or a
+/// std::invalid_argument for an unknown member, and models::FieldError
+/// (scope robot.start) for s outside [0, length], a non-finite angle or a
 /// gripper other than 1 or 2.
 Eigen::Isometry3d PlacementPose(const models::Truss& truss,
                                 const RobotPlacement& placement,

@@ -17,8 +17,11 @@
 #include <utility>
 
 #include "models/camera.h"
+#include "models/check.h"
 #include "models/climbot.h"
 #include "scenarios/generators.h"
+#include "sensors/noise.h"
+#include "sensors/scan.h"
 
 namespace climb::scenarios {
 namespace {
@@ -43,7 +46,9 @@ struct Item {
   bool Given() const { return node.IsDefined(); }
 };
 
-// the allowed values of a number, and how to say them
+// the allowed values of a number, and how to say them: any finite number
+// for the options of a stage (its Validate() owns their range), a range only
+// for the values no stage checks (goal, truss sizes)
 struct Range {
   double lo{-kInf};
   double hi{kInf};
@@ -238,16 +243,11 @@ class Reader {
     }
     return v;
   }
-  int Int(const Item& item, int lo, int hi, int fallback,
-          const std::string& unit = "") const {
-    return item.Given() ? static_cast<int>(Integer(item, lo, hi, unit))
-                        : fallback;
-  }
-  // any int; the caller checks the range
-  int Int(const Item& item, int fallback) const {
+  // any int; the stage's Validate() checks the range
+  int Int(const Item& item, int fallback, const std::string& unit = "") const {
     if (!item.Given()) return fallback;
     const long long v = Integer(item, std::numeric_limits<long long>::min(),
-                                std::numeric_limits<long long>::max());
+                                std::numeric_limits<long long>::max(), unit);
     if (v < std::numeric_limits<int>::min() ||
         v > std::numeric_limits<int>::max()) {
       Fail(item,
@@ -331,7 +331,44 @@ class Reader {
     Fail(item, fmt::format("missing; expected {}", expected));
   }
 
+  // Runs a stage's check of the values read from `item` (its Validate()):
+  // the stage owns the allowed ranges, this points at the line. A
+  // models::FieldError points at the key of its field; any other
+  // std::invalid_argument at `item`.
+  template <typename Check>
+  void Validate(const Item& item, const Check& check) const {
+    try {
+      check();
+    } catch (const models::FieldError& e) {
+      FailField(item, e);
+    } catch (const std::invalid_argument& e) {
+      Fail(item, e.what());
+    }
+  }
+
  private:
+  // the item at a dotted path of keys below `item` ("drift.rotation_per_metre")
+  Item Descendant(const Item& item, const std::string& path) const {
+    const size_t dot = path.find('.');
+    const Item child = Child(item, path.substr(0, dot));
+    return dot == std::string::npos ? child
+                                    : Descendant(child, path.substr(dot + 1));
+  }
+
+  // the value as written when its key is given; otherwise the default broke
+  // a rule (with another value that was given), and the message says so
+  [[noreturn]] void FailField(const Item& item,
+                              const models::FieldError& e) const {
+    const Item key = Descendant(item, e.field());
+    if (key.Given()) {
+      Fail(key, fmt::format("{} is not allowed; expected {}", Show(key.node),
+                            e.rule()));
+    }
+    Fail(key, fmt::format("{} is not allowed; expected {} (not given, so this "
+                          "is the default)",
+                          e.value(), e.rule()));
+  }
+
   std::string source_;
 };
 
@@ -679,20 +716,18 @@ sim::RobotPlacement ReadStart(const Reader& r, const Item& root,
 
   sim::RobotPlacement placement;
   placement.member = m.id;
-  placement.s = r.Number(r.Child(start, "s"),
-                         Range{0.0, m.Length(), false, false,
-                               fmt::format("metres from end a of '{}'", m.id)},
-                         0.5 * m.Length());
+  placement.s =
+      r.Number(r.Child(start, "s"),
+               AnyNumber(fmt::format("metres from end a of '{}'", m.id)),
+               0.5 * m.Length());
   placement.angle = r.Number(r.Child(start, "angle"), AnyNumber("radians"),
                              clear ? clear->angle : 0.0);
-  placement.gripper = r.Int(r.Child(start, "gripper"), 1, 2, 1);
+  placement.gripper = r.Int(r.Child(start, "gripper"), 1);
 
-  // whatever else the simulator rejects
-  try {
+  // the simulator owns the ranges (s on the member, gripper 1 or 2)
+  r.Validate(start, [&] {
     sim::PlacementPose(truss, placement, models::ClimbotParams{});
-  } catch (const std::invalid_argument& e) {
-    r.Fail(start, e.what());
-  }
+  });
   return placement;
 }
 
@@ -809,17 +844,16 @@ Eigen::Vector3d BoundsCentre(const models::Truss& truss) {
 
 CameraParams ReadCamera(const Reader& r, const Item& item) {
   r.CheckMap(item, {"width", "height", "fovy", "min_range", "max_range"});
+  // numbers as written; sensors::ValidateCamera checks the ranges
   CameraParams c;
-  c.width = r.Int(r.Child(item, "width"), 16, 4096, c.width, "pixels");
-  c.height = r.Int(r.Child(item, "height"), 16, 4096, c.height, "pixels");
-  c.fovy = r.Number(r.Child(item, "fovy"),
-                    Range{0.0, M_PI, true, true, "radians"}, c.fovy);
+  c.width = r.Int(r.Child(item, "width"), c.width, "pixels");
+  c.height = r.Int(r.Child(item, "height"), c.height, "pixels");
+  c.fovy = r.Number(r.Child(item, "fovy"), AnyNumber("radians"), c.fovy);
   c.min_range =
-      r.Number(r.Child(item, "min_range"), Positive("metres"), c.min_range);
-  c.max_range = r.Number(
-      r.Child(item, "max_range"),
-      Range{c.min_range, kInf, true, false, "metres, more than min_range"},
-      c.max_range);
+      r.Number(r.Child(item, "min_range"), AnyNumber("metres"), c.min_range);
+  c.max_range =
+      r.Number(r.Child(item, "max_range"), AnyNumber("metres"), c.max_range);
+  r.Validate(item, [&] { sensors::ValidateCamera(c); });
   return c;
 }
 
@@ -831,15 +865,15 @@ SensorTrajectory ReadTrajectory(const Reader& r, const Item& item,
   t.type = r.Choice(r.Child(item, "type"), {"orbit", "poses", "eye_in_hand"},
                     t.type);
   t.target = r.Vector3(r.Child(item, "target"), "metres", BoundsCentre(truss));
-  t.radius = r.Number(r.Child(item, "radius"), Positive("metres"), t.radius);
+  // numbers as written; sensors::ValidateTrajectory checks the ranges
+  t.radius = r.Number(r.Child(item, "radius"), AnyNumber("metres"), t.radius);
   t.height = r.Number(r.Child(item, "height"), AnyNumber("metres"), t.height);
   t.arc_start =
       r.Number(r.Child(item, "arc_start"), AnyNumber("radians"), t.arc_start);
-  t.arc = r.Number(r.Child(item, "arc"),
-                   Range{-2 * M_PI, 2 * M_PI, false, false, "radians"}, t.arc);
+  t.arc = r.Number(r.Child(item, "arc"), AnyNumber("radians"), t.arc);
   const Item frames = r.Child(item, "frames");
-  t.frames = r.Int(frames, 1, 100000, t.frames);
-  t.gripper = r.Int(r.Child(item, "gripper"), 1, 2, t.gripper);
+  t.frames = r.Int(frames, t.frames);
+  t.gripper = r.Int(r.Child(item, "gripper"), t.gripper);
 
   // explicit poses: only for type poses, and then required
   const Item poses = r.Child(item, "poses");
@@ -887,6 +921,7 @@ SensorTrajectory ReadTrajectory(const Reader& r, const Item& item,
     }
     t.frames = n;
   }
+  r.Validate(item, [&] { sensors::ValidateTrajectory(t); });
   return t;
 }
 
@@ -908,26 +943,26 @@ NoiseParams ReadNoise(const Reader& r, const Item& item) {
                              Show(item.node), Join(keys)));
   }
   r.CheckMap(item, keys);
+  // numbers as written; sensors::ValidateNoise checks the ranges
   n.model = r.Choice(r.Child(item, "model"), {"kinect2"}, n.model);
-  const Range coefficient = AnyNumber("");
-  n.axial_c0 = r.Number(r.Child(item, "axial_c0"), coefficient, n.axial_c0);
-  n.axial_c1 = r.Number(r.Child(item, "axial_c1"), coefficient, n.axial_c1);
-  n.axial_c2 = r.Number(r.Child(item, "axial_c2"), coefficient, n.axial_c2);
-  n.axial_c3 = r.Number(r.Child(item, "axial_c3"), coefficient, n.axial_c3);
-  n.lateral_sigma_px =
-      r.Number(r.Child(item, "lateral_sigma_px"),
-               Range{0.0, kInf, false, false, "pixels"}, n.lateral_sigma_px);
-  n.grazing_angle =
-      r.Number(r.Child(item, "grazing_angle"),
-               Range{0.0, M_PI / 2, true, false, "radians"}, n.grazing_angle);
+  n.axial_c0 = r.Number(r.Child(item, "axial_c0"), AnyNumber("mm"), n.axial_c0);
+  n.axial_c1 =
+      r.Number(r.Child(item, "axial_c1"), AnyNumber("mm/m"), n.axial_c1);
+  n.axial_c2 =
+      r.Number(r.Child(item, "axial_c2"), AnyNumber("mm/m²"), n.axial_c2);
+  n.axial_c3 = r.Number(r.Child(item, "axial_c3"), AnyNumber(""), n.axial_c3);
+  n.lateral_sigma_px = r.Number(r.Child(item, "lateral_sigma_px"),
+                                AnyNumber("pixels"), n.lateral_sigma_px);
+  n.grazing_angle = r.Number(r.Child(item, "grazing_angle"),
+                             AnyNumber("radians"), n.grazing_angle);
   n.drop_flying_pixels =
       r.Bool(r.Child(item, "drop_flying_pixels"), n.drop_flying_pixels);
   n.flying_pixel_threshold =
-      r.Number(r.Child(item, "flying_pixel_threshold"), Positive("metres"),
+      r.Number(r.Child(item, "flying_pixel_threshold"), AnyNumber("metres"),
                n.flying_pixel_threshold);
-  n.dropout =
-      r.Number(r.Child(item, "dropout"),
-               Range{0.0, 1.0, false, true, "fraction of pixels"}, n.dropout);
+  n.dropout = r.Number(r.Child(item, "dropout"),
+                       AnyNumber("fraction of pixels"), n.dropout);
+  r.Validate(item, [&] { sensors::ValidateNoise(n); });
   return n;
 }
 
@@ -944,16 +979,16 @@ SensorConfig ReadSensor(const Reader& r, const Item& root,
 
 // --------------------------------------------------------- modelling ----
 
-// one numeric option: its key, where it goes and what is allowed
+// one option of a stage: its key and where it goes (the stage's Validate()
+// says what is allowed; the unit only explains a value that is no number)
 struct NumberField {
   const char* key;
   double* value;
-  Range range;
+  const char* unit;
 };
 struct IntField {
   const char* key;
   int* value;
-  int lo, hi;
 };
 
 void ReadFields(const Reader& r, const Item& item,
@@ -968,124 +1003,111 @@ void ReadFields(const Reader& r, const Item& item,
   std::sort(keys.begin(), keys.end());
   r.CheckMap(item, keys);
   for (const auto& f : numbers)
-    *f.value = r.Number(r.Child(item, f.key), f.range, *f.value);
-  for (const auto& f : ints)
-    *f.value = r.Int(r.Child(item, f.key), f.lo, f.hi, *f.value);
+    *f.value = r.Number(r.Child(item, f.key), AnyNumber(f.unit), *f.value);
+  for (const auto& f : ints) *f.value = r.Int(r.Child(item, f.key), *f.value);
   for (const auto& f : bools)
     *f.second = r.Bool(r.Child(item, f.first), *f.second);
 }
 
-Range Between(double lo, double hi, std::string unit, bool lo_open = false) {
-  return Range{lo, hi, lo_open, false, std::move(unit)};
+tem::MappingOptions ReadMapping(const Reader& r, const Item& m) {
+  tem::MappingOptions o;
+  ReadFields(r, m,
+             {{"leaf", &o.leaf, "m"},
+              {"min_range", &o.min_range, "m"},
+              {"max_range", &o.max_range, "m"},
+              {"outlier_stddev", &o.outlier_stddev, ""},
+              {"icp_max_distance", &o.icp_max_distance, "m"},
+              {"icp_leaf", &o.icp_leaf, "m"}},
+             {{"outlier_neighbours", &o.outlier_neighbours},
+              {"icp_iterations", &o.icp_iterations}},
+             {{"icp", &o.icp}}, {"drift", "poses", "seed"});
+  o.poses = r.Choice(r.Child(m, "poses"), {"truth", "odometry"},
+                     tem::ToString(o.poses)) == "truth"
+                ? tem::PoseSource::kTruth
+                : tem::PoseSource::kOdometry;
+  o.seed = r.Seed(r.Child(m, "seed"), o.seed);
+  ReadFields(r, r.Child(m, "drift"),
+             {{"translation_per_metre", &o.drift.translation_per_metre, "m/m"},
+              {"rotation_per_metre", &o.drift.rotation_per_metre, "rad/m"},
+              {"rotation_per_radian", &o.drift.rotation_per_radian, "rad/rad"}},
+             {}, {});
+  r.Validate(m, [&] { o.Validate(); });
+  return o;
 }
 
+tem::InitialOptions ReadInitial(const Reader& r, const Item& m) {
+  tem::InitialOptions o;
+  ReadFields(r, m,
+             {{"leaf", &o.leaf, "m"},
+              {"run_bin", &o.run_bin, "m"},
+              {"run_density", &o.run_density, ""},
+              {"plane_threshold", &o.plane_threshold, "m"},
+              {"plane_min_fill", &o.plane_min_fill, ""},
+              {"plane_min_share", &o.plane_min_share, ""},
+              {"cylinder_threshold", &o.cylinder_threshold, "m"},
+              {"cylinder_normal_weight", &o.cylinder_normal_weight, ""},
+              {"radius_min", &o.radius_min, "m"},
+              {"radius_max", &o.radius_max, "m"},
+              {"run_gap", &o.run_gap, "m"},
+              {"min_run_length", &o.min_run_length, "m"}},
+             {{"plane_iterations", &o.plane_iterations},
+              {"max_planes", &o.max_planes},
+              {"normal_neighbours", &o.normal_neighbours},
+              {"cylinder_iterations", &o.cylinder_iterations},
+              {"cylinder_final_iterations", &o.cylinder_final_iterations},
+              {"min_cylinder_points", &o.min_cylinder_points},
+              {"max_cylinders", &o.max_cylinders},
+              {"max_rejected", &o.max_rejected},
+              {"min_run_points", &o.min_run_points}},
+             {});
+  r.Validate(m, [&] { o.Validate(); });
+  return o;
+}
+
+tem::TemOptions ReadTem(const Reader& r, const Item& m) {
+  tem::TemOptions o;
+  ReadFields(r, m,
+             {{"lambda", &o.lambda, ""},
+              {"epsilon", &o.epsilon, ""},
+              {"min_gap", &o.min_gap, "m"},
+              {"box_margin", &o.box_margin, "m"},
+              {"surface_tolerance", &o.surface_tolerance, "m"},
+              {"density_bin", &o.density_bin, "m"},
+              {"normal_tolerance", &o.normal_tolerance, "rad"},
+              {"min_density", &o.min_density, ""},
+              {"merge_distance", &o.merge_distance, "m"},
+              {"merge_gap", &o.merge_gap, "m"},
+              {"refit_band", &o.refit_band, "m"},
+              {"refit_max_radius_change", &o.refit_max_radius_change, "m"},
+              {"refit_min_arc", &o.refit_min_arc, "rad"},
+              {"refit_max_tilt", &o.refit_max_tilt, "rad"}},
+             {{"max_slides", &o.max_slides},
+              {"refit_iterations", &o.refit_iterations}},
+             {{"repeat_gap_rule", &o.repeat_gap_rule}});
+  r.Validate(m, [&] { o.Validate(); });
+  return o;
+}
+
+tem::EvaluationOptions ReadEvaluation(const Reader& r, const Item& m) {
+  tem::EvaluationOptions o;
+  ReadFields(r, m,
+             {{"max_angle", &o.max_angle, "rad"},
+              {"max_distance", &o.max_distance, "m"},
+              {"min_coverage", &o.min_coverage, ""},
+              {"visible_distance", &o.visible_distance, "m"}},
+             {{"min_visible_points", &o.min_visible_points}}, {});
+  r.Validate(m, [&] { o.Validate(); });
+  return o;
+}
+
+// the four sections, each checked by its stage's Validate()
 ModellingConfig ReadModelling(const Reader& r, const Item& item) {
   ModellingConfig c;
   r.CheckMap(item, {"evaluation", "initial", "mapping", "tem"});
-  constexpr int kMax = std::numeric_limits<int>::max();
-  {
-    tem::MappingOptions& o = c.mapping;
-    const Item m = r.Child(item, "mapping");
-    ReadFields(r, m,
-               {{"leaf", &o.leaf, Between(0.0005, 0.5, "m")},
-                {"min_range", &o.min_range, Between(0, kInf, "m")},
-                {"max_range", &o.max_range, Positive("m")},
-                {"outlier_stddev", &o.outlier_stddev, Positive("")},
-                {"icp_max_distance", &o.icp_max_distance, Positive("m")},
-                {"icp_leaf", &o.icp_leaf, Between(0.0005, 0.5, "m")}},
-               {{"outlier_neighbours", &o.outlier_neighbours, 0, 1000},
-                {"icp_iterations", &o.icp_iterations, 1, 1000}},
-               {{"icp", &o.icp}}, {"drift", "poses", "seed"});
-    o.poses = r.Choice(r.Child(m, "poses"), {"truth", "odometry"},
-                       tem::ToString(o.poses)) == "truth"
-                  ? tem::PoseSource::kTruth
-                  : tem::PoseSource::kOdometry;
-    o.seed = r.Seed(r.Child(m, "seed"), o.seed);
-    ReadFields(r, r.Child(m, "drift"),
-               {{"translation_per_metre", &o.drift.translation_per_metre,
-                 Between(0, 1, "m/m")},
-                {"rotation_per_metre", &o.drift.rotation_per_metre,
-                 Between(0, 1, "rad/m")},
-                {"rotation_per_radian", &o.drift.rotation_per_radian,
-                 Between(0, 1, "rad/rad")}},
-               {}, {});
-    if (o.max_range <= o.min_range) {
-      r.Fail(r.Child(m, "max_range"),
-             fmt::format("{:g} is not allowed; expected a number > min_range "
-                         "({:g})",
-                         o.max_range, o.min_range));
-    }
-  }
-  {
-    tem::InitialOptions& o = c.initial;
-    const Item m = r.Child(item, "initial");
-    ReadFields(
-        r, m,
-        {{"leaf", &o.leaf, Between(0, 0.5, "m")},
-         {"run_bin", &o.run_bin, Positive("m")},
-         {"run_density", &o.run_density, Between(0, 1, "")},
-         {"plane_threshold", &o.plane_threshold, Positive("m")},
-         {"plane_min_fill", &o.plane_min_fill, Between(0, 1, "")},
-         {"plane_min_share", &o.plane_min_share, Between(0, 1, "", true)},
-         {"cylinder_threshold", &o.cylinder_threshold, Positive("m")},
-         {"cylinder_normal_weight", &o.cylinder_normal_weight,
-          Between(0, 1, "")},
-         {"radius_min", &o.radius_min, Positive("m")},
-         {"radius_max", &o.radius_max, Positive("m")},
-         {"run_gap", &o.run_gap, Positive("m")},
-         {"min_run_length", &o.min_run_length, Between(0, kInf, "m")}},
-        {{"plane_iterations", &o.plane_iterations, 1, kMax},
-         {"max_planes", &o.max_planes, 0, 100},
-         {"normal_neighbours", &o.normal_neighbours, 3, 1000},
-         {"cylinder_iterations", &o.cylinder_iterations, 1, kMax},
-         {"cylinder_final_iterations", &o.cylinder_final_iterations, 0, kMax},
-         {"min_cylinder_points", &o.min_cylinder_points, 3, kMax},
-         {"max_cylinders", &o.max_cylinders, 0, 10000},
-         {"max_rejected", &o.max_rejected, 1, kMax},
-         {"min_run_points", &o.min_run_points, 2, kMax}},
-        {});
-    if (o.radius_max <= o.radius_min) {
-      r.Fail(r.Child(m, "radius_max"),
-             fmt::format("{:g} is not allowed; expected a number > "
-                         "radius_min ({:g})",
-                         o.radius_max, o.radius_min));
-    }
-  }
-  {
-    tem::TemOptions& o = c.tem;
-    ReadFields(
-        r, r.Child(item, "tem"),
-        {{"lambda", &o.lambda, Between(1, 20, "", true)},
-         {"epsilon", &o.epsilon, Between(0, 1, "", true)},
-         {"min_gap", &o.min_gap, Positive("m")},
-         {"box_margin", &o.box_margin, Between(0, kInf, "m")},
-         {"surface_tolerance", &o.surface_tolerance, Positive("m")},
-         {"density_bin", &o.density_bin, Positive("m")},
-         {"normal_tolerance", &o.normal_tolerance,
-          Between(0, M_PI / 2, "rad", true)},
-         {"min_density", &o.min_density, Between(0, 1, "")},
-         {"merge_distance", &o.merge_distance, Between(0, kInf, "m")},
-         {"merge_gap", &o.merge_gap, Between(0, kInf, "m")},
-         {"refit_band", &o.refit_band, Positive("m")},
-         {"refit_max_radius_change", &o.refit_max_radius_change,
-          Between(0, kInf, "m")},
-         {"refit_min_arc", &o.refit_min_arc, Between(0, 2 * M_PI, "rad")},
-         {"refit_max_tilt", &o.refit_max_tilt,
-          Between(0, M_PI / 2, "rad", true)}},
-        {{"max_slides", &o.max_slides, 0, 10000},
-         {"refit_iterations", &o.refit_iterations, 0, 10}},
-        {{"repeat_gap_rule", &o.repeat_gap_rule}});
-  }
-  {
-    tem::EvaluationOptions& o = c.evaluation;
-    ReadFields(
-        r, r.Child(item, "evaluation"),
-        {{"max_angle", &o.max_angle, Between(0, M_PI / 2, "rad", true)},
-         {"max_distance", &o.max_distance, Positive("m")},
-         {"min_coverage", &o.min_coverage, Between(0, 1, "", true)},
-         {"visible_distance", &o.visible_distance, Between(0, kInf, "m")}},
-        {{"min_visible_points", &o.min_visible_points, 1, kMax}}, {});
-  }
+  c.mapping = ReadMapping(r, r.Child(item, "mapping"));
+  c.initial = ReadInitial(r, r.Child(item, "initial"));
+  c.tem = ReadTem(r, r.Child(item, "tem"));
+  c.evaluation = ReadEvaluation(r, r.Child(item, "evaluation"));
   return c;
 }
 

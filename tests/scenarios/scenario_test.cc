@@ -429,15 +429,19 @@ TEST(ParseScenario, RejectsNonIntegerWhereIntegerExpected) {
 TEST(ParseScenario, RejectsOutOfRangeValues) {
   const std::string yaml =
       std::string(kMinimal) + "sensor:\n  camera:\n    fovy: 4.0\n";
-  EXPECT_EQ(
-      ErrorOf(yaml),
-      "bad.yaml:10:11: sensor.camera.fovy: 4.0 is not allowed; expected a "
-      "number in (0, 3.14159) (radians)");
+  // the range is sensors::ValidateCamera's; the place is the loader's
+  EXPECT_EQ(ErrorOf(yaml),
+            "bad.yaml:10:11: sensor.camera.fovy: 4.0 is not allowed; expected "
+            "0 < fovy < pi rad");
   ExpectErrorAt(std::string(kMinimal) + "sensor:\n  camera: {width: 8}\n", 9,
                 "sensor.camera.width");
   ExpectErrorAt(std::string(kMinimal) +
                     "sensor:\n  camera: {min_range: 2, max_range: 1}\n",
                 9, "sensor.camera.max_range");
+  EXPECT_TRUE(Contains(ErrorOf(std::string(kMinimal) +
+                               "sensor:\n  camera: {min_range: 2, max_range: "
+                               "1}\n"),
+                       "1 is not allowed; expected > min_range = 2 m"));
   ExpectErrorAt(std::string(kMinimal) + "sensor:\n  trajectory: {frames: 0}\n",
                 9, "sensor.trajectory.frames");
   ExpectErrorAt(std::string(kMinimal) + "sensor:\n  noise: {dropout: 1.0}\n", 9,
@@ -453,6 +457,59 @@ TEST(ParseScenario, RejectsOutOfRangeValues) {
   ExpectErrorAt(
       std::string(kMinimal) + "sensor:\n  trajectory: {type: spiral}\n", 9,
       "sensor.trajectory.type");
+}
+
+// the stages' Validate() own the ranges; the loader reads the numbers as
+// written and points a rejected field at the line of its key
+TEST(ParseScenario, PointsStageValidateErrorsAtTheirKey) {
+  const std::string yaml = std::string(kMinimal) + R"(sensor:
+  trajectory:
+    type: orbit
+    arc: 7
+modelling:
+  mapping:
+    drift:
+      rotation_per_metre: 2
+  tem:
+    epsilon: 0.4
+    lambda: 0.5
+)";
+  // sensors::ValidateTrajectory (a range the loader used to keep alone)
+  EXPECT_EQ(ErrorOf(yaml),
+            "bad.yaml:11:10: sensor.trajectory.arc: 7 is not allowed; "
+            "expected -2 pi <= arc <= 2 pi (rad)");
+  // tem::MappingOptions::Validate, a field two keys down
+  const std::string modelling = yaml.substr(yaml.find("modelling:"));
+  EXPECT_EQ(ErrorOf(std::string(kMinimal) + modelling),
+            "bad.yaml:11:27: modelling.mapping.drift.rotation_per_metre: 2 is "
+            "not allowed; expected 0 <= rotation_per_metre <= 1 (rad/m)");
+  // tem::TemOptions::Validate, on the line of lambda, not of tem
+  const std::string tem = modelling.substr(modelling.find("  tem:"));
+  EXPECT_EQ(ErrorOf(std::string(kMinimal) + "modelling:\n" + tem),
+            "bad.yaml:11:13: modelling.tem.lambda: 0.5 is not allowed; "
+            "expected 1 < lambda <= 20 (Eq. 2)");
+  // sim::PlacementPose owns the start's gripper
+  ExpectErrorAt(R"(truss:
+  members:
+    - {id: m0, a: [0, 0, 0.5], b: [1.5, 0, 0.5], radius: 0.03}
+robot:
+  start:
+    member: m0
+    gripper: 3
+goal:
+  point: [1.0, 0, 0.5]
+)",
+                7, "robot.start.gripper");
+}
+
+TEST(ParseScenario, NamesTheDefaultThatBreaksARuleWithAGivenValue) {
+  // radius_min above the default radius_max: the message names radius_max
+  // (where it would go) and says it was not given
+  EXPECT_EQ(ErrorOf(std::string(kMinimal) +
+                    "modelling:\n  initial:\n    radius_min: 0.05\n"),
+            "bad.yaml:10:5: modelling.initial.radius_max: 0.045 is not "
+            "allowed; expected radius_max > radius_min = 0.05 (m) (not given, "
+            "so this is the default)");
 }
 
 TEST(ParseScenario, RejectsPosesThatDoNotMatch) {

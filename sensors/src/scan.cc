@@ -20,19 +20,37 @@ double Since(Clock::time_point t) {
 }  // namespace
 
 void ValidateCamera(const CameraParams& c) {
-  const auto require = [](bool ok, const char* field, double value,
-                          const char* rule) {
-    models::RequireField(ok, "sensor.camera", field, value, rule);
-  };
-  require(c.width >= 16 && c.width <= 4096, "width", c.width,
-          "16..4096 pixels");
-  require(c.height >= 16 && c.height <= 4096, "height", c.height,
-          "16..4096 pixels");
-  require(c.fovy > 0 && c.fovy < M_PI, "fovy", c.fovy, "0 < fovy < pi rad");
-  require(std::isfinite(c.min_range) && c.min_range > 0, "min_range",
-          c.min_range, "> 0 m");
-  require(std::isfinite(c.max_range) && c.max_range > c.min_range, "max_range",
-          c.max_range, "> min_range");
+  const char* s = "sensor.camera";
+  models::RequireField(c.width >= 16 && c.width <= 4096, s, "width", c.width,
+                       "16..4096 pixels");
+  models::RequireField(c.height >= 16 && c.height <= 4096, s, "height",
+                       c.height, "16..4096 pixels");
+  models::RequireField(c.fovy > 0 && c.fovy < M_PI, s, "fovy", c.fovy,
+                       "0 < fovy < pi rad");
+  models::RequireField(std::isfinite(c.min_range) && c.min_range > 0, s,
+                       "min_range", c.min_range, "> 0 m");
+  models::RequireField(std::isfinite(c.max_range) && c.max_range > c.min_range,
+                       s, "max_range", c.max_range,
+                       fmt::format("> min_range = {} m", c.min_range));
+}
+
+void ValidateTrajectory(const SensorTrajectory& t) {
+  const char* s = "sensor.trajectory";
+  models::RequireField(
+      t.type == "orbit" || t.type == "poses" || t.type == "eye_in_hand", s,
+      "type", t.type, "one of: orbit, poses, eye_in_hand");
+  models::RequireField(std::isfinite(t.radius) && t.radius > 0, s, "radius",
+                       t.radius, "radius > 0 (m)");
+  models::RequireField(std::isfinite(t.height), s, "height", t.height,
+                       "a finite number (m)");
+  models::RequireField(std::isfinite(t.arc_start), s, "arc_start", t.arc_start,
+                       "a finite number (rad)");
+  models::RequireField(t.arc >= -2 * M_PI && t.arc <= 2 * M_PI, s, "arc", t.arc,
+                       "-2 pi <= arc <= 2 pi (rad)");
+  models::RequireField(t.frames >= 1 && t.frames <= 100000, s, "frames",
+                       t.frames, "1 <= frames <= 100000");
+  models::RequireField(t.gripper == 1 || t.gripper == 2, s, "gripper",
+                       t.gripper, "1 or 2");
 }
 
 models::CameraIntrinsics Intrinsics(const CameraParams& c) {
@@ -40,15 +58,11 @@ models::CameraIntrinsics Intrinsics(const CameraParams& c) {
 }
 
 std::vector<Eigen::Isometry3d> TrajectoryPoses(const SensorTrajectory& t) {
+  ValidateTrajectory(t);
   std::vector<Eigen::Isometry3d> poses;
   if (t.type == "poses") {
     poses = t.poses;
   } else if (t.type == "orbit") {
-    if (t.frames < 1) {
-      throw std::invalid_argument(fmt::format(
-          "sensor.trajectory.frames = {}: an orbit needs at least 1 frame",
-          t.frames));
-    }
     // evenly spaced over the arc, looking at the target
     for (int i = 0; i < t.frames; ++i) {
       const double a =
@@ -57,15 +71,10 @@ std::vector<Eigen::Isometry3d> TrajectoryPoses(const SensorTrajectory& t) {
                               t.target.y() + t.radius * std::sin(a), t.height);
       poses.push_back(models::LookAtOptical(p, t.target));
     }
-  } else if (t.type == "eye_in_hand") {
+  } else {
     throw std::invalid_argument(
         "sensor.trajectory.type = eye_in_hand: poses come from the simulation "
         "(use Scan)");
-  } else {
-    throw std::invalid_argument(
-        fmt::format("sensor.trajectory.type = '{}' is not allowed; expected "
-                    "orbit, poses or eye_in_hand",
-                    t.type));
   }
   if (poses.empty()) {
     throw std::invalid_argument(
@@ -105,6 +114,7 @@ ScanSummary Scan(sim::World& world, Renderer& renderer,
   const auto start = Clock::now();
   const SensorConfig& cfg = options.sensor;
   ValidateCamera(cfg.camera);
+  ValidateTrajectory(cfg.trajectory);
   ValidateNoise(cfg.noise);
   const models::CameraIntrinsics K = Intrinsics(cfg.camera);
   if (K.width > renderer.max_width() || K.height > renderer.max_height()) {
@@ -126,21 +136,12 @@ ScanSummary Scan(sim::World& world, Renderer& renderer,
   if (eye_in_hand) {
     if (!world.has_robot())
       throw std::invalid_argument("eye_in_hand needs a robot in the scene");
-    if (camera_gripper != 1 && camera_gripper != 2) {
-      throw std::invalid_argument(fmt::format(
-          "sensor.trajectory.gripper = {} is not allowed; expected 1 or 2",
-          camera_gripper));
-    }
     if (world.HeldMember(camera_gripper)) {
       throw std::invalid_argument(
           fmt::format("sensor.trajectory.gripper = {}: that gripper holds the "
                       "robot at the start; the "
                       "eye-in-hand camera must ride on the free gripper ({})",
                       camera_gripper, 3 - camera_gripper));
-    }
-    if (cfg.trajectory.frames < 1) {
-      throw std::invalid_argument(
-          "sensor.trajectory.frames must be at least 1");
     }
     n = cfg.trajectory.frames;
     // fold the three T joints by 0.7 rad each (the free gripper turns back

@@ -9,56 +9,42 @@
 #include <optional>
 #include <stdexcept>
 
+#include "models/check.h"
 #include "sim/scene.h"
 
 namespace climb::sim {
 
 namespace {
 
-void Require(bool ok, const char* field, double value, const char* allowed) {
-  if (!ok) {
-    throw std::invalid_argument(fmt::format(
-        "ExecutionOptions.{} = {}: expected {}", field, value, allowed));
-  }
-}
-
-// Distance from p to the segment of `member` and the axial position of the
-// closest point (m from a, clamped to the member).
-double SegmentPointDistance(const models::Member& member,
-                            const Eigen::Vector3d& p, double* s) {
-  const Eigen::Vector3d d = member.b - member.a;
-  const double length2 = d.squaredNorm();
-  const double u =
-      length2 > 0 ? std::clamp((p - member.a).dot(d) / length2, 0.0, 1.0) : 0;
-  *s = u * std::sqrt(length2);
-  return (member.a + u * d - p).norm();
-}
+constexpr const char* kScope = "ExecutionOptions";
 
 double Millimetres(double metres) { return metres * 1e3; }
 
 }  // namespace
 
 void ExecutionOptions::Validate() const {
-  Require(capture.radial > 0 && capture.radial < 0.5, "capture.radial",
-          capture.radial, "0 < m < 0.5");
-  Require(capture.angle > 0 && capture.angle < M_PI / 2, "capture.angle",
-          capture.angle, "0 < rad < π/2");
-  Require(settle_time >= 0 && settle_time <= 10, "settle_time", settle_time,
-          "0..10 s");
-  Require(grasp_time >= 0 && grasp_time <= 10, "grasp_time", grasp_time,
-          "0..10 s");
-  Require(start_settle >= 0 && start_settle <= 10, "start_settle", start_settle,
-          "0..10 s");
-  Require(contact_zone >= 0 && contact_zone < 0.5, "contact_zone", contact_zone,
-          "0 <= m < 0.5");
-  Require(collision_depth >= 0 && collision_depth < 0.1, "collision_depth",
-          collision_depth, "0 <= m < 0.1");
-  Require(max_tracking_error > 0 && max_tracking_error <= M_PI,
-          "max_tracking_error", max_tracking_error, "0 < rad <= π");
-  Require(joint_limit_margin >= 0 && joint_limit_margin < 1,
-          "joint_limit_margin", joint_limit_margin, "0 <= rad < 1");
-  Require(frame_period > 0 && frame_period <= 10, "frame_period", frame_period,
-          "0 < s <= 10");
+  models::RequireField(capture.radial > 0 && capture.radial < 0.5, kScope,
+                       "capture.radial", capture.radial, "0 < m < 0.5");
+  models::RequireField(capture.angle > 0 && capture.angle < M_PI / 2, kScope,
+                       "capture.angle", capture.angle, "0 < rad < π/2");
+  models::RequireField(settle_time >= 0 && settle_time <= 10, kScope,
+                       "settle_time", settle_time, "0..10 s");
+  models::RequireField(grasp_time >= 0 && grasp_time <= 10, kScope,
+                       "grasp_time", grasp_time, "0..10 s");
+  models::RequireField(start_settle >= 0 && start_settle <= 10, kScope,
+                       "start_settle", start_settle, "0..10 s");
+  models::RequireField(contact_zone >= 0 && contact_zone < 0.5, kScope,
+                       "contact_zone", contact_zone, "0 <= m < 0.5");
+  models::RequireField(collision_depth >= 0 && collision_depth < 0.1, kScope,
+                       "collision_depth", collision_depth, "0 <= m < 0.1");
+  models::RequireField(max_tracking_error > 0 && max_tracking_error <= M_PI,
+                       kScope, "max_tracking_error", max_tracking_error,
+                       "0 < rad <= π");
+  models::RequireField(joint_limit_margin >= 0 && joint_limit_margin < 1,
+                       kScope, "joint_limit_margin", joint_limit_margin,
+                       "0 <= rad < 1");
+  models::RequireField(frame_period > 0 && frame_period <= 10, kScope,
+                       "frame_period", frame_period, "0 < s <= 10");
 }
 
 CaptureCheck CheckCapture(const models::Truss& truss,
@@ -70,7 +56,7 @@ CaptureCheck CheckCapture(const models::Truss& truss,
   double best = std::numeric_limits<double>::infinity();
   for (size_t i = 0; i < truss.members.size(); ++i) {
     double s = 0;
-    const double d = SegmentPointDistance(truss.members[i], p, &s);
+    const double d = models::DistanceToAxis(p, truss.members[i], &s);
     if (d < best) {
       best = d;
       check.member = static_cast<int>(i);
@@ -211,9 +197,8 @@ ExecutionResult ExecuteClimb(World& world, const models::Truss& truth,
         if (c.gripper == step.swing && c.is_member) {
           // grasping or releasing: the centre is at that member's axis
           const auto index = truth.FindMember(c.truss_object);
-          double s = 0;
-          if (index && SegmentPointDistance(truth.members[*index], p_swing,
-                                            &s) <= options.contact_zone) {
+          if (index && models::DistanceToAxis(p_swing, truth.members[*index]) <=
+                           options.contact_zone) {
             ++record.touches;
             continue;
           }

@@ -72,19 +72,20 @@ constexpr double kGroundGridSpacing = 2.0;
 }  // namespace
 
 void SceneOptions::Validate() const {
-  const auto require = [](bool ok, const char* field, double value,
-                          const char* rule) {
-    models::RequireField(ok, "SceneOptions", field, value, rule);
-  };
-  require(std::isfinite(timestep) && timestep > 0 && timestep <= 0.01,
-          "timestep", timestep, "0 < timestep <= 0.01 s");
-  require(offscreen_width >= 16 && offscreen_width <= 8192, "offscreen_width",
-          offscreen_width, "16..8192 pixels");
-  require(offscreen_height >= 16 && offscreen_height <= 8192,
-          "offscreen_height", offscreen_height, "16..8192 pixels");
-  require(std::isfinite(extent) && extent > 0, "extent", extent, "> 0 m");
-  require(znear > 0 && znear < zfar, "znear", znear, "0 < znear < zfar");
-  require(std::isfinite(zfar) && zfar > znear, "zfar", zfar, "zfar > znear");
+  const char* s = "SceneOptions";
+  models::RequireField(
+      std::isfinite(timestep) && timestep > 0 && timestep <= 0.01, s,
+      "timestep", timestep, "0 < timestep <= 0.01 s");
+  models::RequireField(offscreen_width >= 16 && offscreen_width <= 8192, s,
+                       "offscreen_width", offscreen_width, "16..8192 pixels");
+  models::RequireField(offscreen_height >= 16 && offscreen_height <= 8192, s,
+                       "offscreen_height", offscreen_height, "16..8192 pixels");
+  models::RequireField(std::isfinite(extent) && extent > 0, s, "extent", extent,
+                       "> 0 m");
+  models::RequireField(znear > 0 && znear < zfar, s, "znear", znear,
+                       "0 < znear < zfar");
+  models::RequireField(std::isfinite(zfar) && zfar > znear, s, "zfar", zfar,
+                       "zfar > znear");
 }
 
 Eigen::Isometry3d PlacementPose(const models::Truss& truss,
@@ -99,21 +100,16 @@ Eigen::Isometry3d PlacementPose(const models::Truss& truss,
                     placement.member, ids));
   }
   const models::Member& m = truss.members[*index];
-  if (!(placement.s >= 0.0 && placement.s <= m.Length())) {
-    throw std::invalid_argument(
-        fmt::format("robot start s = {} is outside member '{}'; expected 0 <= "
-                    "s <= {:.6g} m",
-                    placement.s, m.id, m.Length()));
-  }
-  if (!std::isfinite(placement.angle)) {
-    throw std::invalid_argument(
-        fmt::format("robot start angle = {} is not finite", placement.angle));
-  }
-  if (placement.gripper != 1 && placement.gripper != 2) {
-    throw std::invalid_argument(
-        fmt::format("robot start gripper = {} is not allowed; expected 1 or 2",
-                    placement.gripper));
-  }
+  const char* s = "robot.start";
+  models::RequireField(placement.s >= 0.0 && placement.s <= m.Length(), s, "s",
+                       placement.s,
+                       fmt::format("0 <= s <= {:.6g} (metres from end a of "
+                                   "'{}', its length)",
+                                   m.Length(), m.id));
+  models::RequireField(std::isfinite(placement.angle), s, "angle",
+                       placement.angle, "a finite number (radians)");
+  models::RequireField(placement.gripper == 1 || placement.gripper == 2, s,
+                       "gripper", placement.gripper, "1 or 2");
   const Eigen::Isometry3d X_WG =
       models::GraspFrame(m, placement.s, placement.angle);
   if (placement.gripper == 1) return X_WG;

@@ -11,6 +11,15 @@ endif()
 add_compile_options(-Wall -Wextra -Wpedantic)
 
 option(CLIMB_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+option(CLIMB_BENCHMARKS "Build the benchmarks (tests/bench)" ON)
+
+# gold links the test and tool binaries (PCL, VTK, OMPL, MuJoCo behind them)
+# faster than the default linker; it comes with binutils
+include(CheckLinkerFlag)
+check_linker_flag(CXX "-fuse-ld=gold" CLIMB_HAVE_GOLD)
+if(CLIMB_HAVE_GOLD)
+  add_link_options(-fuse-ld=gold)
+endif()
 if(CLIMB_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)

@@ -32,7 +32,10 @@ climb_test(sensors_test
   SOURCES sensors/renderer_test.cc sensors/noise_test.cc sensors/dataset_test.cc
     sensors/scan_test.cc sensors/exp1_dataset_test.cc
   LIBS climb_scenarios climb_sensors climb_sim climb_models mujoco::mujoco)
-add_subdirectory(bench)
+# the benchmarks time the Release build; the sanitizer build leaves them out
+if(CLIMB_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
 climb_test(tem_test
   SOURCES tem/gaps_test.cc tem/modelling_test.cc tem/mapping_test.cc
     tem/evaluation_test.cc tem/cloud_io_test.cc

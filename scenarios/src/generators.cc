@@ -153,109 +153,148 @@ bool FitsIn(const models::Member& candidate, const models::Truss& truss,
   return true;
 }
 
-models::Truss GenerateRandom(const GeneratorParams& p) {
-  Rng rng(p.seed);
-
-  // the smallest cubic lattice with twice as many axis edges as members, so
-  // rejected candidates leave enough room
-  int n = 2;
-  while (3 * n * n * (n - 1) < 2 * p.members) ++n;
-  auto index = [n](const Cell& c) { return (c[2] * n + c[1]) * n + c[0]; };
-  auto inside = [n](const Cell& c) {
-    return std::all_of(c.begin(), c.end(),
-                       [n](int v) { return v >= 0 && v < n; });
-  };
-
-  // jittered node positions, centred over the origin in x and y, the lowest
-  // layer high enough that no linker comes closer than kGroundClearance
-  const double z0 = kGroundClearance + p.linker_half_size + p.jitter;
-  const double centre = 0.5 * (n - 1) * p.spacing;
-  std::vector<Eigen::Vector3d> nodes(n * n * n);
-  for (int k = 0; k < n; ++k) {
-    for (int j = 0; j < n; ++j) {
-      for (int i = 0; i < n; ++i) {
-        Eigen::Vector3d jitter;
-        for (int d = 0; d < 3; ++d)
-          jitter[d] = rng.Uniform(-p.jitter, p.jitter);
-        nodes[index({i, j, k})] =
-            Eigen::Vector3d(i * p.spacing - centre, j * p.spacing - centre,
-                            z0 + k * p.spacing) +
-            jitter;
+// The cubic lattice the random truss grows on: n nodes a side, each node
+// jittered, the lowest layer high enough that no linker comes closer than
+// kGroundClearance, centred over the origin in x and y.
+struct Lattice {
+  Lattice(const GeneratorParams& p, Rng* rng) {
+    // the smallest lattice with twice as many axis edges as members, so
+    // rejected candidates leave enough room
+    while (3 * n * n * (n - 1) < 2 * p.members) ++n;
+    const double z0 = kGroundClearance + p.linker_half_size + p.jitter;
+    const double centre = 0.5 * (n - 1) * p.spacing;
+    nodes.resize(n * n * n);
+    for (int k = 0; k < n; ++k) {
+      for (int j = 0; j < n; ++j) {
+        for (int i = 0; i < n; ++i) {
+          Eigen::Vector3d jitter;
+          for (int d = 0; d < 3; ++d)
+            jitter[d] = rng->Uniform(-p.jitter, p.jitter);
+          nodes[Index({i, j, k})] =
+              Eigen::Vector3d(i * p.spacing - centre, j * p.spacing - centre,
+                              z0 + k * p.spacing) +
+              jitter;
+        }
       }
     }
   }
+  int Index(const Cell& c) const { return (c[2] * n + c[1]) * n + c[0]; }
+  bool Inside(const Cell& c) const {
+    return std::all_of(c.begin(), c.end(),
+                       [this](int v) { return v >= 0 && v < n; });
+  }
+  int Cells() const { return n * n * n; }
 
-  // grow from a random node of the bottom layer
-  models::Truss truss;
-  std::map<int, size_t> linker_of;  // node index -> index in truss.linkers
-  std::vector<Cell> used;           // nodes with linkers, in order of use
-  auto use = [&](const Cell& c) {
-    const int i = index(c);
-    if (linker_of.count(i)) return;
-    linker_of[i] = truss.linkers.size();
-    truss.linkers.push_back(BoxLinker(fmt::format("l{}", truss.linkers.size()),
-                                      nodes[i], p.linker_half_size));
-    used.push_back(c);
-  };
-  use({static_cast<int>(rng.Index(n)), static_cast<int>(rng.Index(n)), 0});
+  int n{2};
+  std::vector<Eigen::Vector3d> nodes;
+};
 
-  const std::vector<Cell> offsets = NeighbourOffsets();
-  // edges placed or rejected, and faces that hold a diagonal, as flat tables
-  // (at most 512² bytes for 500 members) so the search stays fast in debug
-  // builds
-  const int cells = n * n * n;
-  std::vector<char> taken(static_cast<size_t>(cells) * cells, 0);
-  std::vector<char> faces(static_cast<size_t>(cells) * 3, 0);
-  auto edge = [&](const Cell& c, const Cell& q) {
-    return static_cast<size_t>(std::min(index(c), index(q))) * cells +
-           std::max(index(c), index(q));
-  };
-  auto face = [&](const Cell& c, const Cell& q) {
-    const auto [corner, normal] = FaceOf(c, q);
-    return static_cast<size_t>(index(corner)) * 3 + normal;
-  };
-  while (static_cast<int>(truss.members.size()) < p.members) {
-    // every open edge from a node in the truss to a lattice neighbour
+// A random truss grown edge by edge over a lattice from one node: each new
+// member joins a node of the truss to a lattice neighbour.
+class RandomGrowth {
+ public:
+  RandomGrowth(const GeneratorParams& p, const Lattice& lattice)
+      : p_(p),
+        lattice_(lattice),
+        offsets_(NeighbourOffsets()),
+        // edges placed or rejected, and faces that hold a diagonal, as flat
+        // tables (at most 512² bytes for 500 members) so the search stays
+        // fast in debug builds
+        taken_(static_cast<size_t>(lattice.Cells()) * lattice.Cells(), 0),
+        faces_(static_cast<size_t>(lattice.Cells()) * 3, 0) {}
+
+  // a linker at node c, once
+  void Use(const Cell& c) {
+    const int i = lattice_.Index(c);
+    if (linker_of_.count(i)) return;
+    linker_of_[i] = truss_.linkers.size();
+    truss_.linkers.push_back(
+        BoxLinker(fmt::format("l{}", truss_.linkers.size()), lattice_.nodes[i],
+                  p_.linker_half_size));
+    used_.push_back(c);
+  }
+
+  // every open edge from a node in the truss to a lattice neighbour
+  std::vector<std::pair<Cell, Cell>> Candidates() const {
     std::vector<std::pair<Cell, Cell>> candidates;
-    for (const Cell& c : used) {
-      for (const Cell& o : offsets) {
+    for (const Cell& c : used_) {
+      for (const Cell& o : offsets_) {
         const Cell q{c[0] + o[0], c[1] + o[1], c[2] + o[2]};
-        if (!inside(q)) continue;
-        if (taken[edge(c, q)]) continue;
+        if (!lattice_.Inside(q)) continue;
+        if (taken_[Edge(c, q)]) continue;
         const bool diagonal = (o[0] != 0) + (o[1] != 0) + (o[2] != 0) == 2;
-        if (diagonal && faces[face(c, q)]) continue;
+        if (diagonal && faces_[Face(c, q)]) continue;
         candidates.emplace_back(c, q);
       }
     }
-    if (candidates.empty()) {
-      Fail("members",
-           fmt::format(
-               "{} is not allowed: only {} members fit on the "
-               "{}x{}x{} lattice for spacing {:g} and jitter {:g}; "
-               "expected fewer members, a larger spacing or less jitter",
-               p.members, truss.members.size(), n, n, n, p.spacing, p.jitter));
-    }
+    return candidates;
+  }
 
-    // pick one; keep it when its length is allowed and it crosses no member
+  // the member c-q, kept when its length is allowed and it crosses no member
+  void TryAdd(const Cell& c, const Cell& q, double radius) {
+    taken_[Edge(c, q)] = 1;
+    const models::Linker from =
+        BoxLinker("", lattice_.nodes[lattice_.Index(c)], p_.linker_half_size);
+    const models::Linker to =
+        BoxLinker("", lattice_.nodes[lattice_.Index(q)], p_.linker_half_size);
+    const models::Member m =
+        Between(fmt::format("m{}", truss_.members.size()), from, to, radius);
+    if (m.Length() < kMinMemberLength || m.Length() > kMaxMemberLength) return;
+    if (!FitsIn(m, truss_, to)) return;
+    truss_.members.push_back(m);
+    Use(q);
+    const bool diagonal = (c[0] != q[0]) + (c[1] != q[1]) + (c[2] != q[2]) == 2;
+    if (diagonal) faces_[Face(c, q)] = 1;
+  }
+
+  const models::Truss& truss() const { return truss_; }
+
+ private:
+  size_t Edge(const Cell& c, const Cell& q) const {
+    const int a = lattice_.Index(c), b = lattice_.Index(q);
+    return static_cast<size_t>(std::min(a, b)) * lattice_.Cells() +
+           std::max(a, b);
+  }
+  size_t Face(const Cell& c, const Cell& q) const {
+    const auto [corner, normal] = FaceOf(c, q);
+    return static_cast<size_t>(lattice_.Index(corner)) * 3 + normal;
+  }
+
+  const GeneratorParams& p_;
+  const Lattice& lattice_;
+  const std::vector<Cell> offsets_;
+  models::Truss truss_;
+  std::map<int, size_t> linker_of_;  // node index -> index in truss.linkers
+  std::vector<Cell> used_;           // nodes with linkers, in order of use
+  std::vector<char> taken_;
+  std::vector<char> faces_;
+};
+
+models::Truss GenerateRandom(const GeneratorParams& p) {
+  Rng rng(p.seed);
+  const Lattice lattice(p, &rng);
+  const int n = lattice.n;
+  // grow from a random node of the bottom layer
+  RandomGrowth growth(p, lattice);
+  growth.Use(
+      {static_cast<int>(rng.Index(n)), static_cast<int>(rng.Index(n)), 0});
+  while (static_cast<int>(growth.truss().members.size()) < p.members) {
+    const std::vector<std::pair<Cell, Cell>> candidates = growth.Candidates();
+    if (candidates.empty()) {
+      Fail(
+          "members",
+          fmt::format("{} is not allowed: only {} members fit on the "
+                      "{}x{}x{} lattice for spacing {:g} and jitter {:g}; "
+                      "expected fewer members, a larger spacing or less jitter",
+                      p.members, growth.truss().members.size(), n, n, n,
+                      p.spacing, p.jitter));
+    }
+    // pick one, with a random radius
     const auto [c, q] = candidates[rng.Index(candidates.size())];
     const double radius = rng.Uniform(p.radius_min, p.radius_max);
-    taken[edge(c, q)] = 1;
-    const models::Linker from =
-        BoxLinker("", nodes[index(c)], p.linker_half_size);
-    const models::Linker to =
-        BoxLinker("", nodes[index(q)], p.linker_half_size);
-    models::Member m =
-        Between(fmt::format("m{}", truss.members.size()), from, to, radius);
-    if (m.Length() < kMinMemberLength || m.Length() > kMaxMemberLength)
-      continue;
-    if (!FitsIn(m, truss, to)) continue;
-
-    truss.members.push_back(m);
-    use(q);
-    const bool diagonal = (c[0] != q[0]) + (c[1] != q[1]) + (c[2] != q[2]) == 2;
-    if (diagonal) faces[face(c, q)] = 1;
+    growth.TryAdd(c, q, radius);
   }
-  return truss;
+  return growth.truss();
 }
 
 // ------------------------------------------------------------- ladder ----

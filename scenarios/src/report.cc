@@ -816,19 +816,10 @@ std::string ModellingText(const json& group) {
 
 }  // namespace
 
-std::string SummaryMarkdown(const json& summary) {
+// summary.md's table of success rates per model
+std::string SuccessTable(const json& summary) {
   const json& order = summary["model_order"];
-  const json& seeds = summary["seeds"];
-  std::vector<std::string> scenarios;
-  for (const json& s : summary["scenarios"])
-    scenarios.push_back(s.get<std::string>());
-  std::string md = fmt::format(
-      "# climbsim report\n\n{} runs; scenarios: {}; seeds {} to {}.\n\n",
-      summary["runs"].get<int>(),
-      MdCell(fmt::format("{}", fmt::join(scenarios, ", "))),
-      seeds[0].get<long long>(), seeds[1].get<long long>());
-
-  // the success table
+  std::string md;
   md +=
       "| model | runs | successes | rate | 95% CI (Wilson) | median planning "
       "s | main failure reasons |\n"
@@ -851,7 +842,13 @@ std::string SummaryMarkdown(const json& summary) {
                         : MdCell(fmt::format("{}", fmt::join(reasons, ", "))));
   }
 
-  // failure kinds per model, the most frequent overall first
+  return md;
+}
+
+// summary.md's failure kinds per model, the most frequent overall first
+std::string FailureKindsTable(const json& summary) {
+  const json& order = summary["model_order"];
+  std::string md;
   json totals = json::object();
   for (const json& name : order) {
     for (const auto& [kind, count] :
@@ -876,7 +873,13 @@ std::string SummaryMarkdown(const json& summary) {
     }
   }
 
-  // modelling error of successes vs. failures
+  return md;
+}
+
+// summary.md's modelling error of successes vs. failures
+std::string ModellingSection(const json& summary) {
+  const json& order = summary["model_order"];
+  std::string md;
   md += "\n## Modelling error vs. outcome\n\n";
   bool any = false;
   for (const json& name : order) {
@@ -890,7 +893,14 @@ std::string SummaryMarkdown(const json& summary) {
   }
   if (!any) md += "No run records modelling errors.\n";
 
-  // paired outcomes: which model's failures the others do not share
+  return md;
+}
+
+// summary.md's paired outcomes: which model's failures the others do not
+// share
+std::string PairedSection(const json& summary) {
+  const json& order = summary["model_order"];
+  std::string md;
   if (!summary["paired"].empty()) {
     md += "\n## Paired outcomes (same scenario and seed)\n\n";
     for (size_t i = 0; i < order.size(); ++i) {
@@ -908,6 +918,20 @@ std::string SummaryMarkdown(const json& summary) {
     }
   }
   return md;
+}
+
+std::string SummaryMarkdown(const json& summary) {
+  const json& seeds = summary["seeds"];
+  std::vector<std::string> scenarios;
+  for (const json& s : summary["scenarios"])
+    scenarios.push_back(s.get<std::string>());
+  std::string md = fmt::format(
+      "# climbsim report\n\n{} runs; scenarios: {}; seeds {} to {}.\n\n",
+      summary["runs"].get<int>(),
+      MdCell(fmt::format("{}", fmt::join(scenarios, ", "))),
+      seeds[0].get<long long>(), seeds[1].get<long long>());
+  return md + SuccessTable(summary) + FailureKindsTable(summary) +
+         ModellingSection(summary) + PairedSection(summary);
 }
 
 // ------------------------------------------------------------- report --

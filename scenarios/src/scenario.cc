@@ -381,125 +381,126 @@ struct ParsedTruss {
 };
 
 // members and linkers as written, ends resolved onto linker surfaces
-models::Truss ReadExplicitTruss(const Reader& r, const Item& item) {
-  models::Truss truss;
-  truss.ground_height =
-      r.Number(r.Child(item, "ground"), AnyNumber("metres"), 0.0);
-  std::map<std::string, Item> ids;  // every id so far, with where it was given
-  auto claim = [&](const Item& id_item, const std::string& id) {
-    const auto [it, fresh] = ids.emplace(id, id_item);
+// Every member and linker id read so far, with where it was given: a
+// second use of an id fails at its key.
+class IdRegistry {
+ public:
+  explicit IdRegistry(const Reader& r) : r_(r) {}
+  void Claim(const Item& id_item, const std::string& id) {
+    const auto [it, fresh] = ids_.emplace(id, id_item);
     if (!fresh) {
-      r.Fail(id_item,
-             fmt::format("'{}' is not allowed; the id is already used "
-                         "by {} (line {}); every member and linker "
-                         "needs its own id",
-                         id, it->second.path, it->second.mark.line + 1));
+      r_.Fail(id_item,
+              fmt::format("'{}' is not allowed; the id is already used "
+                          "by {} (line {}); every member and linker "
+                          "needs its own id",
+                          id, it->second.path, it->second.mark.line + 1));
     }
-  };
+  }
 
-  // linkers: boxes (half-extents) or spheres ([radius])
-  const Item linkers = r.Child(item, "linkers");
-  if (linkers.Given()) {
-    r.CheckSequence(linkers, "a list of linkers {id, position, shape, size}");
-    for (size_t i = 0; i < linkers.node.size(); ++i) {
-      const Item li = r.Element(linkers, i);
-      r.CheckMap(li, {"id", "position", "shape", "size"});
-      models::Linker l;
-      const Item id = r.Child(li, "id");
-      l.id = r.String(id, "a linker id (a string)", fmt::format("l{}", i));
-      claim(id.Given() ? id : li, l.id);
-      const Item position = r.Child(li, "position");
-      if (!position.Given())
-        r.Missing(position, "[x, y, z] (metres), the linker centre");
-      l.position = r.Vector3(position, "metres");
-      l.shape =
-          r.Choice(r.Child(li, "shape"), {"box", "sphere"}, "box") == "sphere"
-              ? models::LinkerShape::kSphere
-              : models::LinkerShape::kBox;
-      const Item size = r.Child(li, "size");
-      l.size = Eigen::Vector3d::Constant(kDefaultLinkerHalfSize);
-      if (size.Given()) {
-        const size_t n = l.shape == models::LinkerShape::kBox ? 3 : 1;
-        const std::string expected =
-            n == 3 ? "[hx, hy, hz], three half-extents > 0 (metres) for a box"
-                   : "[r], one radius > 0 (metres) for a sphere";
-        if (!size.node.IsSequence() || size.node.size() != n) {
-          r.Fail(size, fmt::format("{} is not allowed; expected {}",
-                                   Show(size.node), expected));
-        }
-        for (size_t k = 0; k < n; ++k) {
-          l.size[k] = r.Number(r.Element(size, k), Positive("metres"));
-        }
-        if (n == 1) l.size = Eigen::Vector3d::Constant(l.size.x());
+ private:
+  const Reader& r_;
+  std::map<std::string, Item> ids_;
+};
+
+// a linker's size: three half-extents of a box, or [radius] of a sphere
+Eigen::Vector3d ReadLinkerSize(const Reader& r, const Item& size,
+                               models::LinkerShape shape) {
+  if (!size.Given()) return Eigen::Vector3d::Constant(kDefaultLinkerHalfSize);
+  Eigen::Vector3d half = Eigen::Vector3d::Constant(kDefaultLinkerHalfSize);
+  const size_t n = shape == models::LinkerShape::kBox ? 3 : 1;
+  const std::string expected =
+      n == 3 ? "[hx, hy, hz], three half-extents > 0 (metres) for a box"
+             : "[r], one radius > 0 (metres) for a sphere";
+  if (!size.node.IsSequence() || size.node.size() != n) {
+    r.Fail(size, fmt::format("{} is not allowed; expected {}", Show(size.node),
+                             expected));
+  }
+  for (size_t k = 0; k < n; ++k) {
+    half[k] = r.Number(r.Element(size, k), Positive("metres"));
+  }
+  if (n == 1) half = Eigen::Vector3d::Constant(half.x());
+  return half;
+}
+
+// linker i of truss.linkers: a box (half-extents) or a sphere ([radius])
+models::Linker ReadLinker(const Reader& r, const Item& li, size_t i,
+                          IdRegistry* ids) {
+  r.CheckMap(li, {"id", "position", "shape", "size"});
+  models::Linker l;
+  const Item id = r.Child(li, "id");
+  l.id = r.String(id, "a linker id (a string)", fmt::format("l{}", i));
+  ids->Claim(id.Given() ? id : li, l.id);
+  const Item position = r.Child(li, "position");
+  if (!position.Given())
+    r.Missing(position, "[x, y, z] (metres), the linker centre");
+  l.position = r.Vector3(position, "metres");
+  l.shape = r.Choice(r.Child(li, "shape"), {"box", "sphere"}, "box") == "sphere"
+                ? models::LinkerShape::kSphere
+                : models::LinkerShape::kBox;
+  l.size = ReadLinkerSize(r, r.Child(li, "size"), l.shape);
+  return l;
+}
+
+// a member's end: a point, or the linker it starts on (its index, else -1)
+std::pair<Eigen::Vector3d, int> ReadMemberEnd(const Reader& r, const Item& mi,
+                                              const std::string& key,
+                                              const models::Truss& truss) {
+  const Item end = r.Child(mi, key);
+  const std::string expected = "[x, y, z] (metres) or the id of a linker";
+  if (!end.Given()) r.Missing(end, expected);
+  if (end.node.IsSequence()) return {r.Vector3(end, "metres"), -1};
+  if (end.node.IsScalar()) {
+    for (size_t k = 0; k < truss.linkers.size(); ++k) {
+      if (truss.linkers[k].id == end.node.Scalar()) {
+        return {truss.linkers[k].position, static_cast<int>(k)};
       }
-      truss.linkers.push_back(l);
     }
   }
+  std::vector<std::string> names;
+  for (const models::Linker& l : truss.linkers) names.push_back(l.id);
+  r.Fail(end, fmt::format("{} is not allowed; expected {} (linkers: {})",
+                          Show(end.node), expected,
+                          names.empty() ? "none" : Join(names)));
+}
 
-  // members: each end a point or a linker id
-  const Item members = r.Child(item, "members");
-  r.CheckSequence(members, "a list of members {id, a, b, radius}");
-  if (members.node.size() == 0) {
-    r.Fail(members, "[] is not allowed; expected at least one member");
+// member i of truss.members; an end on a linker starts at its surface
+models::Member ReadMember(const Reader& r, const Item& mi, size_t i,
+                          const models::Truss& truss, IdRegistry* ids) {
+  r.CheckMap(mi, {"id", "a", "b", "radius"});
+  models::Member m;
+  const Item id = r.Child(mi, "id");
+  m.id = r.String(id, "a member id (a string)", fmt::format("m{}", i));
+  ids->Claim(id.Given() ? id : mi, m.id);
+  m.radius =
+      r.Number(r.Child(mi, "radius"), Positive("metres"), kDefaultRadius);
+  const auto [p_a, la] = ReadMemberEnd(r, mi, "a", truss);
+  const auto [p_b, lb] = ReadMemberEnd(r, mi, "b", truss);
+  if (la >= 0 && la == lb) {
+    r.Fail(r.Child(mi, "b"),
+           fmt::format("'{}' is not allowed; a and b name the same "
+                       "linker, which gives a zero-length member",
+                       truss.linkers[lb].id));
   }
-  std::vector<Item> member_items;
-  for (size_t i = 0; i < members.node.size(); ++i) {
-    const Item mi = r.Element(members, i);
-    r.CheckMap(mi, {"id", "a", "b", "radius"});
-    models::Member m;
-    const Item id = r.Child(mi, "id");
-    m.id = r.String(id, "a member id (a string)", fmt::format("m{}", i));
-    claim(id.Given() ? id : mi, m.id);
-    m.radius =
-        r.Number(r.Child(mi, "radius"), Positive("metres"), kDefaultRadius);
+  const Eigen::Vector3d d = p_b - p_a;
+  m.a = la >= 0 && d.norm() > 0 ? truss.linkers[la].SurfacePoint(d) : p_a;
+  m.b = lb >= 0 && d.norm() > 0 ? truss.linkers[lb].SurfacePoint(-d) : p_b;
 
-    // an end is a point, or the linker it starts on
-    auto read_end =
-        [&](const std::string& key) -> std::pair<Eigen::Vector3d, int> {
-      const Item end = r.Child(mi, key);
-      const std::string expected = "[x, y, z] (metres) or the id of a linker";
-      if (!end.Given()) r.Missing(end, expected);
-      if (end.node.IsSequence()) return {r.Vector3(end, "metres"), -1};
-      if (end.node.IsScalar()) {
-        for (size_t k = 0; k < truss.linkers.size(); ++k) {
-          if (truss.linkers[k].id == end.node.Scalar()) {
-            return {truss.linkers[k].position, static_cast<int>(k)};
-          }
-        }
-      }
-      std::vector<std::string> names;
-      for (const models::Linker& l : truss.linkers) names.push_back(l.id);
-      r.Fail(end, fmt::format("{} is not allowed; expected {} (linkers: {})",
-                              Show(end.node), expected,
-                              names.empty() ? "none" : Join(names)));
-    };
-    const auto [p_a, la] = read_end("a");
-    const auto [p_b, lb] = read_end("b");
-    const Item b_item = r.Child(mi, "b");
-    if (la >= 0 && la == lb) {
-      r.Fail(b_item, fmt::format("'{}' is not allowed; a and b name the same "
-                                 "linker, which gives a zero-length member",
-                                 truss.linkers[lb].id));
-    }
-    const Eigen::Vector3d d = p_b - p_a;
-    m.a = la >= 0 && d.norm() > 0 ? truss.linkers[la].SurfacePoint(d) : p_a;
-    m.b = lb >= 0 && d.norm() > 0 ? truss.linkers[lb].SurfacePoint(-d) : p_b;
-
-    // linkers that overlap, or ends that coincide, leave no member
-    if ((m.b - m.a).dot(d) <= 0.0 || m.Length() < 1e-3) {
-      r.Fail(mi,
-             fmt::format("zero length: a = {} and b = {} are {:.6g} m apart; "
-                         "expected a member at least 0.001 m long (check "
-                         "its ends and the linker sizes)",
-                         Vec(m.a), Vec(m.b),
-                         (m.b - m.a).dot(d) <= 0.0 ? 0.0 : m.Length()));
-    }
-    truss.members.push_back(m);
-    member_items.push_back(mi);
+  // linkers that overlap, or ends that coincide, leave no member
+  if ((m.b - m.a).dot(d) <= 0.0 || m.Length() < 1e-3) {
+    r.Fail(mi, fmt::format("zero length: a = {} and b = {} are {:.6g} m apart; "
+                           "expected a member at least 0.001 m long (check "
+                           "its ends and the linker sizes)",
+                           Vec(m.a), Vec(m.b),
+                           (m.b - m.a).dot(d) <= 0.0 ? 0.0 : m.Length()));
   }
+  return m;
+}
 
-  // the pairwise rules of ValidateTruss; the shortest failing prefix names
-  // the member that broke them
+// The pairwise rules of ValidateTruss; the shortest failing prefix names
+// the member that broke them (or the linkers, with no member yet).
+void CheckTrussRules(const Reader& r, const Item& item, const Item& linkers,
+                     const models::Truss& truss,
+                     const std::vector<Item>& member_items) {
   try {
     models::ValidateTruss(truss);
   } catch (const models::TrussError& error) {
@@ -515,6 +516,30 @@ models::Truss ReadExplicitTruss(const Reader& r, const Item& item) {
     }
     r.Fail(item, error.what());
   }
+}
+
+models::Truss ReadExplicitTruss(const Reader& r, const Item& item) {
+  models::Truss truss;
+  truss.ground_height =
+      r.Number(r.Child(item, "ground"), AnyNumber("metres"), 0.0);
+  IdRegistry ids(r);
+  const Item linkers = r.Child(item, "linkers");
+  if (linkers.Given()) {
+    r.CheckSequence(linkers, "a list of linkers {id, position, shape, size}");
+    for (size_t i = 0; i < linkers.node.size(); ++i)
+      truss.linkers.push_back(ReadLinker(r, r.Element(linkers, i), i, &ids));
+  }
+  const Item members = r.Child(item, "members");
+  r.CheckSequence(members, "a list of members {id, a, b, radius}");
+  if (members.node.size() == 0) {
+    r.Fail(members, "[] is not allowed; expected at least one member");
+  }
+  std::vector<Item> member_items;
+  for (size_t i = 0; i < members.node.size(); ++i) {
+    member_items.push_back(r.Element(members, i));
+    truss.members.push_back(ReadMember(r, member_items.back(), i, truss, &ids));
+  }
+  CheckTrussRules(r, item, linkers, truss, member_items);
   return truss;
 }
 

@@ -5,7 +5,6 @@
 
 #include <limits>
 #include <memory>
-#include <nlohmann/json.hpp>
 
 #include "command.h"
 #include "common.h"
@@ -13,12 +12,10 @@
 #include "planner/motion.h"
 #include "planner/planner.h"
 #include "scenarios/output_dir.h"
-#include "scenarios/stages.h"
+#include "scenarios/run.h"
 
 namespace climb::cli {
 namespace {
-
-using nlohmann::json;
 
 struct PlanArgs {
   std::string scenario{kDefaultScenario};
@@ -51,22 +48,6 @@ void AddOptions(CLI::App* plan, PlanArgs* args) {
                    "validity checks for the whole search (its budget)")
       ->check(IntegerIn(1, 1000000000, "an integer in 1..1000000000"))
       ->capture_default_str();
-}
-
-// plan.json: the plan with the scenario, goal, model and versions
-std::string PlanFile(const planner::PlanResult& result,
-                     const scenarios::Scenario& sc, const PlanArgs& args) {
-  json plan = json::parse(planner::PlanToJson(result));
-  plan["scenario"] = sc.name;
-  plan["scenario_file"] = sc.source;
-  plan["model_source"] = args.members.empty() ? "truth" : args.members;
-  plan["goal"] = {
-      {"point", {sc.goal.point.x(), sc.goal.point.y(), sc.goal.point.z()}},
-      {"tolerance", sc.goal.tolerance}};
-  json versions = scenarios::Versions();
-  versions["ompl"] = planner::OmplVersion();
-  plan["versions"] = versions;
-  return plan.dump(2) + "\n";
 }
 
 void PrintPlan(const planner::PlanResult& result,
@@ -122,7 +103,9 @@ int RunPlan(const PlanArgs& args) {
     result = planner::PlanClimb(truss, sc.start, sc.goal.point,
                                 sc.goal.tolerance, {}, options);
   }
-  out.WriteFile("plan.json", PlanFile(result, sc, args));
+  out.WriteFile("plan.json",
+                scenarios::PlanFileJson(
+                    result, sc, args.members.empty() ? "truth" : args.members));
   out.Commit();
   PrintPlan(result, sc);
   fmt::print("wrote {}\n", (out.final_dir() / "plan.json").string());

@@ -174,21 +174,6 @@ ExecutionRecord ExecutionRecordOf(const sim::ExecutionResult& e) {
   return r;
 }
 
-// plan.json: the plan, with the model it was made on and the start's match
-std::string PlanFile(const ClimbResult& climb,
-                     const std::string& model_source) {
-  json plan = json::parse(planner::PlanToJson(climb.plan));
-  plan["model_source"] = model_source;
-  plan["start_match"] = {{"found", climb.start.found},
-                         {"reason", climb.start.reason},
-                         {"member", climb.start.placement.member},
-                         {"s", climb.start.placement.s},
-                         {"angle", climb.start.placement.angle},
-                         {"offset", climb.start.offset},
-                         {"axis_angle", climb.start.angle}};
-  return plan.dump(2) + "\n";
-}
-
 // the climb's outcome, plan and execution into the record
 void RecordClimb(const ClimbResult& climb, RunRecord* record) {
   record->timings.plan = climb.plan_seconds;
@@ -303,11 +288,37 @@ RunRecord RunScenario(const Scenario& sc, const RunOptions& options,
 
   const ClimbResult climb = PlanAndExecute(sc, model, options, obs);
   RecordClimb(climb, &record);
-  models::WriteFileAtomically(options.out_dir / "plan.json",
-                              PlanFile(climb, options.model_source));
+  models::WriteFileAtomically(
+      options.out_dir / "plan.json",
+      PlanFileJson(climb.plan, sc, options.model_source, &climb.start));
   ReportClimb(climb, obs);
   record.timings.total = laps.Total();
   return record;
+}
+
+std::string PlanFileJson(const planner::PlanResult& result, const Scenario& sc,
+                         const std::string& model_source,
+                         const StartMatch* start) {
+  json plan = json::parse(planner::PlanToJson(result));
+  plan["scenario"] = sc.name;
+  plan["scenario_file"] = sc.source;
+  plan["model_source"] = model_source;
+  plan["goal"] = {
+      {"point", {sc.goal.point.x(), sc.goal.point.y(), sc.goal.point.z()}},
+      {"tolerance", sc.goal.tolerance}};
+  json versions = Versions();
+  versions["ompl"] = planner::OmplVersion();
+  plan["versions"] = versions;
+  if (start) {
+    plan["start_match"] = {{"found", start->found},
+                           {"reason", start->reason},
+                           {"member", start->placement.member},
+                           {"s", start->placement.s},
+                           {"angle", start->placement.angle},
+                           {"offset", start->offset},
+                           {"axis_angle", start->angle}};
+  }
+  return plan.dump(2) + "\n";
 }
 
 void WriteRunRecord(const fs::path& dir, const RunRecord& record) {

@@ -9,6 +9,8 @@
 #include <string>
 #include <string_view>
 
+#include "planner/planner.h"
+#include "scenarios/climb.h"
 #include "scenarios/run_record.h"
 #include "scenarios/scenario.h"
 #include "sim/world.h"
@@ -74,6 +76,14 @@ class RunObserver {
 /// refuses, a camera that cannot render, a file that cannot be written).
 RunRecord RunScenario(const Scenario& scenario, const RunOptions& options,
                       RunObserver* observer = nullptr);
+
+/// plan.json: the plan (planner::PlanToJson) with the scenario, its goal,
+/// the model it was planned on ("truth", "initial", "tem" or a file), the
+/// versions and, when the start was matched onto a model, that match.
+std::string PlanFileJson(const planner::PlanResult& plan,
+                         const Scenario& scenario,
+                         const std::string& model_source,
+                         const StartMatch* start = nullptr);
 
 /// Writes `record` to dir/report.json (through a temporary name).
 void WriteRunRecord(const std::filesystem::path& dir, const RunRecord& record);

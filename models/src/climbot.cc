@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -151,26 +152,14 @@ std::string MjcfPoseAttributes(const Eigen::Isometry3d& X) {
                      V(X.translation()), q.w(), q.x(), q.y(), q.z());
 }
 
-ClimbotMjcf BuildClimbotMjcf(const ClimbotParams& p,
-                             const ClimbotMjcfOptions& options) {
-  ClimbotMjcf out;
-  out.defaults =
-      "<default class=\"robot\">\n"
-      "<geom contype=\"2\" conaffinity=\"3\" rgba=\"0.85 0.55 0.15 1\" "
-      "condim=\"3\" friction=\"0.8 0.01 0.001\"/>\n"
-      "</default>\n";
+namespace {
 
-  // body frames: B_1 = F_0 Rz(θ1); B_{i+1} = B_i Tz(d_i) Tx(a_i) Rx(α_i)
-  // Rz(off)
+// I1: the hinge from the gripper housing to the T1 housing (its body is left
+// open for T1)
+std::string FirstIModule(const ClimbotParams& p) {
   const double ri = 0.5 * p.i_module_diameter;
-  const double rt = 0.5 * p.t_module_diameter;
-  const double rg = 0.5 * p.gripper_diameter;
-  std::string s;
-  s += fmt::format("<body name=\"g1\" {}>\n<freejoint name=\"root\"/>\n",
-                   MjcfPoseAttributes(options.X_WG1));
-  s += Gripper(p, 1);
-  // I1: from the gripper housing to the T1 housing
   const double d1 = p.dh[0].d;
+  std::string s;
   s += fmt::format("<body name=\"i1\" {}>\n",
                    MjcfPoseAttributes(Rz(p.dh[0].theta_offset)));
   s += Hinge(p, 0);
@@ -182,33 +171,45 @@ ClimbotMjcf BuildClimbotMjcf(const ClimbotParams& p,
       "{:.9g} "
       "0 0 {:.9g}\" size=\"{:.9g}\"/>\n",
       kHousingTop, d1 - kJointHousingRadius, ri);
-  // T1, T2, T3: a joint housing on the axis, then the link along x
+  return s;
+}
+
+// T1, T2, T3 (k = 1..3): a joint housing on the axis, then the link along x
+// (its body is left open for the next module)
+std::string TModule(const ClimbotParams& p, int k) {
   const char* t_names[3] = {"t1", "t2", "t3"};
-  for (int k = 1; k <= 3; ++k) {
-    const Eigen::Isometry3d X_parent =
-        DhLink(p.dh[k - 1]) * Rz(p.dh[k].theta_offset);
-    s += fmt::format("<body name=\"{}\" {}>\n", t_names[k - 1],
-                     MjcfPoseAttributes(X_parent));
-    s += Hinge(p, k);
-    const double a = p.dh[k].a;
-    s += Inertial(p.t_module_mass, Eigen::Vector3d(0.5 * a, 0, 0), rt,
-                  std::max(a, 2 * kJointHousingRadius), 0);
+  const double rt = 0.5 * p.t_module_diameter;
+  std::string s;
+  const Eigen::Isometry3d X_parent =
+      DhLink(p.dh[k - 1]) * Rz(p.dh[k].theta_offset);
+  s += fmt::format("<body name=\"{}\" {}>\n", t_names[k - 1],
+                   MjcfPoseAttributes(X_parent));
+  s += Hinge(p, k);
+  const double a = p.dh[k].a;
+  s += Inertial(p.t_module_mass, Eigen::Vector3d(0.5 * a, 0, 0), rt,
+                std::max(a, 2 * kJointHousingRadius), 0);
+  s += fmt::format(
+      "<geom name=\"{}_housing\" class=\"robot\" type=\"cylinder\" "
+      "fromto=\"0 0 "
+      "{:.9g} 0 0 {:.9g}\" size=\"{:.9g}\"/>\n",
+      t_names[k - 1], -kJointHousingHalfLength, kJointHousingHalfLength,
+      kJointHousingRadius);
+  if (a > 2 * kJointHousingRadius) {
     s += fmt::format(
-        "<geom name=\"{}_housing\" class=\"robot\" type=\"cylinder\" "
-        "fromto=\"0 0 "
-        "{:.9g} 0 0 {:.9g}\" size=\"{:.9g}\"/>\n",
-        t_names[k - 1], -kJointHousingHalfLength, kJointHousingHalfLength,
-        kJointHousingRadius);
-    if (a > 2 * kJointHousingRadius) {
-      s += fmt::format(
-          "<geom name=\"{}_link\" class=\"robot\" type=\"cylinder\" "
-          "fromto=\"{:.9g} "
-          "0 0 {:.9g} 0 0\" size=\"{:.9g}\"/>\n",
-          t_names[k - 1], kJointHousingRadius, a - kJointHousingRadius, rt);
-    }
+        "<geom name=\"{}_link\" class=\"robot\" type=\"cylinder\" "
+        "fromto=\"{:.9g} "
+        "0 0 {:.9g} 0 0\" size=\"{:.9g}\"/>\n",
+        t_names[k - 1], kJointHousingRadius, a - kJointHousingRadius, rt);
   }
-  // I2: from the T3 housing to G2's housing
+  return s;
+}
+
+// I2: the hinge from the T3 housing to G2's housing (its body is left open
+// for G2)
+std::string SecondIModule(const ClimbotParams& p) {
+  const double ri = 0.5 * p.i_module_diameter;
   const double d5 = p.dh[4].d;
+  std::string s;
   s += fmt::format(
       "<body name=\"i2\" {}>\n",
       MjcfPoseAttributes(DhLink(p.dh[3]) * Rz(p.dh[4].theta_offset)));
@@ -221,14 +222,28 @@ ClimbotMjcf BuildClimbotMjcf(const ClimbotParams& p,
       "{:.9g} "
       "0 0 {:.9g}\" size=\"{:.9g}\"/>\n",
       kJointHousingRadius, d5 - kHousingTop, ri);
+  return s;
+}
+
+// the body tree, G1 (free, at X_WG1) to G2, one body nested in the last:
+// B_1 = F_0 Rz(θ1); B_{i+1} = B_i Tz(d_i) Tx(a_i) Rx(α_i) Rz(off)
+std::string Worldbody(const ClimbotParams& p, const Eigen::Isometry3d& X_WG1) {
+  std::string s;
+  s += fmt::format("<body name=\"g1\" {}>\n<freejoint name=\"root\"/>\n",
+                   MjcfPoseAttributes(X_WG1));
+  s += Gripper(p, 1);
+  s += FirstIModule(p);
+  for (int k = 1; k <= 3; ++k) s += TModule(p, k);
+  s += SecondIModule(p);
   s += fmt::format("<body name=\"g2\" {}>\n",
                    MjcfPoseAttributes(DhLink(p.dh[4]) * ToolTransform()));
   s += Gripper(p, 2);
   s += "</body>\n</body>\n</body>\n</body>\n</body>\n</body>\n</body>\n";
-  (void)rg;
-  out.worldbody = s;
+  return s;
+}
 
-  // position actuators: realistic kp and torque limits (see ClimbotParams)
+// position actuators: realistic kp and torque limits (see ClimbotParams)
+std::string Actuators(const ClimbotParams& p) {
   std::string a;
   for (int j = 0; j < 5; ++j) {
     const bool t = j >= 1 && j <= 3;
@@ -255,10 +270,12 @@ ClimbotMjcf BuildClimbotMjcf(const ClimbotParams& p,
           -p.finger_force_limit, p.finger_force_limit);
     }
   }
-  out.actuator = a;
+  return a;
+}
 
-  // welds world → gripper, anchored at the grasp centre (body2's origin);
-  // relpose is the gripper's pose in W at qpos0
+// welds world → gripper, anchored at the grasp centre (body2's origin);
+// relpose is the gripper's pose in W at qpos0
+std::string Welds(const ClimbotParams& p, const ClimbotMjcfOptions& options) {
   const Eigen::Isometry3d X_WG2 =
       options.X_WG1 * ForwardKinematics(p, JointVector::Zero());
   std::string e;
@@ -273,7 +290,22 @@ ClimbotMjcf BuildClimbotMjcf(const ClimbotParams& p,
         q.y(), q.z(), options.active_gripper == g ? "true" : "false",
         options.weld_timeconst);
   }
-  out.equality = e;
+  return e;
+}
+
+}  // namespace
+
+ClimbotMjcf BuildClimbotMjcf(const ClimbotParams& p,
+                             const ClimbotMjcfOptions& options) {
+  ClimbotMjcf out;
+  out.defaults =
+      "<default class=\"robot\">\n"
+      "<geom contype=\"2\" conaffinity=\"3\" rgba=\"0.85 0.55 0.15 1\" "
+      "condim=\"3\" friction=\"0.8 0.01 0.001\"/>\n"
+      "</default>\n";
+  out.worldbody = Worldbody(p, options.X_WG1);
+  out.actuator = Actuators(p);
+  out.equality = Welds(p, options);
   return out;
 }
 

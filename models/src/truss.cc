@@ -9,6 +9,8 @@
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
+#include <utility>
+#include <vector>
 
 namespace climb::models {
 namespace {
@@ -103,17 +105,14 @@ double DistanceToAxis(const Eigen::Vector3d& p, const Member& member,
   return d;
 }
 
-void ValidateTruss(const Truss& truss, const TrussValidationOptions& options) {
-  if (!std::isfinite(truss.ground_height)) {
-    throw TrussError(
-        fmt::format("truss ground_height is {}; expected a finite "
-                    "number (metres)",
-                    truss.ground_height));
-  }
-  std::set<std::string> ids;
+namespace {
+
+// every member: a unique, non-empty id (added to `ids`), finite ends at least
+// kMinMemberLength apart and a finite radius > 0
+void ValidateMembers(const Truss& truss, std::set<std::string>* ids) {
   for (const Member& m : truss.members) {
     if (m.id.empty()) throw TrussError("a truss member has an empty id");
-    if (!ids.insert(m.id).second) {
+    if (!ids->insert(m.id).second) {
       throw TrussError(fmt::format(
           "duplicate id '{}': every member and linker needs its own id", m.id));
     }
@@ -134,9 +133,14 @@ void ValidateTruss(const Truss& truss, const TrussValidationOptions& options) {
           m.id, m.radius));
     }
   }
+}
+
+// every linker: a unique, non-empty id (among members' too), a finite
+// position and finite sizes > 0 (the radius of a sphere, half-sizes of a box)
+void ValidateLinkers(const Truss& truss, std::set<std::string>* ids) {
   for (const Linker& l : truss.linkers) {
     if (l.id.empty()) throw TrussError("a truss linker has an empty id");
-    if (!ids.insert(l.id).second) {
+    if (!ids->insert(l.id).second) {
       throw TrussError(fmt::format(
           "duplicate id '{}': every member and linker needs its own id", l.id));
     }
@@ -153,9 +157,12 @@ void ValidateTruss(const Truss& truss, const TrussValidationOptions& options) {
       }
     }
   }
-  // members may touch only at a linker: clip each member's ends where they
-  // lie inside a linker's zone (its bounding sphere grown by the thickest
-  // member), then no two clipped members may come closer than their radii
+}
+
+// the free part [t_a, t_b] of each member's axis (t in 0..1 from a to b): its
+// ends clipped where they lie inside a linker's zone, its bounding sphere
+// grown by the thickest member
+std::vector<std::pair<double, double>> FreeParts(const Truss& truss) {
   double thickest = 0;
   for (const Member& m : truss.members) thickest = std::max(thickest, m.radius);
   std::vector<std::pair<double, double>> free(truss.members.size(), {0.0, 1.0});
@@ -176,6 +183,14 @@ void ValidateTruss(const Truss& truss, const TrussValidationOptions& options) {
       if (t1 >= 1.0 && t0 < 1.0) free[i].second = std::min(free[i].second, t0);
     }
   }
+  return free;
+}
+
+// no two members' free parts may come closer than their radii (plus the
+// clearance): they would pass through each other where no linker is
+void CheckCrossings(const Truss& truss,
+                    const std::vector<std::pair<double, double>>& free,
+                    const TrussValidationOptions& options) {
   for (size_t i = 0; i < truss.members.size(); ++i) {
     for (size_t j = i + 1; j < truss.members.size(); ++j) {
       const Member& m = truss.members[i];
@@ -199,6 +214,24 @@ void ValidateTruss(const Truss& truss, const TrussValidationOptions& options) {
           m.id, n.id, Vec(p), dist, m.radius + n.radius));
     }
   }
+}
+
+}  // namespace
+
+void ValidateTruss(const Truss& truss, const TrussValidationOptions& options) {
+  if (!std::isfinite(truss.ground_height)) {
+    throw TrussError(
+        fmt::format("truss ground_height is {}; expected a finite "
+                    "number (metres)",
+                    truss.ground_height));
+  }
+  std::set<std::string> ids;
+  ValidateMembers(truss, &ids);
+  ValidateLinkers(truss, &ids);
+  // members may touch only at a linker: clip each member's ends where they
+  // lie inside a linker's zone, then no two clipped members may come closer
+  // than their radii
+  CheckCrossings(truss, FreeParts(truss), options);
 }
 
 Eigen::Vector3d ReferencePerpendicular(const Eigen::Vector3d& axis) {

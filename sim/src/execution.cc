@@ -8,6 +8,7 @@
 #include <limits>
 #include <optional>
 #include <stdexcept>
+#include <utility>
 
 #include "models/check.h"
 #include "sim/scene.h"
@@ -99,11 +100,12 @@ CaptureCheck CheckCapture(const models::Truss& truss,
   return check;
 }
 
-ExecutionResult ExecuteClimb(World& world, const models::Truss& truth,
-                             const std::vector<ExecutionStep>& steps,
-                             const Eigen::Vector3d& goal, double goal_tolerance,
-                             const models::ClimbotParams& params,
-                             const ExecutionOptions& options) {
+namespace {
+
+// throws for what ExecuteClimb cannot run: bad options, a world without the
+// robot, a step with no swing gripper or a broken trajectory
+void ValidateClimb(const World& world, const std::vector<ExecutionStep>& steps,
+                   const ExecutionOptions& options) {
   options.Validate();
   if (!world.has_robot())
     throw std::invalid_argument("ExecuteClimb: the world has no robot");
@@ -114,171 +116,273 @@ ExecutionResult ExecuteClimb(World& world, const models::Truss& truth,
     }
     step.trajectory.Validate();
   }
-  const auto wall_start = std::chrono::steady_clock::now();
-  const double t_start = world.time();
-  ExecutionResult result;
-  world.SetGravityCompensation(options.gravity_compensation);
-  world.SetJointTargets(world.JointPositions());
+}
+
+// One climb in progress: the frame clock, the checks made at every physics
+// step and the result they fill. A class because the monitor callback, the
+// grasp and the goal check all share that state. Run once per object.
+class ClimbRun {
+ public:
+  ClimbRun(World& world, const models::Truss& truth,
+           const models::ClimbotParams& params, const ExecutionOptions& options)
+      : world_(world), truth_(truth), params_(params), options_(options) {}
+
+  // the start settle, the steps until the first failure, the goal check
+  ExecutionResult Run(const std::vector<ExecutionStep>& steps,
+                      const Eigen::Vector3d& goal, double goal_tolerance);
+
+ private:
+  void Start();
+  bool RunStep(size_t k, ExecutionStep step);
+  bool Monitor(int number, int swing, const models::JointVector& q_ref,
+               StepRecord* record);
+  bool CheckTracking(int number, const models::JointVector& q,
+                     const models::JointVector& q_ref, StepRecord* record);
+  bool CheckJointLimits(int number, const models::JointVector& q);
+  bool CheckContacts(int number, int swing, StepRecord* record);
+  bool Close(int number, int swing, double t_step, StepRecord* record);
+  void CheckGoal(const Eigen::Vector3d& goal, double goal_tolerance);
+  void Frame();
+  void Advance(double seconds);
+  void Fail(const std::string& kind, int step, const std::string& member,
+            const std::string& reason);
+
+  World& world_;
+  const models::Truss& truth_;
+  const models::ClimbotParams& params_;
+  const ExecutionOptions& options_;
+  ExecutionResult result_;
+  double next_frame_{0};  // simulated time of the next on_frame call (s)
+  // origin of the last grasp frame G closed (the start grasp before the first)
+  Eigen::Vector3d p_WG_last_{Eigen::Vector3d::Zero()};
+};
+
+ExecutionResult ClimbRun::Run(const std::vector<ExecutionStep>& steps,
+                              const Eigen::Vector3d& goal,
+                              double goal_tolerance) {
+  Start();
+  p_WG_last_ = world_.GraspPose(world_.WeldActive(1) ? 1 : 2).translation();
+  for (size_t k = 0; k < steps.size() && result_.failure_kind.empty(); ++k) {
+    if (!RunStep(k, steps[k])) break;
+  }
+  CheckGoal(goal, goal_tolerance);
+  return std::move(result_);
+}
+
+// gravity compensation as asked, the servos hold where the robot is, the
+// first frame, then the robot settles on its start grasp
+void ClimbRun::Start() {
+  world_.SetGravityCompensation(options_.gravity_compensation);
+  world_.SetJointTargets(world_.JointPositions());
   // frames at multiples of frame_period after the start
-  double next_frame = world.time();
-  auto frame = [&] {
-    if (options.on_frame && world.time() >= next_frame - 1e-9) {
-      options.on_frame(world);
-      next_frame += options.frame_period;
-    }
+  next_frame_ = world_.time();
+  Frame();
+  Advance(options_.start_settle);
+}
+
+// one step (re-plan, release, follow, close), recorded; false when the climb
+// ends at this step
+bool ClimbRun::RunStep(size_t k, ExecutionStep step) {
+  const int number = static_cast<int>(k) + 1;
+  StepRecord record;
+  // closed loop: the step re-planned from where the robot really is (both
+  // grippers still holding, at rest)
+  if (options_.before_step) {
+    const auto t0 = std::chrono::steady_clock::now();
+    record.replan = options_.before_step(k, world_, &step);
+    result_.replan_seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+            .count();
+  }
+  record.swing = step.swing;
+  const double t_step = world_.time();
+  if (world_.WeldActive(step.swing)) world_.Release(step.swing);
+
+  // follow the trajectory, checked at every physics step
+  auto monitor = [&](const models::JointVector& q_ref) {
+    return Monitor(number, step.swing, q_ref, &record);
   };
-  auto advance = [&](double seconds) {
-    const int n = static_cast<int>(std::lround(seconds / world.timestep()));
-    for (int i = 0; i < n; ++i) {
-      world.Step();
-      frame();
+  TrackingOptions tracking;
+  tracking.settle_time = options_.settle_time;
+  const TrackingSummary followed =
+      FollowTrajectory(world_, step.trajectory, tracking, monitor);
+  record.simulated_seconds = world_.time() - t_step;
+  result_.max_tracking_error =
+      std::max(result_.max_tracking_error, record.max_tracking_error);
+
+  // a stopped step ends the climb without closing the gripper
+  const bool closed =
+      !followed.stopped && Close(number, step.swing, t_step, &record);
+  result_.steps.push_back(record);
+  return closed;
+}
+
+// every physics step: a frame when due, then tracking error, joint limits
+// and contacts; false (after Fail) stops the step at the first failure
+bool ClimbRun::Monitor(int number, int swing, const models::JointVector& q_ref,
+                       StepRecord* record) {
+  Frame();
+  const models::JointVector q = world_.JointPositions();
+  return CheckTracking(number, q, q_ref, record) &&
+         CheckJointLimits(number, q) && CheckContacts(number, swing, record);
+}
+
+// the worst joint's |q − q_ref|, kept as the step's maximum; false beyond
+// options.max_tracking_error
+bool ClimbRun::CheckTracking(int number, const models::JointVector& q,
+                             const models::JointVector& q_ref,
+                             StepRecord* record) {
+  const double err = (q - q_ref).cwiseAbs().maxCoeff();
+  record->max_tracking_error = std::max(record->max_tracking_error, err);
+  if (err > options_.max_tracking_error) {
+    int j = 0;
+    (q - q_ref).cwiseAbs().maxCoeff(&j);
+    Fail("tracking error", number, "",
+         fmt::format("tracking error at step {}: {} is {:.3f} rad from its "
+                     "reference (limit {:.3f})",
+                     number, params_.joint_names[j], err,
+                     options_.max_tracking_error));
+    return false;
+  }
+  return true;
+}
+
+// false when a limited joint is beyond its range by more than the margin
+bool ClimbRun::CheckJointLimits(int number, const models::JointVector& q) {
+  for (int j = 0; j < 5; ++j) {
+    const models::JointLimit& lim = params_.limits[j];
+    if (lim.limited && (q[j] < lim.lower - options_.joint_limit_margin ||
+                        q[j] > lim.upper + options_.joint_limit_margin)) {
+      Fail("joint limit", number, "",
+           fmt::format("joint limit at step {}: {} = {:.3f} rad outside "
+                       "[{:.2f}, {:.2f}]",
+                       number, params_.joint_names[j], q[j], lim.lower,
+                       lim.upper));
+      return false;
     }
-  };
-  frame();
-  advance(options.start_settle);
+  }
+  return true;
+}
 
-  auto fail = [&](const std::string& kind, int step, const std::string& member,
-                  const std::string& reason) {
-    result.failure_kind = kind;
-    result.failed_step = step;
-    result.failure_member = member;
-    result.reason = reason;
-  };
-
-  Eigen::Vector3d last_grasp =
-      world.GraspPose(world.WeldActive(1) ? 1 : 2).translation();
-  for (size_t k = 0; k < steps.size() && result.failure_kind.empty(); ++k) {
-    ExecutionStep step = steps[k];
-    const int number = static_cast<int>(k) + 1;
-    StepRecord record;
-    // closed loop: the step re-planned from where the robot really is (both
-    // grippers still holding, at rest)
-    if (options.before_step) {
-      const auto t0 = std::chrono::steady_clock::now();
-      record.replan = options.before_step(k, world, &step);
-      result.replan_seconds +=
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
-              .count();
-    }
-    record.swing = step.swing;
-    const double t_step = world.time();
-    if (world.WeldActive(step.swing)) world.Release(step.swing);
-
-    // every physics step: contacts, joint limits, tracking error
-    auto monitor = [&](const models::JointVector& q_ref) {
-      frame();
-      const models::JointVector q = world.JointPositions();
-      const double err = (q - q_ref).cwiseAbs().maxCoeff();
-      record.max_tracking_error = std::max(record.max_tracking_error, err);
-      if (err > options.max_tracking_error) {
-        int j = 0;
-        (q - q_ref).cwiseAbs().maxCoeff(&j);
-        fail("tracking error", number, "",
-             fmt::format("tracking error at step {}: {} is {:.3f} rad from its "
-                         "reference (limit {:.3f})",
-                         number, params.joint_names[j], err,
-                         options.max_tracking_error));
-        return false;
+// robot–truss contacts: grasp contacts and shallow touches are counted, any
+// other contact is a collision (false)
+bool ClimbRun::CheckContacts(int number, int swing, StepRecord* record) {
+  const Eigen::Vector3d p_swing = world_.GraspPose(swing).translation();
+  for (const RobotContact& c : world_.RobotTrussContacts()) {
+    if (c.gripper == swing && c.is_member) {
+      // grasping or releasing: the centre is at that member's axis
+      const auto index = truth_.FindMember(c.truss_object);
+      if (index && models::DistanceToAxis(p_swing, truth_.members[*index]) <=
+                       options_.contact_zone) {
+        ++record->touches;
+        continue;
       }
-      for (int j = 0; j < 5; ++j) {
-        const models::JointLimit& lim = params.limits[j];
-        if (lim.limited && (q[j] < lim.lower - options.joint_limit_margin ||
-                            q[j] > lim.upper + options.joint_limit_margin)) {
-          fail("joint limit", number, "",
-               fmt::format("joint limit at step {}: {} = {:.3f} rad outside "
-                           "[{:.2f}, {:.2f}]",
-                           number, params.joint_names[j], q[j], lim.lower,
-                           lim.upper));
-          return false;
-        }
-      }
-      const Eigen::Vector3d p_swing = world.GraspPose(step.swing).translation();
-      for (const RobotContact& c : world.RobotTrussContacts()) {
-        if (c.gripper == step.swing && c.is_member) {
-          // grasping or releasing: the centre is at that member's axis
-          const auto index = truth.FindMember(c.truss_object);
-          if (index && models::DistanceToAxis(p_swing, truth.members[*index]) <=
-                           options.contact_zone) {
-            ++record.touches;
-            continue;
-          }
-        }
-        if (c.penetration <= options.collision_depth) {
-          ++record.touches;
-          continue;
-        }
-        const std::string what = c.is_member ? c.truss_object
-                                 : c.truss_object == kGroundName
-                                     ? std::string("the ground")
-                                     : "linker " + c.truss_object;
-        fail("collision", number, c.is_member ? c.truss_object : "",
-             fmt::format(
-                 "collision with {} during step {} ({}, {:.1f} mm deep)", what,
-                 number, c.robot_geom, Millimetres(c.penetration)));
-        return false;
-      }
-      return true;
-    };
-    TrackingOptions tracking;
-    tracking.settle_time = options.settle_time;
-    const TrackingSummary followed =
-        FollowTrajectory(world, step.trajectory, tracking, monitor);
-    record.simulated_seconds = world.time() - t_step;
-    result.max_tracking_error =
-        std::max(result.max_tracking_error, record.max_tracking_error);
-    if (followed.stopped) {
-      result.steps.push_back(record);
-      break;
     }
+    if (c.penetration <= options_.collision_depth) {
+      ++record->touches;
+      continue;
+    }
+    const std::string what = c.is_member ? c.truss_object
+                             : c.truss_object == kGroundName
+                                 ? std::string("the ground")
+                                 : "linker " + c.truss_object;
+    Fail("collision", number, c.is_member ? c.truss_object : "",
+         fmt::format("collision with {} during step {} ({}, {:.1f} mm deep)",
+                     what, number, c.robot_geom, Millimetres(c.penetration)));
+    return false;
+  }
+  return true;
+}
 
-    // close the swing gripper only on a true member within tolerance
-    const Eigen::Isometry3d X_WS = world.GraspPose(step.swing);
-    const CaptureCheck capture =
-        CheckCapture(truth, X_WS, params, options.capture);
-    record.radial_offset = capture.radial;
-    record.angle_offset = capture.angle;
-    record.s = capture.s;
-    if (!capture.captured) {
-      const std::string member =
-          capture.member >= 0
-              ? truth.members[static_cast<size_t>(capture.member)].id
-              : "";
-      fail("missed grasp", number, member,
-           fmt::format("missed grasp at step {} on member {}: {}", number,
-                       member.empty() ? "(none)" : member, capture.why));
-      result.steps.push_back(record);
-      break;
-    }
-    record.member = truth.members[static_cast<size_t>(capture.member)].id;
-    result.max_radial_offset =
-        std::max(result.max_radial_offset, capture.radial);
-    const models::Member& held =
-        truth.members[static_cast<size_t>(capture.member)];
-    world.Grasp(step.swing, record.member,
-                options.self_centring ? std::optional<Eigen::Isometry3d>(
+// closes the swing gripper only on a true member within tolerance, then the
+// fingers close while both hold; false (a missed grasp) otherwise
+bool ClimbRun::Close(int number, int swing, double t_step, StepRecord* record) {
+  const Eigen::Isometry3d X_WS = world_.GraspPose(swing);
+  const CaptureCheck capture =
+      CheckCapture(truth_, X_WS, params_, options_.capture);
+  record->radial_offset = capture.radial;
+  record->angle_offset = capture.angle;
+  record->s = capture.s;
+  if (!capture.captured) {
+    const std::string member =
+        capture.member >= 0
+            ? truth_.members[static_cast<size_t>(capture.member)].id
+            : "";
+    Fail("missed grasp", number, member,
+         fmt::format("missed grasp at step {} on member {}: {}", number,
+                     member.empty() ? "(none)" : member, capture.why));
+    return false;
+  }
+  const models::Member& held =
+      truth_.members[static_cast<size_t>(capture.member)];
+  record->member = held.id;
+  result_.max_radial_offset =
+      std::max(result_.max_radial_offset, capture.radial);
+  world_.Grasp(swing, record->member,
+               options_.self_centring ? std::optional<Eigen::Isometry3d>(
                                             models::CentreOnAxis(held, X_WS))
                                       : std::nullopt);
-    advance(options.grasp_time);
-    last_grasp = X_WS.translation();
-    record.simulated_seconds = world.time() - t_step;
-    result.steps.push_back(record);
-  }
+  Advance(options_.grasp_time);
+  p_WG_last_ = X_WS.translation();
+  record->simulated_seconds = world_.time() - t_step;
+  return true;
+}
 
-  // a grasp is only known to the capture tolerance: the planner put it
-  // within goal_tolerance on its model, the jaws within capture.radial
-  result.goal_distance = (last_grasp - goal).norm();
-  const double tolerance = goal_tolerance + options.capture.radial;
-  if (result.failure_kind.empty()) {
-    if (result.goal_distance > tolerance) {
-      fail("goal not reached", -1, "",
-           fmt::format("goal not reached: the last grasp is {:.3f} m from the "
-                       "goal (tolerance {:.3f} m + {:.3f} m capture)",
-                       result.goal_distance, goal_tolerance,
-                       options.capture.radial));
-    } else {
-      result.success = true;
-    }
+// a grasp is only known to the capture tolerance: the planner put it within
+// goal_tolerance on its model, the jaws within capture.radial
+void ClimbRun::CheckGoal(const Eigen::Vector3d& goal, double goal_tolerance) {
+  result_.goal_distance = (p_WG_last_ - goal).norm();
+  const double tolerance = goal_tolerance + options_.capture.radial;
+  if (!result_.failure_kind.empty()) return;
+  if (result_.goal_distance > tolerance) {
+    Fail("goal not reached", -1, "",
+         fmt::format("goal not reached: the last grasp is {:.3f} m from the "
+                     "goal (tolerance {:.3f} m + {:.3f} m capture)",
+                     result_.goal_distance, goal_tolerance,
+                     options_.capture.radial));
+  } else {
+    result_.success = true;
   }
+}
+
+// calls on_frame when a frame is due
+void ClimbRun::Frame() {
+  if (options_.on_frame && world_.time() >= next_frame_ - 1e-9) {
+    options_.on_frame(world_);
+    next_frame_ += options_.frame_period;
+  }
+}
+
+// `seconds` of physics steps, with frames
+void ClimbRun::Advance(double seconds) {
+  const int n = static_cast<int>(std::lround(seconds / world_.timestep()));
+  for (int i = 0; i < n; ++i) {
+    world_.Step();
+    Frame();
+  }
+}
+
+// records the first failure; the climb ends after it
+void ClimbRun::Fail(const std::string& kind, int step,
+                    const std::string& member, const std::string& reason) {
+  result_.failure_kind = kind;
+  result_.failed_step = step;
+  result_.failure_member = member;
+  result_.reason = reason;
+}
+
+}  // namespace
+
+ExecutionResult ExecuteClimb(World& world, const models::Truss& truth,
+                             const std::vector<ExecutionStep>& steps,
+                             const Eigen::Vector3d& goal, double goal_tolerance,
+                             const models::ClimbotParams& params,
+                             const ExecutionOptions& options) {
+  ValidateClimb(world, steps, options);
+  const auto wall_start = std::chrono::steady_clock::now();
+  const double t_start = world.time();
+  ExecutionResult result =
+      ClimbRun(world, truth, params, options).Run(steps, goal, goal_tolerance);
   result.simulated_seconds = world.time() - t_start;
   result.wall_seconds = std::chrono::duration<double>(
                             std::chrono::steady_clock::now() - wall_start)

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <map>
@@ -118,24 +119,33 @@ Eigen::Isometry3d PlacementPose(const models::Truss& truss,
                     .inverse();
 }
 
-std::string BuildScene(const models::Truss& truss,
-                       const RobotPlacement& placement,
-                       const SceneOptions& options) {
-  options.Validate();
-  if (options.validate_truss) models::ValidateTruss(truss);
+namespace {
 
-  // bounds of the truss for cameras and lights
+// the truss's bounding box, for cameras and lights: its centre and its
+// diagonal, at least 1 m
+struct TrussBounds {
+  Eigen::Vector3d centre{Eigen::Vector3d::Zero()};
+  double span{1.0};
+};
+
+TrussBounds BoundsOf(const models::Truss& truss) {
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = -lo;
   for (const auto& m : truss.members) {
     lo = lo.cwiseMin(m.a).cwiseMin(m.b);
     hi = hi.cwiseMax(m.a).cwiseMax(m.b);
   }
   if (truss.members.empty()) lo = hi = Eigen::Vector3d::Zero();
-  const Eigen::Vector3d centre = 0.5 * (lo + hi);
-  const double span = std::max(1.0, (hi - lo).norm());
+  TrussBounds bounds;
+  bounds.centre = 0.5 * (lo + hi);
+  bounds.span = std::max(1.0, (hi - lo).norm());
+  return bounds;
+}
 
+// the simulation and rendering settings: compiler, option, size, statistic
+// and visual
+std::string SettingsXml(const SceneOptions& options,
+                        const Eigen::Vector3d& centre) {
   std::string x;
-  x += "<mujoco model=\"climbsim\">\n";
   x += "<compiler angle=\"radian\" autolimits=\"true\"/>\n";
   x += fmt::format(
       "<option timestep=\"{:.9g}\" integrator=\"implicit\" gravity=\"0 0 "
@@ -152,6 +162,12 @@ std::string BuildScene(const models::Truss& truss,
       "</visual>\n",
       options.offscreen_width, options.offscreen_height, options.znear,
       options.zfar, options.offscreen_samples, options.cylinder_slices);
+  return x;
+}
+
+// the ground's checker texture and one icosphere mesh per sphere linker
+std::string AssetXml(const models::Truss& truss) {
+  std::string x;
   x += "<asset>\n"
        "<texture name=\"grid\" type=\"2d\" builtin=\"checker\" width=\"512\" "
        "height=\"512\" rgb1=\"0.55 0.58 0.6\" rgb2=\"0.45 0.48 0.5\"/>\n"
@@ -167,8 +183,13 @@ std::string BuildScene(const models::Truss& truss,
                      l.id, vertices);
   }
   x += "</asset>\n";
+  return x;
+}
 
-  // truss geoms collide with the robot, never with each other
+// the robot's MJCF parts at its start grasp (all empty without the robot)
+models::ClimbotMjcf RobotMjcf(const models::Truss& truss,
+                              const RobotPlacement& placement,
+                              const SceneOptions& options) {
   models::ClimbotMjcf robot;
   if (options.include_robot) {
     models::ClimbotMjcfOptions ro;
@@ -176,14 +197,26 @@ std::string BuildScene(const models::Truss& truss,
     ro.active_gripper = placement.gripper;
     robot = models::BuildClimbotMjcf(options.robot, ro);
   }
+  return robot;
+}
+
+// default classes: truss geoms collide with the robot, never with each other
+std::string DefaultXml(const models::ClimbotMjcf& robot) {
+  std::string x;
   x += "<default>\n"
        "<default class=\"truss\">\n<geom contype=\"1\" conaffinity=\"2\" "
        "condim=\"3\" friction=\"0.8 0.01 0.001\" rgba=\"0.7 0.72 0.75 1\"/>\n"
        "</default>\n";
   x += robot.defaults;
   x += "</default>\n";
+  return x;
+}
 
-  x += "<worldbody>\n";
+// lights, the ground plane and the cameras, placed around the truss
+std::string StageXml(const models::Truss& truss, const TrussBounds& bounds) {
+  const Eigen::Vector3d& centre = bounds.centre;
+  const double span = bounds.span;
+  std::string x;
   x += fmt::format(
       "<light name=\"key\" directional=\"true\" pos=\"{}\" dir=\"-0.3 0.4 -1\" "
       "diffuse=\"0.7 0.7 0.7\" castshadow=\"true\"/>\n",
@@ -202,6 +235,12 @@ std::string BuildScene(const models::Truss& truss,
   x += fmt::format(
       "<camera name=\"front\" {} fovy=\"60\"/>\n",
       LookAt(centre + Eigen::Vector3d(0, -1.8, 0.2) * span, centre));
+  return x;
+}
+
+// the truss: a cylinder per member, a mesh or box per linker
+std::string TrussGeomsXml(const models::Truss& truss) {
+  std::string x;
   for (const auto& m : truss.members) {
     x += fmt::format(
         "<geom name=\"{}{}\" class=\"truss\" type=\"cylinder\" fromto=\"{} "
@@ -224,14 +263,45 @@ std::string BuildScene(const models::Truss& truss,
           kLinkerPrefix, l.id, V(l.position), V(l.size));
     }
   }
-  // overlays: drawn in light blue, half transparent, never in contact
-  for (const auto& m : options.overlay) {
+  return x;
+}
+
+// overlays: drawn in light blue, half transparent, never in contact
+std::string OverlayXml(const std::vector<models::Member>& overlay) {
+  std::string x;
+  for (const auto& m : overlay) {
     x += fmt::format(
         "<geom name=\"{}{}\" type=\"cylinder\" fromto=\"{} {}\" "
         "size=\"{:.9g}\" contype=\"0\" conaffinity=\"0\" group=\"2\" "
         "rgba=\"0.2 0.6 1 0.45\"/>\n",
         kOverlayPrefix, m.id, V(m.a), V(m.b), m.radius * 1.02);
   }
+  return x;
+}
+
+}  // namespace
+
+std::string BuildScene(const models::Truss& truss,
+                       const RobotPlacement& placement,
+                       const SceneOptions& options) {
+  options.Validate();
+  if (options.validate_truss) models::ValidateTruss(truss);
+  const TrussBounds bounds = BoundsOf(truss);
+
+  // settings and assets, then the robot (its placement is checked here) for
+  // its default class
+  std::string x;
+  x += "<mujoco model=\"climbsim\">\n";
+  x += SettingsXml(options, bounds.centre);
+  x += AssetXml(truss);
+  const models::ClimbotMjcf robot = RobotMjcf(truss, placement, options);
+  x += DefaultXml(robot);
+
+  // the world: stage, truss, overlays and the robot's body tree
+  x += "<worldbody>\n";
+  x += StageXml(truss, bounds);
+  x += TrussGeomsXml(truss);
+  x += OverlayXml(options.overlay);
   x += robot.worldbody;
   x += "</worldbody>\n";
   if (options.include_robot) {

@@ -55,10 +55,18 @@ bool IsBadInput(const std::exception& e) {
 }
 
 std::string ResolveScenario(const std::string& arg) {
-  if (fs::exists(arg)) return arg;
+  // a file first, then a shipped name (even when a folder has that name,
+  // e.g. the output folder of an earlier `--out exp2`)
+  if (fs::is_regular_file(arg)) return arg;
   const fs::path shipped = fs::path(CLIMB_SCENARIO_DIR) / (arg + ".yaml");
   if (arg.find('/') == std::string::npos && fs::exists(shipped))
     return shipped.string();
+  if (fs::is_directory(arg)) {
+    throw UsageError(fmt::format(
+        "scenario '{}' is a folder, not a scenario file: give a path to a "
+        ".yaml file or the name of a shipped scenario in {}",
+        arg, CLIMB_SCENARIO_DIR));
+  }
   throw UsageError(fmt::format(
       "scenario '{}' not found: give a path to a .yaml file or the name of a "
       "shipped scenario in {}",

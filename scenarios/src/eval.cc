@@ -218,8 +218,9 @@ std::vector<std::string> CommandLine() {
 
 std::map<std::string, std::string> SlurmEnvironment() {
   std::map<std::string, std::string> env;
-  for (const char* name : {"SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_COUNT",
-                           "SLURM_ARRAY_TASK_MIN"}) {
+  for (const char* name :
+       {"SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_COUNT", "SLURM_ARRAY_TASK_MIN",
+        "SLURM_ARRAY_TASK_MAX", "SLURM_ARRAY_TASK_STEP"}) {
     if (const char* value = std::getenv(name)) env[name] = value;
   }
   return env;
@@ -256,10 +257,10 @@ std::string RunIdOf(const fs::path& p) {
 
 // Removes what an earlier, killed attempt of a run left in DIR/work: its
 // --out and the staging siblings climbsim's StagedOutputDir writes
-// ("<id>.partial-<pid>").
+// (".<id>.partial-<pid>").
 void RemoveStaleWork(const Layout& layout, const std::string& id) {
   fs::remove_all(layout.Work(id));
-  const std::string partial = id + ".partial-";
+  const std::string partial = "." + id + ".partial-";
   for (const fs::directory_entry& e : fs::directory_iterator(layout.work)) {
     if (e.path().filename().string().rfind(partial, 0) == 0)
       fs::remove_all(e.path());
@@ -498,7 +499,10 @@ class Engine {
                  {"time_limit", args_.time_limit}};
     char host[256] = "";
     gethostname(host, sizeof host - 1);
-    const char* job = std::getenv("SLURM_JOB_ID");
+    // in an array, the array's job id (SLURM_JOB_ID is the task's own)
+    const char* array_job = std::getenv("SLURM_ARRAY_JOB_ID");
+    const char* job = array_job ? array_job : std::getenv("SLURM_JOB_ID");
+    const char* task = std::getenv("SLURM_ARRAY_TASK_ID");
     const json record = {{"command", CommandLine()},
                          {"args", args},
                          {"runner", runner_.string()},
@@ -512,7 +516,8 @@ class Engine {
                          {"jobs", args_.jobs},
                          {"start_time", UtcNow()},
                          {"host", host},
-                         {"slurm_job_id", job ? json(job) : json()}};
+                         {"slurm_job_id", job ? json(job) : json()},
+                         {"slurm_array_task_id", task ? json(task) : json()}};
     const std::string name =
         sharded_ ? fmt::format("eval.shard-{}-of-{}.json", plan_.shard.index,
                                plan_.shard.count)
@@ -641,8 +646,14 @@ class Engine {
     }
     models::WriteFileAtomically(layout_.Result(run.id), RunRecordToJson(result),
                                 /*durable=*/true);
-    // keep the work of a crashed run for debugging
-    if (report && !args_.keep_work) fs::remove_all(layout_.Work(run.id));
+    // keep the work of a crashed run for debugging; the log of a good run
+    // says where its report went
+    if (report && !args_.keep_work) {
+      fs::remove_all(layout_.Work(run.id));
+      std::ofstream(layout_.Log(run.id), std::ios::app)
+          << "eval: the run's report.json is now runs/" << run.id
+          << ".json (work/" << run.id << " was removed)\n";
+    }
     tally_.Add(result, /*earlier=*/false);
     PrintFinished(run, result, seconds);
   }
@@ -814,20 +825,29 @@ Shard ParseShard(const std::string& text,
         "pass --shard i/n",
         env.at("SLURM_ARRAY_TASK_ID")));
   }
+  // the task ids are min, min + step, ..., max (Slurm sets MAX and STEP;
+  // without them the array is taken as contiguous)
   const int id = SlurmValue(env, "SLURM_ARRAY_TASK_ID");
   const int count = SlurmValue(env, "SLURM_ARRAY_TASK_COUNT");
-  const int min = env.count("SLURM_ARRAY_TASK_MIN")
-                      ? SlurmValue(env, "SLURM_ARRAY_TASK_MIN")
-                      : 0;
-  if (count < 1 || id < min || id - min >= count) {
+  const auto value_or = [&](const char* name, int fallback) {
+    return env.count(name) ? SlurmValue(env, name) : fallback;
+  };
+  const int min = value_or("SLURM_ARRAY_TASK_MIN", 0);
+  const int step = std::max(1, value_or("SLURM_ARRAY_TASK_STEP", 1));
+  const int max = value_or("SLURM_ARRAY_TASK_MAX", min + (count - 1) * step);
+  if (count < 1 || max - min != (count - 1) * step || id < min || id > max ||
+      (id - min) % step != 0) {
+    // every task of such an array stops here, so that none runs a share
+    // of a run list that the others do not complement
     throw UsageError(fmt::format(
-        "SLURM_ARRAY_TASK_ID={} SLURM_ARRAY_TASK_MIN={} "
-        "SLURM_ARRAY_TASK_COUNT={}: the shard {} - {} is not in 0..count-1; "
-        "the array must be contiguous (no step, no list: --array=0-{}), or "
-        "pass --shard i/n",
-        id, min, count, id, min, std::max(count - 1, 0)));
+        "SLURM_ARRAY_TASK_ID={} MIN={} MAX={} STEP={} COUNT={}: the task ids "
+        "are not MIN, MIN+STEP, ..., MAX, so the shards cannot be computed "
+        "(a list of task ids?); use a range such as --array=0-{} or "
+        "--array=0-{}:{}, or pass --shard i/n",
+        id, min, max, step, count, std::max(count - 1, 0),
+        std::max(count - 1, 0) * step, step));
   }
-  return {id - min, count};
+  return {(id - min) / step, count};
 }
 
 std::vector<RunSpec> SelectShard(const std::vector<RunSpec>& runs,

@@ -181,6 +181,17 @@ TEST(Eval, ParseShardDefaultsToTheSlurmArray) {
                       {"SLURM_ARRAY_TASK_COUNT", "4"}});
   EXPECT_EQ(s.index, 0);
   EXPECT_EQ(s.count, 4);
+  // a stepped array (--array=0-4:2): ids 0, 2, 4 are shards 0, 1, 2 of 3,
+  // so no run is lost
+  for (int id : {0, 2, 4}) {
+    s = ParseShard("", {{"SLURM_ARRAY_TASK_ID", std::to_string(id)},
+                        {"SLURM_ARRAY_TASK_MIN", "0"},
+                        {"SLURM_ARRAY_TASK_MAX", "4"},
+                        {"SLURM_ARRAY_TASK_STEP", "2"},
+                        {"SLURM_ARRAY_TASK_COUNT", "3"}});
+    EXPECT_EQ(s.index, id / 2);
+    EXPECT_EQ(s.count, 3);
+  }
   // --shard wins
   s = ParseShard(
       "0/2", {{"SLURM_ARRAY_TASK_ID", "3"}, {"SLURM_ARRAY_TASK_COUNT", "4"}});
@@ -199,12 +210,24 @@ TEST(Eval, ParseShardNamesABadSlurmVariable) {
                                          {"SLURM_ARRAY_TASK_COUNT", "-4"}});
                        }),
                        "SLURM_ARRAY_TASK_COUNT='-4'"));
-  // a stepped array (--array=0-8:4 has ids 0, 4, 8 and count 3)
+  // a stepped array without its STEP variable (--array=0-8:4 has ids 0, 4,
+  // 8 and count 3): the shard of id 8 cannot be computed
   EXPECT_TRUE(Contains(UsageErrorOf([] {
                          ParseShard("", {{"SLURM_ARRAY_TASK_ID", "8"},
                                          {"SLURM_ARRAY_TASK_COUNT", "3"}});
                        }),
-                       "must be contiguous"));
+                       "the shards cannot be computed"));
+  // a list of ids (--array=1,5,7): every task stops, not only some
+  for (const char* id : {"1", "5", "7"}) {
+    EXPECT_TRUE(Contains(UsageErrorOf([id] {
+                           ParseShard("", {{"SLURM_ARRAY_TASK_ID", id},
+                                           {"SLURM_ARRAY_TASK_MIN", "1"},
+                                           {"SLURM_ARRAY_TASK_MAX", "7"},
+                                           {"SLURM_ARRAY_TASK_COUNT", "3"}});
+                         }),
+                         "--array=0-2"))
+        << id;
+  }
   EXPECT_TRUE(Contains(UsageErrorOf([] {
                          ParseShard("", {{"SLURM_ARRAY_TASK_ID", "1"}});
                        }),

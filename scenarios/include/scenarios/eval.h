@@ -82,11 +82,12 @@ struct Shard {
 };
 
 /// Parses --shard "i/n" (0 <= i < n). When `text` is empty: the Slurm job
-/// array from `env` (i = SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN, MIN
-/// defaulting to 0; n = SLURM_ARRAY_TASK_COUNT), or {0, 1} when
+/// array from `env` (i = (SLURM_ARRAY_TASK_ID - MIN) / STEP, MIN defaulting
+/// to 0 and STEP to 1; n = SLURM_ARRAY_TASK_COUNT), or {0, 1} when
 /// SLURM_ARRAY_TASK_ID is not set. Throws UsageError naming the option or
-/// the variable and its value when a value is malformed or out of range
-/// (as for an array with a step or a list of task ids).
+/// the variable and its value when a value is malformed, or when the task
+/// ids are not MIN, MIN + STEP, ..., MAX (a list of ids): then every task
+/// of the array stops, so that no shard runs while another is lost.
 Shard ParseShard(const std::string& text,
                  const std::map<std::string, std::string>& env);
 

@@ -288,19 +288,17 @@ models::LabelImage Dataset::LoadMask(size_t i) const {
   return m;
 }
 
-Dataset ReadDataset(const fs::path& dir, double max_pose_gap) {
-  Dataset ds;
-  ds.dir = dir;
-  if (!fs::is_directory(dir))
-    throw DatasetError(fmt::format("{}: not a dataset folder", dir.string()));
-  // intrinsics.json: required (real TUM sequences need one written by hand)
-  const fs::path ipath = dir / "intrinsics.json";
+namespace {
+
+// intrinsics.json: required (real TUM sequences need one written by hand)
+models::CameraIntrinsics ReadIntrinsics(const fs::path& ipath) {
   if (!fs::exists(ipath)) {
     throw DatasetError(
         fmt::format("{}: missing; a TUM RGB-D folder needs an intrinsics.json "
                     "with fx, fy, cx, cy, width, height",
                     ipath.string()));
   }
+  models::CameraIntrinsics K;
   try {
     const std::vector<std::uint8_t> bytes = ReadBytes(ipath);
     const json j = json::parse(bytes.begin(), bytes.end());
@@ -310,28 +308,31 @@ Dataset ReadDataset(const fs::path& dir, double max_pose_gap) {
                                        ipath.string(), key));
       }
     }
-    ds.K.fx = j["fx"].get<double>();
-    ds.K.fy = j["fy"].get<double>();
-    ds.K.cx = j["cx"].get<double>();
-    ds.K.cy = j["cy"].get<double>();
-    ds.K.width = j["width"].get<int>();
-    ds.K.height = j["height"].get<int>();
+    K.fx = j["fx"].get<double>();
+    K.fy = j["fy"].get<double>();
+    K.cx = j["cx"].get<double>();
+    K.cy = j["cy"].get<double>();
+    K.width = j["width"].get<int>();
+    K.height = j["height"].get<int>();
     if (j.contains("depth_units_per_metre") &&
         j["depth_units_per_metre"] != kDepthUnitsPerMetre) {
       throw DatasetError(
           fmt::format("{}: depth_units_per_metre must be {} (TUM)",
                       ipath.string(), kDepthUnitsPerMetre));
     }
-    ds.K.Validate();
+    K.Validate();
   } catch (const json::exception& e) {
     throw DatasetError(
         fmt::format("{}: not valid JSON: {}", ipath.string(), e.what()));
   } catch (const std::invalid_argument& e) {
     throw DatasetError(fmt::format("{}: {}", ipath.string(), e.what()));
   }
+  return K;
+}
 
-  // depth.txt: timestamp filename
-  const fs::path dpath = dir / "depth.txt";
+// depth.txt: timestamp filename, one frame a line; at least one
+std::vector<DatasetFrame> ReadDepthIndex(const fs::path& dpath) {
+  std::vector<DatasetFrame> frames;
   for (const auto& [line, f] : ReadIndex(dpath)) {
     if (f.size() < 2)
       throw DatasetError(fmt::format("{}:{}: expected 'timestamp filename'",
@@ -339,60 +340,85 @@ Dataset ReadDataset(const fs::path& dir, double max_pose_gap) {
     DatasetFrame frame;
     frame.timestamp = ParseNumber(f[0], dpath, line);
     frame.depth_file = f[1];
-    ds.frames.push_back(frame);
+    frames.push_back(frame);
   }
-  if (ds.frames.empty())
+  if (frames.empty())
     throw DatasetError(
         fmt::format("{}: lists no depth frames", dpath.string()));
+  return frames;
+}
 
-  // groundtruth.txt: the nearest pose in time, within max_pose_gap
+using TimedPose = std::pair<double, Eigen::Isometry3d>;
+
+// groundtruth.txt: timestamp tx ty tz qx qy qz qw, sorted by time
+std::vector<TimedPose> ReadPoses(const fs::path& gpath) {
+  std::vector<TimedPose> poses;
+  for (const auto& [line, f] : ReadIndex(gpath)) {
+    if (f.size() != 8) {
+      throw DatasetError(
+          fmt::format("{}:{}: expected 'timestamp tx ty tz qx qy qz qw' (8 "
+                      "numbers), got {}",
+                      gpath.string(), line, f.size()));
+    }
+    double v[8];
+    for (int i = 0; i < 8; ++i) v[i] = ParseNumber(f[i], gpath, line);
+    Eigen::Quaterniond q(v[7], v[4], v[5], v[6]);
+    if (std::abs(q.norm() - 1.0) > 1e-3) {
+      throw DatasetError(fmt::format("{}:{}: quaternion norm {} is not 1",
+                                     gpath.string(), line, q.norm()));
+    }
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.linear() = q.normalized().toRotationMatrix();
+    X.translation() = Eigen::Vector3d(v[1], v[2], v[3]);
+    poses.emplace_back(v[0], X);
+  }
+  std::sort(poses.begin(), poses.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  return poses;
+}
+
+// gives each frame the pose nearest to it in time, when that is within
+// max_pose_gap (poses sorted by time; the later one on a tie)
+void AssociatePoses(const std::vector<TimedPose>& poses, double max_pose_gap,
+                    std::vector<DatasetFrame>* frames) {
+  for (DatasetFrame& frame : *frames) {
+    auto it =
+        std::lower_bound(poses.begin(), poses.end(), frame.timestamp,
+                         [](const auto& p, double t) { return p.first < t; });
+    const TimedPose* best = nullptr;
+    if (it != poses.end()) best = &*it;
+    if (it != poses.begin() && (!best || frame.timestamp - (it - 1)->first <
+                                             best->first - frame.timestamp)) {
+      best = &*(it - 1);
+    }
+    if (best && std::abs(best->first - frame.timestamp) <= max_pose_gap)
+      frame.X_WO = best->second;
+  }
+}
+
+// mask.txt (ours): same timestamps as depth, so row i is frame i's mask
+void ReadMaskIndex(const fs::path& mpath, std::vector<DatasetFrame>* frames) {
+  const auto rows = ReadIndex(mpath);
+  for (size_t i = 0; i < rows.size() && i < frames->size(); ++i) {
+    if (rows[i].second.size() >= 2) (*frames)[i].mask_file = rows[i].second[1];
+  }
+}
+
+}  // namespace
+
+Dataset ReadDataset(const fs::path& dir, double max_pose_gap) {
+  Dataset ds;
+  ds.dir = dir;
+  if (!fs::is_directory(dir))
+    throw DatasetError(fmt::format("{}: not a dataset folder", dir.string()));
+  ds.K = ReadIntrinsics(dir / "intrinsics.json");
+  ds.frames = ReadDepthIndex(dir / "depth.txt");
+  // the optional files: poses, masks and the true truss
   const fs::path gpath = dir / "groundtruth.txt";
-  if (fs::exists(gpath)) {
-    std::vector<std::pair<double, Eigen::Isometry3d>> poses;
-    for (const auto& [line, f] : ReadIndex(gpath)) {
-      if (f.size() != 8) {
-        throw DatasetError(
-            fmt::format("{}:{}: expected 'timestamp tx ty tz qx qy qz qw' (8 "
-                        "numbers), got {}",
-                        gpath.string(), line, f.size()));
-      }
-      double v[8];
-      for (int i = 0; i < 8; ++i) v[i] = ParseNumber(f[i], gpath, line);
-      Eigen::Quaterniond q(v[7], v[4], v[5], v[6]);
-      if (std::abs(q.norm() - 1.0) > 1e-3) {
-        throw DatasetError(fmt::format("{}:{}: quaternion norm {} is not 1",
-                                       gpath.string(), line, q.norm()));
-      }
-      Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-      X.linear() = q.normalized().toRotationMatrix();
-      X.translation() = Eigen::Vector3d(v[1], v[2], v[3]);
-      poses.emplace_back(v[0], X);
-    }
-    std::sort(poses.begin(), poses.end(),
-              [](const auto& a, const auto& b) { return a.first < b.first; });
-    for (DatasetFrame& frame : ds.frames) {
-      auto it =
-          std::lower_bound(poses.begin(), poses.end(), frame.timestamp,
-                           [](const auto& p, double t) { return p.first < t; });
-      const std::pair<double, Eigen::Isometry3d>* best = nullptr;
-      if (it != poses.end()) best = &*it;
-      if (it != poses.begin() && (!best || frame.timestamp - (it - 1)->first <
-                                               best->first - frame.timestamp)) {
-        best = &*(it - 1);
-      }
-      if (best && std::abs(best->first - frame.timestamp) <= max_pose_gap)
-        frame.X_WO = best->second;
-    }
-  }
-  // mask.txt (ours): same timestamps as depth
+  if (fs::exists(gpath))
+    AssociatePoses(ReadPoses(gpath), max_pose_gap, &ds.frames);
   const fs::path mpath = dir / "mask.txt";
-  if (fs::exists(mpath)) {
-    const auto rows = ReadIndex(mpath);
-    for (size_t i = 0; i < rows.size() && i < ds.frames.size(); ++i) {
-      if (rows[i].second.size() >= 2)
-        ds.frames[i].mask_file = rows[i].second[1];
-    }
-  }
+  if (fs::exists(mpath)) ReadMaskIndex(mpath, &ds.frames);
   if (fs::exists(dir / "truss.json"))
     ds.truth = models::ReadTrussFile((dir / "truss.json").string());
   return ds;

@@ -329,76 +329,110 @@ __attribute__((target("avx2"), always_inline)) inline int Count(__m256 m) {
   return __builtin_popcount(static_cast<unsigned>(_mm256_movemask_ps(m)));
 }
 
-// The same, 8 pixels at a time with AVX2: gathers for the jittered source
-// pixels and the normal table (GCC 12 does not vectorise gathers for
-// generic tuning), the jitter's offsets by compares when they are few.
-// Same operations in the same order, so the same bits as NoisePixels.
-// Returns the end of what it did (a multiple of 8); the caller does the rest.
+// what NoisePixelsAvx2 keeps in registers across its loop, in 8 lanes
+struct Avx2Consts {
+  __m256i dropout, lane, zero_i, w_max, h_max, width, vv, byte, nmask;
+  __m256i lateral0;        // lateral[0], where the offsets' steps start
+  __m256i steps0, steps1;  // k γ for lanes k = 0..7: the stream's strides
+  __m256 zero, no_return, grazing, edge;
+};
+
+// the loop's constants for row v, computed once per call
+__attribute__((target("avx2"), always_inline)) inline Avx2Consts MakeAvx2Consts(
+    const Row& r, int v) {
+  const int W = r.clean->width, H = r.clean->height;
+  Avx2Consts k;
+  k.dropout =
+      _mm256_set1_epi32(static_cast<std::int32_t>(r.p->dropout * 16777216.0));
+  k.lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  k.zero_i = _mm256_setzero_si256();
+  k.w_max = _mm256_set1_epi32(W - 1);
+  k.h_max = _mm256_set1_epi32(H - 1);
+  k.width = _mm256_set1_epi32(W);
+  k.vv = _mm256_set1_epi32(v);
+  k.byte = _mm256_set1_epi32(0xff);
+  k.nmask = _mm256_set1_epi32(static_cast<int>(kNormalMask));
+  k.lateral0 = _mm256_set1_epi32(r.lateral[0]);
+  const auto gamma = [](int i) {
+    return static_cast<long long>(kGamma * static_cast<std::uint64_t>(i));
+  };
+  k.steps0 = _mm256_setr_epi64x(0, gamma(1), gamma(2), gamma(3));
+  k.steps1 = _mm256_setr_epi64x(gamma(4), gamma(5), gamma(6), gamma(7));
+  k.zero = _mm256_setzero_ps();
+  k.no_return = _mm256_set1_ps(kNoReturn);
+  k.grazing = _mm256_set1_ps(kGrazing);
+  k.edge = _mm256_set1_ps(kEdge);
+  return k;
+}
+
+// the random bits of pixels u0 .. u0 + 7: outputs u0 + 1 .. u0 + 8 of the
+// row's stream, in two 4-lane halves, split into their low (a) and high (b)
+// 32 bits, in pixel order (as PixelBits gives them one at a time)
+__attribute__((target("avx2"), always_inline)) inline void PixelBitsAvx2(
+    const Avx2Consts& k, std::uint64_t key, int u0, __m256i* a, __m256i* b) {
+  const std::uint64_t first = key + kGamma * static_cast<std::uint64_t>(u0 + 1);
+  const __m256i z0 = SplitMixAvx2(_mm256_add_epi64(
+      _mm256_set1_epi64x(static_cast<long long>(first)), k.steps0));
+  const __m256i z1 = SplitMixAvx2(_mm256_add_epi64(
+      _mm256_set1_epi64x(static_cast<long long>(first)), k.steps1));
+  const __m256 p0 = _mm256_castsi256_ps(z0), p1 = _mm256_castsi256_ps(z1);
+  *a = _mm256_permute4x64_epi64(
+      _mm256_castps_si256(_mm256_shuffle_ps(p0, p1, _MM_SHUFFLE(2, 0, 2, 0))),
+      _MM_SHUFFLE(3, 1, 2, 0));
+  *b = _mm256_permute4x64_epi64(
+      _mm256_castps_si256(_mm256_shuffle_ps(p0, p1, _MM_SHUFFLE(3, 1, 3, 1))),
+      _MM_SHUFFLE(3, 1, 2, 0));
+}
+
+// the image indices of the pixels whose depths pixels u0 .. u0 + 7 of row v
+// report (the lateral jitter, from bits [16, 32) of a); the offsets by
+// compares when they are a few steps, by two gathers otherwise
+__attribute__((target("avx2"), always_inline)) inline __m256i
+JitteredSourceAvx2(const Row& r, const Avx2Consts& k, int u0, __m256i a) {
+  const __m256i u = _mm256_add_epi32(_mm256_set1_epi32(u0), k.lane);
+  const __m256i iu = _mm256_and_si256(_mm256_srli_epi32(a, 16), k.byte);
+  const __m256i iv = _mm256_srli_epi32(a, 24);
+  __m256i du, dv;
+  if (r.n_steps >= 0) {
+    // compares instead of two gathers (a compare's true is −1)
+    du = dv = k.lateral0;
+    for (int i = 0; i < r.n_steps; ++i) {
+      const __m256i below = _mm256_set1_epi32(r.steps[i] - 1);
+      du = _mm256_sub_epi32(du, _mm256_cmpgt_epi32(iu, below));
+      dv = _mm256_sub_epi32(dv, _mm256_cmpgt_epi32(iv, below));
+    }
+  } else {
+    du = _mm256_i32gather_epi32(r.lateral, iu, 4);
+    dv = _mm256_i32gather_epi32(r.lateral, iv, 4);
+  }
+  const __m256i su = _mm256_min_epi32(
+      _mm256_max_epi32(_mm256_add_epi32(u, du), k.zero_i), k.w_max);
+  const __m256i sv = _mm256_min_epi32(
+      _mm256_max_epi32(_mm256_add_epi32(k.vv, dv), k.zero_i), k.h_max);
+  return _mm256_add_epi32(_mm256_mullo_epi32(sv, k.width), su);
+}
+
+// The same as NoisePixels, 8 pixels at a time with AVX2: gathers for the
+// jittered source pixels and the normal table (GCC 12 does not vectorise
+// gathers for generic tuning), the jitter's offsets by compares when they
+// are few. Same operations in the same order, so the same bits as
+// NoisePixels. Returns the end of what it did (a multiple of 8); the caller
+// does the rest.
 template <bool kJitter>
 __attribute__((target("avx2"))) int NoisePixelsAvx2(const Row& r,
                                                     std::uint64_t key, int v,
                                                     float* flag, Counts* c) {
-  const int W = r.clean->width, H = r.clean->height;
+  const int W = r.clean->width;
   const int end = W - W % 8;
-  const __m256i dropout =
-      _mm256_set1_epi32(static_cast<std::int32_t>(r.p->dropout * 16777216.0));
-  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-  const __m256i zero_i = _mm256_setzero_si256();
-  const __m256i w_max = _mm256_set1_epi32(W - 1),
-                h_max = _mm256_set1_epi32(H - 1), width = _mm256_set1_epi32(W),
-                vv = _mm256_set1_epi32(v);
-  const __m256i byte = _mm256_set1_epi32(0xff),
-                nmask = _mm256_set1_epi32(static_cast<int>(kNormalMask));
-  const __m256i lateral0 = _mm256_set1_epi32(r.lateral[0]);
-  const auto gamma = [](int k) {
-    return static_cast<long long>(kGamma * static_cast<std::uint64_t>(k));
-  };
-  const __m256i steps0 = _mm256_setr_epi64x(0, gamma(1), gamma(2), gamma(3));
-  const __m256i steps1 =
-      _mm256_setr_epi64x(gamma(4), gamma(5), gamma(6), gamma(7));
-  const __m256 zero = _mm256_setzero_ps();
-  const __m256 no_return = _mm256_set1_ps(kNoReturn),
-               grazing = _mm256_set1_ps(kGrazing), edge = _mm256_set1_ps(kEdge);
+  const Avx2Consts k = MakeAvx2Consts(r, v);
   float* dst = r.out->depth.data() + static_cast<size_t>(v) * W;
   for (int u0 = 0; u0 < end; u0 += 8) {
-    const __m256i u = _mm256_add_epi32(_mm256_set1_epi32(u0), lane);
-    // outputs u0 + 1 .. u0 + 8 of the row's stream, in two 4-lane halves,
-    // split into their low (a) and high (b) 32 bits, in pixel order
-    const std::uint64_t first =
-        key + kGamma * static_cast<std::uint64_t>(u0 + 1);
-    const __m256i z0 = SplitMixAvx2(_mm256_add_epi64(
-        _mm256_set1_epi64x(static_cast<long long>(first)), steps0));
-    const __m256i z1 = SplitMixAvx2(_mm256_add_epi64(
-        _mm256_set1_epi64x(static_cast<long long>(first)), steps1));
-    const __m256 p0 = _mm256_castsi256_ps(z0), p1 = _mm256_castsi256_ps(z1);
-    const __m256i a = _mm256_permute4x64_epi64(
-        _mm256_castps_si256(_mm256_shuffle_ps(p0, p1, _MM_SHUFFLE(2, 0, 2, 0))),
-        _MM_SHUFFLE(3, 1, 2, 0));
-    const __m256i b = _mm256_permute4x64_epi64(
-        _mm256_castps_si256(_mm256_shuffle_ps(p0, p1, _MM_SHUFFLE(3, 1, 3, 1))),
-        _MM_SHUFFLE(3, 1, 2, 0));
+    __m256i a, b;
+    PixelBitsAvx2(k, key, u0, &a, &b);
+    // the source pixels' pass-1 term and clean depth
     __m256 t, z;
     if (kJitter) {
-      const __m256i iu = _mm256_and_si256(_mm256_srli_epi32(a, 16), byte);
-      const __m256i iv = _mm256_srli_epi32(a, 24);
-      __m256i du, dv;
-      if (r.n_steps >= 0) {
-        // compares instead of two gathers (a compare's true is −1)
-        du = dv = lateral0;
-        for (int k = 0; k < r.n_steps; ++k) {
-          const __m256i below = _mm256_set1_epi32(r.steps[k] - 1);
-          du = _mm256_sub_epi32(du, _mm256_cmpgt_epi32(iu, below));
-          dv = _mm256_sub_epi32(dv, _mm256_cmpgt_epi32(iv, below));
-        }
-      } else {
-        du = _mm256_i32gather_epi32(r.lateral, iu, 4);
-        dv = _mm256_i32gather_epi32(r.lateral, iv, 4);
-      }
-      const __m256i su = _mm256_min_epi32(
-          _mm256_max_epi32(_mm256_add_epi32(u, du), zero_i), w_max);
-      const __m256i sv = _mm256_min_epi32(
-          _mm256_max_epi32(_mm256_add_epi32(vv, dv), zero_i), h_max);
-      const __m256i src = _mm256_add_epi32(_mm256_mullo_epi32(sv, width), su);
+      const __m256i src = JitteredSourceAvx2(r, k, u0, a);
       t = _mm256_i32gather_ps(r.term, src, 4);
       z = _mm256_i32gather_ps(r.clean->depth.data(), src, 4);
     } else {
@@ -406,22 +440,23 @@ __attribute__((target("avx2"))) int NoisePixelsAvx2(const Row& r,
       t = _mm256_loadu_ps(r.term + at);
       z = _mm256_loadu_ps(r.clean->depth.data() + at);
     }
+    // noise, dropout and the kept depth, as NoisePixels computes them
     const __m256 n =
-        _mm256_i32gather_ps(r.normal, _mm256_and_si256(a, nmask), 4);
-    const __m256 surface = _mm256_cmp_ps(t, zero, _CMP_GE_OQ);
+        _mm256_i32gather_ps(r.normal, _mm256_and_si256(a, k.nmask), 4);
+    const __m256 surface = _mm256_cmp_ps(t, k.zero, _CMP_GE_OQ);
     // b >> 8 < 2^24, so the signed compare is the unsigned one
     const __m256 drop = _mm256_castsi256_ps(
-        _mm256_cmpgt_epi32(dropout, _mm256_srli_epi32(b, 8)));
+        _mm256_cmpgt_epi32(k.dropout, _mm256_srli_epi32(b, 8)));
     const __m256 zo = _mm256_add_ps(z, _mm256_mul_ps(t, n));
     const __m256 keep = _mm256_and_ps(_mm256_andnot_ps(drop, surface),
-                                      _mm256_cmp_ps(zo, zero, _CMP_GT_OQ));
+                                      _mm256_cmp_ps(zo, k.zero, _CMP_GT_OQ));
     _mm256_storeu_ps(dst + u0, _mm256_and_ps(keep, zo));
     _mm256_storeu_ps(flag + u0, t);
-    c->returns += Count(_mm256_cmp_ps(t, no_return, _CMP_NEQ_UQ));
-    c->grazing += Count(_mm256_cmp_ps(t, grazing, _CMP_EQ_OQ));
+    c->returns += Count(_mm256_cmp_ps(t, k.no_return, _CMP_NEQ_UQ));
+    c->grazing += Count(_mm256_cmp_ps(t, k.grazing, _CMP_EQ_OQ));
     c->dropped += Count(_mm256_and_ps(surface, drop));
     c->kept += Count(keep);
-    c->edges += Count(_mm256_cmp_ps(t, edge, _CMP_EQ_OQ));
+    c->edges += Count(_mm256_cmp_ps(t, k.edge, _CMP_EQ_OQ));
   }
   return end;
 }
@@ -493,6 +528,79 @@ void NoiseRow(const Row& r, int v, float* flags, NoiseSummary* s) {
   }
 }
 
+// the jitter's pixel offsets: the Gaussian's 256 quantiles, rounded, into
+// lateral[0..255]; returns the largest offset (in rows), how far pass 2 of
+// a row reads from it
+int LateralOffsets(double sigma_px, std::int32_t* lateral) {
+  int reach = 0;
+  for (int i = 0; i < 256; ++i) {
+    const double o = std::round(sigma_px * InverseNormalCdf((i + 0.5) / 256));
+    lateral[i] = static_cast<std::int32_t>(std::clamp(o, -100.0, 100.0));
+    reach = std::max(reach, std::abs(lateral[i]));
+  }
+  return reach;
+}
+
+// the camera and the noise model as pass 1 reads them, in float
+Geometry MakeGeometry(const models::CameraIntrinsics& K, const NoiseParams& p) {
+  const double cg = std::cos(p.grazing_angle);
+  return Geometry{static_cast<float>(1.0 / K.fx),
+                  static_cast<float>(1.0 / K.fy),
+                  static_cast<float>(K.cx),
+                  static_cast<float>(K.cy),
+                  static_cast<float>(p.flying_pixel_threshold),
+                  static_cast<float>(cg * cg),
+                  static_cast<float>(p.axial_c0),
+                  static_cast<float>(p.axial_c1),
+                  static_cast<float>(p.axial_c2),
+                  static_cast<float>(p.axial_c3)};
+}
+
+// the offsets' steps into row->steps, when few (the AVX2 loop compares
+// instead of gathering); row->n_steps stays -1 otherwise
+void FindSteps(const std::int32_t* lateral, Row* row) {
+  bool rising = true;
+  for (int i = 1; i < 256; ++i) rising = rising && lateral[i] >= lateral[i - 1];
+  if (rising && lateral[255] - lateral[0] <= 8) {
+    row->n_steps = 0;
+    for (int i = 1; i < 256; ++i) {
+      for (int k = lateral[i - 1]; k < lateral[i]; ++k)
+        row->steps[row->n_steps++] = i;
+    }
+  }
+}
+
+// one thread's half of the image, rows [v0, v1): pass 1 on them and the
+// rows within the jitter's reach, into `term` (a full image), then pass 2
+// on them, counting into `sum`; `flags` holds a row
+void NoiseHalf(const Row& base, int reach, int v0, int v1,
+               std::vector<float>* term, float* flags, NoiseSummary* sum) {
+  const models::DepthImage& clean = *base.clean;
+  const int W = clean.width, H = clean.height;
+  const bool jitter = base.p->lateral_sigma_px > 0;
+  for (int v = std::max(v0 - reach, 0); v < std::min(v1 + reach, H); ++v)
+    SurfaceRow(clean, *base.g, v, term->data() + static_cast<size_t>(v) * W);
+  Row row = base;
+  row.term = term->data();
+  for (int v = v0; v < v1; ++v) {
+    if (jitter) {
+      NoiseRow<true>(row, v, flags, sum);
+    } else {
+      NoiseRow<false>(row, v, flags, sum);
+    }
+  }
+}
+
+// adds the other half's counts to s
+void AddCounts(const NoiseSummary& other, NoiseSummary* s) {
+  s->input_returns += other.input_returns;
+  s->grazing_dropped += other.grazing_dropped;
+  s->flying_dropped += other.flying_dropped;
+  s->flying_mixed += other.flying_mixed;
+  s->random_dropped += other.random_dropped;
+  s->output_returns += other.output_returns;
+}
+
 }  // namespace
 
 bool AllowAvx2Noise(bool allowed) {
@@ -527,26 +635,10 @@ void ApplyNoise(const models::DepthImage& clean,
   out->width = W;
   out->height = H;
   out->depth.resize(static_cast<size_t>(W) * H);
-  // the jitter's pixel offsets: the Gaussian's 256 quantiles, rounded
+  // the jitter's offsets, and the camera as pass 1 sees it
   std::int32_t lateral[256];
-  int reach = 0;  // the largest offset, in rows
-  for (int i = 0; i < 256; ++i) {
-    const double o =
-        std::round(p.lateral_sigma_px * InverseNormalCdf((i + 0.5) / 256));
-    lateral[i] = static_cast<std::int32_t>(std::clamp(o, -100.0, 100.0));
-    reach = std::max(reach, std::abs(lateral[i]));
-  }
-  const double cg = std::cos(p.grazing_angle);
-  const Geometry g{static_cast<float>(1.0 / K.fx),
-                   static_cast<float>(1.0 / K.fy),
-                   static_cast<float>(K.cx),
-                   static_cast<float>(K.cy),
-                   static_cast<float>(p.flying_pixel_threshold),
-                   static_cast<float>(cg * cg),
-                   static_cast<float>(p.axial_c0),
-                   static_cast<float>(p.axial_c1),
-                   static_cast<float>(p.axial_c2),
-                   static_cast<float>(p.axial_c3)};
+  const int reach = LateralOffsets(p.lateral_sigma_px, lateral);
+  const Geometry g = MakeGeometry(K, p);
   // the top and the bottom half of the image on two threads (two cores
   // here). Pass 2 of a row reads pass 1 of the rows within the jitter's
   // reach, so each thread runs pass 1 on its half and that margin, into its
@@ -561,32 +653,7 @@ void ApplyNoise(const models::DepthImage& clean,
   const std::uint64_t frame_seed = Mix(seed, frame);
   Row base{&g,      &clean, nullptr, out,      &p,        NormalTable().data(),
            lateral, -1,     {},      g.thresh, frame_seed};
-  // the offsets' steps, when few (the AVX2 loop compares instead of
-  // gathering)
-  bool rising = true;
-  for (int i = 1; i < 256; ++i) rising = rising && lateral[i] >= lateral[i - 1];
-  if (rising && lateral[255] - lateral[0] <= 8) {
-    base.n_steps = 0;
-    for (int i = 1; i < 256; ++i) {
-      for (int k = lateral[i - 1]; k < lateral[i]; ++k)
-        base.steps[base.n_steps++] = i;
-    }
-  }
-  const bool jitter = p.lateral_sigma_px > 0;
-  const auto half = [&](int v0, int v1, std::vector<float>* term, float* flags,
-                        NoiseSummary* sum) {
-    for (int v = std::max(v0 - reach, 0); v < std::min(v1 + reach, H); ++v)
-      SurfaceRow(clean, g, v, term->data() + static_cast<size_t>(v) * W);
-    Row row = base;
-    row.term = term->data();
-    for (int v = v0; v < v1; ++v) {
-      if (jitter) {
-        NoiseRow<true>(row, v, flags, sum);
-      } else {
-        NoiseRow<false>(row, v, flags, sum);
-      }
-    }
-  };
+  FindSteps(lateral, &base);
   const int split = H / 2;
   NoiseSummary s2;
   // the names of thread_local buffers mean the worker's own inside its
@@ -595,9 +662,10 @@ void ApplyNoise(const models::DepthImage& clean,
   std::vector<float>* bottom = &term_bottom;
   float* bottom_flags = flags_bottom.data();
   thread_local internal::Worker helper;
-  helper.Run([&] { half(split, H, bottom, bottom_flags, &s2); });
+  helper.Run(
+      [&] { NoiseHalf(base, reach, split, H, bottom, bottom_flags, &s2); });
   try {
-    half(0, split, &term_top, flags_top.data(), &s);
+    NoiseHalf(base, reach, 0, split, &term_top, flags_top.data(), &s);
   } catch (...) {
     // the helper's half uses this frame's locals: let it finish first
     try {
@@ -607,12 +675,7 @@ void ApplyNoise(const models::DepthImage& clean,
     throw;
   }
   helper.Wait();
-  s.input_returns += s2.input_returns;
-  s.grazing_dropped += s2.grazing_dropped;
-  s.flying_dropped += s2.flying_dropped;
-  s.flying_mixed += s2.flying_mixed;
-  s.random_dropped += s2.random_dropped;
-  s.output_returns += s2.output_returns;
+  AddCounts(s2, &s);
   if (summary) *summary = s;
 }
 

@@ -107,12 +107,12 @@ bool SeesTruss(const models::Truss& truth, const Eigen::Isometry3d& X_WO,
   return false;
 }
 
-ScanSummary Scan(sim::World& world, Renderer& renderer,
-                 const models::Truss& truth, const ScanOptions& options,
-                 const std::function<void(const ScanFrame&)>& sink,
-                 const std::function<void(int, int)>& progress) {
-  const auto start = Clock::now();
-  const SensorConfig& cfg = options.sensor;
+namespace {
+
+// the intrinsics of a valid sensor configuration that fits the renderer's
+// off-screen buffer
+models::CameraIntrinsics CheckedIntrinsics(const SensorConfig& cfg,
+                                           const Renderer& renderer) {
   ValidateCamera(cfg.camera);
   ValidateTrajectory(cfg.trajectory);
   ValidateNoise(cfg.noise);
@@ -123,54 +123,158 @@ ScanSummary Scan(sim::World& world, Renderer& renderer,
         "{}x{}",
         K.width, K.height, renderer.max_width(), renderer.max_height()));
   }
-  ScanSummary summary;
+  return K;
+}
 
-  // the frames' poses: planned, or produced by moving the robot
-  const bool eye_in_hand = cfg.trajectory.type == "eye_in_hand";
-  std::vector<Eigen::Isometry3d> planned;
-  int n = 0;
-  int camera_gripper = cfg.trajectory.gripper;
-  models::JointVector fold = models::JointVector::Zero();
-  int sweep_joint = 0;
-  double sweep_seconds = 0;
-  if (eye_in_hand) {
-    if (!world.has_robot())
+// The frames' poses: planned, or produced by moving the robot. For
+// eye_in_hand the constructor folds the robot towards the truss, and each
+// Place() sweeps it on to that frame's time, so frames are placed in order.
+class FramePoses {
+ public:
+  FramePoses(sim::World& world, const SensorTrajectory& trajectory,
+             double frame_interval)
+      : world_(world),
+        trajectory_(trajectory),
+        frame_interval_(frame_interval),
+        eye_in_hand_(trajectory.type == "eye_in_hand"),
+        camera_gripper_(trajectory.gripper) {
+    if (eye_in_hand_) {
+      Fold();
+    } else {
+      planned_ = TrajectoryPoses(trajectory_);
+      n_ = static_cast<int>(planned_.size());
+    }
+    t0_ = world_.time();
+  }
+
+  int size() const { return n_; }
+
+  // frame i's timestamp and camera pose X_WO
+  void Place(int i, ScanFrame* frame) {
+    if (eye_in_hand_) {
+      // move along the sweep to this frame's time, then look
+      const double target_t = n_ > 1 ? sweep_seconds_ * i / (n_ - 1) : 0.0;
+      while (world_.time() - t0_ < target_t - 0.5 * world_.timestep()) {
+        models::JointVector q = fold_;
+        q[sweep_joint_] +=
+            trajectory_.arc *
+            std::min((world_.time() - t0_) / sweep_seconds_, 1.0);
+        world_.SetJointTargets(q);
+        world_.Step();
+      }
+      frame->timestamp = world_.time();
+      frame->X_WO = world_.GraspPose(camera_gripper_) * EyeInHandMount();
+    } else {
+      frame->timestamp = i * frame_interval_;
+      frame->X_WO = planned_[i];
+    }
+  }
+
+ private:
+  // checks that the camera rides on the free gripper, then moves the robot
+  // to the sweep's start
+  void Fold() {
+    if (!world_.has_robot())
       throw std::invalid_argument("eye_in_hand needs a robot in the scene");
-    if (world.HeldMember(camera_gripper)) {
+    if (world_.HeldMember(camera_gripper_)) {
       throw std::invalid_argument(
           fmt::format("sensor.trajectory.gripper = {}: that gripper holds the "
                       "robot at the start; the "
                       "eye-in-hand camera must ride on the free gripper ({})",
-                      camera_gripper, 3 - camera_gripper));
+                      camera_gripper_, 3 - camera_gripper_));
     }
-    n = cfg.trajectory.frames;
+    n_ = trajectory_.frames;
     // fold the three T joints by 0.7 rad each (the free gripper turns back
     // towards the truss), then sweep the base's I joint
-    fold[1] = fold[2] = fold[3] = 0.7;
-    sweep_joint = camera_gripper == 2 ? 0 : 4;
-    fold[sweep_joint] = cfg.trajectory.arc_start;
+    fold_[1] = fold_[2] = fold_[3] = 0.7;
+    sweep_joint_ = camera_gripper_ == 2 ? 0 : 4;
+    fold_[sweep_joint_] = trajectory_.arc_start;
     sim::JointTrajectory approach;
     approach.t = {0.0, 2.5};
-    approach.q = {world.JointPositions(), fold};
+    approach.q = {world_.JointPositions(), fold_};
     sim::TrackingOptions settle;
     settle.settle_time = 0.5;
-    sim::FollowTrajectory(world, approach, settle);
-    sweep_seconds =
-        std::max(std::abs(cfg.trajectory.arc) / 0.5, 1e-3);  // 0.5 rad/s
-  } else {
-    planned = TrajectoryPoses(cfg.trajectory);
-    n = static_cast<int>(planned.size());
+    sim::FollowTrajectory(world_, approach, settle);
+    sweep_seconds_ =
+        std::max(std::abs(trajectory_.arc) / 0.5, 1e-3);  // 0.5 rad/s
   }
 
-  const double t0 = world.time();
+  sim::World& world_;
+  const SensorTrajectory& trajectory_;
+  const double frame_interval_;
+  const bool eye_in_hand_;
+  const int camera_gripper_;
+  std::vector<Eigen::Isometry3d> planned_;
+  int n_{0};
+  models::JointVector fold_{models::JointVector::Zero()};
+  int sweep_joint_{0};
+  double sweep_seconds_{0};
+  double t0_{0};  // the simulation's time at the first frame's start
+};
+
+// a frame in flight, with the buffers its depth goes through
+struct Slot {
+  ScanFrame frame;
+  std::vector<float> raw;  // GL depth, as read back
+  models::DepthImage clean;
+};
+
+// renders the slot's frame at its pose: the raw depth, and the RGB image and
+// the mask when asked for
+void RenderSlot(sim::World& world, Renderer& renderer,
+                const models::CameraIntrinsics& K, const ScanOptions& options,
+                Slot* slot) {
+  ScanFrame& frame = slot->frame;
+  renderer.RenderRawDepth(world, frame.X_WO, K, &slot->raw);
+  if (options.rgb) frame.rgb = renderer.RenderRgb(world, frame.X_WO, K);
+  if (options.masks) frame.mask = renderer.RenderLabels(world, frame.X_WO, K);
+}
+
+// the frame's noisy depth from the slot's raw depth: metric depth in image
+// order (LinearizeDepth reads only the renderer's fixed near and far planes,
+// so it may run on the worker while the renderer draws the next frame);
+// beyond the range there is no return to add noise to; noise can push a
+// depth across a limit, so the limits apply again after it
+void NoisyDepth(const Renderer& renderer, const models::CameraIntrinsics& K,
+                const SensorConfig& cfg, std::uint64_t seed, int i,
+                Slot* slot) {
+  ScanFrame& frame = slot->frame;
+  renderer.LinearizeDepth(slot->raw, K.width, K.height, &slot->clean);
+  ApplyRangeLimits(&slot->clean, cfg.camera.min_range, cfg.camera.max_range);
+  ApplyNoise(slot->clean, K, cfg.noise, seed, static_cast<std::uint64_t>(i),
+             &frame.depth, &frame.noise);
+  ApplyRangeLimits(&frame.depth, cfg.camera.min_range, cfg.camera.max_range);
+}
+
+// the warning for a scan whose frames all miss the truss, naming where to
+// look
+std::string NeverSeesTheTruss(int frames, const CameraParams& camera) {
+  return fmt::format(
+      "the camera never sees the truss: none of the {} frames has a member "
+      "inside its view "
+      "within {}..{} m; check sensor.trajectory (target, radius, height) and "
+      "sensor.camera",
+      frames, camera.min_range, camera.max_range);
+}
+
+}  // namespace
+
+ScanSummary Scan(sim::World& world, Renderer& renderer,
+                 const models::Truss& truth, const ScanOptions& options,
+                 const std::function<void(const ScanFrame&)>& sink,
+                 const std::function<void(int, int)>& progress) {
+  const auto start = Clock::now();
+  const SensorConfig& cfg = options.sensor;
+  const models::CameraIntrinsics K = CheckedIntrinsics(cfg, renderer);
+  ScanSummary summary;
+  // the frames' poses (for eye_in_hand, this moves the robot to the sweep's
+  // start)
+  FramePoses poses(world, cfg.trajectory, options.frame_interval);
+  const int n = poses.size();
+
   // two frames in flight: the worker adds noise to one and hands it to the
   // sink while this thread renders the next (their clean depth and noisy
   // buffers are reused: fresh ones cost page faults)
-  struct Slot {
-    ScanFrame frame;
-    std::vector<float> raw;  // GL depth, as read back
-    models::DepthImage clean;
-  };
   Slot slots[2];
   double noise_seconds = 0, sink_seconds = 0;  // the worker's
   internal::Worker worker;                     // after what its jobs use
@@ -180,22 +284,7 @@ ScanSummary Scan(sim::World& world, Renderer& renderer,
     frame.index = i;
     frame.rgb.reset();
     frame.mask.reset();
-    if (eye_in_hand) {
-      // move along the sweep to this frame's time, then look
-      const double target_t = n > 1 ? sweep_seconds * i / (n - 1) : 0.0;
-      while (world.time() - t0 < target_t - 0.5 * world.timestep()) {
-        models::JointVector q = fold;
-        q[sweep_joint] += cfg.trajectory.arc *
-                          std::min((world.time() - t0) / sweep_seconds, 1.0);
-        world.SetJointTargets(q);
-        world.Step();
-      }
-      frame.timestamp = world.time();
-      frame.X_WO = world.GraspPose(camera_gripper) * EyeInHandMount();
-    } else {
-      frame.timestamp = i * options.frame_interval;
-      frame.X_WO = planned[i];
-    }
+    poses.Place(i, &frame);
     if (SeesTruss(truth, frame.X_WO, K, cfg.camera.min_range,
                   cfg.camera.max_range)) {
       ++summary.frames_seeing_truss;
@@ -203,23 +292,11 @@ ScanSummary Scan(sim::World& world, Renderer& renderer,
     // this slot's previous frame (i − 2) was finished before frame i − 1
     // was handed over, so its buffers are free
     auto t = Clock::now();
-    renderer.RenderRawDepth(world, frame.X_WO, K, &slot.raw);
-    if (options.rgb) frame.rgb = renderer.RenderRgb(world, frame.X_WO, K);
-    if (options.masks) frame.mask = renderer.RenderLabels(world, frame.X_WO, K);
+    RenderSlot(world, renderer, K, options, &slot);
     summary.render_seconds += Since(t);
     worker.Run([&, i] {
       auto t = Clock::now();
-      // metric depth in image order (LinearizeDepth reads only the
-      // renderer's fixed near and far planes, so it may run here while the
-      // renderer draws the next frame); beyond the range there is no return
-      // to add noise to; noise can push a depth across a limit, so the
-      // limits apply again after it
-      renderer.LinearizeDepth(slot.raw, K.width, K.height, &slot.clean);
-      ApplyRangeLimits(&slot.clean, cfg.camera.min_range, cfg.camera.max_range);
-      ApplyNoise(slot.clean, K, cfg.noise, options.seed,
-                 static_cast<std::uint64_t>(i), &frame.depth, &frame.noise);
-      ApplyRangeLimits(&frame.depth, cfg.camera.min_range,
-                       cfg.camera.max_range);
+      NoisyDepth(renderer, K, cfg, options.seed, i, &slot);
       noise_seconds += Since(t);
       t = Clock::now();
       sink(frame);
@@ -231,14 +308,8 @@ ScanSummary Scan(sim::World& world, Renderer& renderer,
   worker.Wait();
   summary.noise_seconds = noise_seconds;
   summary.sink_seconds = sink_seconds;
-  if (summary.frames_seeing_truss == 0) {
-    summary.warnings.push_back(fmt::format(
-        "the camera never sees the truss: none of the {} frames has a member "
-        "inside its view "
-        "within {}..{} m; check sensor.trajectory (target, radius, height) and "
-        "sensor.camera",
-        summary.frames, cfg.camera.min_range, cfg.camera.max_range));
-  }
+  if (summary.frames_seeing_truss == 0)
+    summary.warnings.push_back(NeverSeesTheTruss(summary.frames, cfg.camera));
   summary.wall_seconds = Since(start);
   return summary;
 }

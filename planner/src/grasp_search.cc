@@ -79,7 +79,7 @@ struct OpenAfter {
 }  // namespace
 
 GraspSearch::GraspSearch(const models::Truss& truss,
-                         const sim::RobotPlacement& start,
+                         const models::RobotPlacement& start,
                          const Eigen::Vector3d& goal, double goal_tolerance,
                          const models::ClimbotParams& params,
                          const PlannerOptions& options)

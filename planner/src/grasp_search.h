@@ -82,7 +82,7 @@ class GraspSearch {
   /// Throws std::invalid_argument for bad options, a bad goal tolerance or a
   /// start that does not fit the truss. Keeps references to `truss`,
   /// `start`, `params` and `options`.
-  GraspSearch(const models::Truss& truss, const sim::RobotPlacement& start,
+  GraspSearch(const models::Truss& truss, const models::RobotPlacement& start,
               const Eigen::Vector3d& goal, double goal_tolerance,
               const models::ClimbotParams& params,
               const PlannerOptions& options);
@@ -156,7 +156,7 @@ class GraspSearch {
   // the problem
   const Clock::time_point t0_;
   const models::Truss& truss_;
-  const sim::RobotPlacement& start_;
+  const models::RobotPlacement& start_;
   const Eigen::Vector3d goal_;
   const double goal_tolerance_;
   const models::ClimbotParams& params_;

@@ -293,7 +293,7 @@ struct MotionPlanner::Impl {
           "MotionPlanner: the truss has no members; give a truss with at "
           "least one member");
     }
-    sim::RobotPlacement placement;
+    models::RobotPlacement placement;
     placement.member = truss.members.front().id;
     placement.s = 0.5 * truss.members.front().Length();
     sim::SceneOptions options;

@@ -34,7 +34,7 @@ void PlannerOptions::Validate() const {
 }
 
 PlanResult PlanClimb(const models::Truss& truss,
-                     const sim::RobotPlacement& start,
+                     const models::RobotPlacement& start,
                      const Eigen::Vector3d& goal, double goal_tolerance,
                      const models::ClimbotParams& params,
                      const PlannerOptions& options) {

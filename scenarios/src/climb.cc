@@ -35,7 +35,7 @@ double Seconds(std::chrono::steady_clock::time_point since) {
 }  // namespace
 
 StartMatch MatchStart(const models::Truss& truth,
-                      const sim::RobotPlacement& start,
+                      const models::RobotPlacement& start,
                       const models::Truss& model, double max_offset) {
   StartMatch match;
   match.model = model;
@@ -124,7 +124,7 @@ struct StepReplanner::Impl {
 };
 
 StepReplanner::StepReplanner(const models::Truss& model,
-                             const sim::RobotPlacement& start,
+                             const models::RobotPlacement& start,
                              const planner::PlanResult& plan,
                              const models::ClimbotParams& params,
                              const planner::PlannerOptions& options)
@@ -217,8 +217,9 @@ std::string StepReplanner::operator()(size_t index, const sim::World& world,
 }
 
 ClimbResult Climb(const models::Truss& truth, const models::Truss& model,
-                  const sim::RobotPlacement& start, const Eigen::Vector3d& goal,
-                  double goal_tolerance, const models::ClimbotParams& params,
+                  const models::RobotPlacement& start,
+                  const Eigen::Vector3d& goal, double goal_tolerance,
+                  const models::ClimbotParams& params,
                   const ClimbOptions& options) {
   ClimbResult result;
   auto t = std::chrono::steady_clock::now();

@@ -669,8 +669,8 @@ const models::Member& ReadMemberId(const Reader& r, const Item& item,
 // other member's surface, every linker's bounding sphere and the ground.
 // Members outside the gripper's diameter range are skipped. nullopt when no
 // member has a clear start.
-std::optional<sim::RobotPlacement> ClearStart(const models::Truss& truss,
-                                              double clearance = 0.08) {
+std::optional<models::RobotPlacement> ClearStart(const models::Truss& truss,
+                                                 double clearance = 0.08) {
   const models::ClimbotParams params;
   const double length = params.StraightLength();
   for (const models::Member& m : truss.members) {
@@ -700,7 +700,7 @@ std::optional<sim::RobotPlacement> ClearStart(const models::Truss& truss,
                 l.BoundingRadius() + clearance;
       }
       if (clear) {
-        sim::RobotPlacement p;
+        models::RobotPlacement p;
         p.member = m.id;
         p.s = s;
         p.angle = angle;
@@ -711,8 +711,8 @@ std::optional<sim::RobotPlacement> ClearStart(const models::Truss& truss,
   return std::nullopt;
 }
 
-sim::RobotPlacement ReadStart(const Reader& r, const Item& root,
-                              const ParsedTruss& parsed) {
+models::RobotPlacement ReadStart(const Reader& r, const Item& root,
+                                 const ParsedTruss& parsed) {
   const Item robot = r.Child(root, "robot");
   r.CheckMap(robot, {"start"});
   const Item start = r.Child(robot, "start");
@@ -727,7 +727,7 @@ sim::RobotPlacement ReadStart(const Reader& r, const Item& root,
                                   MemberIds(truss)));
   }
   // a generated truss without a start member starts at the first clear one
-  std::optional<sim::RobotPlacement> clear;
+  std::optional<models::RobotPlacement> clear;
   if (!member.Given()) {
     clear = ClearStart(truss);
     if (!clear) {
@@ -739,7 +739,7 @@ sim::RobotPlacement ReadStart(const Reader& r, const Item& root,
   const models::Member& m = member.Given() ? ReadMemberId(r, member, truss)
                                            : truss.MemberById(clear->member);
 
-  sim::RobotPlacement placement;
+  models::RobotPlacement placement;
   placement.member = m.id;
   placement.s =
       r.Number(r.Child(start, "s"),
@@ -775,7 +775,7 @@ std::vector<std::vector<size_t>> LinkersOfMembers(const models::Truss& truss) {
 // the midpoint of the member most transfers away from the start member
 // (hops between members that share a linker), ties to the farthest one
 Eigen::Vector3d FarthestMemberMidpoint(const models::Truss& truss,
-                                       const sim::RobotPlacement& start) {
+                                       const models::RobotPlacement& start) {
   const auto at = LinkersOfMembers(truss);
   const size_t first = *truss.FindMember(start.member);
   std::vector<int> hops(truss.members.size(), -1);
@@ -813,7 +813,7 @@ Eigen::Vector3d FarthestMemberMidpoint(const models::Truss& truss,
 }
 
 Goal ReadGoal(const Reader& r, const Item& root, const ParsedTruss& parsed,
-              const sim::RobotPlacement& start) {
+              const models::RobotPlacement& start) {
   const Item item = r.Child(root, "goal");
   r.CheckMap(item, {"point", "member", "s", "tolerance"});
   const Item point = r.Child(item, "point");

@@ -90,7 +90,7 @@ void SceneOptions::Validate() const {
 }
 
 Eigen::Isometry3d PlacementPose(const models::Truss& truss,
-                                const RobotPlacement& placement,
+                                const models::RobotPlacement& placement,
                                 const models::ClimbotParams& robot) {
   const auto index = truss.FindMember(placement.member);
   if (!index) {
@@ -188,7 +188,7 @@ std::string AssetXml(const models::Truss& truss) {
 
 // the robot's MJCF parts at its start grasp (all empty without the robot)
 models::ClimbotMjcf RobotMjcf(const models::Truss& truss,
-                              const RobotPlacement& placement,
+                              const models::RobotPlacement& placement,
                               const SceneOptions& options) {
   models::ClimbotMjcf robot;
   if (options.include_robot) {
@@ -282,7 +282,7 @@ std::string OverlayXml(const std::vector<models::Member>& overlay) {
 }  // namespace
 
 std::string BuildScene(const models::Truss& truss,
-                       const RobotPlacement& placement,
+                       const models::RobotPlacement& placement,
                        const SceneOptions& options) {
   options.Validate();
   if (options.validate_truss) models::ValidateTruss(truss);

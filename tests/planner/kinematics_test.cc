@@ -124,7 +124,7 @@ TEST(ForwardKinematics, MatchesMujocoOfTheGeneratedMjcf) {
   const ClimbotParams p;
   models::Truss truss;
   truss.members.push_back({"m0", {0, 0, 0.2}, {0, 0, 2.2}, 0.025});
-  sim::RobotPlacement start{"m0", 1.0, 0.0, 1};
+  models::RobotPlacement start{"m0", 1.0, 0.0, 1};
   sim::World world(sim::BuildScene(truss, start));
   std::mt19937 rng(7);
   for (int trial = 0; trial < 200; ++trial) {

@@ -64,7 +64,7 @@ TEST(CheckCapture, AcceptsWithinToleranceAndNamesTheOffsetOtherwise) {
 
 TEST(MatchStart, ProjectsOntoTheNearestModelledAxisAndOrientsIt) {
   const models::Truss truth = OneMember();
-  sim::RobotPlacement start{"m0", 0.8, 0.4, 1};
+  models::RobotPlacement start{"m0", 0.8, 0.4, 1};
   // the model: the member found 4 mm lower, its ends reversed and shortened
   models::Truss model;
   model.members.push_back({"t7", {1.9, 0, 0.996}, {0.1, 0, 0.996}, 0.024});
@@ -164,7 +164,7 @@ TEST_F(Exp1Climb, ReplanningFromTheMeasuredJointsCorrectsAMisplacedStart) {
   // here the first transfer's fingers run into its pole); closed loop, each
   // step is re-planned from the measured joints and the believed base, so
   // with a believed start that is right the climb lands where planned
-  sim::RobotPlacement planned_start = sc_.start;
+  models::RobotPlacement planned_start = sc_.start;
   planned_start.s += 0.03;
   const planner::PlanResult plan =
       planner::PlanClimb(sc_.truss, planned_start, sc_.goal.point,

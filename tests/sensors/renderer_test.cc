@@ -26,7 +26,7 @@ models::Truss ThreeMembers() {
 sim::World MakeWorld(const models::Truss& truss) {
   sim::SceneOptions o;
   o.include_robot = false;
-  return sim::World(sim::BuildScene(truss, sim::RobotPlacement{}, o));
+  return sim::World(sim::BuildScene(truss, models::RobotPlacement{}, o));
 }
 
 // Distance from p_W to the nearest surface of the truss or the ground.

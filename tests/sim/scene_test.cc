@@ -28,8 +28,8 @@ models::Truss Frame() {
   return t;
 }
 
-RobotPlacement Start() {
-  RobotPlacement p;
+models::RobotPlacement Start() {
+  models::RobotPlacement p;
   p.member = "m0";
   p.s = 0.8;
   p.angle = 0.0;
@@ -57,7 +57,7 @@ TEST(BuildScene, MembersAndLinkersBecomeGeomsAtTheirPoses) {
 }
 
 TEST(BuildScene, GripperTwoPlacementPutsG2OnTheMember) {
-  RobotPlacement p = Start();
+  models::RobotPlacement p = Start();
   p.gripper = 2;
   p.member = "m2";
   p.s = 0.6;
@@ -73,7 +73,7 @@ TEST(BuildScene, GripperTwoPlacementPutsG2OnTheMember) {
 }
 
 TEST(BuildScene, RejectsBadPlacement) {
-  RobotPlacement p = Start();
+  models::RobotPlacement p = Start();
   p.member = "m9";
   try {
     BuildScene(Frame(), p);

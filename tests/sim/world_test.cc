@@ -28,7 +28,7 @@ models::Truss TwoPosts() {
 }
 
 World TwoPostWorld(int gripper = 1) {
-  RobotPlacement start;
+  models::RobotPlacement start;
   start.member = gripper == 1 ? "m0" : "m1";
   start.s = 1.0;
   start.angle = gripper == 1 ? 0.0 : M_PI;
@@ -188,7 +188,7 @@ TEST(World, CapsulePrefilterChangesNoContact) {
   models::Linker ball{
       "ls", {0.3, -0.2, 1.2}, models::LinkerShape::kSphere, {0.07, 0.07, 0.07}};
   t.linkers = {box, ball};
-  RobotPlacement start;
+  models::RobotPlacement start;
   start.member = "m0";
   start.s = 1.0;
   SceneOptions options;

@@ -131,4 +131,14 @@ std::string FingerActuatorName(int gripper, int finger);
 /// Formats a pose as MJCF pos="..." quat="..." attributes (w-first quaternion).
 std::string MjcfPoseAttributes(const Eigen::Isometry3d& X);
 
+/// Where the robot starts: `gripper` (1 or 2) holds `member` at `s` metres
+/// from its end a, at `angle` radians around its axis (GraspFrame),
+/// with every joint at 0 (straight).
+struct RobotPlacement {
+  std::string member;
+  double s{0.0};
+  double angle{0.0};
+  int gripper{1};
+};
+
 }  // namespace climb::models

@@ -106,7 +106,7 @@ struct PlanResult {
 /// false, reason set), not an error. Throws std::invalid_argument for bad
 /// options or a start that does not fit the truss.
 PlanResult PlanClimb(const models::Truss& truss,
-                     const sim::RobotPlacement& start,
+                     const models::RobotPlacement& start,
                      const Eigen::Vector3d& goal, double goal_tolerance,
                      const models::ClimbotParams& params = {},
                      const PlannerOptions& options = {});

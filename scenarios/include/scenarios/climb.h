@@ -25,9 +25,9 @@ struct StartMatch {
   /// swapped when its axis runs the other way, so the gripper's frame, and
   /// with it the meaning of the joint angles, is the same in both).
   models::Truss model;
-  sim::RobotPlacement placement;  // on the model
-  double offset{0};               // true grasp centre to the modelled axis (m)
-  double angle{0};  // between the true and the modelled axis (rad)
+  models::RobotPlacement placement;  // on the model
+  double offset{0};  // true grasp centre to the modelled axis (m)
+  double angle{0};   // between the true and the modelled axis (rad)
 };
 
 /// Matches `start` (a grasp on `truth`) to the nearest member of `model`:
@@ -35,7 +35,7 @@ struct StartMatch {
 /// that turns the modelled grasp frame closest to the true one. Not found
 /// when no modelled member lies within `max_offset` of the grasp centre.
 StartMatch MatchStart(const models::Truss& truth,
-                      const sim::RobotPlacement& start,
+                      const models::RobotPlacement& start,
                       const models::Truss& model, double max_offset = 0.05);
 
 /// A plan's steps as joint trajectories for sim::ExecuteClimb.
@@ -67,7 +67,7 @@ class StepReplanner {
  public:
   /// `model` and `start` as the plan was made on (StartMatch); keeps
   /// references to `model` and `plan`.
-  StepReplanner(const models::Truss& model, const sim::RobotPlacement& start,
+  StepReplanner(const models::Truss& model, const models::RobotPlacement& start,
                 const planner::PlanResult& plan,
                 const models::ClimbotParams& params,
                 const planner::PlannerOptions& options);
@@ -103,8 +103,9 @@ struct ClimbResult {
 /// plan in a MuJoCo scene of `truth` with the robot at its true start. The
 /// goal and its tolerance are the scenario's. Every failure is a result.
 ClimbResult Climb(const models::Truss& truth, const models::Truss& model,
-                  const sim::RobotPlacement& start, const Eigen::Vector3d& goal,
-                  double goal_tolerance, const models::ClimbotParams& params,
+                  const models::RobotPlacement& start,
+                  const Eigen::Vector3d& goal, double goal_tolerance,
+                  const models::ClimbotParams& params,
                   const ClimbOptions& options);
 
 }  // namespace climb::scenarios

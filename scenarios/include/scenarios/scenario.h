@@ -83,7 +83,7 @@ struct Scenario {
   models::Truss truss;
   bool generated{false};
   GeneratorParams generator;  // when generated
-  sim::RobotPlacement start;
+  models::RobotPlacement start;
   Goal goal;
   SensorConfig sensor;
   ModellingConfig modelling;

@@ -9,16 +9,6 @@
 
 namespace climb::sim {
 
-/// Where the robot starts: `gripper` (1 or 2) holds `member` at `s` metres
-/// from its end a, at `angle` radians around its axis (models::GraspFrame),
-/// with every joint at 0 (straight).
-struct RobotPlacement {
-  std::string member;
-  double s{0.0};
-  double angle{0.0};
-  int gripper{1};
-};
-
 struct SceneOptions {
   double timestep{0.002};  // s
   /// Off-screen framebuffer (pixels); the largest image sensors/ may render.
@@ -56,7 +46,7 @@ struct SceneOptions {
 /// (scope robot.start) for s outside [0, length], a non-finite angle or a
 /// gripper other than 1 or 2.
 Eigen::Isometry3d PlacementPose(const models::Truss& truss,
-                                const RobotPlacement& placement,
+                                const models::RobotPlacement& placement,
                                 const models::ClimbotParams& robot);
 
 /// Self-contained MJCF of the truss (members as cylinders from a to b named
@@ -64,7 +54,7 @@ Eigen::Isometry3d PlacementPose(const models::Truss& truss,
 /// disabled, Climbot straight at its placement, held by that gripper's weld.
 /// Includes lights and the named cameras "overview" and "front".
 std::string BuildScene(const models::Truss& truss,
-                       const RobotPlacement& placement,
+                       const models::RobotPlacement& placement,
                        const SceneOptions& options = SceneOptions{});
 
 /// Name prefixes of truss geoms in the MJCF.

@@ -10,6 +10,9 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "pcl_conversions.h"
 #include "tem/modelling.h"
@@ -82,103 +85,336 @@ double MedianBinCount(std::vector<double> d, double bin) {
   return counts[counts.size() / 2];
 }
 
-// Least-squares refit of member m (TemOptions::refit_*): the points of
-// `cloud` within the band of its surface along its length, not owned by an
-// initial member outside `own` (owner[j] < 0 or own[owner[j]]), with a
-// radial normal when normals are given. Returns false (m unchanged) when
-// there are too few points or the fit moves too far.
-bool Refit(const PclCloud::ConstPtr& cloud,
-           const std::vector<Eigen::Vector3f>& normals,
-           const std::vector<int>& owner, const std::vector<bool>& own,
-           const TemOptions& options, models::Member* m) {
-  const double min_radial = std::cos(options.normal_tolerance);
-  models::Member fit = *m;
-  double band = options.refit_band;
-  for (int it = 0; it < options.refit_iterations; ++it, band /= 2) {
-    const Eigen::Isometry3d X_WM = MemberFrame(fit);
-    const double reach = fit.radius + band;
-    const std::vector<int> box =
-        Crop(cloud, X_WM, {-reach, -reach, 0.0}, {reach, reach, fit.Length()});
-    const Eigen::Isometry3d X_MW = X_WM.inverse();
-    pcl::Indices inliers;
-    for (int j : box) {
-      if (owner[j] >= 0 && !own[owner[j]]) continue;
-      const Eigen::Vector3d p_M =
-          X_MW * cloud->points[j].getVector3fMap().cast<double>();
-      const double rho = p_M.head<2>().norm();
-      if (std::abs(rho - fit.radius) > band || !(rho > 0)) continue;
-      if (!normals.empty() && normals[j].allFinite()) {
-        const Eigen::Vector3d radial_W =
-            X_WM.linear() * Eigen::Vector3d(p_M.x(), p_M.y(), 0.0) / rho;
-        if (std::abs(normals[j].cast<double>().dot(radial_W)) < min_radial)
-          continue;
-      }
-      inliers.push_back(j);
+// which initial member owns each of `n` points (−1: none); a point listed
+// by several members is the last one's
+std::vector<int> PointOwners(const std::vector<std::vector<int>>& member_points,
+                             size_t n) {
+  std::vector<int> owner(n, -1);
+  for (size_t i = 0; i < member_points.size(); ++i) {
+    for (int j : member_points[i]) {
+      if (j >= 0 && static_cast<size_t>(j) < owner.size()) owner[j] = int(i);
     }
+  }
+  return owner;
+}
+
+// One initial member as its slid boxes see it: its frame M (origin at a, z
+// along a → b), the box cross-section Θ, how far each box reaches past the
+// current end, its own points per density bin, and which initial members'
+// points may continue it (itself and the pieces on its axis).
+struct SlidMember {
+  const models::Member* member{nullptr};
+  Eigen::Isometry3d X_WM{Eigen::Isometry3d::Identity()};
+  Section section{};
+  double reach{0};
+  double own_per_bin{0};
+  std::vector<bool> same;
+};
+
+// Sliding boxes (Algorithm 1, steps 2-7) over the cloud without planes. A
+// class, because every box reads the same cloud, normals, point owners and
+// options.
+class Slider {
+ public:
+  Slider(const PclCloud::ConstPtr& cloud,
+         const std::vector<Eigen::Vector3f>& normals,
+         const std::vector<int>& owner, const TemOptions& options)
+      : cloud_(cloud),
+        normals_(normals),
+        owner_(owner),
+        options_(options),
+        min_radial_(std::cos(options.normal_tolerance)) {}
+
+  // initial[i] with both ends slid as far as its surface goes on; `info`
+  // says how far. A member of zero length is returned as it is
+  models::Member Complete(const std::vector<models::Member>& initial,
+                          const std::vector<int>& points, size_t i,
+                          CompletionInfo* info) const {
+    const models::Member& m = initial[i];
+    info->initial_id = m.id;
+    const double length = m.Length();
+    if (!(length > 0)) return m;
+    SlidMember sm;
+    sm.member = &m;
+    sm.X_WM = MemberFrame(m);
+    sm.section = CrossSection(*cloud_, points, sm.X_WM.inverse(), m.radius,
+                              options_.box_margin);
+    // Eq. 2, m = λb − a and n = λa − b, read in the member's frame with its
+    // origin at the midpoint of a and b (the only reading that does not
+    // depend on where W's origin is): m − c = (λ + 1)(b − c), so each slid
+    // box reaches λ·L/2 past the current end, and n mirrors it past a
+    sm.reach = options_.lambda * length / 2.0;
+    sm.own_per_bin =
+        static_cast<double>(points.size()) / length * options_.density_bin;
+    sm.same.assign(initial.size(), false);
+    for (size_t k = 0; k < initial.size(); ++k) {
+      sm.same[k] =
+          k == i || AxesCoincide(m, initial[k], options_.merge_distance);
+    }
+    const double s_b =
+        Slide(sm, length, +1.0, &info->slides_b, &info->points_collected);
+    const double s_a =
+        Slide(sm, 0.0, -1.0, &info->slides_a, &info->points_collected);
+    info->extended_a = -s_a;
+    info->extended_b = s_b - length;
+    models::Member out = m;
+    out.a = m.a + s_a * m.Direction();
+    out.b = m.a + s_b * m.Direction();
+    return out;
+  }
+
+ private:
+  // One end: `sign` +1 slides past b (s = L), −1 past a (s = 0); s is the
+  // current end along M's z, D = sign·(z − s) ≥ 0 (Eq. 3). Returns the new
+  // end's s; counts the boxes in `slides` and their points up to the new
+  // end in `collected`
+  double Slide(const SlidMember& sm, double s, double sign, int* slides,
+               size_t* collected) const {
+    for (int k = 0; k < options_.max_slides; ++k) {
+      const double z0 = sign > 0 ? s : s - sm.reach;
+      const double z1 = sign > 0 ? s + sm.reach : s;
+      const std::vector<int> box =
+          Crop(cloud_, sm.X_WM, {sm.section.x0, sm.section.y0, z0},
+               {sm.section.x1, sm.section.y1, z1});
+      std::vector<double> d = SurfaceProjections(sm, box, s, sign);
+      // sparse bins are stray points: below min_density × the member's
+      // own density (from its initial points, or from this box's median
+      // bin when that is higher: the initial run of a member seen at a
+      // grazing angle is sparser than its continuation)
+      // (the median is taken before d moves into KeepDense)
+      const double box_per_bin = MedianBinCount(d, options_.density_bin);
+      d = KeepDense(
+          std::move(d), options_.density_bin,
+          options_.min_density * std::max(sm.own_per_bin, box_per_bin));
+      const GapEndpoint end =
+          FindGapEndpoint(d, options_.epsilon, options_.min_gap, sm.reach,
+                          options_.repeat_gap_rule);
+      ++*slides;
+      for (double dj : d) *collected += dj <= end.distance ? 1 : 0;
+      // step 7: the new end is marked as e and the next box starts there
+      s += sign * end.distance;
+      if (!end.reached_box_end) break;
+    }
+    return s;
+  }
+
+  // D_j of the box's points on the member's surface (Eq. 3): within
+  // surface_tolerance of its radius, no other member's (but a piece on its
+  // axis), and with a radial normal when normals are given
+  std::vector<double> SurfaceProjections(const SlidMember& sm,
+                                         const std::vector<int>& box, double s,
+                                         double sign) const {
+    std::vector<double> d;
+    d.reserve(box.size());
+    const Eigen::Isometry3d X_MW = sm.X_WM.inverse();
+    for (int j : box) {
+      if (owner_[j] >= 0 && !sm.same[owner_[j]]) continue;
+      const Eigen::Vector3d p_M =
+          X_MW * cloud_->points[j].getVector3fMap().cast<double>();
+      if (std::abs(p_M.head<2>().norm() - sm.member->radius) >
+          options_.surface_tolerance) {
+        continue;
+      }
+      if (!normals_.empty()) {
+        const Eigen::Vector3f& n = normals_[j];
+        // the normal of a point on this member's surface is radial
+        const Eigen::Vector3d radial_W =
+            sm.X_WM.linear() *
+            Eigen::Vector3d(p_M.x(), p_M.y(), 0.0).normalized();
+        if (n.allFinite() &&
+            std::abs(n.cast<double>().dot(radial_W)) < min_radial_) {
+          continue;
+        }
+      }
+      d.push_back(std::max(0.0, sign * (p_M.z() - s)));
+    }
+    return d;
+  }
+
+  const PclCloud::ConstPtr cloud_;
+  const std::vector<Eigen::Vector3f>& normals_;
+  const std::vector<int>& owner_;
+  const TemOptions& options_;
+  const double min_radial_;
+};
+
+// the arc of the cross-section (in M) that the points cover, in 10° bins of
+// at least 3 points: what tells a radius from the axis's depth
+double CoveredArc(const PclCloud& cloud, const pcl::Indices& points,
+                  const Eigen::Isometry3d& X_MW) {
+  std::array<int, 36> bins{};
+  for (auto j : points) {
+    const Eigen::Vector3d p_M =
+        X_MW * cloud.points[j].getVector3fMap().cast<double>();
+    const double phi = std::atan2(p_M.y(), p_M.x()) + M_PI;  // 0..2π
+    ++bins[std::min<size_t>(35, static_cast<size_t>(phi / (M_PI / 18)))];
+  }
+  return (M_PI / 18) *
+         static_cast<double>(std::count_if(bins.begin(), bins.end(),
+                                           [](int n) { return n >= 3; }));
+}
+
+// the points' principal axis (their spread along a long member dwarfs the
+// cross-section's) as direction `v`, through `p0` on the old axis (a, u) at
+// their centroid
+void PrincipalAxis(const PclCloud& cloud, const pcl::Indices& points,
+                   const Eigen::Vector3d& a, const Eigen::Vector3d& u,
+                   Eigen::Vector3d* p0, Eigen::Vector3d* v) {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (auto j : points) c += cloud.points[j].getVector3fMap().cast<double>();
+  c /= static_cast<double>(points.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (auto j : points) {
+    const Eigen::Vector3d d =
+        cloud.points[j].getVector3fMap().cast<double>() - c;
+    cov += d * d.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  *v = eig.eigenvectors().col(2);
+  *p0 = a + (c - a).dot(u) * u;
+}
+
+// true when the refit `fit` of member m left it: tilted by more than
+// refit_max_tilt, or its axis or radius moved by more than refit_band
+bool LeftMember(const models::Member& m, const models::Member& fit,
+                const TemOptions& options) {
+  const Eigen::Vector3d mid = 0.5 * (m.a + m.b);
+  const Eigen::Vector3d v = fit.Direction();
+  const Eigen::Vector3d off = (mid - fit.a) - (mid - fit.a).dot(v) * v;
+  return std::acos(std::min(1.0, std::abs(v.dot(m.Direction())))) >
+             options.refit_max_tilt ||
+         off.norm() > options.refit_band ||
+         std::abs(fit.radius - m.radius) > options.refit_band;
+}
+
+// Least-squares refit of merged members (TemOptions::refit_*). A class,
+// because every step reads the same cloud, normals, point owners and
+// options.
+class Refitter {
+ public:
+  Refitter(const PclCloud::ConstPtr& cloud,
+           const std::vector<Eigen::Vector3f>& normals,
+           const std::vector<int>& owner, const TemOptions& options)
+      : cloud_(cloud),
+        normals_(normals),
+        owner_(owner),
+        options_(options),
+        min_radial_(std::cos(options.normal_tolerance)) {}
+
+  // Refits member m to the points of the cloud within the band of its
+  // surface along its length, not owned by an initial member outside `own`
+  // (owner[j] < 0 or own[owner[j]]), with a radial normal when normals are
+  // given. Returns false (m unchanged) when there are too few points or the
+  // fit moves too far.
+  bool Refit(const std::vector<bool>& own, models::Member* m) const {
+    models::Member fit = *m;
+    double band = options_.refit_band;
+    for (int it = 0; it < options_.refit_iterations; ++it, band /= 2) {
+      if (!Step(own, band, &fit)) return false;
+    }
+    // reject a fit that left the member
+    if (LeftMember(*m, fit, options_)) return false;
+    *m = fit;
+    return true;
+  }
+
+ private:
+  // one iteration with this band: `fit` moves onto the optimised axis;
+  // false when there are too few points or the optimisation fails
+  bool Step(const std::vector<bool>& own, double band,
+            models::Member* fit) const {
+    const Eigen::Isometry3d X_WM = MemberFrame(*fit);
+    const Eigen::Isometry3d X_MW = X_WM.inverse();
+    const pcl::Indices inliers = SurfacePoints(own, *fit, X_WM, X_MW, band);
     if (inliers.size() < 50) return false;
-    pcl::SampleConsensusModelCylinder<pcl::PointXYZ, pcl::Normal> model(cloud);
-    const Eigen::Vector3d u = fit.Direction();
+    pcl::SampleConsensusModelCylinder<pcl::PointXYZ, pcl::Normal> model(cloud_);
+    const Eigen::Vector3d u = fit->Direction();
     Eigen::VectorXf coefficients(7);
-    coefficients << fit.a.cast<float>(), u.cast<float>(),
-        static_cast<float>(fit.radius);
+    coefficients << fit->a.cast<float>(), u.cast<float>(),
+        static_cast<float>(fit->radius);
     Eigen::VectorXf optimized;
     model.optimizeModelCoefficients(inliers, coefficients, optimized);
     if (optimized.size() != 7 || !optimized.allFinite()) return false;
     Eigen::Vector3d p0 = optimized.head<3>().cast<double>();
     Eigen::Vector3d v = optimized.segment<3>(3).cast<double>().normalized();
     double radius = std::abs(static_cast<double>(optimized[6]));
-    // the arc of the cross-section the points cover, in 10° bins
-    std::array<int, 36> bins{};
-    for (auto j : inliers) {
-      const Eigen::Vector3d p_M =
-          X_MW * cloud->points[j].getVector3fMap().cast<double>();
-      const double phi = std::atan2(p_M.y(), p_M.x()) + M_PI;  // 0..2π
-      ++bins[std::min<size_t>(35, static_cast<size_t>(phi / (M_PI / 18)))];
-    }
-    const double arc = (M_PI / 18) * static_cast<double>(std::count_if(
-                                         bins.begin(), bins.end(),
-                                         [](int n) { return n >= 3; }));
-    if (arc < options.refit_min_arc &&
-        std::abs(radius - fit.radius) > options.refit_max_radius_change) {
+    if (CoveredArc(*cloud_, inliers, X_MW) < options_.refit_min_arc &&
+        std::abs(radius - fit->radius) > options_.refit_max_radius_change) {
       // the surface seen is too narrow an arc to tell the radius from the
       // axis depth: keep both, take only the direction of the surface
-      // points' principal axis (their spread along a long member dwarfs
-      // the cross-section's), through the old axis at their centroid
-      Eigen::Vector3d c = Eigen::Vector3d::Zero();
-      for (auto j : inliers)
-        c += cloud->points[j].getVector3fMap().cast<double>();
-      c /= static_cast<double>(inliers.size());
-      Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-      for (auto j : inliers) {
-        const Eigen::Vector3d d =
-            cloud->points[j].getVector3fMap().cast<double>() - c;
-        cov += d * d.transpose();
-      }
-      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
-      v = eig.eigenvectors().col(2);
-      p0 = fit.a + (c - fit.a).dot(u) * u;
-      radius = fit.radius;
+      // points' principal axis, through the old axis at their centroid
+      PrincipalAxis(*cloud_, inliers, fit->a, u, &p0, &v);
+      radius = fit->radius;
     }
     if (v.dot(u) < 0) v = -v;
     // the old ends projected onto the new axis
-    models::Member next = fit;
-    next.a = p0 + (fit.a - p0).dot(v) * v;
-    next.b = p0 + (fit.b - p0).dot(v) * v;
+    models::Member next = *fit;
+    next.a = p0 + (fit->a - p0).dot(v) * v;
+    next.b = p0 + (fit->b - p0).dot(v) * v;
     next.radius = radius;
-    fit = next;
+    *fit = next;
+    return true;
   }
-  // reject a fit that left the member
-  const Eigen::Vector3d mid = 0.5 * (m->a + m->b);
-  const Eigen::Vector3d v = fit.Direction();
-  const Eigen::Vector3d off = (mid - fit.a) - (mid - fit.a).dot(v) * v;
-  if (std::acos(std::min(1.0, std::abs(v.dot(m->Direction())))) >
-          options.refit_max_tilt ||
-      off.norm() > options.refit_band ||
-      std::abs(fit.radius - m->radius) > options.refit_band) {
-    return false;
+
+  // the cloud's points within `band` of fit's surface along its length,
+  // not another member's, with a radial normal when normals are given
+  pcl::Indices SurfacePoints(const std::vector<bool>& own,
+                             const models::Member& fit,
+                             const Eigen::Isometry3d& X_WM,
+                             const Eigen::Isometry3d& X_MW, double band) const {
+    const double reach = fit.radius + band;
+    const std::vector<int> box =
+        Crop(cloud_, X_WM, {-reach, -reach, 0.0}, {reach, reach, fit.Length()});
+    pcl::Indices inliers;
+    for (int j : box) {
+      if (owner_[j] >= 0 && !own[owner_[j]]) continue;
+      const Eigen::Vector3d p_M =
+          X_MW * cloud_->points[j].getVector3fMap().cast<double>();
+      const double rho = p_M.head<2>().norm();
+      if (std::abs(rho - fit.radius) > band || !(rho > 0)) continue;
+      if (!normals_.empty() && normals_[j].allFinite()) {
+        const Eigen::Vector3d radial_W =
+            X_WM.linear() * Eigen::Vector3d(p_M.x(), p_M.y(), 0.0) / rho;
+        if (std::abs(normals_[j].cast<double>().dot(radial_W)) < min_radial_)
+          continue;
+      }
+      inliers.push_back(j);
+    }
+    return inliers;
   }
-  *m = fit;
-  return true;
+
+  const PclCloud::ConstPtr cloud_;
+  const std::vector<Eigen::Vector3f>& normals_;
+  const std::vector<int>& owner_;
+  const TemOptions& options_;
+  const double min_radial_;
+};
+
+// refits each merged member over its whole length (members[k] is made of
+// the initial members from[k]) and records the mean change in `result`
+void RefitMembers(const Refitter& refitter,
+                  const std::vector<std::vector<size_t>>& from,
+                  size_t initial_count, const TemOptions& options,
+                  TemResult* result) {
+  for (size_t k = 0; k < result->members.size() && options.refit_iterations > 0;
+       ++k) {
+    std::vector<bool> own(initial_count, false);
+    for (size_t j : from[k]) own[j] = true;
+    models::Member m = result->members[k];
+    if (refitter.Refit(own, &m)) {
+      const models::Member& old = result->members[k];
+      const Eigen::Vector3d mid = 0.5 * (old.a + old.b);
+      const Eigen::Vector3d v = m.Direction();
+      result->refit_axis_shift += ((mid - m.a) - (mid - m.a).dot(v) * v).norm();
+      result->refit_radius_change += std::abs(m.radius - old.radius);
+      ++result->refitted;
+      result->members[k] = m;
+    }
+  }
+  if (result->refitted > 0) {
+    result->refit_axis_shift /= result->refitted;
+    result->refit_radius_change /= result->refitted;
+  }
 }
 
 }  // namespace
@@ -201,7 +437,6 @@ TemResult CompleteMembers(const PointCloud& cloud,
         fmt::format("CompleteMembers: {} normals for {} points", normals.size(),
                     cloud.size()));
   }
-  const double min_radial = std::cos(options.normal_tolerance);
   if (member_points.size() != initial.size()) {
     throw std::invalid_argument(
         fmt::format("CompleteMembers: {} point lists for {} members",
@@ -210,105 +445,14 @@ TemResult CompleteMembers(const PointCloud& cloud,
   TemResult result;
   auto t0 = Clock::now();
   const PclCloud::ConstPtr pcl_cloud = internal::ToPcl(cloud.points);
-  // which initial member owns each point (−1: none)
-  std::vector<int> owner(cloud.size(), -1);
-  for (size_t i = 0; i < member_points.size(); ++i) {
-    for (int j : member_points[i]) {
-      if (j >= 0 && static_cast<size_t>(j) < owner.size()) owner[j] = int(i);
-    }
-  }
+  const std::vector<int> owner = PointOwners(member_points, cloud.size());
+
+  // each initial member slid out at both ends
+  const Slider slider(pcl_cloud, normals, owner, options);
   std::vector<models::Member> completed;
   for (size_t i = 0; i < initial.size(); ++i) {
-    // the initial members whose points may continue this one: itself and
-    // the pieces on its axis
-    std::vector<bool> same(initial.size(), false);
-    for (size_t k = 0; k < initial.size(); ++k) {
-      same[k] = k == i ||
-                AxesCoincide(initial[i], initial[k], options.merge_distance);
-    }
-    const models::Member& m = initial[i];
     CompletionInfo info;
-    info.initial_id = m.id;
-    const double length = m.Length();
-    if (!(length > 0)) {
-      completed.push_back(m);
-      result.completions.push_back(info);
-      continue;
-    }
-    const Eigen::Isometry3d X_WM = MemberFrame(m);
-    const Section section =
-        CrossSection(*pcl_cloud, member_points[i], X_WM.inverse(), m.radius,
-                     options.box_margin);
-    // Eq. 2, m = λb − a and n = λa − b, read in the member's frame with its
-    // origin at the midpoint of a and b (the only reading that does not
-    // depend on where W's origin is): m − c = (λ + 1)(b − c), so each slid
-    // box reaches λ·L/2 past the current end, and n mirrors it past a
-    const double reach = options.lambda * length / 2.0;
-    // the member's own points per bin
-    const double own_per_bin = static_cast<double>(member_points[i].size()) /
-                               length * options.density_bin;
-    // one end: `sign` +1 slides past b (s = L), −1 past a (s = 0); s is the
-    // current end along M's z, D = sign·(z − s) ≥ 0 (Eq. 3)
-    const auto slide = [&](double s, double sign, int* slides,
-                           size_t* collected) {
-      for (int k = 0; k < options.max_slides; ++k) {
-        const double z0 = sign > 0 ? s : s - reach;
-        const double z1 = sign > 0 ? s + reach : s;
-        const std::vector<int> box =
-            Crop(pcl_cloud, X_WM, {section.x0, section.y0, z0},
-                 {section.x1, section.y1, z1});
-        std::vector<double> d;
-        d.reserve(box.size());
-        const Eigen::Isometry3d X_MW = X_WM.inverse();
-        for (int j : box) {
-          if (owner[j] >= 0 && !same[owner[j]]) continue;
-          const Eigen::Vector3d p_M =
-              X_MW * pcl_cloud->points[j].getVector3fMap().cast<double>();
-          if (std::abs(p_M.head<2>().norm() - m.radius) >
-              options.surface_tolerance) {
-            continue;
-          }
-          if (!normals.empty()) {
-            const Eigen::Vector3f& n = normals[j];
-            // the normal of a point on this member's surface is radial
-            const Eigen::Vector3d radial_W =
-                X_WM.linear() *
-                Eigen::Vector3d(p_M.x(), p_M.y(), 0.0).normalized();
-            if (n.allFinite() &&
-                std::abs(n.cast<double>().dot(radial_W)) < min_radial) {
-              continue;
-            }
-          }
-          d.push_back(std::max(0.0, sign * (p_M.z() - s)));
-        }
-        // sparse bins are stray points: below min_density × the member's
-        // own density (from its initial points, or from this box's median
-        // bin when that is higher: the initial run of a member seen at a
-        // grazing angle is sparser than its continuation)
-        d = KeepDense(
-            std::move(d), options.density_bin,
-            options.min_density *
-                std::max(own_per_bin, MedianBinCount(d, options.density_bin)));
-        const GapEndpoint end =
-            FindGapEndpoint(d, options.epsilon, options.min_gap, reach,
-                            options.repeat_gap_rule);
-        ++*slides;
-        for (double dj : d) *collected += dj <= end.distance ? 1 : 0;
-        // step 7: the new end is marked as e and the next box starts there
-        s += sign * end.distance;
-        if (!end.reached_box_end) break;
-      }
-      return s;
-    };
-    const double s_b =
-        slide(length, +1.0, &info.slides_b, &info.points_collected);
-    const double s_a = slide(0.0, -1.0, &info.slides_a, &info.points_collected);
-    info.extended_a = -s_a;
-    info.extended_b = s_b - length;
-    models::Member out = m;
-    out.a = m.a + s_a * m.Direction();
-    out.b = m.a + s_b * m.Direction();
-    completed.push_back(out);
+    completed.push_back(slider.Complete(initial, member_points[i], i, &info));
     result.completions.push_back(info);
   }
   result.seconds_sliding = Seconds(t0);
@@ -327,25 +471,8 @@ TemResult CompleteMembers(const PointCloud& cloud,
 
   // least-squares refit of each merged member over its whole length
   t0 = Clock::now();
-  for (size_t k = 0; k < result.members.size() && options.refit_iterations > 0;
-       ++k) {
-    std::vector<bool> own(initial.size(), false);
-    for (size_t j : from[k]) own[j] = true;
-    models::Member m = result.members[k];
-    if (Refit(pcl_cloud, normals, owner, own, options, &m)) {
-      const models::Member& old = result.members[k];
-      const Eigen::Vector3d mid = 0.5 * (old.a + old.b);
-      const Eigen::Vector3d v = m.Direction();
-      result.refit_axis_shift += ((mid - m.a) - (mid - m.a).dot(v) * v).norm();
-      result.refit_radius_change += std::abs(m.radius - old.radius);
-      ++result.refitted;
-      result.members[k] = m;
-    }
-  }
-  if (result.refitted > 0) {
-    result.refit_axis_shift /= result.refitted;
-    result.refit_radius_change /= result.refitted;
-  }
+  RefitMembers(Refitter(pcl_cloud, normals, owner, options), from,
+               initial.size(), options, &result);
   result.seconds_refit = Seconds(t0);
   return result;
 }

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace climb::tem {
 namespace {
@@ -46,6 +47,95 @@ bool Visible(const models::Member& m, const PointCloud& cloud,
   return false;
 }
 
+// the index of the true member that modelled member m matches: the one
+// within max_angle whose axis is nearest m's midpoint, within max_distance
+// (the later one on a tie); −1 when none is
+int MatchOf(const models::Member& m, const models::Truss& truth,
+            const EvaluationOptions& options) {
+  int match = -1;
+  double best = options.max_distance;
+  for (size_t t = 0; t < truth.members.size(); ++t) {
+    if (AxisAngle(m, truth.members[t]) > options.max_angle) continue;
+    const double d = models::DistanceToAxis(Midpoint(m), truth.members[t]);
+    if (d <= best) {
+      best = d;
+      match = static_cast<int>(t);
+    }
+  }
+  return match;
+}
+
+// merged: true when modelled member m lies along several true members
+// (within max_angle of each and covering min_coverage of their axes)
+bool MergesSeveral(const models::Member& m, const models::Truss& truth,
+                   const EvaluationOptions& options) {
+  int covered = 0;
+  for (const models::Member& t : truth.members) {
+    covered +=
+        AxisAngle(m, t) <= options.max_angle &&
+                Coverage(m, t, options.max_distance) >= options.min_coverage
+            ? 1
+            : 0;
+  }
+  return covered >= 2;
+}
+
+// the modelled members matched to true member t, longest first (stable:
+// equal lengths keep the model's order)
+std::vector<size_t> PiecesOf(size_t t, const std::vector<int>& match,
+                             const std::vector<models::Member>& model) {
+  std::vector<size_t> pieces;
+  for (size_t k = 0; k < model.size(); ++k) {
+    if (match[k] == static_cast<int>(t)) pieces.push_back(k);
+  }
+  std::stable_sort(pieces.begin(), pieces.end(), [&](size_t p, size_t q) {
+    return model[p].Length() > model[q].Length();
+  });
+  return pieces;
+}
+
+// the errors of modelled member mm against true member tm (e's true_length
+// must be set)
+void MeasureErrors(const models::Member& mm, const models::Member& tm,
+                   MemberError* e) {
+  e->model_length = mm.Length();
+  e->length_error = std::abs(e->model_length - e->true_length);
+  e->relative_length_error = e->length_error / e->true_length;
+  e->midpoint_distance = (Midpoint(mm) - Midpoint(tm)).norm();
+  e->axis_angle = AxisAngle(mm, tm);
+  e->radius_error = std::abs(mm.radius - tm.radius);
+  // the modelled axis's distance from the true one, at the true member's
+  // midpoint: what a grasp there misses by
+  const Eigen::Vector3d u = mm.Direction();
+  const Eigen::Vector3d d = Midpoint(tm) - mm.a;
+  e->axis_offset = (d - d.dot(u) * u).norm();
+}
+
+// adds a matched member's errors to the sums of the means (divided by
+// DivideMeans) and to the maximum
+void AddToMeans(const MemberError& e, Evaluation* ev) {
+  ev->mean_length_error += e.length_error;
+  ev->mean_relative_length_error += e.relative_length_error;
+  ev->mean_midpoint_distance += e.midpoint_distance;
+  ev->mean_axis_angle += e.axis_angle;
+  ev->mean_radius_error += e.radius_error;
+  ev->mean_axis_offset += e.axis_offset;
+  ev->max_axis_offset = std::max(ev->max_axis_offset, e.axis_offset);
+}
+
+// the sums of AddToMeans over n matched members become means (left at 0
+// when there are none)
+void DivideMeans(size_t matched_members, Evaluation* ev) {
+  if (matched_members == 0) return;
+  const double n = static_cast<double>(matched_members);
+  ev->mean_length_error /= n;
+  ev->mean_relative_length_error /= n;
+  ev->mean_midpoint_distance /= n;
+  ev->mean_axis_angle /= n;
+  ev->mean_radius_error /= n;
+  ev->mean_axis_offset /= n;
+}
+
 }  // namespace
 
 Evaluation Evaluate(const models::Truss& truth,
@@ -60,33 +150,16 @@ Evaluation Evaluate(const models::Truss& truth,
   // and midpoint-to-axis limits
   std::vector<int> match(model.size(), -1);
   for (size_t k = 0; k < model.size(); ++k) {
-    double best = options.max_distance;
-    for (size_t t = 0; t < truth.members.size(); ++t) {
-      if (AxisAngle(model[k], truth.members[t]) > options.max_angle) continue;
-      const double d =
-          models::DistanceToAxis(Midpoint(model[k]), truth.members[t]);
-      if (d <= best) {
-        best = d;
-        match[k] = static_cast<int>(t);
-      }
-    }
+    match[k] = MatchOf(model[k], truth, options);
     if (match[k] < 0) {
       ev.unmatched.push_back(model[k].id);
     } else {
       ++ev.real;
     }
-    // merged: one modelled member along several true ones
-    int covered = 0;
-    for (const models::Member& t : truth.members) {
-      covered += AxisAngle(model[k], t) <= options.max_angle &&
-                         Coverage(model[k], t, options.max_distance) >=
-                             options.min_coverage
-                     ? 1
-                     : 0;
-    }
-    ev.merged += covered >= 2 ? 1 : 0;
+    ev.merged += MergesSeveral(model[k], truth, options) ? 1 : 0;
   }
 
+  // each true member's errors against its longest matched piece
   size_t matched_members = 0;
   for (size_t t = 0; t < truth.members.size(); ++t) {
     const models::Member& tm = truth.members[t];
@@ -94,53 +167,20 @@ Evaluation Evaluate(const models::Truss& truth,
     e.true_id = tm.id;
     e.true_length = tm.Length();
     e.visible = cloud == nullptr || Visible(tm, *cloud, options);
-    std::vector<size_t> pieces;
-    for (size_t k = 0; k < model.size(); ++k) {
-      if (match[k] == static_cast<int>(t)) pieces.push_back(k);
-    }
-    std::stable_sort(pieces.begin(), pieces.end(), [&](size_t p, size_t q) {
-      return model[p].Length() > model[q].Length();
-    });
+    const std::vector<size_t> pieces = PiecesOf(t, match, model);
     for (size_t k : pieces) e.matched.push_back(model[k].id);
     ev.visible_members += e.visible ? 1 : 0;
     if (!pieces.empty()) {
       // a member with no visible surface that is still found counts too
       ev.found += e.visible ? 1 : 0;
       ev.split += pieces.size() > 1 ? 1 : 0;
-      const models::Member& mm = model[pieces.front()];
-      e.model_length = mm.Length();
-      e.length_error = std::abs(e.model_length - e.true_length);
-      e.relative_length_error = e.length_error / e.true_length;
-      e.midpoint_distance = (Midpoint(mm) - Midpoint(tm)).norm();
-      e.axis_angle = AxisAngle(mm, tm);
-      e.radius_error = std::abs(mm.radius - tm.radius);
-      {
-        // the modelled axis's distance from the true one, at the true
-        // member's midpoint: what a grasp there misses by
-        const Eigen::Vector3d u = mm.Direction();
-        const Eigen::Vector3d d = Midpoint(tm) - mm.a;
-        e.axis_offset = (d - d.dot(u) * u).norm();
-      }
-      ev.mean_length_error += e.length_error;
-      ev.mean_relative_length_error += e.relative_length_error;
-      ev.mean_midpoint_distance += e.midpoint_distance;
-      ev.mean_axis_angle += e.axis_angle;
-      ev.mean_radius_error += e.radius_error;
-      ev.mean_axis_offset += e.axis_offset;
-      ev.max_axis_offset = std::max(ev.max_axis_offset, e.axis_offset);
+      MeasureErrors(model[pieces.front()], tm, &e);
+      AddToMeans(e, &ev);
       ++matched_members;
     }
     ev.members.push_back(e);
   }
-  if (matched_members > 0) {
-    const double n = static_cast<double>(matched_members);
-    ev.mean_length_error /= n;
-    ev.mean_relative_length_error /= n;
-    ev.mean_midpoint_distance /= n;
-    ev.mean_axis_angle /= n;
-    ev.mean_radius_error /= n;
-    ev.mean_axis_offset /= n;
-  }
+  DivideMeans(matched_members, &ev);
   ev.recall = ev.visible_members == 0
                   ? 1.0
                   : double(ev.found) / double(ev.visible_members);

@@ -12,6 +12,9 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "pcl_conversions.h"
 #include "tem/modelling.h"
@@ -134,26 +137,12 @@ std::vector<int> OnSurface(const PclCloud& cloud, const std::vector<int>& pool,
   return out;
 }
 
-}  // namespace
-
-InitialResult ModelInitial(const PointCloud& input,
-                           const InitialOptions& options) {
-  options.Validate();
-  const auto start = Clock::now();
-  InitialResult result;
-  result.points_in = input.size();
-  if (input.empty()) {
-    result.stop_reason = "the cloud is empty";
-    return result;
-  }
-  PclCloud::Ptr cloud = internal::ToPcl(input.points);
-  // the working resolution
-  if (options.leaf > 0) cloud = internal::VoxelDownsample(*cloud, options.leaf);
-  result.points_working = cloud->size();
-
-  // planes: RANSAC, while one holds a large share of the points and fills
-  // its extent like a surface
-  auto t0 = Clock::now();
+// planes: RANSAC, while one holds a large share of the points and fills
+// its extent like a surface. Appends each removed plane to `planes` and
+// returns the indices of `cloud` left over, ascending.
+std::vector<int> RemovePlanes(const PclCloud::Ptr& cloud,
+                              const InitialOptions& options,
+                              std::vector<PlaneInfo>* planes) {
   std::vector<int> remaining(cloud->size());
   std::iota(remaining.begin(), remaining.end(), 0);
   for (int k = 0; k < options.max_planes && remaining.size() >= 3; ++k) {
@@ -178,9 +167,199 @@ InitialResult ModelInitial(const PointCloud& input,
     plane.fill = PlaneFill(*cloud, inliers.indices, plane.coefficients);
     if (plane.fill < options.plane_min_fill) break;
     plane.inliers = inliers.indices.size();
-    result.planes.push_back(plane);
+    planes->push_back(plane);
     remaining = Without(remaining, inliers.indices);
   }
+  return remaining;
+}
+
+// the normals of `cloud` from its k nearest neighbours (k capped at the
+// point count); NaN where PCL finds too few. Empty for an empty cloud
+Normals::Ptr EstimateNormals(const PclCloud::Ptr& cloud, int neighbours) {
+  auto normals = pcl::make_shared<Normals>();
+  if (!cloud->empty()) {
+    pcl::NormalEstimationOMP<pcl::PointXYZ, pcl::Normal> estimation(2);
+    estimation.setInputCloud(cloud);
+    estimation.setSearchMethod(
+        pcl::make_shared<pcl::search::KdTree<pcl::PointXYZ>>());
+    estimation.setKSearch(
+        std::min<int>(neighbours, static_cast<int>(cloud->size())));
+    estimation.compute(*normals);
+  }
+  return normals;
+}
+
+// Cylinder extraction (the second half of TPEA): RANSAC cylinders one after
+// another over a shrinking pool of points, each fit's inliers split into
+// runs that become members. A class, because every step reads the same
+// cloud, normals and options and writes into the same result.
+class CylinderExtraction {
+ public:
+  CylinderExtraction(PclCloud::Ptr cloud, Normals::Ptr normals,
+                     const InitialOptions& options, InitialResult* result)
+      : cloud_(std::move(cloud)),
+        normals_(std::move(normals)),
+        options_(options),
+        result_(result) {}
+
+  // runs until a stop rule holds (result->stop_reason says which) and
+  // returns the pool's points that no member took
+  std::vector<int> Extract() {
+    // points without a normal (too few neighbours) never enter RANSAC
+    std::vector<int> pool;
+    pool.reserve(cloud_->size());
+    for (size_t i = 0; i < cloud_->size(); ++i) {
+      if (FiniteNormal(normals_->points[i])) pool.push_back(int(i));
+    }
+    int rejected_in_a_row = 0;
+    int iterations = options_.cylinder_iterations;
+    while (true) {
+      if (std::string why = StopReason(pool, rejected_in_a_row); !why.empty()) {
+        result_->stop_reason = std::move(why);
+        break;
+      }
+      pcl::PointIndices inliers;
+      pcl::ModelCoefficients c;
+      Fit(pool, iterations, &inliers, &c);
+      if (inliers.indices.size() <
+              static_cast<size_t>(options_.min_cylinder_points) ||
+          c.values.size() != 7) {
+        if (iterations < options_.cylinder_final_iterations) {
+          iterations = options_.cylinder_final_iterations;  // one more, longer
+          continue;
+        }
+        result_->stop_reason = fmt::format(
+            "RANSAC found no cylinder with min_cylinder_points ({}) inliers "
+            "among the {} points left ({} iterations)",
+            options_.min_cylinder_points, pool.size(), iterations);
+        break;
+      }
+      CylinderInfo info;
+      std::vector<int> taken = TakeRuns(pool, inliers.indices, c, &info);
+      // a fit without accepted runs still gives up its inliers, so that the
+      // loop ends
+      if (taken.empty()) taken = inliers.indices;
+      iterations = options_.cylinder_iterations;
+      if (info.runs > 0) {
+        result_->cylinders.push_back(info);
+        rejected_in_a_row = 0;
+      } else {
+        ++rejected_in_a_row;
+      }
+      pool = Without(pool, taken);
+    }
+    return pool;
+  }
+
+ private:
+  // why extraction stops before the next fit, or empty to go on
+  std::string StopReason(const std::vector<int>& pool,
+                         int rejected_in_a_row) const {
+    if (rejected_in_a_row >= options_.max_rejected) {
+      return fmt::format("{} fits in a row gave no member (max_rejected)",
+                         rejected_in_a_row);
+    }
+    if (static_cast<int>(result_->cylinders.size()) >= options_.max_cylinders) {
+      return fmt::format("max_cylinders ({}) reached", options_.max_cylinders);
+    }
+    if (pool.size() < static_cast<size_t>(options_.min_cylinder_points)) {
+      return fmt::format("{} points left, fewer than min_cylinder_points ({})",
+                         pool.size(), options_.min_cylinder_points);
+    }
+    return "";
+  }
+
+  // one RANSAC cylinder fit over the pool's points (PCL seeds a new sampler
+  // in every segment() call, so each fit is reproducible)
+  void Fit(const std::vector<int>& pool, int iterations,
+           pcl::PointIndices* inliers, pcl::ModelCoefficients* c) const {
+    pcl::SACSegmentationFromNormals<pcl::PointXYZ, pcl::Normal> seg;
+    seg.setModelType(pcl::SACMODEL_CYLINDER);
+    seg.setMethodType(pcl::SAC_RANSAC);
+    seg.setDistanceThreshold(options_.cylinder_threshold);
+    seg.setNormalDistanceWeight(options_.cylinder_normal_weight);
+    seg.setMaxIterations(iterations);
+    seg.setRadiusLimits(options_.radius_min, options_.radius_max);
+    seg.setOptimizeCoefficients(true);
+    seg.setInputCloud(cloud_);
+    seg.setInputNormals(normals_);
+    seg.setIndices(pcl::make_shared<pcl::Indices>(pool));
+    seg.segment(*inliers, *c);
+  }
+
+  // The members the fit `c` gives: the runs of its inliers that are long
+  // and dense enough, appended to the result with their points, and the
+  // cylinder in `info`. Returns the points they take from the pool (their
+  // own and the pool's on their surface band), empty when there are none.
+  std::vector<int> TakeRuns(const std::vector<int>& pool,
+                            const std::vector<int>& inliers,
+                            const pcl::ModelCoefficients& c,
+                            CylinderInfo* info) {
+    const Eigen::Vector3d p0(c.values[0], c.values[1], c.values[2]);
+    Eigen::Vector3d u(c.values[3], c.values[4], c.values[5]);
+    const double radius = c.values[6];
+    // PCL 1.13's optimisation can leave a radius outside the limits or
+    // negative (platform-notes): such a fit gives no members
+    const bool valid = p0.allFinite() && u.allFinite() && u.norm() > 1e-9 &&
+                       std::isfinite(radius) &&
+                       radius >= options_.radius_min * 0.999 &&
+                       radius <= options_.radius_max * 1.001;
+    std::vector<int> taken;
+    if (!valid) return taken;
+    u.normalize();
+    info->point = p0;
+    info->direction = u;
+    info->radius = radius;
+    info->inliers = inliers.size();
+    for (Run& run : SplitRuns(*cloud_, inliers, p0, u, options_)) {
+      if (static_cast<int>(run.indices.size()) < options_.min_run_points ||
+          run.hi - run.lo < options_.min_run_length) {
+        continue;
+      }
+      models::Member m;
+      m.id = fmt::format("i{}", result_->members.size());
+      m.a = p0 + run.lo * u;
+      m.b = p0 + run.hi * u;
+      m.radius = radius;
+      result_->members.push_back(m);
+      taken.insert(taken.end(), run.indices.begin(), run.indices.end());
+      const std::vector<int> band =
+          OnSurface(*cloud_, pool, m, 2 * options_.cylinder_threshold);
+      taken.insert(taken.end(), band.begin(), band.end());
+      std::sort(run.indices.begin(), run.indices.end());
+      result_->member_points.push_back(std::move(run.indices));
+      ++info->runs;
+    }
+    return taken;
+  }
+
+  const PclCloud::Ptr cloud_;
+  const Normals::Ptr normals_;
+  const InitialOptions& options_;
+  InitialResult* const result_;
+};
+
+}  // namespace
+
+InitialResult ModelInitial(const PointCloud& input,
+                           const InitialOptions& options) {
+  options.Validate();
+  const auto start = Clock::now();
+  InitialResult result;
+  result.points_in = input.size();
+  if (input.empty()) {
+    result.stop_reason = "the cloud is empty";
+    return result;
+  }
+  PclCloud::Ptr cloud = internal::ToPcl(input.points);
+  // the working resolution
+  if (options.leaf > 0) cloud = internal::VoxelDownsample(*cloud, options.leaf);
+  result.points_working = cloud->size();
+
+  // planes out
+  auto t0 = Clock::now();
+  const std::vector<int> remaining =
+      RemovePlanes(cloud, options, &result.planes);
   result.seconds_planes = Seconds(t0);
 
   // the cloud without planes (TEM crops from it) and its normals
@@ -189,16 +368,8 @@ InitialResult ModelInitial(const PointCloud& input,
   result.points_after_planes = rest->size();
   result.cloud.points = internal::FromPcl(*rest);
   t0 = Clock::now();
-  auto rest_normals = pcl::make_shared<Normals>();
-  if (!rest->empty()) {
-    pcl::NormalEstimationOMP<pcl::PointXYZ, pcl::Normal> estimation(2);
-    estimation.setInputCloud(rest);
-    estimation.setSearchMethod(
-        pcl::make_shared<pcl::search::KdTree<pcl::PointXYZ>>());
-    estimation.setKSearch(std::min<int>(options.normal_neighbours,
-                                        static_cast<int>(rest->size())));
-    estimation.compute(*rest_normals);
-  }
+  const Normals::Ptr rest_normals =
+      EstimateNormals(rest, options.normal_neighbours);
   result.seconds_normals = Seconds(t0);
   result.normals.reserve(rest_normals->size());
   for (const pcl::Normal& n : rest_normals->points) {
@@ -207,107 +378,8 @@ InitialResult ModelInitial(const PointCloud& input,
 
   // cylinders one after another; the points of accepted runs leave the pool
   t0 = Clock::now();
-  // points without a normal (too few neighbours) never enter RANSAC
-  std::vector<int> pool;
-  pool.reserve(rest->size());
-  for (size_t i = 0; i < rest->size(); ++i) {
-    if (FiniteNormal(rest_normals->points[i])) pool.push_back(int(i));
-  }
-  int rejected_in_a_row = 0;
-  int iterations = options.cylinder_iterations;
-  while (true) {
-    if (rejected_in_a_row >= options.max_rejected) {
-      result.stop_reason = fmt::format(
-          "{} fits in a row gave no member (max_rejected)", rejected_in_a_row);
-      break;
-    }
-    if (static_cast<int>(result.cylinders.size()) >= options.max_cylinders) {
-      result.stop_reason =
-          fmt::format("max_cylinders ({}) reached", options.max_cylinders);
-      break;
-    }
-    if (pool.size() < static_cast<size_t>(options.min_cylinder_points)) {
-      result.stop_reason =
-          fmt::format("{} points left, fewer than min_cylinder_points ({})",
-                      pool.size(), options.min_cylinder_points);
-      break;
-    }
-    pcl::SACSegmentationFromNormals<pcl::PointXYZ, pcl::Normal> seg;
-    seg.setModelType(pcl::SACMODEL_CYLINDER);
-    seg.setMethodType(pcl::SAC_RANSAC);
-    seg.setDistanceThreshold(options.cylinder_threshold);
-    seg.setNormalDistanceWeight(options.cylinder_normal_weight);
-    seg.setMaxIterations(iterations);
-    seg.setRadiusLimits(options.radius_min, options.radius_max);
-    seg.setOptimizeCoefficients(true);
-    seg.setInputCloud(rest);
-    seg.setInputNormals(rest_normals);
-    seg.setIndices(pcl::make_shared<pcl::Indices>(pool));
-    pcl::PointIndices inliers;
-    pcl::ModelCoefficients c;
-    seg.segment(inliers, c);
-    if (inliers.indices.size() <
-            static_cast<size_t>(options.min_cylinder_points) ||
-        c.values.size() != 7) {
-      if (iterations < options.cylinder_final_iterations) {
-        iterations = options.cylinder_final_iterations;  // one more, longer
-        continue;
-      }
-      result.stop_reason = fmt::format(
-          "RANSAC found no cylinder with min_cylinder_points ({}) inliers "
-          "among the {} points left ({} iterations)",
-          options.min_cylinder_points, pool.size(), iterations);
-      break;
-    }
-    // PCL 1.13's optimisation can leave a radius outside the limits or
-    // negative (platform-notes): such a fit is rejected, its inliers dropped
-    const Eigen::Vector3d p0(c.values[0], c.values[1], c.values[2]);
-    Eigen::Vector3d u(c.values[3], c.values[4], c.values[5]);
-    const double radius = c.values[6];
-    const bool valid = p0.allFinite() && u.allFinite() && u.norm() > 1e-9 &&
-                       std::isfinite(radius) &&
-                       radius >= options.radius_min * 0.999 &&
-                       radius <= options.radius_max * 1.001;
-    std::vector<int> taken;
-    CylinderInfo info;
-    if (valid) {
-      u.normalize();
-      info.point = p0;
-      info.direction = u;
-      info.radius = radius;
-      info.inliers = inliers.indices.size();
-      for (Run& run : SplitRuns(*rest, inliers.indices, p0, u, options)) {
-        if (static_cast<int>(run.indices.size()) < options.min_run_points ||
-            run.hi - run.lo < options.min_run_length) {
-          continue;
-        }
-        models::Member m;
-        m.id = fmt::format("i{}", result.members.size());
-        m.a = p0 + run.lo * u;
-        m.b = p0 + run.hi * u;
-        m.radius = radius;
-        result.members.push_back(m);
-        taken.insert(taken.end(), run.indices.begin(), run.indices.end());
-        const std::vector<int> band =
-            OnSurface(*rest, pool, m, 2 * options.cylinder_threshold);
-        taken.insert(taken.end(), band.begin(), band.end());
-        std::sort(run.indices.begin(), run.indices.end());
-        result.member_points.push_back(std::move(run.indices));
-        ++info.runs;
-      }
-    }
-    // a fit without accepted runs still gives up its inliers, so that the
-    // loop ends
-    if (taken.empty()) taken = inliers.indices;
-    iterations = options.cylinder_iterations;
-    if (info.runs > 0) {
-      result.cylinders.push_back(info);
-      rejected_in_a_row = 0;
-    } else {
-      ++rejected_in_a_row;
-    }
-    pool = Without(pool, taken);
-  }
+  const std::vector<int> pool =
+      CylinderExtraction(rest, rest_normals, options, &result).Extract();
   result.seconds_cylinders = Seconds(t0);
   result.points_unexplained = pool.size();
   result.seconds_total = Seconds(start);

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <string>
 #include <system_error>
 
 #include "pcl_conversions.h"
@@ -31,6 +32,64 @@ Format FormatOf(const std::filesystem::path& path) {
       path.string(), path.extension().string()));
 }
 
+using PclCloud = pcl::PointCloud<pcl::PointXYZ>;
+
+// reads a PCD file into `cloud`, after its header says it is one with x, y,
+// z fields; throws CloudError
+void ReadPcd(const std::filesystem::path& path, PclCloud* cloud) {
+  pcl::PCDReader reader;
+  pcl::PCLPointCloud2 header;
+  Eigen::Vector4f origin;
+  Eigen::Quaternionf orientation;
+  int version = 0, data_type = 0;
+  unsigned int data_idx = 0;
+  if (reader.readHeader(path.string(), header, origin, orientation, version,
+                        data_type, data_idx) < 0) {
+    throw CloudError(fmt::format(
+        "{}: not a PCD file (its header could not be parsed)", path.string()));
+  }
+  bool has_xyz = false;
+  for (const auto& f : header.fields) has_xyz |= f.name == "x";
+  if (header.fields.empty()) {
+    throw CloudError(fmt::format(
+        "{}: not a PCD file (no FIELDS line in its header)", path.string()));
+  }
+  if (!has_xyz) {
+    throw CloudError(
+        fmt::format("{}: the PCD file has no x, y, z fields", path.string()));
+  }
+  // PCL indexes the first point of an empty cloud: skip the read
+  int rc = 0;
+  if (header.width * header.height > 0) rc = reader.read(path.string(), *cloud);
+  if (rc < 0) {
+    throw CloudError(fmt::format(
+        "{}: the PCD data could not be read (truncated or corrupt: the "
+        "header announces {} points)",
+        path.string(), header.width * header.height));
+  }
+}
+
+// reads a PLY file into `cloud`; throws CloudError
+void ReadPly(const std::filesystem::path& path, PclCloud* cloud) {
+  pcl::PLYReader reader;
+  // as for PCD: PCL indexes the first vertex of an empty cloud
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  bool empty = false;
+  while (std::getline(in, line) && line.rfind("end_header", 0) != 0) {
+    empty |= line.rfind("element vertex 0", 0) == 0 &&
+             line.find_first_not_of(" \r", 16) == std::string::npos;
+  }
+  int rc = 0;
+  if (!empty) rc = reader.read(path.string(), *cloud);
+  if (rc < 0) {
+    throw CloudError(fmt::format(
+        "{}: the PLY file could not be read (truncated, corrupt, or without "
+        "x, y, z vertex properties)",
+        path.string()));
+  }
+}
+
 }  // namespace
 
 PointCloud ReadCloud(const std::filesystem::path& path, CloudReadInfo* info) {
@@ -44,59 +103,13 @@ PointCloud ReadCloud(const std::filesystem::path& path, CloudReadInfo* info) {
   }
   // PCL prints its own errors to stderr; ours say the same with the file
   pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
-  pcl::PointCloud<pcl::PointXYZ> cloud;
-  int rc = 0;
+  PclCloud cloud;
   if (format == Format::kPcd) {
-    pcl::PCDReader reader;
-    pcl::PCLPointCloud2 header;
-    Eigen::Vector4f origin;
-    Eigen::Quaternionf orientation;
-    int version = 0, data_type = 0;
-    unsigned int data_idx = 0;
-    if (reader.readHeader(path.string(), header, origin, orientation, version,
-                          data_type, data_idx) < 0) {
-      throw CloudError(
-          fmt::format("{}: not a PCD file (its header could not be parsed)",
-                      path.string()));
-    }
-    bool has_xyz = false;
-    for (const auto& f : header.fields) has_xyz |= f.name == "x";
-    if (header.fields.empty()) {
-      throw CloudError(fmt::format(
-          "{}: not a PCD file (no FIELDS line in its header)", path.string()));
-    }
-    if (!has_xyz) {
-      throw CloudError(
-          fmt::format("{}: the PCD file has no x, y, z fields", path.string()));
-    }
-    // PCL indexes the first point of an empty cloud: skip the read
-    if (header.width * header.height > 0) {
-      rc = reader.read(path.string(), cloud);
-    }
-    if (rc < 0) {
-      throw CloudError(fmt::format(
-          "{}: the PCD data could not be read (truncated or corrupt: the "
-          "header announces {} points)",
-          path.string(), header.width * header.height));
-    }
+    ReadPcd(path, &cloud);
   } else {
-    pcl::PLYReader reader;
-    // as for PCD: PCL indexes the first vertex of an empty cloud
-    std::ifstream in(path, std::ios::binary);
-    std::string line;
-    bool empty = false;
-    while (std::getline(in, line) && line.rfind("end_header", 0) != 0) {
-      empty |= line.rfind("element vertex 0", 0) == 0 &&
-               line.find_first_not_of(" \r", 16) == std::string::npos;
-    }
-    if (!empty) rc = reader.read(path.string(), cloud);
-    if (rc < 0) {
-      throw CloudError(fmt::format(
-          "{}: the PLY file could not be read (truncated, corrupt, or without "
-          "x, y, z vertex properties)",
-          path.string()));
-    }
+    ReadPly(path, &cloud);
   }
+  // the finite points; the others are counted
   PointCloud out;
   out.points.reserve(cloud.size());
   size_t dropped = 0;

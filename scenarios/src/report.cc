@@ -213,6 +213,15 @@ json ModellingMeans(const std::vector<const Run*>& runs) {
     }
     means[name] = Mean(values);
   }
+  // the largest axis offset of any run (max_axis_offset above is the mean
+  // of each run's largest)
+  json largest = nullptr;
+  for (const Run* r : runs) {
+    if (!r->result->modelling) continue;
+    const double d = r->result->modelling->quality.max_axis_offset;
+    if (largest.is_null() || d > largest.get<double>()) largest = Round(d);
+  }
+  means["largest_axis_offset"] = largest;
   means["runs"] = with_modelling;
   return means;
 }
@@ -805,9 +814,9 @@ std::string ModellingText(const json& group) {
   };
   std::string text;
   const std::string mean = scaled("mean_axis_offset", 1e3, 1, " mm");
-  const std::string max = scaled("max_axis_offset", 1e3, 1, " mm");
+  const std::string max = scaled("largest_axis_offset", 1e3, 1, " mm");
   if (!mean.empty() && !max.empty())
-    text = fmt::format("axis offset {} mean, {} max; ", mean, max);
+    text = fmt::format("axis offset {} mean, {} largest; ", mean, max);
   return text + fmt::format("midpoint {}, length error {}, recall {} (n = {})",
                             scaled("mean_midpoint_distance", 1e3, 1, " mm"),
                             scaled("mean_relative_length_error", 100, 2, "%"),

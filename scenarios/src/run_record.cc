@@ -36,7 +36,7 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ModelQuality, members, recall, precision,
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(PlanRecord, found, reason, steps, grasps,
                                    seconds, ompl_calls, graph_nodes,
                                    graph_edges, edges_failed, file)
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(StepRecordJson, swing_gripper, member,
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ExecutedStepRecord, swing_gripper, member,
                                    radial_offset, angle_offset, s,
                                    simulated_seconds, max_tracking_error,
                                    touches, replan)

@@ -135,10 +135,12 @@ std::vector<json> Batch() {
                                {{"mean_midpoint_distance", 0.010},
                                 {"mean_relative_length_error", 0.02},
                                 {"recall", 1.0}}}};
-  const auto modelled = [](double midpoint, double recall) {
+  const auto modelled = [](double midpoint, double recall,
+                           double max_axis_offset = 0) {
     return json{{"modelling",
                  {{"mean_midpoint_distance", midpoint},
                   {"mean_relative_length_error", 0.05},
+                  {"max_axis_offset", max_axis_offset},
                   {"recall", recall}}}};
   };
   return {
@@ -154,11 +156,11 @@ std::vector<json> Batch() {
              Merged(tem_modelling, Planned(10.0))),
       Result("random", 1, "tem", "failure",
              Merged(Merged(Failure("missed grasp", "missed grasp at step 2"),
-                           modelled(0.030, 0.9)),
+                           modelled(0.030, 0.9, 0.012)),
                     Planned(20.0))),
       Result("random", 2, "tem", "failure",
              Merged(Failure("missed grasp", "missed grasp at step 2"),
-                    modelled(0.050, 0.7))),
+                    modelled(0.050, 0.7, 0.030))),
       Result("ladder", 7, "tem", "failure",
              Failure("collision", "collision of link3 with m2")),
       Result("ladder", 8, "tem", "crash",
@@ -300,6 +302,12 @@ TEST(Report, SummarizeTimesAndModellingError) {
   EXPECT_NEAR(mvs["failure"]["mean_midpoint_distance"].get<double>(), 0.040,
               kSixDigits * 0.040);
   EXPECT_NEAR(mvs["failure"]["recall"].get<double>(), 0.8, kSixDigits * 0.8);
+  // the largest axis offset is the largest of the runs', not their mean
+  // (the failures' runs have 0.012 and 0.030 m)
+  EXPECT_NEAR(mvs["failure"]["max_axis_offset"].get<double>(), 0.021,
+              kSixDigits * 0.021);
+  EXPECT_NEAR(mvs["failure"]["largest_axis_offset"].get<double>(), 0.030,
+              kSixDigits * 0.030);
   // the true truss is not modelled
   EXPECT_TRUE(s["models"]["truth"]["modelling_vs_success"].is_null());
 }

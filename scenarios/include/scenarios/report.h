@@ -72,9 +72,10 @@ void ValidateResult(const RunRecord& result, const std::string& source);
 /// runs, successes, rate, Wilson ci95, failure kinds (crashes under
 /// "crash"), planning seconds (median, p90, mean), plans found, median wall
 /// time and real-time factor and the mean modelling error of successes vs.
-/// failures; over all runs the scenarios, seed range, a few failure
-/// reasons per model and, per pair of model sources, how many
-/// (scenario, seed) cases both ran and how many of them differ in outcome.
+/// failures (max_axis_offset the mean of each run's largest,
+/// largest_axis_offset the largest of all); over all runs the scenarios, seed
+/// range, a few failure reasons per model and, per pair of model sources, how
+/// many (scenario, seed) cases both ran and how many of them differ in outcome.
 /// Deterministic: independent of the order of `results`, numbers rounded to
 /// 6 significant digits. `sources` (parallel to `results`, optional) names
 /// each result in error messages. Throws UsageError for an invalid result

@@ -55,7 +55,7 @@ struct PlanRecord {
 };
 
 /// One executed step (sim::StepRecord).
-struct StepRecordJson {
+struct ExecutedStepRecord {
   int swing_gripper{2};
   std::string member;       // the true member grasped ("" when missed)
   double radial_offset{0};  // m
@@ -77,7 +77,7 @@ struct ExecutionRecord {
   double max_tracking_error{0};  // rad
   double max_radial_offset{0};   // m
   double goal_distance{0};       // m
-  std::vector<StepRecordJson> steps;
+  std::vector<ExecutedStepRecord> steps;
 };
 
 struct FailureRecord {

@@ -111,19 +111,33 @@ struct SlidMember {
   std::vector<bool> same;
 };
 
-// Sliding boxes (Algorithm 1, steps 2-7) over the cloud without planes. A
-// class, because every box reads the same cloud, normals, point owners and
-// options.
-class Slider {
+// What the sliding boxes and the refit both read: the cloud without
+// planes, its normals, which member owns each point, and the options.
+class SurfaceReader {
  public:
-  Slider(const PclCloud::ConstPtr& cloud,
-         const std::vector<Eigen::Vector3f>& normals,
-         const std::vector<int>& owner, const TemOptions& options)
+  SurfaceReader(const PclCloud::ConstPtr& cloud,
+                const std::vector<Eigen::Vector3f>& normals,
+                const std::vector<int>& owner, const TemOptions& options)
       : cloud_(cloud),
         normals_(normals),
         owner_(owner),
         options_(options),
         min_radial_(std::cos(options.normal_tolerance)) {}
+
+ protected:
+  const PclCloud::ConstPtr cloud_;
+  const std::vector<Eigen::Vector3f>& normals_;
+  const std::vector<int>& owner_;
+  const TemOptions& options_;
+  const double min_radial_;
+};
+
+// Sliding boxes (Algorithm 1, steps 2-7) over the cloud without planes. A
+// class, because every box reads the same cloud, normals, point owners and
+// options.
+class Slider : SurfaceReader {
+ public:
+  using SurfaceReader::SurfaceReader;
 
   // initial[i] with both ends slid as far as its surface goes on; `info`
   // says how far. A member of zero length is returned as it is
@@ -230,12 +244,6 @@ class Slider {
     }
     return d;
   }
-
-  const PclCloud::ConstPtr cloud_;
-  const std::vector<Eigen::Vector3f>& normals_;
-  const std::vector<int>& owner_;
-  const TemOptions& options_;
-  const double min_radial_;
 };
 
 // the arc of the cross-section (in M) that the points cover, in 10° bins of
@@ -290,16 +298,9 @@ bool LeftMember(const models::Member& m, const models::Member& fit,
 // Least-squares refit of merged members (TemOptions::refit_*). A class,
 // because every step reads the same cloud, normals, point owners and
 // options.
-class Refitter {
+class Refitter : SurfaceReader {
  public:
-  Refitter(const PclCloud::ConstPtr& cloud,
-           const std::vector<Eigen::Vector3f>& normals,
-           const std::vector<int>& owner, const TemOptions& options)
-      : cloud_(cloud),
-        normals_(normals),
-        owner_(owner),
-        options_(options),
-        min_radial_(std::cos(options.normal_tolerance)) {}
+  using SurfaceReader::SurfaceReader;
 
   // Refits member m to the points of the cloud within the band of its
   // surface along its length, not owned by an initial member outside `own`
@@ -382,12 +383,6 @@ class Refitter {
     }
     return inliers;
   }
-
-  const PclCloud::ConstPtr cloud_;
-  const std::vector<Eigen::Vector3f>& normals_;
-  const std::vector<int>& owner_;
-  const TemOptions& options_;
-  const double min_radial_;
 };
 
 // refits each merged member over its whole length (members[k] is made of

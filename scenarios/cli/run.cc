@@ -27,6 +27,7 @@ struct RunArgs {
   double time_limit = 60.0;  // the planner's safety net (its budget is fixed)
   bool video = false;
   double video_fps = 25;
+  double video_speed = 4;  // exp1's 86 s climb becomes a 22 s film
   bool open_loop = false;
 };
 
@@ -52,8 +53,10 @@ void AddOptions(CLI::App* run, RunArgs* a) {
   run->add_flag("--video", a->video,
                 "render the execution to DIR/climb.mp4 (ffmpeg), the "
                 "modelled members drawn translucent over the true truss");
-  run->add_option("--video-fps", a->video_fps,
-                  "video frames per simulated second")
+  run->add_option("--video-fps", a->video_fps, "frames per second of the video")
+      ->capture_default_str();
+  run->add_option("--video-speed", a->video_speed,
+                  "simulated seconds per second of video (1: real time)")
       ->capture_default_str();
   run->add_flag("--open-loop", a->open_loop,
                 "execute the plan as planned (default: each step re-planned "
@@ -68,8 +71,8 @@ void AddOptions(CLI::App* run, RunArgs* a) {
 // SIGINT/SIGTERM and, with a video, renders the execution into it.
 class CliObserver : public scenarios::RunObserver {
  public:
-  CliObserver(VideoWriter* video, std::function<void(sim::World&)> frames,
-              double frame_period)
+  using Frames = std::function<void(sim::World&, const sim::ExecutionFrame&)>;
+  CliObserver(VideoWriter* video, Frames frames, double frame_period)
       : video_(video), frames_(std::move(frames)), period_(frame_period) {}
 
   void OnStageStart(std::string_view stage) override {
@@ -84,12 +87,15 @@ class CliObserver : public scenarios::RunObserver {
     fmt::print("{}", summary);
   }
   double frame_period() const override { return video_ ? period_ : 0; }
-  void OnExecutionFrame(sim::World& world) override { frames_(world); }
+  void OnExecutionFrame(sim::World& world,
+                        const sim::ExecutionFrame& frame) override {
+    frames_(world, frame);
+  }
 
  private:
   std::optional<Progress> progress_;
   VideoWriter* video_;
-  std::function<void(sim::World&)> frames_;
+  Frames frames_;
   double period_;
 };
 
@@ -102,10 +108,10 @@ void CheckArgs(const RunArgs& a) {
     throw UsageError(
         "--video: ffmpeg is not installed (Debian: apt-get install ffmpeg)");
   }
-  if (!(a.video_fps > 0 && a.video_fps <= 120)) {
-    throw UsageError(
-        fmt::format("--video-fps {}: expected 0 < fps <= 120", a.video_fps));
-  }
+  VideoOptions video;
+  video.fps = a.video_fps;
+  video.speed = a.video_speed;
+  video.Validate();
 }
 
 void PrintOutcome(const scenarios::RunRecord& r,
@@ -141,14 +147,16 @@ int RunRun(const RunArgs& a) {
   options.closed_loop = !a.open_loop;
   options.overlay_model = a.video;
   std::optional<VideoWriter> video;
-  std::function<void(sim::World&)> frames;
+  CliObserver::Frames frames;
   if (a.video) {
     VideoOptions vo;
     vo.fps = a.video_fps;
+    vo.speed = a.video_speed;
     video.emplace(out.staging() / "climb.mp4", vo);
     frames = VideoFrames(sc.truss, &*video);
   }
-  CliObserver observer(video ? &*video : nullptr, frames, 1.0 / a.video_fps);
+  CliObserver observer(video ? &*video : nullptr, frames,
+                       a.video_speed / a.video_fps);
   fmt::print(
       "climbsim run: scenario '{}' (seed {}), planning on the {} model\n",
       sc.name, sc.seed, a.model);
@@ -156,7 +164,7 @@ int RunRun(const RunArgs& a) {
   if (video && video->frames() > 0) {
     video->Finish();
     record.video = scenarios::VideoRecord{
-        "climb.mp4", video->frames(), a.video_fps,
+        "climb.mp4", video->frames(), a.video_fps, a.video_speed,
         a.model != "truth" ? "the " + a.model + " model, light blue"
                            : "none (the model is the truth)"};
   }

@@ -9,23 +9,36 @@
 #include <system_error>
 
 #include "scenarios/process.h"
-#include "sensors/renderer.h"
 
 namespace climb::cli {
 
 namespace fs = std::filesystem;
 
+void VideoOptions::Validate() const {
+  if (width < 16 || height < 16 || width % 2 != 0 || height % 2 != 0) {
+    throw std::invalid_argument(
+        fmt::format("video: {}x{}; expected an even size of at least 16x16",
+                    width, height));
+  }
+  if (!(fps > 0 && fps <= 120)) {
+    throw std::invalid_argument(
+        fmt::format("--video-fps {}: expected 0 < fps <= 120", fps));
+  }
+  // a frame every speed / fps simulated seconds, which the execution allows
+  // up to 10 s
+  if (!(speed > 0 && speed <= 100 && speed / fps <= 10)) {
+    throw std::invalid_argument(fmt::format(
+        "--video-speed {} at --video-fps {}: expected 0 < speed <= 100 and "
+        "speed / fps <= 10 (simulated seconds between frames)",
+        speed, fps));
+  }
+}
+
 bool HaveFfmpeg() { return !scenarios::FindProgram("ffmpeg").empty(); }
 
 VideoWriter::VideoWriter(fs::path path, const VideoOptions& options)
     : path_(std::move(path)), options_(options) {
-  if (options.width < 16 || options.height < 16 || options.width % 2 != 0 ||
-      options.height % 2 != 0 || !(options.fps > 0 && options.fps <= 120)) {
-    throw std::invalid_argument(fmt::format(
-        "video: {}x{} at {} fps; expected an even size of at least 16x16 and "
-        "0 < fps <= 120",
-        options.width, options.height, options.fps));
-  }
+  options.Validate();
   partial_ = path_;
   partial_ += ".partial.mp4";
   scenarios::ProcessSpec ffmpeg;
@@ -95,8 +108,29 @@ void VideoWriter::Finish() {
   fs::rename(partial_, path_);
 }
 
-std::function<void(sim::World&)> VideoFrames(const models::Truss& truss,
-                                             VideoWriter* writer) {
+sensors::TextOverlay FrameCaption(double time, double speed,
+                                  const sim::ExecutionFrame& frame) {
+  sensors::TextOverlay text;
+  text.labels = "time\nstep\ngrasp\nholding";
+  std::string step = "start", grasp = "settling on the start grasp";
+  if (frame.step > 0) {
+    step = fmt::format("{} of {}", frame.step, frame.steps);
+    grasp = fmt::format("g{} to {}", frame.swing,
+                        frame.target.empty() ? "?" : frame.target);
+  }
+  std::string holding;
+  for (int g = 0; g < 2; ++g) {
+    if (frame.held[g].empty()) continue;
+    if (!holding.empty()) holding += ", ";
+    holding += fmt::format("g{} on {}", g + 1, frame.held[g]);
+  }
+  text.values = fmt::format("{:.2f} s ({:g}x)\n{}\n{}\n{}", time, speed, step,
+                            grasp, holding.empty() ? "nothing" : holding);
+  return text;
+}
+
+std::function<void(sim::World&, const sim::ExecutionFrame&)> VideoFrames(
+    const models::Truss& truss, VideoWriter* writer) {
   // the camera: in front (−y) of the truss, above it, looking at its centre
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = -lo;
   for (const models::Member& m : truss.members) {
@@ -108,12 +142,15 @@ std::function<void(sim::World&)> VideoFrames(const models::Truss& truss,
   const Eigen::Isometry3d X_WO = models::LookAtOptical(
       centre + span * Eigen::Vector3d(0.5, -1.1, 0.6), centre);
   auto renderer = std::make_shared<std::unique_ptr<sensors::Renderer>>();
-  return [renderer, writer, X_WO](sim::World& world) {
+  return [renderer, writer, X_WO](sim::World& world,
+                                  const sim::ExecutionFrame& frame) {
     if (!*renderer) *renderer = std::make_unique<sensors::Renderer>(world);
     const VideoOptions& o = writer->options();
     const models::CameraIntrinsics K = models::CameraIntrinsics::FromFovy(
         o.width, o.height, 55.0 * M_PI / 180.0);
-    writer->Add((*renderer)->RenderRgb(world, X_WO, K));
+    const sensors::TextOverlay text =
+        FrameCaption(world.time(), o.speed, frame);
+    writer->Add((*renderer)->RenderRgb(world, X_WO, K, &text));
   };
 }
 

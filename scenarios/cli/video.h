@@ -13,6 +13,8 @@
 
 #include "models/camera.h"
 #include "models/truss.h"
+#include "sensors/renderer.h"
+#include "sim/execution.h"
 #include "sim/world.h"
 
 namespace climb::cli {
@@ -20,7 +22,11 @@ namespace climb::cli {
 struct VideoOptions {
   int width{640};
   int height{480};
-  double fps{25};  // frames per simulated second
+  double fps{25};   // frames per second of the video
+  double speed{4};  // simulated seconds per second of the video
+
+  /// Throws std::invalid_argument naming the option, value and range.
+  void Validate() const;
 };
 
 /// Whether ffmpeg is on the PATH.
@@ -52,11 +58,17 @@ class VideoWriter {
   int frames_{0};
 };
 
-/// A frame callback for sim::ExecutionOptions::on_frame: renders the world
-/// (whose scene should carry the modelled members as overlays) from a fixed
-/// camera looking at the truss from the front and above, into `writer`.
-/// The renderer is made on the first frame, on the calling thread.
-std::function<void(sim::World&)> VideoFrames(const models::Truss& truss,
-                                             VideoWriter* writer);
+/// The caption of a video frame: simulated time, the step under way, its
+/// planned grasp and what each gripper holds.
+sensors::TextOverlay FrameCaption(double time, double speed,
+                                  const sim::ExecutionFrame& frame);
+
+/// A frame callback for sim::ExecutionOptions::on_frame (to be called every
+/// speed / fps simulated seconds): renders the world (whose scene should
+/// carry the modelled members as overlays) from a fixed camera looking at
+/// the truss from the front and above, captioned, into `writer`. The
+/// renderer is made on the first frame, on the calling thread.
+std::function<void(sim::World&, const sim::ExecutionFrame&)> VideoFrames(
+    const models::Truss& truss, VideoWriter* writer);
 
 }  // namespace climb::cli

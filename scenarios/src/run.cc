@@ -225,8 +225,9 @@ ClimbResult PlanAndExecute(const Scenario& sc, const models::Truss& model,
   if (options.overlay_model && options.model_source != "truth")
     climb.scene.overlay = model.members;
   if (observer.frame_period() > 0) {
-    climb.execution.on_frame = [&observer](sim::World& world) {
-      observer.OnExecutionFrame(world);
+    climb.execution.on_frame = [&observer](sim::World& world,
+                                           const sim::ExecutionFrame& frame) {
+      observer.OnExecutionFrame(world, frame);
     };
     climb.execution.frame_period = observer.frame_period();
   }

@@ -51,7 +51,8 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ScanStageRecord, dataset, frames,
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ModelTimings, normals, planes, cylinders,
                                    initial_total, sliding, merging, tem_total)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ModelStageRecord, dir, initial, tem, timings)
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(VideoRecord, file, frames, fps, overlay)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(VideoRecord, file, frames, fps, speed,
+                                   overlay)
 
 // ------------------------------------------- the parts laid out by hand --
 

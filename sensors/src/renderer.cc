@@ -217,8 +217,13 @@ void Renderer::ReadColour(const models::CameraIntrinsics& K) {
 
 models::RgbImage Renderer::RenderRgb(sim::World& world,
                                      const Eigen::Isometry3d& X_WO,
-                                     const models::CameraIntrinsics& K) {
+                                     const models::CameraIntrinsics& K,
+                                     const TextOverlay* text) {
   Prepare(world, X_WO, K, kRgb);
+  if (text) {
+    mjr_overlay(mjFONT_NORMAL, mjGRID_TOPLEFT, mjrRect{0, 0, K.width, K.height},
+                text->labels.c_str(), text->values.c_str(), &impl_->context);
+  }
   ReadColour(K);
   models::RgbImage out;
   out.width = K.width;

@@ -153,6 +153,7 @@ class ClimbRun {
   const ExecutionOptions& options_;
   ExecutionResult result_;
   double next_frame_{0};  // simulated time of the next on_frame call (s)
+  ExecutionFrame frame_;  // what on_frame is told about the climb
   // origin of the last grasp frame G closed (the start grasp before the first)
   Eigen::Vector3d p_WG_last_{Eigen::Vector3d::Zero()};
 };
@@ -160,6 +161,7 @@ class ClimbRun {
 ExecutionResult ClimbRun::Run(const std::vector<ExecutionStep>& steps,
                               const Eigen::Vector3d& goal,
                               double goal_tolerance) {
+  frame_.steps = static_cast<int>(steps.size());
   Start();
   p_WG_last_ = world_.GraspPose(world_.WeldActive(1) ? 1 : 2).translation();
   for (size_t k = 0; k < steps.size() && result_.failure_kind.empty(); ++k) {
@@ -195,6 +197,9 @@ bool ClimbRun::RunStep(size_t k, ExecutionStep step) {
             .count();
   }
   record.swing = step.swing;
+  frame_.step = number;
+  frame_.swing = step.swing;
+  frame_.target = step.planned_target;
   const double t_step = world_.time();
   if (world_.WeldActive(step.swing)) world_.Release(step.swing);
 
@@ -348,7 +353,9 @@ void ClimbRun::CheckGoal(const Eigen::Vector3d& goal, double goal_tolerance) {
 // calls on_frame when a frame is due
 void ClimbRun::Frame() {
   if (options_.on_frame && world_.time() >= next_frame_ - 1e-9) {
-    options_.on_frame(world_);
+    for (int g = 1; g <= 2; ++g)
+      frame_.held[g - 1] = world_.HeldMember(g).value_or("");
+    options_.on_frame(world_, frame_);
     next_frame_ += options_.frame_period;
   }
 }

@@ -160,8 +160,10 @@ PY
 expect_exit 2 "report of a folder without results" -- "$bin" report "$work/run"
 
 # --video: the TEM run's execution as an MP4 with the model drawn over the
-# truth (5 frames per simulated second keeps the test short)
-expect_exit 0 "run --video" -- "$bin" run exp1 --out "$work/run_video" --model tem --frames 12 --video --video-fps 5
+# truth (5 frames per second at twice real time keeps the test short)
+expect_exit 2 "run --video-speed 0" -- "$bin" run exp1 --out "$work/neg" --video --video-speed 0
+expect_text "the bad speed is named" "--video-speed 0"
+expect_exit 0 "run --video" -- "$bin" run exp1 --out "$work/run_video" --model tem --frames 12 --video --video-fps 5 --video-speed 2
 expect_text "run says where the video is" "video: $work/run_video/climb.mp4"
 frames=$(ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=nb_read_frames,width,height -of csv=p=0 "$work/run_video/climb.mp4" 2>/dev/null)
 python3 - "$frames" "$work/run_video/report.json" <<'PY' && pass "climb.mp4 is a 640x480 H.264 video of the whole climb" || fail "climb.mp4: ffprobe says '$frames'"
@@ -169,9 +171,11 @@ import json, sys
 w, h, n = (int(x) for x in sys.argv[1].split(","))
 r = json.load(open(sys.argv[2]))
 sim = r["execution"]["simulated_seconds"]
-# one frame every 0.2 simulated seconds from the start, the first included
+# one frame every 2 / 5 = 0.4 simulated seconds from the start, the first
+# included
 assert (w, h) == (640, 480), (w, h)
-assert n == r["video"]["frames"] and abs(n - (sim * 5 + 1)) <= 2, (n, sim)
+assert r["video"]["fps"] == 5 and r["video"]["speed"] == 2, r["video"]
+assert n == r["video"]["frames"] and abs(n - (sim / 0.4 + 1)) <= 2, (n, sim)
 PY
 ls "$work" | grep -q "partial" && fail "a partial output was left behind" || pass "no partial outputs left"
 

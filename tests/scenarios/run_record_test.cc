@@ -46,7 +46,7 @@ RunRecord FullRecord() {
   map.cloud = "cloud.pcd";
   r.stages.map = map;
   r.stages.model = ModelStageRecord{"model", m.quality, m.quality, {}};
-  r.video = VideoRecord{"climb.mp4", 100, 25, "none"};
+  r.video = VideoRecord{"climb.mp4", 100, 25, 4, "none"};
   r.timings.scene = 0.1;
   r.timings.plan = 0.51;
   r.timings.total = 9.75;

@@ -48,12 +48,63 @@ class Recorder : public RunObserver {
     EXPECT_EQ(summary.rfind("  ", 0), 0u) << summary;
     EXPECT_EQ(summary.back(), '\n') << summary;
   }
+  // execution frames every 0.5 simulated s
+  double frame_period() const override { return 0.5; }
+  void OnExecutionFrame(sim::World& world,
+                        const sim::ExecutionFrame& frame) override {
+    times.push_back(world.time());
+    frames.push_back(frame);
+  }
   std::vector<std::string> events;
   std::map<std::string, int> progress;
+  std::vector<double> times;
+  std::vector<sim::ExecutionFrame> frames;
 
  private:
   std::string stop_at_;
 };
+
+// The execution frames of a successful climb: one every 0.5 simulated s,
+// the steps in order, the holding gripper on what the record says it
+// grasped.
+void ExpectFramesFollowTheClimb(const Recorder& recorder, const Scenario& sc,
+                                const RunRecord& r) {
+  const std::vector<sim::ExecutionFrame>& frames = recorder.frames;
+  ASSERT_GE(frames.size(), 2u);
+  // a frame per 0.5 s of the climb, the first at its start (±1 for the
+  // last partial period)
+  EXPECT_NEAR(static_cast<double>(frames.size()),
+              r.execution->simulated_seconds / 0.5 + 1, 1.0);
+  // the first frame: settling, holding only the start member
+  EXPECT_EQ(frames.front().step, 0);
+  EXPECT_EQ(frames.front().held[sc.start.gripper - 1], sc.start.member);
+  EXPECT_EQ(frames.front().held[2 - sc.start.gripper], "");
+  for (size_t i = 1; i < frames.size(); ++i) {
+    const sim::ExecutionFrame& f = frames[i];
+    EXPECT_EQ(f.steps, r.plan->steps);
+    EXPECT_GE(f.step, frames[i - 1].step);
+    // frames are taken at the first physics step due: a step (a few ms)
+    // late at most
+    EXPECT_NEAR(recorder.times[i] - recorder.times[i - 1], 0.5, 0.01);
+    if (f.step == 0) continue;
+    ASSERT_TRUE(f.swing == 1 || f.swing == 2);
+    EXPECT_FALSE(f.target.empty());
+    // the swing gripper has let go, or (closing) holds what this step
+    // grasped; the other holds what it grasped last
+    const std::string& swing_holds = f.held[f.swing - 1];
+    EXPECT_TRUE(swing_holds.empty() ||
+                swing_holds == r.execution->steps[f.step - 1].member)
+        << swing_holds;
+    const int other = 3 - f.swing;
+    std::string expected = sc.start.member;
+    for (int k = 0; k + 1 < f.step; ++k) {
+      if (r.execution->steps[k].swing_gripper == other)
+        expected = r.execution->steps[k].member;
+    }
+    EXPECT_EQ(f.held[other - 1], expected) << "frame " << i;
+  }
+  EXPECT_EQ(frames.back().step, r.plan->steps);
+}
 
 TEST(RunScenario, ClimbsTheTrueLadderAndRecordsIt) {
   const Scenario sc = LoadScenario(kDir + "ladder.yaml");
@@ -90,6 +141,7 @@ TEST(RunScenario, ClimbsTheTrueLadderAndRecordsIt) {
   EXPECT_EQ(recorder.events,
             (std::vector<std::string>{"start scene", "end scene", "start plan",
                                       "end plan", "end execute"}));
+  ExpectFramesFollowTheClimb(recorder, sc, r);
   fs::remove_all(options.out_dir);
 }
 

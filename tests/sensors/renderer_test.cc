@@ -116,6 +116,38 @@ TEST(Renderer, LabelsNameTheMemberAtThePixel) {
   EXPECT_EQ(renderer.RenderLabels(world, at_cross, K).label[60 * 160 + 80], 3);
 }
 
+TEST(Renderer, TextOverlayChangesOnlyTheTopLeftCorner) {
+  sim::World world = MakeWorld(ThreeMembers());
+  Renderer renderer(world);
+  const CameraIntrinsics K = CameraIntrinsics::FromFovy(320, 240, 1.0);
+  const Eigen::Isometry3d X_WO = models::LookAtOptical(
+      Eigen::Vector3d(0, -3.0, 1.5), Eigen::Vector3d(0, 0, 1.1));
+  const models::RgbImage plain = renderer.RenderRgb(world, X_WO, K);
+  const TextOverlay text{"time\nstep", "12.34 s\n3 of 5"};
+  const models::RgbImage captioned = renderer.RenderRgb(world, X_WO, K, &text);
+  // pixels that changed, and the box around them (image rows top-down)
+  int changed = 0, max_u = -1, max_v = -1;
+  for (int v = 0; v < K.height; ++v) {
+    for (int u = 0; u < K.width; ++u) {
+      const size_t i = (static_cast<size_t>(v) * K.width + u) * 3;
+      if (std::equal(plain.rgb.begin() + i, plain.rgb.begin() + i + 3,
+                     captioned.rgb.begin() + i))
+        continue;
+      ++changed;
+      max_u = std::max(max_u, u);
+      max_v = std::max(max_v, v);
+    }
+  }
+  // two lines of MuJoCo's 100% font (about 15 px high) on a box a few
+  // dozen pixels wide: within the top-left quarter, and more than a stray
+  // pixel or two (the text is drawn at all)
+  EXPECT_GT(changed, 200);
+  EXPECT_LT(max_u, K.width / 2);
+  EXPECT_LT(max_v, K.height / 2);
+  // the same caption draws the same pixels
+  EXPECT_EQ(renderer.RenderRgb(world, X_WO, K, &text).rgb, captioned.rgb);
+}
+
 TEST(Renderer, RejectsImagesLargerThanTheOffscreenBuffer) {
   sim::World world = MakeWorld(ThreeMembers());
   Renderer renderer(world);

@@ -13,6 +13,7 @@
 #include "scenarios/climb.h"
 #include "scenarios/run_record.h"
 #include "scenarios/scenario.h"
+#include "sim/execution.h"
 #include "sim/world.h"
 
 namespace climb::scenarios {
@@ -63,8 +64,12 @@ class RunObserver {
   }
   /// Simulated seconds between OnExecutionFrame calls; 0: none.
   virtual double frame_period() const { return 0; }
-  /// The true scene during execution, every frame_period() simulated s.
-  virtual void OnExecutionFrame(sim::World& world) { (void)world; }
+  /// The true scene during execution, every frame_period() simulated s,
+  /// with the step under way and what the grippers hold.
+  virtual void OnExecutionFrame(sim::World& world,
+                                const sim::ExecutionFrame& frame) {
+    (void)world, (void)frame;
+  }
 };
 
 /// Runs the loop on `scenario` (its truss, start, goal, sensor, modelling

@@ -136,7 +136,8 @@ struct ModelStageRecord {
 struct VideoRecord {
   std::string file;
   int frames{0};
-  double fps{0};
+  double fps{0};    // frames per second of the video
+  double speed{1};  // simulated seconds per second of the video
   std::string overlay;
 };
 

@@ -37,6 +37,14 @@ inline constexpr int kLabelGround = 20000;
 inline constexpr int kLabelRobotBase = 30000;
 inline constexpr int kLabelOther = 40000;
 
+/// Text drawn over an RGB image's top-left corner by MuJoCo's own overlay
+/// (mjr_overlay: its bitmap font on a translucent box): two columns, one
+/// line per '\n', e.g. labels "time\nstep" and values "1.20 s\n2 of 5".
+struct TextOverlay {
+  std::string labels;
+  std::string values;
+};
+
 /// Off-screen MuJoCo renderer on an OSMesa context (llvmpipe on this
 /// machine). Owns the OSMesa context, MuJoCo's mjrContext, scene and
 /// options (RAII). The context is current on the thread that created the
@@ -58,9 +66,11 @@ class Renderer {
   models::DepthImage RenderDepth(sim::World& world,
                                  const Eigen::Isometry3d& X_WO,
                                  const models::CameraIntrinsics& K);
-  /// RGB image with MuJoCo's lighting (shadows per options).
+  /// RGB image with MuJoCo's lighting (shadows per options), with `text`
+  /// drawn over it when given.
   models::RgbImage RenderRgb(sim::World& world, const Eigen::Isometry3d& X_WO,
-                             const models::CameraIntrinsics& K);
+                             const models::CameraIntrinsics& K,
+                             const TextOverlay* text = nullptr);
   /// Per-pixel instance labels (see kLabel* above), via MuJoCo's
   /// segmentation rendering with id colours.
   models::LabelImage RenderLabels(sim::World& world,

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <functional>
 #include <string>
 #include <vector>
@@ -21,6 +22,17 @@ struct CaptureTolerance {
 };
 
 struct ExecutionStep;
+
+/// What the climb is doing when ExecutionOptions::on_frame is called (for a
+/// video's caption).
+struct ExecutionFrame {
+  int step{0};         // 1-based step under way; 0 while settling on the start
+  int steps{0};        // steps in the plan
+  int swing{0};        // the gripper moving in this step (1 or 2); 0 before
+  std::string target;  // ExecutionStep::planned_target of this step
+  /// the true member each gripper holds (g1, g2), "" when open
+  std::array<std::string, 2> held;
+};
 
 struct ExecutionOptions {
   CaptureTolerance capture;
@@ -58,7 +70,7 @@ struct ExecutionOptions {
   bool gravity_compensation{true};
   /// Called every `frame_period` simulated seconds (e.g. to render a video;
   /// its time counts in ExecutionResult::wall_seconds). Off when empty.
-  std::function<void(World&)> on_frame;
+  std::function<void(World&, const ExecutionFrame&)> on_frame;
   double frame_period{0.04};
   /// Called before step `index` (0-based) while the robot rests as the
   /// previous step left it, both grippers holding (the start grasp alone

@@ -159,17 +159,23 @@ std::optional<RunRecord> TryReadRecord(const fs::path& file,
   }
 }
 
-// Why `file` is not a valid result for run_id; empty when it is.
-std::string ResultProblem(const fs::path& file, const std::string& run_id) {
-  std::string problem;
-  const std::optional<RunRecord> result = TryReadRecord(file, &problem);
-  if (!result) return problem;
-  if (!result->eval) return "it has no run_id (it is not an eval result)";
-  if (result->eval->run_id != run_id) {
-    return fmt::format("its run_id is \"{}\", expected \"{}\"",
-                       result->eval->run_id, run_id);
+// The result for run_id in `file`; none, with *problem set, when there is
+// no valid one.
+std::optional<RunRecord> TryReadResult(const fs::path& file,
+                                       const std::string& run_id,
+                                       std::string* problem) {
+  std::optional<RunRecord> result = TryReadRecord(file, problem);
+  if (!result) return std::nullopt;
+  if (!result->eval) {
+    *problem = "it has no run_id (it is not an eval result)";
+    return std::nullopt;
   }
-  return "";
+  if (result->eval->run_id != run_id) {
+    *problem = fmt::format("its run_id is \"{}\", expected \"{}\"",
+                           result->eval->run_id, run_id);
+    return std::nullopt;
+  }
+  return result;
 }
 
 // Why a result is not a success, for the progress line.
@@ -468,19 +474,27 @@ class Engine {
     for (const fs::path& p : stale) fs::remove(p);
   }
 
-  // The shard's runs without a valid result; the valid ones are counted.
+  // The shard's runs without a valid result, or whose runner crashed (a
+  // crash is no result of the climb: it may have been the machine, e.g. a
+  // full disk); the other results are counted.
   std::vector<RunSpec> CollectTodo() {
     std::vector<RunSpec> todo;
     for (const RunSpec& run : plan_.runs) {
       const fs::path file = layout_.Result(run.id);
       if (args_.resume && fs::exists(file)) {
-        const std::string problem = ResultProblem(file, run.id);
-        if (problem.empty()) {
-          tally_.Add(ReadRunRecord(file.string()), /*earlier=*/true);
+        std::string problem;
+        std::optional<RunRecord> result = TryReadResult(file, run.id, &problem);
+        if (result && result->outcome != "crash") {
+          tally_.Add(*result, /*earlier=*/true);
           continue;
         }
-        fmt::print("eval: {} is not a valid result ({}): rerunning {}\n",
-                   file.string(), problem, run.id);
+        if (result) {
+          fmt::print("eval: {} crashed earlier ({}): rerunning it\n", run.id,
+                     ReasonOf(*result));
+        } else {
+          fmt::print("eval: {} is not a valid result ({}): rerunning {}\n",
+                     file.string(), problem, run.id);
+        }
       }
       todo.push_back(run);
     }
@@ -867,7 +881,8 @@ std::vector<RunSpec> SelectShard(const std::vector<RunSpec>& runs,
 }
 
 bool ValidResult(const fs::path& file, const std::string& run_id) {
-  return ResultProblem(file, run_id).empty();
+  std::string problem;
+  return TryReadResult(file, run_id, &problem).has_value();
 }
 
 int Evaluate(

@@ -443,6 +443,15 @@ TEST(Eval, EngineRecordsCrashes) {
     EXPECT_EQ(r["model_source"], "truth");
     EXPECT_EQ(r["run_id"], id);
   }
+  // a crash is no result: --resume runs it again (here, now successfully)
+  setup.args.resume = true;
+  EXPECT_EQ(setup.Evaluate(WriteRunner(setup.tmp.path(), ReportingRunner(0))),
+            0);
+  for (const std::string id : {"a__s1__truth", "b__s1__truth"}) {
+    const json r = json::parse(ReadText(setup.Result(id)));
+    EXPECT_NE(r["outcome"], "crash") << id;
+    EXPECT_EQ(r["run_id"], id);
+  }
 }
 
 TEST(Eval, EngineTellsBadInputSignalsAndMissingReports) {

@@ -46,9 +46,15 @@ climb_test(planner_test
 add_test(NAME cli.plan
   COMMAND bash ${PROJECT_SOURCE_DIR}/tests/cli/plan_cli_test.sh $<TARGET_FILE:climbsim>
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+# faults of the machine: a full disk, a read-only folder, corrupt results,
+# SIGKILLs of an eval
+add_test(NAME cli.faults
+  COMMAND bash ${PROJECT_SOURCE_DIR}/tests/cli/fault_test.sh $<TARGET_FILE:climbsim>
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 
 # the end-to-end scripts are the longest tests (minutes under the
 # sanitizers): ctest starts them first, so that the unit tests run beside
 # them on the other core instead of after them
 set_tests_properties(cli.end_to_end PROPERTIES COST 1000)
 set_tests_properties(cli.plan PROPERTIES COST 500)
+set_tests_properties(cli.faults PROPERTIES COST 400)

@@ -6,6 +6,7 @@
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <filesystem>
 
 #include "command.h"
 #include "common.h"
@@ -43,6 +44,14 @@ int Dispatch(const std::vector<Command>& commands) {
                "output name\n",
                i.signal);
     return 128 + i.signal;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // a folder that cannot be made, renamed or removed: the machine's
+    // answer for a path the user chose (read-only, full, no permission)
+    fmt::print(stderr,
+               "error: {}; check that the folder exists, is writable and has "
+               "space (or choose another output)\n",
+               e.what());
+    return kExitBadInput;
   } catch (const std::exception& e) {
     if (IsBadInput(e)) {
       fmt::print(stderr, "error: {}\n", e.what());

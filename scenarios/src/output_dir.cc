@@ -32,16 +32,23 @@ StagedOutputDir::StagedOutputDir(fs::path dir) : final_(std::move(dir)) {
   }
   const fs::path parent =
       final_.has_parent_path() ? final_.parent_path() : fs::path(".");
-  fs::create_directories(parent);
   staging_ = parent / fmt::format(".{}.partial-{}", final_.filename().string(),
                                   ::getpid());
-  fs::remove_all(staging_);
   try {
+    fs::create_directories(parent);
+    fs::remove_all(staging_);
     fs::create_directories(staging_);
     WriteFile(kMarker, "written by climbsim\n");
-  } catch (...) {
+  } catch (const fs::filesystem_error& e) {
     std::error_code ec;
     fs::remove_all(staging_, ec);  // a throwing constructor runs no destructor
+    throw models::FileError(fmt::format(
+        "--out {}: cannot create it: {}; check that the folder is writable "
+        "and has space (or choose another output)",
+        final_.string(), e.code().message()));
+  } catch (...) {
+    std::error_code ec;
+    fs::remove_all(staging_, ec);
     throw;
   }
 }

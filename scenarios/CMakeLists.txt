@@ -2,6 +2,7 @@
 # loop and its record, batch evaluation and reports
 add_library(climb_scenarios
   src/climb.cc
+  src/output_text.cc
   src/eval.cc
   src/generators.cc
   src/model_outputs.cc

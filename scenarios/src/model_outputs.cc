@@ -1,10 +1,13 @@
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <cmath>
-#include <functional>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <utility>
 
 #include "models/files.h"
+#include "output_text.h"
 #include "scenarios/process.h"
 #include "scenarios/stages.h"
 
@@ -79,42 +82,74 @@ json ParametersJson(const scenarios::ModellingConfig& c) {
             {"min_visible_points", e.min_visible_points}}}};
 }
 
+// `value` under `key`, or null there and `reason` under null_reasons[key]
+void PutMetric(json* j, const std::string& key,
+               const std::optional<double>& value, const std::string& reason) {
+  if (value) {
+    (*j)[key] = *value;
+  } else {
+    (*j)[key] = nullptr;
+    (*j)["null_reasons"][key] = reason;
+  }
+}
+
+// one true member's errors (null, with the reason, when nothing matched it)
+json MemberJson(const tem::MemberError& e) {
+  json m = {{"true_id", e.true_id},
+            {"visible", e.visible},
+            {"matched", e.matched},
+            {"true_length", e.true_length},
+            {"null_reasons", json::object()}};
+  const auto put = [&](const char* key, double tem::MatchErrors::*field,
+                       double scale) {
+    const std::optional<double> v =
+        e.errors ? std::optional<double>(scale * ((*e.errors).*field))
+                 : std::nullopt;
+    PutMetric(&m, key, v, e.errors_null_reason);
+  };
+  put("model_length", &tem::MatchErrors::model_length, 1);
+  put("length_error", &tem::MatchErrors::length_error, 1);
+  put("relative_length_error", &tem::MatchErrors::relative_length_error, 1);
+  put("midpoint_distance", &tem::MatchErrors::midpoint_distance, 1);
+  put("axis_angle_deg", &tem::MatchErrors::axis_angle, 180.0 / M_PI);
+  put("radius_error", &tem::MatchErrors::radius_error, 1);
+  put("axis_offset", &tem::MatchErrors::axis_offset, 1);
+  return m;
+}
+
+// an evaluation in the model's report.json: a metric with nothing to
+// measure is null, and null_reasons says why
 json EvaluationJson(const tem::Evaluation& ev) {
   json members = json::array();
-  for (const tem::MemberError& e : ev.members) {
-    json m = {{"true_id", e.true_id},
-              {"visible", e.visible},
-              {"matched", e.matched},
-              {"true_length", e.true_length}};
-    if (!e.matched.empty()) {
-      m["model_length"] = e.model_length;
-      m["length_error"] = e.length_error;
-      m["relative_length_error"] = e.relative_length_error;
-      m["midpoint_distance"] = e.midpoint_distance;
-      m["axis_angle_deg"] = e.axis_angle * 180.0 / M_PI;
-      m["radius_error"] = e.radius_error;
-      m["axis_offset"] = e.axis_offset;
-    }
-    members.push_back(m);
-  }
-  return {{"true_members", ev.true_members},
-          {"visible_members", ev.visible_members},
-          {"found", ev.found},
-          {"model_members", ev.model_members},
-          {"real", ev.real},
-          {"recall", ev.recall},
-          {"precision", ev.precision},
-          {"split", ev.split},
-          {"merged", ev.merged},
-          {"unmatched", ev.unmatched},
-          {"mean_length_error", ev.mean_length_error},
-          {"mean_relative_length_error", ev.mean_relative_length_error},
-          {"mean_midpoint_distance", ev.mean_midpoint_distance},
-          {"mean_axis_angle_deg", ev.mean_axis_angle * 180.0 / M_PI},
-          {"mean_radius_error", ev.mean_radius_error},
-          {"mean_axis_offset", ev.mean_axis_offset},
-          {"max_axis_offset", ev.max_axis_offset},
-          {"members", members}};
+  for (const tem::MemberError& e : ev.members) members.push_back(MemberJson(e));
+  json j = {{"true_members", ev.true_members},
+            {"visible_members", ev.visible_members},
+            {"found", ev.found},
+            {"model_members", ev.model_members},
+            {"real", ev.real},
+            {"split", ev.split},
+            {"merged", ev.merged},
+            {"unmatched", ev.unmatched},
+            {"null_reasons", json::object()}};
+  PutMetric(&j, "recall", ev.recall, ev.recall_null_reason);
+  PutMetric(&j, "precision", ev.precision, ev.precision_null_reason);
+  const auto put = [&](const char* key, double tem::ErrorMeans::*field,
+                       double scale) {
+    const std::optional<double> v =
+        ev.means ? std::optional<double>(scale * ((*ev.means).*field))
+                 : std::nullopt;
+    PutMetric(&j, key, v, ev.means_null_reason);
+  };
+  put("mean_length_error", &tem::ErrorMeans::mean_length_error, 1);
+  put("mean_relative_length_error",
+      &tem::ErrorMeans::mean_relative_length_error, 1);
+  put("mean_midpoint_distance", &tem::ErrorMeans::mean_midpoint_distance, 1);
+  put("mean_axis_angle_deg", &tem::ErrorMeans::mean_axis_angle, 180.0 / M_PI);
+  put("mean_radius_error", &tem::ErrorMeans::mean_radius_error, 1);
+  put("mean_axis_offset", &tem::ErrorMeans::mean_axis_offset, 1);
+  put("max_axis_offset", &tem::ErrorMeans::max_axis_offset, 1);
+  j["members"] = members;
+  return j;
 }
 
 std::string MembersJson(const std::vector<models::Member>& members) {
@@ -125,81 +160,129 @@ std::string MembersJson(const std::vector<models::Member>& members) {
 
 // ------------------------------------------------------------ figures --
 
+// One figure: a metric per true member, initial vs. TEM (and the truth).
 struct Figure {
   const char* name;
   const char* ylabel;
   const char* title;
-  // value for one true member: truth (NaN: no "true" bar), initial, TEM
-  std::function<double(const tem::MemberError&)> value;
-  bool has_truth;
+  double tem::MatchErrors::*field;
+  double scale;    // from SI units to the figure's
+  bool has_truth;  // also draws the true value (the length figure)
+
+  // the value drawn for a true member; none when nothing matched it
+  std::optional<double> Value(const tem::MemberError& e) const {
+    if (!e.errors) return std::nullopt;
+    return scale * ((*e.errors).*field);
+  }
 };
 
-// metrics.csv (one row per true member) and one PNG per metric drawn by
-// gnuplot (Debian's gnuplot-nox); returns the figures written
-std::vector<Figure> Figures() {
-  const auto or_nan = [](const tem::MemberError& e, double v) {
-    return e.matched.empty() ? NAN : v;
-  };
-  return {
+const std::vector<Figure>& Figures() {
+  static const std::vector<Figure> figures = {
       {"length", "length (m)", "Member length: true, initial model, TEM",
-       [=](const tem::MemberError& e) { return or_nan(e, e.model_length); },
-       true},
+       &tem::MatchErrors::model_length, 1, true},
       {"relative_length_error", "relative length error (%)",
-       "Relative length error",
-       [=](const tem::MemberError& e) {
-         return or_nan(e, 100 * e.relative_length_error);
-       },
+       "Relative length error", &tem::MatchErrors::relative_length_error, 100,
        false},
       {"midpoint_error", "axis-midpoint distance (mm)",
-       "Axis-midpoint distance",
-       [=](const tem::MemberError& e) {
-         return or_nan(e, 1000 * e.midpoint_distance);
-       },
+       "Axis-midpoint distance", &tem::MatchErrors::midpoint_distance, 1000,
        false},
       {"axis_angle", "axis angle (deg)", "Angle between modelled and true axis",
-       [=](const tem::MemberError& e) {
-         return or_nan(e, e.axis_angle * 180 / M_PI);
-       },
-       false},
+       &tem::MatchErrors::axis_angle, 180 / M_PI, false},
       {"radius_error", "radius error (mm)", "Radius error",
-       [=](const tem::MemberError& e) {
-         return or_nan(e, 1000 * e.radius_error);
-       },
-       false}};
+       &tem::MatchErrors::radius_error, 1000, false}};
+  return figures;
 }
 
-// the data behind every figure, one row per true member
-std::string MetricsCsv(const std::vector<Figure>& figures,
-                       const tem::Evaluation& initial,
+// the data behind every figure, one row per true member: an empty cell
+// where a model matched nothing, and why in the last column (null_reasons)
+std::string MetricsCsv(const tem::Evaluation& initial,
                        const tem::Evaluation& tem) {
   std::string csv = "member,true_length";
-  for (const Figure& f : figures) {
+  for (const Figure& f : Figures()) {
     csv += fmt::format(",initial_{0},tem_{0}", f.name);
   }
-  csv += "\n";
+  csv += ",null_reasons\n";
   for (size_t k = 0; k < initial.members.size(); ++k) {
     const tem::MemberError& a = initial.members[k];
     const tem::MemberError& b = tem.members[k];
-    csv += fmt::format("{},{:.6f}", a.true_id, a.true_length);
-    for (const Figure& f : figures) {
-      csv += fmt::format(",{:.6f},{:.6f}", f.value(a), f.value(b));
+    csv +=
+        fmt::format("{},{:.6f}", internal::CsvField(a.true_id), a.true_length);
+    std::vector<std::pair<std::string, std::string>> empty;
+    for (const Figure& f : Figures()) {
+      for (const auto& [model, e] : {std::pair{"initial", &a}, {"tem", &b}}) {
+        const std::optional<double> v = f.Value(*e);
+        csv += v ? fmt::format(",{:.6f}", *v) : ",";
+        if (!v)
+          empty.emplace_back(fmt::format("{}_{}", model, f.name),
+                             e->errors_null_reason);
+      }
     }
-    csv += "\n";
+    csv += "," + internal::NullReasonsField(empty) + "\n";
   }
   return csv;
 }
 
+// a figure's gnuplot script, or why there is nothing to draw
+struct FigurePlot {
+  std::string script;
+  std::string why_empty;
+};
+
+// One bar series of a figure: column `column` of metrics.csv. A series
+// without any value draws no bar, and gnuplot leaves it out of the key, so
+// its key entry (with the reason) is a separate `keyentry` clause.
+struct Series {
+  std::string data;  // the plot clause without its file
+  std::string key;   // a keyentry clause, or ""
+};
+
+Series SeriesOf(const std::string& label, const char* color, int column,
+                const tem::Evaluation& ev, const Figure& f) {
+  bool any = false;
+  for (const tem::MemberError& e : ev.members) any |= f.Value(e).has_value();
+  if (any) {
+    return {fmt::format("every ::1 using {} title {} lc rgb '{}'", column,
+                        internal::GpString(label), color),
+            ""};
+  }
+  return {fmt::format("every ::1 using {} notitle lc rgb '{}'", column, color),
+          fmt::format("keyentry with boxes lc rgb '{}' title {}", color,
+                      internal::GpString(fmt::format("{}: no value ({})", label,
+                                                     ev.means_null_reason)))};
+}
+
 // The gnuplot script of figure i: a clustered histogram over the rows of
-// ../metrics.csv. Every clause skips the header row (`every ::1`), so that
-// all bars of a member share its group.
-std::string FigureScript(const Figure& f, size_t i) {
+// ../metrics.csv, one group per true member at x = its row (0, 1, ...),
+// labelled with its id. Every clause skips the header row (`every ::1`),
+// so that all bars of a member share its group; an empty cell (nothing
+// matched) draws no bar.
+FigurePlot FigureScript(const Figure& f, size_t i,
+                        const tem::Evaluation& initial,
+                        const tem::Evaluation& tem) {
+  bool any = f.has_truth;
+  for (const tem::Evaluation* ev : {&initial, &tem}) {
+    for (const tem::MemberError& e : ev->members) any |= f.Value(e).has_value();
+  }
+  if (!any) {
+    const std::string& a = initial.means_null_reason;
+    const std::string& b = tem.means_null_reason;
+    return {"", "no value to draw: " +
+                    (a == b ? a : fmt::format("initial: {}; TEM: {}", a, b))};
+  }
+  std::string tics;
+  for (size_t k = 0; k < initial.members.size(); ++k) {
+    tics += fmt::format("{}{} {}", k == 0 ? "" : ", ",
+                        internal::GpString(initial.members[k].true_id), k);
+  }
   // columns of metrics.csv: 1 member, 2 true length, then pairs
   const int initial_col = 3 + 2 * static_cast<int>(i);
   std::string script = fmt::format(
+      "# climbsim model: {0}; data: ../metrics.csv; render with: gnuplot "
+      "{1}.gp\n"
+      "if (!exists(\"outfile\")) outfile = '{1}.png'\n"
       "set terminal pngcairo size 960,540 noenhanced font 'sans,11'\n"
-      "set output '{}.png.tmp'\n"
+      "set output outfile\n"
       "set datafile separator ','\n"
-      "set datafile missing 'nan'\n"
       "set style data histogram\n"
       "set style histogram cluster gap 1\n"
       "set style fill solid 0.85 border -1\n"
@@ -207,58 +290,74 @@ std::string FigureScript(const Figure& f, size_t i) {
       "set key top left\n"
       "set grid ytics\n"
       "set yrange [0:*]\n"
-      "set title '{}'\n"
+      "set title {2}\n"
       "set xlabel 'true member'\n"
-      "set ylabel '{}'\n",
-      f.name, f.title, f.ylabel);
+      "set ylabel {3}\n"
+      "set xtics ({4})\n",
+      f.title, f.name, internal::GpString(f.title),
+      internal::GpString(f.ylabel), tics);
+  // the first clause names the file, the other data clauses read the same
+  // one (''); key entries of empty series come last
+  const Series initial_bars =
+      SeriesOf("initial", "#e08030", initial_col, initial, f);
+  const Series tem_bars = SeriesOf("TEM", "#3070c0", initial_col + 1, tem, f);
+  std::vector<std::string> clauses;
   if (f.has_truth) {
-    script += fmt::format(
-        "plot '../metrics.csv' every ::1 using 2:xtic(1) title 'true' lc rgb "
-        "'#444444', '' every ::1 using {} title 'initial' lc rgb '#e08030', ",
-        initial_col);
-  } else {
-    // the first clause names the file and the tick labels
-    script += fmt::format(
-        "plot '../metrics.csv' every ::1 using {}:xtic(1) title 'initial' lc "
-        "rgb '#e08030', ",
-        initial_col);
+    clauses.push_back("every ::1 using 2 title 'true' lc rgb '#444444'");
   }
-  script += fmt::format("'' every ::1 using {} title 'TEM' lc rgb '#3070c0'\n",
-                        initial_col + 1);
-  return script;
+  clauses.push_back(initial_bars.data);
+  clauses.push_back(tem_bars.data);
+  std::string keys;
+  for (const Series* b : {&initial_bars, &tem_bars}) {
+    if (!b->key.empty()) keys += ", \\\n     " + b->key;
+  }
+  script += fmt::format("plot '../metrics.csv' {}{}\n",
+                        fmt::join(clauses, ", \\\n     '' "), keys);
+  return {script, ""};
 }
 
-// metrics.csv and one PNG per metric; returns the figures written
+// draws figures/<name>.png from its script through a temporary name;
+// returns the file written, or what went wrong
+json RenderFigure(const fs::path& fig_dir, const std::string& name) {
+  const std::string tmp = name + ".png.tmp";
+  ProcessSpec gnuplot;
+  gnuplot.argv = {"gnuplot", "-e", fmt::format("outfile='{}'", tmp),
+                  name + ".gp"};
+  gnuplot.working_dir = fig_dir;
+  const int status = RunProcess(gnuplot);
+  if (!Succeeded(status) || !fs::exists(fig_dir / tmp)) {
+    std::error_code ec;
+    fs::remove(fig_dir / tmp, ec);
+    return {{"figure", name},
+            {"error", "gnuplot " + DescribeWaitStatus(status)}};
+  }
+  fs::rename(fig_dir / tmp, fig_dir / (name + ".png"));
+  return "figures/" + name + ".png";
+}
+
+// metrics.csv, and per metric figures/<name>.gp (kept, to re-render or
+// read) and its PNG; returns the figures written, failed or skipped
 json WriteFigures(const fs::path& dir, const tem::Evaluation& initial,
                   const tem::Evaluation& tem) {
-  const std::vector<Figure> figures = Figures();
-  models::WriteFileAtomically(dir / "metrics.csv",
-                              MetricsCsv(figures, initial, tem));
+  models::WriteFileAtomically(dir / "metrics.csv", MetricsCsv(initial, tem));
   const fs::path fig_dir = dir / "figures";
   fs::create_directories(fig_dir);
-  if (FindProgram("gnuplot").empty()) {
-    return {{"skipped", "gnuplot not found (Debian package gnuplot-nox)"}};
-  }
+  const bool render = !FindProgram("gnuplot").empty();
   json written = json::array();
-  for (size_t i = 0; i < figures.size(); ++i) {
-    const std::string name = figures[i].name;
-    const fs::path script = fig_dir / (name + ".gp");
-    models::WriteFileAtomically(script, FigureScript(figures[i], i));
-    ProcessSpec gnuplot;
-    gnuplot.argv = {"gnuplot", name + ".gp"};
-    gnuplot.working_dir = fig_dir;
-    const int status = RunProcess(gnuplot);
-    fs::remove(script);
-    const fs::path tmp = fig_dir / (name + ".png.tmp");
-    if (!Succeeded(status) || !fs::exists(tmp)) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      written.push_back({{"figure", name},
-                         {"error", "gnuplot " + DescribeWaitStatus(status)}});
+  for (size_t i = 0; i < Figures().size(); ++i) {
+    const std::string name = Figures()[i].name;
+    const FigurePlot plot = FigureScript(Figures()[i], i, initial, tem);
+    if (plot.script.empty()) {
+      written.push_back({{"figure", name}, {"skipped", plot.why_empty}});
       continue;
     }
-    fs::rename(tmp, fig_dir / (name + ".png"));
-    written.push_back("figures/" + name + ".png");
+    models::WriteFileAtomically(fig_dir / (name + ".gp"), plot.script);
+    if (render) written.push_back(RenderFigure(fig_dir, name));
+  }
+  if (!render) {
+    return {{"skipped",
+             "gnuplot not found (Debian package gnuplot-nox); the scripts "
+             "are in figures/*.gp"}};
   }
   return written;
 }

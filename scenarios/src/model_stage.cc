@@ -95,6 +95,44 @@ ModelTimings ModelTimingsOf(const Modelled& m) {
   return t;
 }
 
+namespace {
+
+// a metric for a log line: its value, or "—" and why it has none
+std::string ValueOr(const std::optional<double>& v, const std::string& value,
+                    const std::string& reason) {
+  return v ? value : fmt::format("— ({})", reason);
+}
+
+// one model's errors, recall and precision on one line (the errors share
+// one reason when there are none)
+std::string EvaluationLine(const char* name, const tem::Evaluation& e) {
+  std::string errors;
+  if (e.means) {
+    const tem::ErrorMeans& m = *e.means;
+    errors = fmt::format(
+        "length error {:.2f}% ({:.1f} mm), midpoint {:.1f} mm, angle {:.2f} "
+        "deg, radius {:.1f} mm",
+        100 * m.mean_relative_length_error, 1e3 * m.mean_length_error,
+        1e3 * m.mean_midpoint_distance, m.mean_axis_angle * 180 / M_PI,
+        1e3 * m.mean_radius_error);
+  } else {
+    errors = fmt::format("length error —, midpoint —, angle —, radius — ({})",
+                         e.means_null_reason);
+  }
+  const std::string recall =
+      ValueOr(e.recall, fmt::format("{:.0f}%", 100 * e.recall.value_or(0)),
+              e.recall_null_reason);
+  const std::string precision = ValueOr(
+      e.precision, fmt::format("{:.0f}%", 100 * e.precision.value_or(0)),
+      e.precision_null_reason);
+  return fmt::format(
+      "  {:<8} {}; recall {}, precision {}; {} split, {} "
+      "merged\n",
+      name, errors, recall, precision, e.split, e.merged);
+}
+
+}  // namespace
+
 std::string ModelSummary(const Modelled& m) {
   std::string s = fmt::format(
       "  initial  {} planes, {} cylinders, {} members from {} points in "
@@ -110,19 +148,9 @@ std::string ModelSummary(const Modelled& m) {
   if (m.initial.members.empty()) {
     s += fmt::format("  empty model: {}\n", m.initial.stop_reason);
   }
-  if (m.tem_eval) {
-    const auto line = [](const char* name, const tem::Evaluation& e) {
-      return fmt::format(
-          "  {:<8} length error {:.2f}% ({:.1f} mm), midpoint {:.1f} mm, "
-          "angle {:.2f} deg, radius {:.1f} mm; recall {:.0f}% precision "
-          "{:.0f}%, {} split, {} merged\n",
-          name, 100 * e.mean_relative_length_error, 1e3 * e.mean_length_error,
-          1e3 * e.mean_midpoint_distance, e.mean_axis_angle * 180 / M_PI,
-          1e3 * e.mean_radius_error, 100 * e.recall, 100 * e.precision, e.split,
-          e.merged);
-    };
-    s += line("initial", *m.initial_eval);
-    s += line("TEM", *m.tem_eval);
+  if (m.initial_eval && m.tem_eval) {
+    s += EvaluationLine("initial", *m.initial_eval);
+    s += EvaluationLine("TEM", *m.tem_eval);
   }
   return s;
 }
@@ -130,17 +158,27 @@ std::string ModelSummary(const Modelled& m) {
 ModelQuality QualityOf(const tem::Evaluation& e) {
   ModelQuality q;
   q.members = static_cast<int>(e.model_members);
-  q.recall = e.recall;
-  q.precision = e.precision;
   q.split = static_cast<int>(e.split);
   q.merged = static_cast<int>(e.merged);
-  q.mean_relative_length_error = e.mean_relative_length_error;
-  q.mean_length_error = e.mean_length_error;
-  q.mean_midpoint_distance = e.mean_midpoint_distance;
-  q.mean_axis_angle = e.mean_axis_angle;
-  q.mean_radius_error = e.mean_radius_error;
-  q.mean_axis_offset = e.mean_axis_offset;
-  q.max_axis_offset = e.max_axis_offset;
+  q.recall = e.recall;
+  if (!e.recall) q.null_reasons["recall"] = e.recall_null_reason;
+  q.precision = e.precision;
+  if (!e.precision) q.null_reasons["precision"] = e.precision_null_reason;
+  if (e.means) {
+    const tem::ErrorMeans& m = *e.means;
+    q.mean_relative_length_error = m.mean_relative_length_error;
+    q.mean_length_error = m.mean_length_error;
+    q.mean_midpoint_distance = m.mean_midpoint_distance;
+    q.mean_axis_angle = m.mean_axis_angle;
+    q.mean_radius_error = m.mean_radius_error;
+    q.mean_axis_offset = m.mean_axis_offset;
+    q.max_axis_offset = m.max_axis_offset;
+  }
+  // every error metric left empty shares the reason of the means
+  for (const auto& [name, metric] : QualityMetrics()) {
+    if (!(q.*metric) && !q.null_reasons.count(name))
+      q.null_reasons[name] = e.means_null_reason;
+  }
   return q;
 }
 

@@ -92,9 +92,8 @@ std::optional<double> PlanningSeconds(const RunRecord& r) {
 }
 
 // the modelling metrics that the summary averages, by name
-using Metric = double ModelQuality::*;
-const std::vector<std::pair<const char*, Metric>>& ModellingMetrics() {
-  static const std::vector<std::pair<const char*, Metric>> metrics = {
+const std::vector<std::pair<const char*, QualityMetric>>& ModellingMetrics() {
+  static const std::vector<std::pair<const char*, QualityMetric>> metrics = {
       {"max_axis_offset", &ModelQuality::max_axis_offset},
       {"mean_axis_offset", &ModelQuality::mean_axis_offset},
       {"mean_midpoint_distance", &ModelQuality::mean_midpoint_distance},
@@ -208,8 +207,10 @@ json ModellingMeans(const std::vector<const Run*>& runs) {
   for (const auto& [name, metric] : ModellingMetrics()) {
     std::vector<double> values;
     for (const Run* r : runs) {
-      if (r->result->modelling)
-        values.push_back(r->result->modelling->quality.*metric);
+      if (r->result->modelling) {
+        const std::optional<double>& v = r->result->modelling->quality.*metric;
+        if (v) values.push_back(*v);
+      }
     }
     means[name] = Mean(values);
   }
@@ -218,8 +219,10 @@ json ModellingMeans(const std::vector<const Run*>& runs) {
   json largest = nullptr;
   for (const Run* r : runs) {
     if (!r->result->modelling) continue;
-    const double d = r->result->modelling->quality.max_axis_offset;
-    if (largest.is_null() || d > largest.get<double>()) largest = Round(d);
+    const std::optional<double>& d =
+        r->result->modelling->quality.max_axis_offset;
+    if (d && (largest.is_null() || *d > largest.get<double>()))
+      largest = Round(*d);
   }
   means["largest_axis_offset"] = largest;
   means["runs"] = with_modelling;
@@ -519,7 +522,9 @@ Plot ModellingErrorPlot(const std::vector<Run>& runs,
       for (const Run& r : runs) {
         if (r.model != model || r.outcome != outcome) continue;
         if (!r.result->modelling) continue;
-        const double* d = &r.result->modelling->quality.max_axis_offset;
+        const std::optional<double>& d =
+            r.result->modelling->quality.max_axis_offset;
+        if (!d) continue;
         // golden-ratio sequence: evenly spread, the same on every run
         const double jitter = 0.5 * (std::fmod(k * 0.6180339887, 1.0) - 0.5);
         points += fmt::format("{:.4f} {:.6g} {}\n", group + jitter, 1e3 * *d,

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -27,12 +28,27 @@ namespace climb::scenarios {
 
 using nlohmann::json;
 
+const std::vector<std::pair<std::string, QualityMetric>>& QualityMetrics() {
+  static const std::vector<std::pair<std::string, QualityMetric>> metrics = {
+      {"recall", &ModelQuality::recall},
+      {"precision", &ModelQuality::precision},
+      {"mean_relative_length_error", &ModelQuality::mean_relative_length_error},
+      {"mean_length_error", &ModelQuality::mean_length_error},
+      {"mean_midpoint_distance", &ModelQuality::mean_midpoint_distance},
+      {"mean_axis_angle", &ModelQuality::mean_axis_angle},
+      {"mean_radius_error", &ModelQuality::mean_radius_error},
+      {"mean_axis_offset", &ModelQuality::mean_axis_offset},
+      {"max_axis_offset", &ModelQuality::max_axis_offset}};
+  return metrics;
+}
+
 // the parts written as they are declared (every key present)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ModelQuality, members, recall, precision,
                                    split, merged, mean_relative_length_error,
                                    mean_length_error, mean_midpoint_distance,
                                    mean_axis_angle, mean_radius_error,
-                                   mean_axis_offset, max_axis_offset)
+                                   mean_axis_offset, max_axis_offset,
+                                   null_reasons)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(PlanRecord, found, reason, steps, grasps,
                                    seconds, ompl_calls, graph_nodes,
                                    graph_edges, edges_failed, file)
@@ -254,6 +270,53 @@ RunRecord RecordFrom(const json& j) {
   return r;
 }
 
+// Throws RunRecordError unless every empty metric of q (at `path` in the
+// record) has a reason and every reason belongs to an empty metric.
+void CheckNullReasons(const ModelQuality& q, const std::string& path,
+                      const std::string& source) {
+  for (const auto& [name, metric] : QualityMetrics()) {
+    const bool has_reason = q.null_reasons.count(name) > 0;
+    if (!(q.*metric) && !has_reason) {
+      throw RunRecordError(fmt::format(
+          "{}: {}.{} is null without a reason in {}.null_reasons; a record "
+          "says why a metric has no value (re-run it with this climbsim)",
+          source, path, name, path));
+    }
+    if ((q.*metric) && has_reason) {
+      throw RunRecordError(fmt::format(
+          "{}: {}.null_reasons.{}: {} has a value ({}), so it has no reason "
+          "to be null",
+          source, path, name, name, *(q.*metric)));
+    }
+  }
+  for (const auto& [name, reason] : q.null_reasons) {
+    const auto& metrics = QualityMetrics();
+    if (std::none_of(metrics.begin(), metrics.end(),
+                     [&](const auto& m) { return m.first == name; })) {
+      throw RunRecordError(
+          fmt::format("{}: {}.null_reasons.{}: not a metric that can be null",
+                      source, path, name));
+    }
+  }
+}
+
+void CheckNullReasons(const RunRecord& r, const std::string& source) {
+  if (r.modelling) CheckNullReasons(r.modelling->quality, "modelling", source);
+  if (r.stages.model) {
+    CheckNullReasons(r.stages.model->initial, "stages.model.initial", source);
+    CheckNullReasons(r.stages.model->tem, "stages.model.tem", source);
+  }
+}
+
+// what changed since an older schema version, for the refusal message
+std::string SinceVersion(const json& version) {
+  if (version.is_number_integer() && version.get<long long>() == 1) {
+    return " (version 1 wrote a modelling metric with nothing to measure as "
+           "1 or 0; version 2 writes null and the reason)";
+  }
+  return "";
+}
+
 json FullShape() {
   RunRecord r;
   r.failure.emplace();
@@ -287,10 +350,11 @@ RunRecord ParseRunRecord(const std::string& text, const std::string& source) {
   if (version == j.end() || !version->is_number_integer() ||
       version->get<long long>() != kRunRecordSchemaVersion) {
     throw RunRecordError(fmt::format(
-        "{}: run record schema_version {}, this climbsim reads version {}; "
+        "{}: run record schema_version {}, this climbsim reads version {}{}; "
         "re-run it with this climbsim (eval --resume reruns it)",
         source, version == j.end() ? "missing" : version->dump(),
-        kRunRecordSchemaVersion));
+        kRunRecordSchemaVersion,
+        version == j.end() ? "" : SinceVersion(*version)));
   }
   RunRecord r;
   try {
@@ -301,6 +365,7 @@ RunRecord ParseRunRecord(const std::string& text, const std::string& source) {
                                      field.empty() ? "" : field + ": ",
                                      e.what()));
   }
+  CheckNullReasons(r, source);
   if (r.outcome != "success" && r.outcome != "failure" &&
       r.outcome != "crash") {
     throw RunRecordError(fmt::format(

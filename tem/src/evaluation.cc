@@ -1,6 +1,8 @@
 // Evaluation of a modelled truss against ground truth (the paper's errors).
 #include "tem/evaluation.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -94,46 +96,84 @@ std::vector<size_t> PiecesOf(size_t t, const std::vector<int>& match,
   return pieces;
 }
 
-// the errors of modelled member mm against true member tm (e's true_length
-// must be set)
-void MeasureErrors(const models::Member& mm, const models::Member& tm,
-                   MemberError* e) {
-  e->model_length = mm.Length();
-  e->length_error = std::abs(e->model_length - e->true_length);
-  e->relative_length_error = e->length_error / e->true_length;
-  e->midpoint_distance = (Midpoint(mm) - Midpoint(tm)).norm();
-  e->axis_angle = AxisAngle(mm, tm);
-  e->radius_error = std::abs(mm.radius - tm.radius);
+// the errors of modelled member mm against true member tm
+MatchErrors MeasureErrors(const models::Member& mm, const models::Member& tm) {
+  MatchErrors e;
+  e.model_length = mm.Length();
+  e.length_error = std::abs(e.model_length - tm.Length());
+  e.relative_length_error = e.length_error / tm.Length();
+  e.midpoint_distance = (Midpoint(mm) - Midpoint(tm)).norm();
+  e.axis_angle = AxisAngle(mm, tm);
+  e.radius_error = std::abs(mm.radius - tm.radius);
   // the modelled axis's distance from the true one, at the true member's
   // midpoint: what a grasp there misses by
   const Eigen::Vector3d u = mm.Direction();
   const Eigen::Vector3d d = Midpoint(tm) - mm.a;
-  e->axis_offset = (d - d.dot(u) * u).norm();
+  e.axis_offset = (d - d.dot(u) * u).norm();
+  return e;
 }
 
-// adds a matched member's errors to the sums of the means (divided by
-// DivideMeans) and to the maximum
-void AddToMeans(const MemberError& e, Evaluation* ev) {
-  ev->mean_length_error += e.length_error;
-  ev->mean_relative_length_error += e.relative_length_error;
-  ev->mean_midpoint_distance += e.midpoint_distance;
-  ev->mean_axis_angle += e.axis_angle;
-  ev->mean_radius_error += e.radius_error;
-  ev->mean_axis_offset += e.axis_offset;
-  ev->max_axis_offset = std::max(ev->max_axis_offset, e.axis_offset);
+// the means over the true members that have errors (none when none has)
+std::optional<ErrorMeans> MeansOf(const std::vector<MemberError>& members) {
+  ErrorMeans m;
+  size_t n = 0;
+  for (const MemberError& member : members) {
+    if (!member.errors) continue;
+    const MatchErrors& e = *member.errors;
+    m.mean_length_error += e.length_error;
+    m.mean_relative_length_error += e.relative_length_error;
+    m.mean_midpoint_distance += e.midpoint_distance;
+    m.mean_axis_angle += e.axis_angle;
+    m.mean_radius_error += e.radius_error;
+    m.mean_axis_offset += e.axis_offset;
+    m.max_axis_offset = std::max(m.max_axis_offset, e.axis_offset);
+    ++n;
+  }
+  if (n == 0) return std::nullopt;
+  const double count = static_cast<double>(n);
+  m.mean_length_error /= count;
+  m.mean_relative_length_error /= count;
+  m.mean_midpoint_distance /= count;
+  m.mean_axis_angle /= count;
+  m.mean_radius_error /= count;
+  m.mean_axis_offset /= count;
+  return m;
 }
 
-// the sums of AddToMeans over n matched members become means (left at 0
-// when there are none)
-void DivideMeans(size_t matched_members, Evaluation* ev) {
-  if (matched_members == 0) return;
-  const double n = static_cast<double>(matched_members);
-  ev->mean_length_error /= n;
-  ev->mean_relative_length_error /= n;
-  ev->mean_midpoint_distance /= n;
-  ev->mean_axis_angle /= n;
-  ev->mean_radius_error /= n;
-  ev->mean_axis_offset /= n;
+// recall, precision and the means, each with why it is absent when it is
+void SetRatios(const models::Truss& truth, const PointCloud* cloud,
+               const EvaluationOptions& o, Evaluation* ev) {
+  if (ev->visible_members > 0) {
+    ev->recall = double(ev->found) / double(ev->visible_members);
+  } else if (ev->true_members == 0) {
+    ev->recall_null_reason = "the truth has no members";
+  } else {
+    // only a cloud can hide members (without one, every member is visible)
+    ev->recall_null_reason = fmt::format(
+        "no true member is visible in the cloud: none has {} points within "
+        "{:.0f} mm of its surface{}",
+        o.min_visible_points, 1e3 * o.visible_distance,
+        cloud && cloud->points.empty() ? "; the cloud is empty" : "");
+  }
+  if (ev->model_members > 0) {
+    ev->precision = double(ev->real) / double(ev->model_members);
+  } else {
+    ev->precision_null_reason = "the model has no members";
+  }
+  ev->means = MeansOf(ev->members);
+  if (ev->means) return;
+  if (ev->model_members == 0) {
+    ev->means_null_reason =
+        "no true member was matched: the model has no members";
+  } else if (truth.members.empty()) {
+    ev->means_null_reason =
+        "no true member was matched: the truth has no members";
+  } else {
+    ev->means_null_reason = fmt::format(
+        "no true member was matched: no modelled member is within {:.1f} deg "
+        "and {:.0f} mm of a true axis",
+        o.max_angle * 180 / M_PI, 1e3 * o.max_distance);
+  }
 }
 
 }  // namespace
@@ -160,7 +200,6 @@ Evaluation Evaluate(const models::Truss& truth,
   }
 
   // each true member's errors against its longest matched piece
-  size_t matched_members = 0;
   for (size_t t = 0; t < truth.members.size(); ++t) {
     const models::Member& tm = truth.members[t];
     MemberError e;
@@ -174,18 +213,15 @@ Evaluation Evaluate(const models::Truss& truth,
       // a member with no visible surface that is still found counts too
       ev.found += e.visible ? 1 : 0;
       ev.split += pieces.size() > 1 ? 1 : 0;
-      MeasureErrors(model[pieces.front()], tm, &e);
-      AddToMeans(e, &ev);
-      ++matched_members;
+      e.errors = MeasureErrors(model[pieces.front()], tm);
+    } else {
+      e.errors_null_reason = e.visible ? "no modelled member matches it"
+                                       : "no modelled member matches it (it "
+                                         "is not visible in the cloud)";
     }
     ev.members.push_back(e);
   }
-  DivideMeans(matched_members, &ev);
-  ev.recall = ev.visible_members == 0
-                  ? 1.0
-                  : double(ev.found) / double(ev.visible_members);
-  ev.precision =
-      ev.model_members == 0 ? 1.0 : double(ev.real) / double(ev.model_members);
+  SetRatios(truth, cloud, options, &ev);
   return ev;
 }
 

@@ -214,6 +214,18 @@ printf 'VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\
 expect_exit 0 "NaN cloud gives an empty model" -- "$bin" model "$work/nan.pcd" --out "$work/m4"
 expect_text "NaN points are counted" "1 NaN/inf points dropped"
 expect_text "empty model says why" "empty model:"
+# the same cloud against a truth: nothing is visible and nothing modelled,
+# so recall, precision and the errors have no value (they read 100%, 100%
+# and 0.0 mm before), in the summary and in report.json
+expect_exit 0 "empty model against a truth" -- "$bin" model "$work/nan.pcd" --truth "$work/run/truss.json" --out "$work/m4t"
+expect_text "no recall, with the reason" "recall — (no true member is visible in the cloud"
+expect_text "no precision, with the reason" "precision — (the model has no members)"
+python3 - "$work/m4t/report.json" <<'PY' && pass "report.json: null metrics with reasons" || fail "report.json of an empty model"
+import json, sys
+e = json.load(open(sys.argv[1]))["evaluation"]["tem"]
+for k in ("recall", "precision", "mean_length_error", "max_axis_offset"):
+    assert e[k] is None and e["null_reasons"][k], k
+PY
 expect_exit 2 "model of a missing cloud" -- "$bin" model "$work/none.pcd" --out "$work/m5"
 expect_text "missing cloud named" "none.pcd: no such file"
 printf 'tem:\n  lambda: 2.5\n  epsilom: 0.5\n' > "$work/tem.yaml"

@@ -62,7 +62,7 @@ json Merged(json a, const json& b) {
 
 // The run record of a test result: the parts it gives start from their
 // defaults, the others are absent, and eval's part is there when it has a
-// run_id.
+// run_id; a modelling metric it does not give is null with a reason.
 RunRecord ToRecord(const json& result) {
   json full = json::parse(RunRecordToJson(RunRecord{}));
   RunRecord defaults;
@@ -81,6 +81,14 @@ RunRecord ToRecord(const json& result) {
       full[key] = parts[key];
   }
   full.merge_patch(result);
+  // a metric the test leaves null has a reason, as in every valid record
+  if (full["modelling"].is_object()) {
+    json& m = full["modelling"];
+    for (const auto& [name, metric] : QualityMetrics()) {
+      if (m[name].is_null() && !m["null_reasons"].contains(name))
+        m["null_reasons"][name] = "not given in this test";
+    }
+  }
   return ParseRunRecord(full.dump(), "test result");
 }
 
@@ -416,7 +424,9 @@ TEST(Report, MarkdownTablesNameModelsAndReasons) {
                        "goal not reached (1) |\n"))
       << md;
   EXPECT_TRUE(Contains(md, "| missed grasp | 0 | 0 | 2 | 0 |\n")) << md;
-  EXPECT_TRUE(Contains(md, "- tem: successes: axis offset ")) << md;
+  // the successful tem run records no axis offset, so none is printed
+  // (records before version 2 had a default of 0 mm there)
+  EXPECT_TRUE(Contains(md, "- tem: successes: midpoint ")) << md;
   EXPECT_TRUE(Contains(md,
                        "midpoint 10.0 mm, length error 2.00%, recall 100% "
                        "(n = 1)"))

@@ -7,6 +7,19 @@
 namespace climb::scenarios {
 namespace {
 
+// The quality of a model of a misread cloud: no member visible, none
+// modelled, so no metric has a value, and each says why.
+ModelQuality EmptyModelQuality() {
+  ModelQuality q;
+  q.null_reasons["recall"] = "no true member is visible in the cloud";
+  q.null_reasons["precision"] = "the model has no members";
+  for (const auto& [name, metric] : QualityMetrics()) {
+    if (name != "recall" && name != "precision")
+      q.null_reasons[name] = "no true member was matched";
+  }
+  return q;
+}
+
 // A record with every part filled, and values that JSON must carry exactly
 // (doubles round-trip through nlohmann's shortest representation).
 RunRecord FullRecord() {
@@ -34,6 +47,13 @@ RunRecord FullRecord() {
   ModellingRecord m;
   m.quality.members = 7;
   m.quality.recall = 6.0 / 7.0;
+  m.quality.precision = 1.0;
+  m.quality.mean_relative_length_error = 0.021;
+  m.quality.mean_length_error = 0.031;
+  m.quality.mean_midpoint_distance = 0.012;
+  m.quality.mean_axis_angle = 0.0087;
+  m.quality.mean_radius_error = 0.001;
+  m.quality.mean_axis_offset = 0.004;
   m.quality.max_axis_offset = 0.046;
   m.ground_height = -0.001;
   m.ground_from = "the lowest horizontal plane removed";
@@ -45,7 +65,8 @@ RunRecord FullRecord() {
   map.ate_rmse = 0.028;
   map.cloud = "cloud.pcd";
   r.stages.map = map;
-  r.stages.model = ModelStageRecord{"model", m.quality, m.quality, {}};
+  r.stages.model =
+      ModelStageRecord{"model", EmptyModelQuality(), m.quality, {}};
   r.video = VideoRecord{"climb.mp4", 100, 25, "none"};
   r.timings.scene = 0.1;
   r.timings.plan = 0.51;
@@ -67,6 +88,16 @@ TEST(RunRecord, RoundTripsThroughJson) {
   EXPECT_EQ(*back.failure->member, "m4");
   ASSERT_TRUE(back.modelling);
   EXPECT_EQ(back.modelling->quality.recall, 6.0 / 7.0);  // exact
+  EXPECT_TRUE(back.modelling->quality.null_reasons.empty());
+  // the initial model's metrics are null in JSON, each with its reason
+  ASSERT_TRUE(back.stages.model);
+  const ModelQuality& initial = back.stages.model->initial;
+  EXPECT_FALSE(initial.recall || initial.precision ||
+               initial.mean_length_error || initial.max_axis_offset);
+  EXPECT_EQ(initial.null_reasons, EmptyModelQuality().null_reasons);
+  EXPECT_NE(text.find("\"recall\": null"), std::string::npos);
+  EXPECT_NE(text.find("\"precision\": \"the model has no members\""),
+            std::string::npos);
   ASSERT_TRUE(back.stages.map && back.stages.map->ate_rmse);
   EXPECT_EQ(*back.stages.map->ate_rmse, 0.028);
   EXPECT_FALSE(back.stages.map->ate_max);
@@ -94,14 +125,14 @@ TEST(RunRecord, ARecordWithoutOptionalPartsRoundTrips) {
 
 std::string WithVersion(const std::string& version) {
   std::string text = RunRecordToJson(FullRecord());
-  const std::string key = "\"schema_version\": 1";
+  const std::string key = "\"schema_version\": 2";
   const size_t at = text.find(key);
   EXPECT_NE(at, std::string::npos);
   return text.replace(at, key.size(), "\"schema_version\": " + version);
 }
 
 TEST(RunRecord, AnotherSchemaVersionIsRefused) {
-  for (const std::string version : {"0", "2", "\"1\""}) {
+  for (const std::string version : {"0", "3", "\"2\""}) {
     try {
       ParseRunRecord(WithVersion(version), "runs/a.json");
       ADD_FAILURE() << "version " << version << " was read";
@@ -110,12 +141,28 @@ TEST(RunRecord, AnotherSchemaVersionIsRefused) {
       EXPECT_NE(what.find("runs/a.json"), std::string::npos) << what;
       EXPECT_NE(what.find("schema_version " + version), std::string::npos)
           << what;
-      EXPECT_NE(what.find("reads version 1"), std::string::npos) << what;
+      EXPECT_NE(what.find("reads version 2"), std::string::npos) << what;
+      EXPECT_NE(what.find("re-run it with this climbsim (eval --resume "
+                          "reruns it)"),
+                std::string::npos)
+          << what;
     }
+  }
+  // version 1 wrote 1 or 0 for a metric with nothing to measure: refused,
+  // with what changed and what to do
+  try {
+    ParseRunRecord(WithVersion("1"), "runs/v1.json");
+    ADD_FAILURE() << "version 1 was read";
+  } catch (const RunRecordError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "runs/v1.json: run record schema_version 1, this climbsim reads "
+              "version 2 (version 1 wrote a modelling metric with nothing to "
+              "measure as 1 or 0; version 2 writes null and the reason); "
+              "re-run it with this climbsim (eval --resume reruns it)");
   }
   // records from before the version existed have none
   std::string old = RunRecordToJson(FullRecord());
-  old.replace(old.find("\"schema_version\": 1,"), 20, "");
+  old.replace(old.find("\"schema_version\": 2,"), 20, "");
   EXPECT_THROW(
       {
         try {
@@ -128,6 +175,39 @@ TEST(RunRecord, AnotherSchemaVersionIsRefused) {
         }
       },
       RunRecordError);
+}
+
+// the message of the RunRecordError that parsing `text` throws
+std::string ParseError(const std::string& text) {
+  try {
+    ParseRunRecord(text, "r.json");
+  } catch (const RunRecordError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no RunRecordError";
+  return "";
+}
+
+TEST(RunRecord, ANullMetricNeedsAReasonAndOnlyANullOne) {
+  // a null without a reason: the record cannot say why, so it is refused
+  RunRecord r = FullRecord();
+  r.stages.model->initial.null_reasons.erase("recall");
+  EXPECT_EQ(ParseError(RunRecordToJson(r)),
+            "r.json: stages.model.initial.recall is null without a reason in "
+            "stages.model.initial.null_reasons; a record says why a metric "
+            "has no value (re-run it with this climbsim)");
+  // a reason for a metric with a value contradicts it
+  r = FullRecord();
+  r.modelling->quality.null_reasons["precision"] = "the model has no members";
+  EXPECT_EQ(ParseError(RunRecordToJson(r)),
+            "r.json: modelling.null_reasons.precision: precision has a value "
+            "(1), so it has no reason to be null");
+  // a reason for something that is not a metric
+  r = FullRecord();
+  r.modelling->quality.null_reasons["members"] = "none";
+  EXPECT_EQ(ParseError(RunRecordToJson(r)),
+            "r.json: modelling.null_reasons.members: not a metric that can be "
+            "null");
 }
 
 TEST(RunRecord, ABadFieldIsNamedWithItsPath) {

@@ -19,8 +19,14 @@ models::Truss Truth() {
   return t;
 }
 
+// tolerances: every expected value below is a short computation in doubles
+// on coordinates of order 1 m; 1e-12 leaves a thousand ulps for the
+// differences of lengths and the acos/atan of the angles
+constexpr double kTol = 1e-12;
+
 TEST(Evaluate, KnownErrors) {
-  // x: 0.1 m short and tilted by atan(0.02/1.9); z: exact, radius 5 mm off
+  // x: 0.1 m short and tilted by atan(0.02/1.9); z: exact, radius 5 mm off;
+  // x2: exact length, 20 mm beside its axis
   const std::vector<models::Member> model = {
       M("a", {0.1, 0, 1}, {2, 0, 1.02}), M("b", {3, 0, 0}, {3, 0, 2}, 0.035),
       M("c", {3, 0.02, 1}, {2.1, 0.02, 1})};
@@ -28,18 +34,37 @@ TEST(Evaluate, KnownErrors) {
   ASSERT_EQ(ev.members.size(), 3u);
   const MemberError& x = ev.members[0];
   EXPECT_EQ(x.matched, std::vector<std::string>{"a"});
-  EXPECT_NEAR(x.model_length, std::hypot(1.9, 0.02), 1e-12);
-  EXPECT_NEAR(x.length_error, 2.0 - std::hypot(1.9, 0.02), 1e-12);
-  EXPECT_NEAR(x.relative_length_error, x.length_error / 2.0, 1e-12);
-  EXPECT_NEAR(x.midpoint_distance, std::hypot(0.05, 0.01), 1e-12);
-  EXPECT_NEAR(x.axis_angle, std::atan2(0.02, 1.9), 1e-12);
-  EXPECT_NEAR(ev.members[1].radius_error, 0.005, 1e-12);
+  ASSERT_TRUE(x.errors);
+  EXPECT_NEAR(x.errors->model_length, std::hypot(1.9, 0.02), kTol);
+  EXPECT_NEAR(x.errors->length_error, 2.0 - std::hypot(1.9, 0.02), kTol);
+  EXPECT_NEAR(x.errors->relative_length_error, x.errors->length_error / 2.0,
+              kTol);
+  EXPECT_NEAR(x.errors->midpoint_distance, std::hypot(0.05, 0.01), kTol);
+  EXPECT_NEAR(x.errors->axis_angle, std::atan2(0.02, 1.9), kTol);
+  // x's true midpoint (1, 0, 1) lies 0.9 m along a's axis from a.a: its
+  // distance from that axis is 0.9 sin(angle)
+  const double x_offset = 0.9 * 0.02 / std::hypot(1.9, 0.02);
+  EXPECT_NEAR(x.errors->axis_offset, x_offset, kTol);
+  ASSERT_TRUE(ev.members[1].errors && ev.members[2].errors);
+  EXPECT_NEAR(ev.members[1].errors->radius_error, 0.005, kTol);
   // a reversed direction (c runs b → a) is the same axis
-  EXPECT_NEAR(ev.members[2].axis_angle, 0.0, 1e-12);
+  EXPECT_NEAR(ev.members[2].errors->axis_angle, 0.0, kTol);
+  EXPECT_NEAR(ev.members[2].errors->axis_offset, 0.02, kTol);
   EXPECT_EQ(ev.recall, 1.0);
   EXPECT_EQ(ev.precision, 1.0);
+  EXPECT_TRUE(ev.recall_null_reason.empty());
+  EXPECT_TRUE(ev.precision_null_reason.empty());
   EXPECT_EQ(ev.split, 0u);
   EXPECT_EQ(ev.merged, 0u);
+  // the means are over the three matched members; the largest offset is
+  // x2's 20 mm
+  ASSERT_TRUE(ev.means);
+  EXPECT_TRUE(ev.means_null_reason.empty());
+  EXPECT_NEAR(ev.means->mean_length_error, (2.0 - std::hypot(1.9, 0.02)) / 3,
+              kTol);
+  EXPECT_NEAR(ev.means->mean_radius_error, 0.005 / 3, kTol);
+  EXPECT_NEAR(ev.means->mean_axis_offset, (x_offset + 0.02) / 3, kTol);
+  EXPECT_NEAR(ev.means->max_axis_offset, 0.02, kTol);
 }
 
 TEST(Evaluate, SplitMergedMissingAndFalseMembers) {
@@ -60,9 +85,13 @@ TEST(Evaluate, SplitMergedMissingAndFalseMembers) {
   EXPECT_EQ(ev.merged, 1u);  // long covers x and x2
   EXPECT_EQ(ev.members[0].matched, std::vector<std::string>{"long"});
   EXPECT_TRUE(ev.members[1].matched.empty());  // x2: its model is long's
+  // x2 has no error at all, not errors of 0
+  EXPECT_FALSE(ev.members[1].errors);
+  EXPECT_EQ(ev.members[1].errors_null_reason, "no modelled member matches it");
   EXPECT_EQ(ev.found, 2u);
-  EXPECT_NEAR(ev.recall, 2.0 / 3.0, 1e-12);
-  EXPECT_NEAR(ev.precision, 3.0 / 4.0, 1e-12);
+  ASSERT_TRUE(ev.recall && ev.precision);
+  EXPECT_NEAR(*ev.recall, 2.0 / 3.0, kTol);
+  EXPECT_NEAR(*ev.precision, 3.0 / 4.0, kTol);
   EXPECT_EQ(ev.unmatched, std::vector<std::string>{"ghost"});
 }
 
@@ -74,7 +103,76 @@ TEST(Evaluate, VisibilityComesFromTheCloud) {
   const Evaluation ev = Evaluate(Truth(), model, &cloud, EvaluationOptions{});
   EXPECT_EQ(ev.visible_members, 1u);
   EXPECT_FALSE(ev.members[1].visible);
+  EXPECT_EQ(ev.members[1].errors_null_reason,
+            "no modelled member matches it (it is not visible in the cloud)");
   EXPECT_EQ(ev.recall, 1.0);
+}
+
+TEST(Evaluate, NoVisibleMemberMeansNoRecallNotFullRecall) {
+  // a cloud of points far from every member (what a misread file gave):
+  // nothing to find, so recall has no value; a modelled member on x still
+  // matches it, so precision and the errors are there
+  PointCloud cloud;
+  for (int i = 0; i < 100; ++i) cloud.points.emplace_back(0.01f * i, 5, 5);
+  const std::vector<models::Member> model = {M("a", {0, 0, 1}, {2, 0, 1})};
+  const Evaluation ev = Evaluate(Truth(), model, &cloud, EvaluationOptions{});
+  EXPECT_EQ(ev.visible_members, 0u);
+  EXPECT_FALSE(ev.recall);
+  EXPECT_EQ(ev.recall_null_reason,
+            "no true member is visible in the cloud: none has 30 points "
+            "within 10 mm of its surface");
+  EXPECT_EQ(ev.precision, 1.0);
+  ASSERT_TRUE(ev.means);
+  EXPECT_NEAR(ev.means->mean_length_error, 0.0, kTol);
+}
+
+TEST(Evaluate, AnEmptyModelOfAnEmptyCloudHasNoMetricAtAll) {
+  // the misread cloud of issue 16: no point, no member; before, it scored
+  // recall 100%, precision 100% and 0 mm errors
+  const PointCloud cloud;
+  const Evaluation ev = Evaluate(Truth(), {}, &cloud, EvaluationOptions{});
+  EXPECT_FALSE(ev.recall);
+  EXPECT_EQ(ev.recall_null_reason,
+            "no true member is visible in the cloud: none has 30 points "
+            "within 10 mm of its surface; the cloud is empty");
+  EXPECT_FALSE(ev.precision);
+  EXPECT_EQ(ev.precision_null_reason, "the model has no members");
+  EXPECT_FALSE(ev.means);
+  EXPECT_EQ(ev.means_null_reason,
+            "no true member was matched: the model has no members");
+  for (const MemberError& e : ev.members) EXPECT_FALSE(e.errors) << e.true_id;
+}
+
+TEST(Evaluate, AnEmptyModelOfAGoodScanHasRecallZero) {
+  // without a cloud every true member counts as visible: finding none of
+  // the three is a recall of 0 (a value), while precision has nothing to
+  // divide
+  const Evaluation ev = Evaluate(Truth(), {}, nullptr, EvaluationOptions{});
+  EXPECT_EQ(ev.recall, 0.0);
+  EXPECT_TRUE(ev.recall_null_reason.empty());
+  EXPECT_FALSE(ev.precision);
+  EXPECT_EQ(ev.precision_null_reason, "the model has no members");
+  EXPECT_FALSE(ev.means);
+}
+
+TEST(Evaluate, NothingMatchedMeansNoErrorsNotZeroErrors) {
+  // one modelled member far from every true one: recall and precision are
+  // 0 (both have members to count), the errors have no member to average
+  const std::vector<models::Member> model = {M("ghost", {5, 5, 5}, {6, 5, 5})};
+  const Evaluation ev = Evaluate(Truth(), model, nullptr, EvaluationOptions{});
+  EXPECT_EQ(ev.recall, 0.0);
+  EXPECT_EQ(ev.precision, 0.0);
+  EXPECT_FALSE(ev.means);
+  EXPECT_EQ(ev.means_null_reason,
+            "no true member was matched: no modelled member is within 10.0 "
+            "deg and 50 mm of a true axis");
+  // a truth without members: nothing to recall either
+  const Evaluation none =
+      Evaluate(models::Truss{}, model, nullptr, EvaluationOptions{});
+  EXPECT_FALSE(none.recall);
+  EXPECT_EQ(none.recall_null_reason, "the truth has no members");
+  EXPECT_EQ(none.means_null_reason,
+            "no true member was matched: the truth has no members");
 }
 
 }  // namespace

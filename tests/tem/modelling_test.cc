@@ -85,23 +85,25 @@ TEST(Modelling, InitialModelIsIncompleteAndTemRestoresLengths) {
   // the occlusion gaps split three members into pieces: the initial model
   // is incomplete (its longest pieces are well short)
   EXPECT_GE(before.split, 3u);
-  EXPECT_GT(before.mean_relative_length_error, 0.1);
+  ASSERT_TRUE(before.means && after.means);
+  EXPECT_GT(before.means->mean_relative_length_error, 0.1);
   EXPECT_EQ(after.recall, 1.0);
   EXPECT_EQ(after.precision, 1.0);
   EXPECT_EQ(after.split, 0u);
   EXPECT_EQ(after.merged, 0u);
   for (const MemberError& e : after.members) {
     SCOPED_TRACE(e.true_id);
+    ASSERT_TRUE(e.errors);
     // lengths within 1% (the target); the ends come from points
     // with 2 mm noise on a surface sampled every ~5 mm
-    EXPECT_LT(e.relative_length_error, 0.01);
+    EXPECT_LT(e.errors->relative_length_error, 0.01);
     // the axis from RANSAC on a half cylinder: within 1° and 1 cm
-    EXPECT_LT(e.axis_angle, 1.0 * M_PI / 180);
-    EXPECT_LT(e.midpoint_distance, 0.01);
-    EXPECT_LT(e.radius_error, 0.005);
+    EXPECT_LT(e.errors->axis_angle, 1.0 * M_PI / 180);
+    EXPECT_LT(e.errors->midpoint_distance, 0.01);
+    EXPECT_LT(e.errors->radius_error, 0.005);
   }
-  EXPECT_LT(after.mean_relative_length_error,
-            before.mean_relative_length_error / 5);
+  EXPECT_LT(after.means->mean_relative_length_error,
+            before.means->mean_relative_length_error / 5);
 
   // at the default 1 cm working leaf, voxels that straddle a member and the
   // linker it meets at 43° (the diagonal) put centroids on both surfaces:
@@ -113,7 +115,9 @@ TEST(Modelling, InitialModelIsIncompleteAndTemRestoresLengths) {
   EXPECT_EQ(after10.split, 0u);
   for (const MemberError& e : after10.members) {
     SCOPED_TRACE(e.true_id);
-    EXPECT_LT(e.relative_length_error, e.true_id == "diagonal" ? 0.025 : 0.01);
+    ASSERT_TRUE(e.errors);
+    EXPECT_LT(e.errors->relative_length_error,
+              e.true_id == "diagonal" ? 0.025 : 0.01);
   }
 }
 
@@ -373,24 +377,25 @@ TEST(TemRefit, StraightensAShortTiltedPieceOverTheWholeMember) {
   const Evaluation with = Evaluate(all_round.truth, refit.members, nullptr, {});
   const Evaluation without =
       Evaluate(all_round.truth, kept.members, nullptr, {});
+  ASSERT_TRUE(with.members[0].errors && without.members[0].errors);
   // without the refit the completed member keeps the piece's 1° tilt, and
   // its axis passes 6 mm + 0.3 m·tan 1° ≈ 11 mm from the true midpoint
-  EXPECT_GT(without.members[0].axis_angle, 0.9 * M_PI / 180);
-  EXPECT_GT(without.members[0].axis_offset, 0.008);
+  EXPECT_GT(without.members[0].errors->axis_angle, 0.9 * M_PI / 180);
+  EXPECT_GT(without.members[0].errors->axis_offset, 0.008);
   // the refit over ~1.6 m of surface with 2 mm noise: the axis within 0.1°
   // and 1.5 mm, the radius within 1 mm
-  EXPECT_LT(with.members[0].axis_angle, 0.1 * M_PI / 180);
-  EXPECT_LT(with.members[0].axis_offset, 0.0015);
-  EXPECT_LT(with.members[0].radius_error, 0.001);
+  EXPECT_LT(with.members[0].errors->axis_angle, 0.1 * M_PI / 180);
+  EXPECT_LT(with.members[0].errors->axis_offset, 0.0015);
+  EXPECT_LT(with.members[0].errors->radius_error, 0.001);
   // seen from one side only, the direction is still refitted
   const TiltedPiece one_side(Eigen::Vector3d(0, -1, 0));
   o.refit_iterations = 2;
   const TemResult half =
       CompleteMembers(one_side.cloud, one_side.initial, one_side.points, o);
   ASSERT_EQ(half.members.size(), 1u);
-  EXPECT_LT(
-      Evaluate(one_side.truth, half.members, nullptr, {}).members[0].axis_angle,
-      0.2 * M_PI / 180);
+  const Evaluation seen = Evaluate(one_side.truth, half.members, nullptr, {});
+  ASSERT_TRUE(seen.members[0].errors);
+  EXPECT_LT(seen.members[0].errors->axis_angle, 0.2 * M_PI / 180);
 }
 
 }  // namespace

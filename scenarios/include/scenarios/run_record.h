@@ -10,29 +10,44 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace climb::scenarios {
 
 /// The schema version written into every record. A record of another
 /// version is refused: raise it when a field changes meaning or type.
-inline constexpr int kRunRecordSchemaVersion = 1;
+/// Version 2: a modelling metric with nothing to measure is null with a
+/// reason (version 1 wrote 1 or 0 for it).
+inline constexpr int kRunRecordSchemaVersion = 2;
 
-/// How well a truss model matches the truth (tem::Evaluation's averages).
+/// How well a truss model matches the truth (tem::Evaluation's ratios and
+/// averages). A metric with nothing to measure (recall with no true member
+/// visible, precision of a model without members, the errors when nothing
+/// was matched) is empty, and null_reasons holds why under the metric's
+/// JSON name, e.g. {"recall": "no true member is visible in the cloud ..."}.
+/// ParseRunRecord refuses a record whose empty metric has no reason, or
+/// whose reason names a metric that has a value.
 struct ModelQuality {
   int members{0};  // modelled members
-  double recall{0};
-  double precision{0};
+  std::optional<double> recall;
+  std::optional<double> precision;
   int split{0};
   int merged{0};
-  double mean_relative_length_error{0};
-  double mean_length_error{0};       // m
-  double mean_midpoint_distance{0};  // m
-  double mean_axis_angle{0};         // rad
-  double mean_radius_error{0};       // m
-  double mean_axis_offset{0};        // m, at the true midpoint
-  double max_axis_offset{0};         // m
+  std::optional<double> mean_relative_length_error;
+  std::optional<double> mean_length_error;          // m
+  std::optional<double> mean_midpoint_distance;     // m
+  std::optional<double> mean_axis_angle;            // rad
+  std::optional<double> mean_radius_error;          // m
+  std::optional<double> mean_axis_offset;           // m, at the true midpoint
+  std::optional<double> max_axis_offset;            // m
+  std::map<std::string, std::string> null_reasons;  // metric -> why empty
 };
+
+/// The metrics of ModelQuality that may be empty, by their JSON names, in
+/// the order of the struct.
+using QualityMetric = std::optional<double> ModelQuality::*;
+const std::vector<std::pair<std::string, QualityMetric>>& QualityMetrics();
 
 /// The model the planner saw, against the truth (none for "truth").
 struct ModellingRecord {

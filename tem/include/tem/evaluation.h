@@ -21,14 +21,9 @@ struct EvaluationOptions {
   void Validate() const;
 };
 
-/// The paper's errors for one true member and the modelled member matched
-/// to it (the longest piece when it is split).
-struct MemberError {
-  std::string true_id;
-  bool visible{true};
-  std::vector<std::string> matched;  // modelled ids, longest first
-  double true_length{0};
-  double model_length{0};
+/// The paper's errors of the modelled member matched to a true member.
+struct MatchErrors {
+  double model_length{0};           // m
   double length_error{0};           // |L_model − L_true|, m
   double relative_length_error{0};  // length_error / L_true
   double midpoint_distance{0};      // m
@@ -39,26 +34,54 @@ struct MemberError {
   double axis_offset{0};
 };
 
+/// One true member and what the model made of it.
+struct MemberError {
+  std::string true_id;
+  bool visible{true};
+  std::vector<std::string> matched;  // modelled ids, longest first
+  double true_length{0};
+  /// the errors of the longest matched piece; none when no modelled member
+  /// matches it (a member that is not there has no error, not an error of
+  /// 0), and then errors_null_reason says why
+  std::optional<MatchErrors> errors;
+  std::string errors_null_reason;
+};
+
+/// The means of MatchErrors over the matched true members, and the largest
+/// axis offset.
+struct ErrorMeans {
+  double mean_length_error{0};           // m
+  double mean_relative_length_error{0};  // of L_true
+  double mean_midpoint_distance{0};      // m
+  double mean_axis_angle{0};             // rad
+  double mean_radius_error{0};           // m
+  double mean_axis_offset{0};            // m
+  double max_axis_offset{0};             // m
+};
+
+/// The paper's metrics of a model. A metric with nothing to measure (a
+/// ratio over zero members, a mean over no match) is absent, and its
+/// *_null_reason says why: "recall 100%" for a cloud in which no member is
+/// visible would be a lie.
 struct Evaluation {
   std::vector<MemberError> members;  // one per true member, in truth order
   size_t true_members{0};
   size_t visible_members{0};
   size_t found{0};  // visible true members with a match
   size_t model_members{0};
-  size_t real{0};       // modelled members that match a true one
-  size_t split{0};      // true members matched by several pieces
-  size_t merged{0};     // modelled members covering several true ones
-  double recall{0};     // found / visible_members
-  double precision{0};  // real / model_members (1 for no members)
+  size_t real{0};    // modelled members that match a true one
+  size_t split{0};   // true members matched by several pieces
+  size_t merged{0};  // modelled members covering several true ones
+  /// found / visible_members; none when no true member is visible
+  std::optional<double> recall;
+  std::string recall_null_reason;
+  /// real / model_members; none when the model has no members
+  std::optional<double> precision;
+  std::string precision_null_reason;
   std::vector<std::string> unmatched;  // modelled ids that match nothing
-  // means over the matched true members (0 when none)
-  double mean_length_error{0};
-  double mean_relative_length_error{0};
-  double mean_midpoint_distance{0};
-  double mean_axis_angle{0};
-  double mean_radius_error{0};
-  double mean_axis_offset{0};
-  double max_axis_offset{0};
+  /// none when no true member was matched
+  std::optional<ErrorMeans> means;
+  std::string means_null_reason;
 };
 
 /// Matches `model` to `truth` and computes the paper's metrics. A true

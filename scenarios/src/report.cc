@@ -20,6 +20,8 @@
 #include <utility>
 
 #include "models/files.h"
+#include "output_text.h"
+#include "scenarios/eval.h"
 #include "scenarios/process.h"
 #include "scenarios/scenario.h"
 
@@ -182,12 +184,14 @@ std::vector<Run> ParseRuns(const std::vector<RunRecord>& results,
   return runs;
 }
 
-// truth, initial and tem first, then the other model sources alphabetically
-std::vector<std::string> ModelOrder(const std::vector<Run>& runs) {
+// the model sources of the runs and the `asked` ones: truth, initial and
+// tem first, then the others alphabetically
+std::vector<std::string> ModelOrder(const std::vector<Run>& runs,
+                                    const std::vector<std::string>& asked) {
   const auto rank = [](const std::string& m) {
     return m == "truth" ? 0 : m == "initial" ? 1 : m == "tem" ? 2 : 3;
   };
-  std::vector<std::string> models;
+  std::vector<std::string> models = asked;
   for (const Run& r : runs) models.push_back(r.model);
   std::sort(models.begin(), models.end(),
             [&](const std::string& a, const std::string& b) {
@@ -199,33 +203,73 @@ std::vector<std::string> ModelOrder(const std::vector<Run>& runs) {
 
 // ------------------------------------------------------------ summary --
 
-// mean modelling error over the runs that carry a "modelling" object
-json ModellingMeans(const std::vector<const Run*>& runs) {
-  json means = json::object();
-  int with_modelling = 0;
-  for (const Run* r : runs) with_modelling += r->result->modelling.has_value();
-  for (const auto& [name, metric] : ModellingMetrics()) {
-    std::vector<double> values;
-    for (const Run* r : runs) {
-      if (r->result->modelling) {
-        const std::optional<double>& v = r->result->modelling->quality.*metric;
-        if (v) values.push_back(*v);
-      }
+// `key` of `j` as null, with why in j["null_reasons"][key]
+void PutNull(json* j, const std::string& key, const std::string& reason) {
+  (*j)[key] = nullptr;
+  (*j)["null_reasons"][key] = reason;
+}
+
+// The values of a modelling metric over the runs (all with a modelling
+// record), and the reason the first run without one gives.
+struct MetricValues {
+  std::vector<double> values;
+  std::string first_null_reason;
+};
+
+MetricValues ValuesOf(const std::vector<const Run*>& modelled,
+                      const std::string& name, QualityMetric metric) {
+  MetricValues v;
+  for (const Run* r : modelled) {
+    const ModelQuality& q = r->result->modelling->quality;
+    if (q.*metric) {
+      v.values.push_back(*(q.*metric));
+    } else if (v.first_null_reason.empty()) {
+      const auto it = q.null_reasons.find(name);
+      v.first_null_reason = it != q.null_reasons.end() ? it->second : "";
     }
-    means[name] = Mean(values);
+  }
+  return v;
+}
+
+// Mean modelling error over the runs of a group that carry a "modelling"
+// object: each metric over the runs that have it ("measured" counts them),
+// null with a reason when none has (`empty_reason` when the group has no
+// modelled run at all).
+json ModellingMeans(const std::vector<const Run*>& runs,
+                    const std::string& empty_reason) {
+  std::vector<const Run*> modelled;
+  for (const Run* r : runs) {
+    if (r->result->modelling) modelled.push_back(r);
+  }
+  json means = {{"runs", modelled.size()},
+                {"measured", json::object()},
+                {"null_reasons", json::object()}};
+  const auto put = [&](const std::string& key, const MetricValues& v,
+                       const json& value) {
+    means["measured"][key] = v.values.size();
+    if (!v.values.empty()) {
+      means[key] = value;
+    } else if (modelled.empty()) {
+      PutNull(&means, key, empty_reason);
+    } else {
+      PutNull(&means, key,
+              fmt::format("none of the {} runs has one: {}", modelled.size(),
+                          v.first_null_reason));
+    }
+  };
+  for (const auto& [name, metric] : ModellingMetrics()) {
+    const MetricValues v = ValuesOf(modelled, name, metric);
+    put(name, v, Mean(v.values));
   }
   // the largest axis offset of any run (max_axis_offset above is the mean
   // of each run's largest)
-  json largest = nullptr;
-  for (const Run* r : runs) {
-    if (!r->result->modelling) continue;
-    const std::optional<double>& d =
-        r->result->modelling->quality.max_axis_offset;
-    if (d && (largest.is_null() || *d > largest.get<double>()))
-      largest = Round(*d);
-  }
-  means["largest_axis_offset"] = largest;
-  means["runs"] = with_modelling;
+  const MetricValues largest =
+      ValuesOf(modelled, "max_axis_offset", &ModelQuality::max_axis_offset);
+  put("largest_axis_offset", largest,
+      largest.values.empty()
+          ? json()
+          : json(Round(*std::max_element(largest.values.begin(),
+                                         largest.values.end()))));
   return means;
 }
 
@@ -241,17 +285,62 @@ json ModellingVsSuccess(const std::vector<const Run*>& runs) {
     if (r->outcome == "failure") failures.push_back(r);
   }
   if (!modelled) return nullptr;
-  return {{"success", ModellingMeans(successes)},
-          {"failure", ModellingMeans(failures)}};
+  return {{"success",
+           ModellingMeans(successes,
+                          successes.empty()
+                              ? "no run succeeded"
+                              : "no successful run records modelling errors")},
+          {"failure",
+           ModellingMeans(failures,
+                          failures.empty()
+                              ? "no run failed"
+                              : "no failed run records modelling errors")}};
 }
 
-// the statistics of one model source's runs
-json SummarizeModel(const std::vector<const Run*>& runs) {
-  // outcomes and failure kinds
+// planning times, wall time, speed and modelling error of a model's runs
+// into `m`; null with a reason where no run records one (`no_runs` when
+// the model has no run)
+void AddTimesAndModelling(const std::vector<const Run*>& runs,
+                          const std::string& no_runs, json* m) {
+  std::vector<double> planning;
+  std::vector<double> wall;
+  std::vector<double> real_time_factor;
+  for (const Run* r : runs) {
+    const RunRecord& result = *r->result;
+    if (auto seconds = PlanningSeconds(result)) planning.push_back(*seconds);
+    if (result.eval) wall.push_back(result.eval->wall_seconds);
+    if (result.execution)
+      real_time_factor.push_back(result.execution->real_time_factor);
+  }
+  const auto put = [&](const char* key, const json& value,
+                       const char* why_none) {
+    if (!value.is_null()) {
+      (*m)[key] = value;
+    } else {
+      PutNull(m, key, runs.empty() ? no_runs : why_none);
+    }
+  };
+  put("planning_seconds", Distribution(planning),
+      "no run records a planning time");
+  put("wall_seconds_median", Median(wall),
+      "no run records eval's wall time (no result written by eval)");
+  put("real_time_factor_median", Median(real_time_factor),
+      "no run executed a plan");
+  put("modelling_vs_success", ModellingVsSuccess(runs),
+      "no run records modelling errors (the true truss is not modelled)");
+}
+
+// The statistics of one model source's runs. A rate over no run is null
+// with `no_runs` as its reason, and so is its interval.
+json SummarizeModel(const std::vector<const Run*>& runs,
+                    const std::string& no_runs) {
+  // outcomes, failure kinds and plans
   int successes = 0;
   int crashes = 0;
+  int plan_found = 0;
   json failures = json::object();
   for (const Run* r : runs) {
+    plan_found += r->result->plan && r->result->plan->found;
     if (r->outcome == "success") {
       ++successes;
       continue;
@@ -260,33 +349,22 @@ json SummarizeModel(const std::vector<const Run*>& runs) {
     failures[r->kind] = failures.value(r->kind, 0) + 1;
   }
   const int n = static_cast<int>(runs.size());
-  const Interval ci = WilsonInterval(successes, n);
-
-  // planning (plan.seconds, else timings.plan), wall time and speed
-  int plan_found = 0;
-  std::vector<double> planning;
-  std::vector<double> wall;
-  std::vector<double> real_time_factor;
-  for (const Run* r : runs) {
-    const RunRecord& result = *r->result;
-    plan_found += result.plan && result.plan->found;
-    if (auto seconds = PlanningSeconds(result)) planning.push_back(*seconds);
-    if (result.eval) wall.push_back(result.eval->wall_seconds);
-    if (result.execution)
-      real_time_factor.push_back(result.execution->real_time_factor);
+  json m = {{"runs", n},
+            {"successes", successes},
+            {"crashes", crashes},
+            {"failures", failures},
+            {"plan_found", plan_found},
+            {"null_reasons", json::object()}};
+  if (const std::optional<Interval> ci = WilsonInterval(successes, n)) {
+    m["rate"] = Round(static_cast<double>(successes) / n);
+    m["ci95"] = {Round(ci->lo), Round(ci->hi)};
+    m["plan_rate"] = Round(static_cast<double>(plan_found) / n);
+  } else {
+    for (const char* key : {"rate", "ci95", "plan_rate"})
+      PutNull(&m, key, no_runs);
   }
-
-  return {{"runs", n},
-          {"successes", successes},
-          {"crashes", crashes},
-          {"rate", Round(static_cast<double>(successes) / n)},
-          {"ci95", {Round(ci.lo), Round(ci.hi)}},
-          {"failures", failures},
-          {"plan_found", plan_found},
-          {"planning_seconds", Distribution(planning)},
-          {"wall_seconds_median", Median(wall)},
-          {"real_time_factor_median", Median(real_time_factor)},
-          {"modelling_vs_success", ModellingVsSuccess(runs)}};
+  AddTimesAndModelling(runs, no_runs, &m);
+  return m;
 }
 
 // the first few distinct failure reasons of a model's runs, in run order,
@@ -349,13 +427,8 @@ json VersionsSeen(const std::vector<Run>& runs) {
 
 // ------------------------------------------------------------ writing --
 
-// a CSV field, quoted when it holds a separator, a quote or a line break
-std::string CsvField(const std::string& s) {
-  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
-}
+using internal::CsvField;
+using internal::GpString;
 
 // a Markdown table cell: pipes escaped, line breaks flattened
 std::string MdCell(const std::string& s) {
@@ -389,13 +462,6 @@ std::vector<std::pair<std::string, int>> KindsByCount(const json& failures) {
 
 // ------------------------------------------------------------- plots --
 
-// a string in a gnuplot script, single-quoted ('' is a quote there)
-std::string GpString(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("''") : std::string(1, c);
-  return out + "'";
-}
-
 // a string column of a gnuplot data file (double quotes are not escapable)
 std::string DatString(const std::string& s) {
   std::string out = "\"";
@@ -424,37 +490,71 @@ struct Plot {
   std::string why_empty;  // reason it is skipped, when script is empty
 };
 
-// success rate per model with its Wilson interval, as bars
+// The colour of a model source in every plot: the model figures' colours
+// for truth, initial and tem, a fixed palette for the others (by their
+// place in the model order).
+std::string ModelColor(const std::string& model, size_t index) {
+  if (model == "truth") return "#444444";
+  if (model == "initial") return "#e08030";
+  if (model == "tem") return "#3070c0";
+  static const char* const kOthers[] = {"#30a050", "#9050b0", "#c04080",
+                                        "#50a0a0", "#a08030", "#606090"};
+  return kOthers[index % (sizeof kOthers / sizeof kOthers[0])];
+}
+
+// the model order of a summary, as strings
+std::vector<std::string> ModelNames(const json& summary) {
+  std::vector<std::string> models;
+  for (const json& m : summary["model_order"])
+    models.push_back(m.get<std::string>());
+  return models;
+}
+
+// Success rate per model with its Wilson interval, as bars: one bar clause
+// per model (its colour and key entry), the intervals and the counts. A
+// model of no run has NaN there (no bar) and the label "no runs".
 Plot SuccessRatesPlot(const json& summary) {
   Plot p{"success_rates", "", "", ""};
   p.data =
-      "# x, model, success rate %, 95% Wilson lo %, hi %, successes, runs\n";
-  const json& order = summary["model_order"];
-  for (size_t i = 0; i < order.size(); ++i) {
-    const json& m = summary["models"][order[i].get<std::string>()];
+      "# x, model, success rate %, 95% Wilson lo %, hi %, label height %, "
+      "label (successes/runs); NaN: no run\n";
+  const std::vector<std::string> models = ModelNames(summary);
+  std::string bars;
+  for (size_t i = 0; i < models.size(); ++i) {
+    const json& m = summary["models"][models[i]];
+    const bool any = m["rate"].is_number();
+    const auto pct = [&](const json& v) {
+      return any ? fmt::format("{:.3f}", 100 * v.get<double>())
+                 : std::string("NaN");
+    };
     p.data += fmt::format(
-        "{} {} {:.3f} {:.3f} {:.3f} {} {}\n", i,
-        DatString(order[i].get<std::string>()), 100 * m["rate"].get<double>(),
-        100 * m["ci95"][0].get<double>(), 100 * m["ci95"][1].get<double>(),
-        m["successes"].get<int>(), m["runs"].get<int>());
+        "{} {} {} {} {} {:.3f} {}\n", i, DatString(models[i]), pct(m["rate"]),
+        any ? pct(m["ci95"][0]) : "NaN", any ? pct(m["ci95"][1]) : "NaN",
+        any ? 100 * m["ci95"][1].get<double>() + 2 : 4.0,
+        DatString(any ? fmt::format("{}/{}", m["successes"].get<int>(),
+                                    m["runs"].get<int>())
+                      : "no runs"));
+    bars += fmt::format(
+        "{}every ::{}::{} using 1:3:xtic(2) with boxes lc rgb '{}' title {}, "
+        "\\\n     ",
+        i == 0 ? "'success_rates.dat' " : "'' ", i, i, ModelColor(models[i], i),
+        GpString(any ? models[i] : models[i] + " (no runs)"));
   }
   p.script = GpHeader(p.name, "success rate per model source") +
              fmt::format(
                  "set title 'Success rate per model source (bars: 95% Wilson "
                  "interval)'\n"
+                 "set xlabel 'model source'\n"
                  "set ylabel 'success rate (%)'\n"
                  "set yrange [0:110]\n"
                  "set xrange [-0.6:{:.1f}]\n"
                  "set style fill solid 0.8 border -1\n"
                  "set boxwidth 0.6\n"
-                 "unset key\n"
-                 "plot 'success_rates.dat' using 1:3:xtic(2) with boxes lc "
-                 "rgb '#3070c0', \\\n"
-                 "     '' using 1:3:4:5 with yerrorbars lc rgb '#000000' pt "
-                 "-1 lw 1.5, \\\n"
-                 "     '' using 1:5:(sprintf('%d/%d', $6, $7)) with labels "
-                 "offset 0,0.8\n",
-                 static_cast<double>(order.size()) - 0.4);
+                 "set key outside right top\n"
+                 "plot {}'' using 1:3:4:5 with yerrorbars lc rgb '#000000' "
+                 "pt -1 lw 1.5 title '95% Wilson interval', \\\n"
+                 "     '' using 1:6:7 with labels notitle\n",
+                 static_cast<double>(models.size()) - 0.4, bars);
   return p;
 }
 
@@ -464,7 +564,8 @@ Plot PlanningTimesPlot(const std::vector<Run>& runs,
   Plot p{"planning_times", "", "", ""};
   std::string plots;
   int block = 0;
-  for (const std::string& model : models) {
+  for (size_t m = 0; m < models.size(); ++m) {
+    const std::string& model = models[m];
     std::vector<double> seconds;
     for (const Run& r : runs) {
       if (r.model != model) continue;
@@ -485,8 +586,9 @@ Plot PlanningTimesPlot(const std::vector<Run>& runs,
     p.data += "\n\n";
     plots += fmt::format(
         "{}'planning_times.dat' index {} using 1:2 with steps "
-        "lw 2 title {}",
-        block == 0 ? "plot " : ", \\\n     ", block, GpString(model));
+        "lw 2 lc rgb '{}' title {}",
+        block == 0 ? "plot " : ", \\\n     ", block, ModelColor(model, m),
+        GpString(model));
     ++block;
   }
   if (block == 0) {
@@ -503,46 +605,71 @@ Plot PlanningTimesPlot(const std::vector<Run>& runs,
   return p;
 }
 
-// the largest axis offset of the model (mm: how far a grasp planned on it
+// the points of one (model, outcome) column of the modelling error plot
+// at x = group, spread sideways by a deterministic jitter; `count` is set
+// to how many runs it holds
+std::string OutcomePoints(const std::vector<Run>& runs,
+                          const std::string& model, const char* outcome,
+                          int group, int* count) {
+  std::string points;
+  int k = 0;
+  for (const Run& r : runs) {
+    if (r.model != model || r.outcome != outcome) continue;
+    if (!r.result->modelling) continue;
+    const std::optional<double>& d =
+        r.result->modelling->quality.max_axis_offset;
+    if (!d) continue;  // no member matched: no offset to draw
+    // golden-ratio sequence: evenly spread, the same on every run
+    const double jitter = 0.5 * (std::fmod(k * 0.6180339887, 1.0) - 0.5);
+    points += fmt::format("{:.4f} {:.6g} {}\n", group + jitter, 1e3 * *d,
+                          DatString(RunName(r)));
+    ++k;
+  }
+  *count = k;
+  return points;
+}
+
+// The largest axis offset of the model (mm: how far a grasp planned on it
 // lands from a true axis; the capture tolerance is 10 mm) vs. outcome: one
-// column of points per (model, outcome), spread sideways by a deterministic
-// jitter
+// column of points per (model, outcome), coloured by model and shaped by
+// outcome; the key has an entry (keyentry) per model colour, as a square,
+// and per outcome shape, in black.
 Plot ModellingErrorPlot(const std::vector<Run>& runs,
                         const std::vector<std::string>& models) {
   Plot p{"modelling_error_vs_success", "", "", ""};
-  const std::map<std::string, std::string> colors = {
-      {"success", "#30a050"}, {"failure", "#d03030"}, {"crash", "#808080"}};
+  const std::map<std::string, int> shapes = {
+      {"success", 7}, {"failure", 2}, {"crash", 6}};
   std::string plots;
   std::string xtics;
+  std::string keys;
+  std::set<std::string> outcomes;
   int group = 0;
-  for (const std::string& model : models) {
+  for (size_t m = 0; m < models.size(); ++m) {
+    bool keyed = false;
     for (const char* outcome : {"success", "failure", "crash"}) {
-      std::string points;
       int k = 0;
-      for (const Run& r : runs) {
-        if (r.model != model || r.outcome != outcome) continue;
-        if (!r.result->modelling) continue;
-        const std::optional<double>& d =
-            r.result->modelling->quality.max_axis_offset;
-        if (!d) continue;
-        // golden-ratio sequence: evenly spread, the same on every run
-        const double jitter = 0.5 * (std::fmod(k * 0.6180339887, 1.0) - 0.5);
-        points += fmt::format("{:.4f} {:.6g} {}\n", group + jitter, 1e3 * *d,
-                              DatString(RunName(r)));
-        ++k;
-      }
+      const std::string points =
+          OutcomePoints(runs, models[m], outcome, group, &k);
       if (k == 0) continue;
-      const std::string label = fmt::format("{} {}", model, outcome);
       p.data += fmt::format(
           "# block {}: {} runs of model {} with outcome {}; x (jittered), "
           "max axis offset mm, run\n{}\n\n",
-          group, k, DatString(model), outcome, points);
-      xtics += fmt::format("{}{} {}", group == 0 ? "" : ", ", GpString(label),
+          group, k, DatString(models[m]), outcome, points);
+      xtics += fmt::format("{}{} {}", group == 0 ? "" : ", ",
+                           GpString(fmt::format("{} {}", models[m], outcome)),
                            group);
       plots += fmt::format(
           "{}'modelling_error_vs_success.dat' index {} using 1:2 with points "
-          "pt 7 ps 1.2 lc rgb '{}' notitle",
-          group == 0 ? "plot " : ", \\\n     ", group, colors.at(outcome));
+          "pt {} ps 1.2 lc rgb '{}' notitle",
+          group == 0 ? "plot " : ", \\\n     ", group, shapes.at(outcome),
+          ModelColor(models[m], m));
+      if (!keyed) {
+        keys += fmt::format(
+            ", \\\n     keyentry with points pt 5 ps 1.2 lc rgb '{}' title {}",
+            ModelColor(models[m], m), GpString(models[m]));
+      }
+      keyed = true;
+      outcomes.insert(outcome);
       ++group;
     }
   }
@@ -550,10 +677,20 @@ Plot ModellingErrorPlot(const std::vector<Run>& runs,
     p.why_empty = "no run records modelling.max_axis_offset";
     return p;
   }
+  plots += keys;
+  for (const char* outcome : {"success", "failure", "crash"}) {
+    if (!outcomes.count(outcome)) continue;
+    plots += fmt::format(
+        ", \\\n     keyentry with points pt {} ps 1.2 lc rgb '#000000' "
+        "title '{}'",
+        shapes.at(outcome), outcome);
+  }
   p.script = GpHeader(p.name, "modelling error vs. run outcome") +
              "set title 'Largest axis offset of the model vs. outcome'\n"
+             "set xlabel 'model source and outcome'\n"
              "set ylabel 'max axis offset (mm)'\n"
-             "set yrange [0:*]\n" +
+             "set yrange [0:*]\n"
+             "set key outside right top\n" +
              fmt::format("set xrange [-0.6:{:.1f}]\n", group - 0.4) +
              "set xtics (" + xtics + ")\n" + plots + "\n";
   return p;
@@ -612,9 +749,7 @@ std::vector<std::string> WritePlots(const fs::path& out, const json& summary,
                "report: warning: gnuplot not found (Debian package "
                "gnuplot-nox); wrote the plots' .dat and .gp files only\n");
   }
-  std::vector<std::string> models;
-  for (const json& m : summary["model_order"])
-    models.push_back(m.get<std::string>());
+  const std::vector<std::string> models = ModelNames(summary);
   std::vector<std::string> written;
   for (const Plot& p :
        {SuccessRatesPlot(summary), PlanningTimesPlot(runs, models),
@@ -623,6 +758,34 @@ std::vector<std::string> WritePlots(const fs::path& out, const json& summary,
     if (!file.empty()) written.push_back(file);
   }
   return written;
+}
+
+// The model sources of dir/eval.json and dir/eval.shard-*-of-*.json
+// (args.models, as eval wrote it), sorted and distinct; a file that cannot
+// be read is named in `skipped`.
+std::vector<std::string> AskedModels(const std::string& dir,
+                                     std::vector<std::string>* skipped) {
+  std::set<std::string> models;
+  for (const fs::directory_entry& e : fs::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    if (!e.is_regular_file() || name.rfind("eval", 0) != 0 ||
+        e.path().extension() != ".json") {
+      continue;
+    }
+    try {
+      std::ifstream in(e.path(), std::ios::binary);
+      const json record = json::parse(in);
+      for (const std::string& m :
+           ParseModels(record.at("args").at("models").get<std::string>()))
+        models.insert(m);
+    } catch (const std::exception& error) {
+      skipped->push_back(fmt::format(
+          "{}: not an eval record, so its model sources are not reported "
+          "({})",
+          e.path().string(), error.what()));
+    }
+  }
+  return {models.begin(), models.end()};
 }
 
 // a writable output folder (created when missing)
@@ -645,7 +808,7 @@ fs::path OutputDir(const ReportOptions& args) {
 
 // ---------------------------------------------------------- statistics --
 
-Interval WilsonInterval(int successes, int runs, double z) {
+std::optional<Interval> WilsonInterval(int successes, int runs, double z) {
   if (runs < 0 || successes < 0 || successes > runs) {
     throw std::invalid_argument(fmt::format(
         "WilsonInterval: successes = {}, runs = {}: expected 0 <= successes "
@@ -656,7 +819,7 @@ Interval WilsonInterval(int successes, int runs, double z) {
     throw std::invalid_argument(
         fmt::format("WilsonInterval: z = {}: expected a finite z > 0", z));
   }
-  if (runs == 0) return {0.0, 1.0};
+  if (runs == 0) return std::nullopt;  // no trial: nothing is known
   // the score interval: centre and half-width shrunk towards 1/2
   const double n = runs;
   const double p = successes / n;
@@ -738,18 +901,20 @@ ResultFiles ReadResults(const std::string& dir) {
         "first: {}); rerun them with eval --resume",
         dir, paths.size(), runs.string(), files.skipped.front()));
   }
+  files.asked_models = AskedModels(dir, &files.skipped);
   return files;
 }
 
 // ------------------------------------------------------------ summary --
 
 json Summarize(const std::vector<RunRecord>& results,
-               const std::vector<std::string>& sources) {
+               const std::vector<std::string>& sources,
+               const std::vector<std::string>& asked_models) {
   if (results.empty()) {
     throw UsageError("Summarize: no run results to summarize");
   }
   const std::vector<Run> runs = ParseRuns(results, sources);
-  const std::vector<std::string> models = ModelOrder(runs);
+  const std::vector<std::string> models = ModelOrder(runs, asked_models);
 
   // per model source: its statistics and a few failure reasons
   json per_model = json::object();
@@ -759,7 +924,10 @@ json Summarize(const std::vector<RunRecord>& results,
     for (const Run& r : runs) {
       if (r.model == model) mine.push_back(&r);
     }
-    per_model[model] = SummarizeModel(mine);
+    per_model[model] = SummarizeModel(
+        mine,
+        "no valid run result of this model source, which the batch asked "
+        "for");
     json e = FailureExamples(mine);
     if (!e.empty()) examples[model] = e;
   }
@@ -785,47 +953,74 @@ json Summarize(const std::vector<RunRecord>& results,
 
 std::string SummaryCsv(const json& summary) {
   std::string csv =
-      "model,runs,successes,rate,ci95_lo,ci95_hi,plan_found,"
-      "planning_median_s,planning_p90_s,top_failure\n";
+      "model,runs,successes,rate,ci95_lo,ci95_hi,plan_found,plan_rate,"
+      "planning_median_s,planning_p90_s,top_failure,null_reasons\n";
   for (const json& name : summary["model_order"]) {
     const json& m = summary["models"][name.get<std::string>()];
+    // a number's cell, or an empty one whose reason is the summary's for
+    // `key` (cells in column order, so that null_reasons is too)
+    std::vector<std::pair<std::string, std::string>> empty;
+    const auto cell = [&](const char* column, const char* key, const json& v,
+                          int decimals) {
+      if (v.is_number()) return Fixed(v, decimals);
+      empty.emplace_back(column, m["null_reasons"].value(key, "no value"));
+      return std::string();
+    };
+    const json none;
+    const json& ci =
+        m["ci95"].is_array() ? m["ci95"] : json::array({none, none});
     const json& planning = m["planning_seconds"];
+    const std::string rate = cell("rate", "rate", m["rate"], 4);
+    const std::string lo = cell("ci95_lo", "ci95", ci[0], 4);
+    const std::string hi = cell("ci95_hi", "ci95", ci[1], 4);
+    const std::string plan_rate =
+        cell("plan_rate", "plan_rate", m["plan_rate"], 4);
+    const std::string median =
+        cell("planning_median_s", "planning_seconds",
+             planning.is_null() ? none : planning["median"], 3);
+    const std::string p90 =
+        cell("planning_p90_s", "planning_seconds",
+             planning.is_null() ? none : planning["p90"], 3);
     const auto kinds = KindsByCount(m["failures"]);
-    csv += fmt::format("{},{},{},{:.4f},{:.4f},{:.4f},{},{},{},{}\n",
+    csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{}\n",
                        CsvField(name.get<std::string>()), m["runs"].get<int>(),
-                       m["successes"].get<int>(), m["rate"].get<double>(),
-                       m["ci95"][0].get<double>(), m["ci95"][1].get<double>(),
-                       m["plan_found"].get<int>(),
-                       planning.is_null() ? "" : Fixed(planning["median"], 3),
-                       planning.is_null() ? "" : Fixed(planning["p90"], 3),
-                       kinds.empty() ? "" : CsvField(kinds.front().first));
+                       m["successes"].get<int>(), rate, lo, hi,
+                       m["plan_found"].get<int>(), plan_rate, median, p90,
+                       kinds.empty() ? "" : CsvField(kinds.front().first),
+                       internal::NullReasonsField(empty));
   }
   return csv;
 }
 
 namespace {
 
-// "axis offset 3.1 mm mean, 8.0 mm max; midpoint 12.0 mm, length error
-// 2.10%, recall 100% (n = 4)" for one group of runs (absent metrics left out)
+// "axis offset 3.1 mm mean, 8.0 mm largest; midpoint 12.0 mm, length error
+// 2.10%, recall 100%, precision 100% (n = 4)" for one group of runs: a
+// metric without a value is "—" and its reason, a metric that only some of
+// the runs have says how many
 std::string ModellingText(const json& group) {
   const int n = group["runs"].get<int>();
-  if (n == 0) return "no runs";
-  const auto scaled = [&](const char* key, double k, int decimals,
+  const json& reasons = group["null_reasons"];
+  if (n == 0) return fmt::format("— ({})", reasons.value("recall", "no runs"));
+  const auto metric = [&](const char* key, double k, int decimals,
                           const char* unit) {
     const json& v = group[key];
-    return v.is_number()
-               ? fmt::format("{:.{}f}{}", k * v.get<double>(), decimals, unit)
-               : std::string();
+    if (!v.is_number())
+      return fmt::format("— ({})", reasons.value(key, "no value"));
+    std::string text =
+        fmt::format("{:.{}f}{}", k * v.get<double>(), decimals, unit);
+    const int measured = group["measured"].value(key, n);
+    if (measured < n) text += fmt::format(" ({} of {} runs)", measured, n);
+    return text;
   };
-  std::string text;
-  const std::string mean = scaled("mean_axis_offset", 1e3, 1, " mm");
-  const std::string max = scaled("largest_axis_offset", 1e3, 1, " mm");
-  if (!mean.empty() && !max.empty())
-    text = fmt::format("axis offset {} mean, {} largest; ", mean, max);
-  return text + fmt::format("midpoint {}, length error {}, recall {} (n = {})",
-                            scaled("mean_midpoint_distance", 1e3, 1, " mm"),
-                            scaled("mean_relative_length_error", 100, 2, "%"),
-                            scaled("recall", 100, 0, "%"), n);
+  return fmt::format(
+      "axis offset {} mean, {} largest; midpoint {}, length error {}, recall "
+      "{}, precision {} (n = {})",
+      metric("mean_axis_offset", 1e3, 1, " mm"),
+      metric("largest_axis_offset", 1e3, 1, " mm"),
+      metric("mean_midpoint_distance", 1e3, 1, " mm"),
+      metric("mean_relative_length_error", 100, 2, "%"),
+      metric("recall", 100, 0, "%"), metric("precision", 100, 0, "%"), n);
 }
 
 }  // namespace
@@ -845,13 +1040,23 @@ std::string SuccessTable(const json& summary) {
       if (static_cast<int>(reasons.size()) == kReasonsPerCell) break;
       reasons.push_back(fmt::format("{} ({})", kind, count));
     }
+    // a rate over no run is "—" and why, not 0% or 100%
     const json& planning = m["planning_seconds"];
+    const std::string rate =
+        m["rate"].is_number()
+            ? fmt::format("{:.1f}%", 100 * m["rate"].get<double>())
+            : fmt::format("— ({})",
+                          m["null_reasons"].value("rate", "no value"));
+    const std::string ci = m["ci95"].is_array()
+                               ? fmt::format("[{:.1f}%, {:.1f}%]",
+                                             100 * m["ci95"][0].get<double>(),
+                                             100 * m["ci95"][1].get<double>())
+                               : "—";
     md += fmt::format(
-        "| {} | {} | {} | {:.1f}% | [{:.1f}%, {:.1f}%] | {} | {} |\n",
+        "| {} | {} | {} | {} | {} | {} | {} |\n",
         MdCell(name.get<std::string>()), m["runs"].get<int>(),
-        m["successes"].get<int>(), 100 * m["rate"].get<double>(),
-        100 * m["ci95"][0].get<double>(), 100 * m["ci95"][1].get<double>(),
-        planning.is_null() ? "-" : Fixed(planning["median"], 2),
+        m["successes"].get<int>(), MdCell(rate), ci,
+        planning.is_null() ? "—" : Fixed(planning["median"], 2),
         reasons.empty() ? "-"
                         : MdCell(fmt::format("{}", fmt::join(reasons, ", "))));
   }
@@ -952,7 +1157,8 @@ std::string SummaryMarkdown(const json& summary) {
 
 ReportOutput WriteReport(const ReportOptions& args) {
   const ResultFiles files = ReadResults(args.dir);
-  const json summary = Summarize(files.results, files.files);
+  const json summary =
+      Summarize(files.results, files.files, files.asked_models);
   const fs::path out = OutputDir(args);
 
   ReportOutput report;

@@ -1,6 +1,7 @@
 #include "scenarios/report.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -9,10 +10,13 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "scenarios/process.h"
 #include "scenarios/run_record.h"
 #include "scenarios/scenario.h"
 
@@ -142,7 +146,10 @@ std::vector<json> Batch() {
   const json tem_modelling = {{"modelling",
                                {{"mean_midpoint_distance", 0.010},
                                 {"mean_relative_length_error", 0.02},
-                                {"recall", 1.0}}}};
+                                {"mean_axis_offset", 0.003},
+                                {"max_axis_offset", 0.008},
+                                {"recall", 1.0},
+                                {"precision", 1.0}}}};
   const auto modelled = [](double midpoint, double recall,
                            double max_axis_offset = 0) {
     return json{{"modelling",
@@ -181,32 +188,37 @@ std::vector<json> Batch() {
 
 // ------------------------------------------------------ WilsonInterval --
 
+// the interval of runs > 0 trials, which has one
+Interval Wilson(int successes, int runs, double z = 1.959963984540054) {
+  const std::optional<Interval> ci = WilsonInterval(successes, runs, z);
+  EXPECT_TRUE(ci) << successes << "/" << runs;
+  return ci.value_or(Interval{});
+}
+
 TEST(Report, WilsonIntervalMatchesKnownValues) {
   // 95% Wilson intervals computed independently (Python, the textbook
   // formula) and quoted to 4 decimals
-  const Interval a = WilsonInterval(8, 10);
+  const Interval a = Wilson(8, 10);
   EXPECT_NEAR(a.lo, 0.4902, kFourDecimals);
   EXPECT_NEAR(a.hi, 0.9433, kFourDecimals);
-  const Interval b = WilsonInterval(0, 10);
+  const Interval b = Wilson(0, 10);
   EXPECT_EQ(b.lo, 0.0);  // exact by construction
   EXPECT_NEAR(b.hi, 0.2775, kFourDecimals);
-  const Interval c = WilsonInterval(10, 10);
+  const Interval c = Wilson(10, 10);
   EXPECT_NEAR(c.lo, 0.7225, kFourDecimals);
   EXPECT_EQ(c.hi, 1.0);  // the formula gives 1 - 1 ulp; we pin it
-  const Interval d = WilsonInterval(1, 3);
+  const Interval d = Wilson(1, 3);
   EXPECT_NEAR(d.lo, 0.0615, kFourDecimals);
   EXPECT_NEAR(d.hi, 0.7923, kFourDecimals);
-  // no runs: nothing is known
-  const Interval e = WilsonInterval(0, 0);
-  EXPECT_EQ(e.lo, 0.0);
-  EXPECT_EQ(e.hi, 1.0);
+  // no runs: nothing is known, so there is no interval (it was [0, 1])
+  EXPECT_FALSE(WilsonInterval(0, 0));
 }
 
 TEST(Report, WilsonIntervalContainsTheRateAndIsMonotone) {
   for (int n : {1, 2, 5, 10, 37, 100, 1000}) {
     Interval previous{-1, -1};
     for (int k = 0; k <= n; ++k) {
-      const Interval ci = WilsonInterval(k, n);
+      const Interval ci = Wilson(k, n);
       const double p = static_cast<double>(k) / n;
       EXPECT_LE(0.0, ci.lo);
       EXPECT_LE(ci.lo, p) << k << "/" << n;
@@ -217,7 +229,7 @@ TEST(Report, WilsonIntervalContainsTheRateAndIsMonotone) {
       EXPECT_GT(ci.hi, previous.hi) << k << "/" << n;
       // symmetric under swapping successes and failures; a few ulps of 1
       // from the subtraction 1 - hi
-      const Interval mirror = WilsonInterval(n - k, n);
+      const Interval mirror = Wilson(n - k, n);
       EXPECT_NEAR(ci.lo, 1 - mirror.hi, 4 * kEps) << k << "/" << n;
       previous = ci;
     }
@@ -225,13 +237,13 @@ TEST(Report, WilsonIntervalContainsTheRateAndIsMonotone) {
   // the same rate over more runs narrows the interval
   double width = 1;
   for (int n : {10, 100, 1000}) {
-    const Interval ci = WilsonInterval(n / 2, n);
+    const Interval ci = Wilson(n / 2, n);
     EXPECT_LT(ci.hi - ci.lo, width);
     width = ci.hi - ci.lo;
   }
   // a larger z widens it
-  const Interval z1 = WilsonInterval(8, 10, 1.0);
-  EXPECT_GT(z1.lo, WilsonInterval(8, 10).lo);
+  const Interval z1 = Wilson(8, 10, 1.0);
+  EXPECT_GT(z1.lo, Wilson(8, 10).lo);
 }
 
 TEST(Report, WilsonIntervalRejectsImpossibleCounts) {
@@ -263,7 +275,7 @@ TEST(Report, SummarizeCountsRatesAndFailureKinds) {
   EXPECT_EQ(truth["successes"], 3);
   EXPECT_EQ(truth["plan_found"], 4);
   EXPECT_NEAR(truth["rate"].get<double>(), 0.75, kEps);
-  const Interval ci = WilsonInterval(3, 4);
+  const Interval ci = Wilson(3, 4);
   EXPECT_NEAR(truth["ci95"][0].get<double>(), ci.lo, kSixDigits * ci.lo);
   EXPECT_NEAR(truth["ci95"][1].get<double>(), ci.hi, kSixDigits * ci.hi);
   EXPECT_EQ(truth["failures"], json({{"goal not reached", 1}}));
@@ -392,21 +404,26 @@ TEST(Report, SummarizeRejectsBadResults) {
 
 TEST(Report, CsvHasOneFixedFormatRowPerModel) {
   const std::string csv = SummaryCsv(Summarize(Batch()));
-  const Interval truth = WilsonInterval(3, 4);
-  const Interval tem = WilsonInterval(1, 5);
-  const Interval initial = WilsonInterval(0, 1);
-  const Interval a = WilsonInterval(1, 1);
-  // ties between failure kinds go to the alphabetically first
+  const Interval truth = Wilson(3, 4);
+  const Interval tem = Wilson(1, 5);
+  const Interval initial = Wilson(0, 1);
+  const Interval a = Wilson(1, 1);
+  // ties between failure kinds go to the alphabetically first; an empty
+  // cell has its reason in the last column
+  const std::string no_planning =
+      "\"planning_median_s, planning_p90_s: no run records a planning time\"";
   EXPECT_EQ(
-      csv, fmt::format(
-               "model,runs,successes,rate,ci95_lo,ci95_hi,plan_found,"
-               "planning_median_s,planning_p90_s,top_failure\n"
-               "truth,4,3,0.7500,{:.4f},{:.4f},4,2.500,3.700,goal not reached\n"
-               "initial,1,0,0.0000,{:.4f},{:.4f},0,,,unknown\n"
-               "tem,5,1,0.2000,{:.4f},{:.4f},2,15.000,19.000,missed grasp\n"
-               "/models/a.json,1,1,1.0000,{:.4f},{:.4f},0,,,\n",
-               truth.lo, truth.hi, initial.lo, initial.hi, tem.lo, tem.hi, a.lo,
-               a.hi));
+      csv,
+      fmt::format(
+          "model,runs,successes,rate,ci95_lo,ci95_hi,plan_found,plan_rate,"
+          "planning_median_s,planning_p90_s,top_failure,null_reasons\n"
+          "truth,4,3,0.7500,{:.4f},{:.4f},4,1.0000,2.500,3.700,goal not "
+          "reached,\n"
+          "initial,1,0,0.0000,{:.4f},{:.4f},0,0.0000,,,unknown,{}\n"
+          "tem,5,1,0.2000,{:.4f},{:.4f},2,0.4000,15.000,19.000,missed grasp,\n"
+          "/models/a.json,1,1,1.0000,{:.4f},{:.4f},0,0.0000,,,,{}\n",
+          truth.lo, truth.hi, initial.lo, initial.hi, no_planning, tem.lo,
+          tem.hi, a.lo, a.hi, no_planning));
   // a model name with a comma is quoted
   const std::string quoted =
       SummaryCsv(Summarize({Result("r", 0, "a,b", "success")}));
@@ -424,14 +441,89 @@ TEST(Report, MarkdownTablesNameModelsAndReasons) {
                        "goal not reached (1) |\n"))
       << md;
   EXPECT_TRUE(Contains(md, "| missed grasp | 0 | 0 | 2 | 0 |\n")) << md;
-  // the successful tem run records no axis offset, so none is printed
-  // (records before version 2 had a default of 0 mm there)
-  EXPECT_TRUE(Contains(md, "- tem: successes: midpoint ")) << md;
   EXPECT_TRUE(Contains(md,
-                       "midpoint 10.0 mm, length error 2.00%, recall 100% "
-                       "(n = 1)"))
+                       "- tem: successes: axis offset 3.0 mm mean, 8.0 mm "
+                       "largest; midpoint 10.0 mm, length error 2.00%, recall "
+                       "100%, precision 100% (n = 1); failures: "))
       << md;
   EXPECT_TRUE(Contains(md, "- truth vs tem: 4 cases, 2 differ")) << md;
+}
+
+// ------------------------------------------------------- zero runs --
+
+// what Summarize says of a model source that the batch asked for and that
+// has no valid result
+constexpr const char* kNoRuns =
+    "no valid run result of this model source, which the batch asked for";
+
+TEST(Report, ASourceWithoutRunsHasNoRateRatherThan0Or100Percent) {
+  const json s = Summarize(
+      ToRecords({Result("random", 0, "truth", "success", Planned(1.0))}), {},
+      {"tem", "truth"});
+  EXPECT_EQ(s["model_order"], json({"truth", "tem"}));
+  const json& tem = s["models"]["tem"];
+  EXPECT_EQ(tem["runs"], 0);
+  EXPECT_EQ(tem["successes"], 0);
+  for (const char* key : {"rate", "ci95", "plan_rate", "planning_seconds",
+                          "modelling_vs_success"}) {
+    EXPECT_TRUE(tem[key].is_null()) << key;
+    EXPECT_EQ(tem["null_reasons"][key], kNoRuns) << key;
+  }
+  // the source with a run is unchanged, and has nothing null but what its
+  // run did not record
+  EXPECT_EQ(s["models"]["truth"]["rate"], 1.0);
+  EXPECT_FALSE(s["models"]["truth"]["null_reasons"].contains("rate"));
+
+  // CSV: empty cells, the reason in null_reasons
+  EXPECT_TRUE(Contains(SummaryCsv(s),
+                       fmt::format("\ntem,0,0,,,,0,,,,,\"rate, ci95_lo, "
+                                   "ci95_hi, plan_rate, planning_median_s, "
+                                   "planning_p90_s: {}\"\n",
+                                   kNoRuns)))
+      << SummaryCsv(s);
+  // Markdown: a dash and the reason
+  const std::string md = SummaryMarkdown(s);
+  EXPECT_TRUE(Contains(
+      md, fmt::format("| tem | 0 | 0 | — ({}) | — | — | - |\n", kNoRuns)))
+      << md;
+}
+
+TEST(Report, AGroupOfNoRunsOrNoValuesHasNullMeansWithReasons) {
+  // tem: two successes, no failure; one run's model saw no member, so it
+  // has no recall; neither has a precision
+  const json none_visible = {
+      {"recall", nullptr},
+      {"null_reasons",
+       {{"recall", "no true member is visible in the cloud"},
+        {"precision", "the model has no members"}}}};
+  const json s = Summarize(
+      {Result(
+           "random", 0, "tem", "success",
+           {{"modelling",
+             {{"recall", 0.5},
+              {"null_reasons", {{"precision", "the model has no members"}}}}}}),
+       Result("random", 1, "tem", "success", {{"modelling", none_visible}})});
+  const json& mvs = s["models"]["tem"]["modelling_vs_success"];
+  // the recall of the one run that has one, counted as such
+  EXPECT_EQ(mvs["success"]["recall"], 0.5);
+  EXPECT_EQ(mvs["success"]["measured"]["recall"], 1);
+  EXPECT_EQ(mvs["success"]["runs"], 2);
+  EXPECT_TRUE(mvs["success"]["precision"].is_null());
+  EXPECT_EQ(mvs["success"]["null_reasons"]["precision"],
+            "none of the 2 runs has one: the model has no members");
+  // no run failed: nothing to average, and that is the reason
+  EXPECT_EQ(mvs["failure"]["runs"], 0);
+  EXPECT_TRUE(mvs["failure"]["recall"].is_null());
+  EXPECT_EQ(mvs["failure"]["null_reasons"]["recall"], "no run failed");
+  EXPECT_EQ(mvs["failure"]["null_reasons"]["largest_axis_offset"],
+            "no run failed");
+
+  const std::string md = SummaryMarkdown(s);
+  EXPECT_TRUE(Contains(md,
+                       "recall 50% (1 of 2 runs), precision — (none of "
+                       "the 2 runs has one: the model has no members)"))
+      << md;
+  EXPECT_TRUE(Contains(md, "; failures: — (no run failed)\n")) << md;
 }
 
 // ------------------------------------------------------- files, command --
@@ -501,6 +593,91 @@ TEST(Report, RunReportWritesTheSameFilesTwice) {
   // the same inputs give byte-identical outputs
   WriteReport(args);
   EXPECT_EQ(ReadFile(out / "summary.json"), summary);
+  fs::remove_all(dir);
+}
+
+TEST(Report, TheSourcesEvalWasAskedForAreReportedWithoutResults) {
+  // eval was asked for truth and tem; only truth's result is there (tem's
+  // were lost): tem is a source of 0 runs, not a missing row
+  const fs::path dir = TempDir("asked");
+  fs::create_directories(dir / "runs");
+  WriteFile(dir / "runs" / "random__s0__truth.json",
+            RunRecordToJson(ToRecord(Batch()[0])));
+  WriteFile(dir / "eval.json",
+            R"({"args": {"models": "truth,tem"}, "runs_total": 2})");
+  ReportOptions args;
+  args.dir = dir.string();
+  args.plots = false;
+  WriteReport(args);
+  const json s = json::parse(ReadFile(dir / "summary.json"));
+  EXPECT_EQ(s["model_order"], json({"truth", "tem"}));
+  EXPECT_EQ(s["models"]["tem"]["runs"], 0);
+  EXPECT_EQ(s["models"]["tem"]["null_reasons"]["rate"], kNoRuns);
+  // an eval record that cannot be read is named, and the rest reported
+  WriteFile(dir / "eval.shard-0-of-2.json", "{");
+  const ResultFiles files = ReadResults(dir.string());
+  EXPECT_EQ(files.asked_models, (std::vector<std::string>{"tem", "truth"}));
+  ASSERT_EQ(files.skipped.size(), 1u);
+  EXPECT_TRUE(Contains(files.skipped[0],
+                       "eval.shard-0-of-2.json: not an "
+                       "eval record"))
+      << files.skipped[0];
+  fs::remove_all(dir);
+}
+
+// the titles of a gnuplot script's plot clauses (title '...')
+std::vector<std::string> Titles(const std::string& script) {
+  std::vector<std::string> titles;
+  for (size_t at = script.find("title '"); at != std::string::npos;
+       at = script.find("title '", at + 1)) {
+    const size_t end = script.find('\'', at + 7);
+    titles.push_back(script.substr(at + 7, end - at - 7));
+  }
+  return titles;
+}
+
+TEST(Report, PlotsHaveAnXAxisTitleAndAKeyEntryPerModelSource) {
+  const fs::path dir = TempDir("plots");
+  fs::create_directories(dir / "runs");
+  for (const json& r : Batch()) {
+    std::string name = r["run_id"];
+    std::replace(name.begin(), name.end(), '/', '_');
+    WriteFile(dir / "runs" / (name + ".json"), RunRecordToJson(ToRecord(r)));
+  }
+  ReportOptions args;
+  args.dir = dir.string();
+  const ReportOutput report = WriteReport(args);
+  const auto has = [](const std::vector<std::string>& v, const std::string& x) {
+    return std::find(v.begin(), v.end(), x) != v.end();
+  };
+  // each plot's model sources: every source for the success rates; those
+  // with a planning time (truth, tem) and a max axis offset (tem) for the
+  // others
+  const std::map<std::string, std::vector<std::string>> sources = {
+      {"success_rates", {"truth", "initial", "tem", "/models/a.json"}},
+      {"planning_times", {"truth", "tem"}},
+      {"modelling_error_vs_success", {"tem"}}};
+  for (const auto& [name, models] : sources) {
+    SCOPED_TRACE(name);
+    const std::string script = ReadFile(dir / "plots" / (name + ".gp"));
+    EXPECT_TRUE(Contains(script, "\nset xlabel '")) << script;
+    EXPECT_FALSE(Contains(script, "unset key")) << script;
+    const std::vector<std::string> titles = Titles(script);
+    for (const std::string& model : models)
+      EXPECT_TRUE(has(titles, model)) << model << " has no key entry";
+    // a source that is not in the plot has no key entry either
+    if (name != "success_rates") EXPECT_FALSE(has(titles, "initial"));
+    // gnuplot draws every script that it is given
+    if (!FindProgram("gnuplot").empty()) {
+      EXPECT_TRUE(has(report.written, "plots/" + name + ".png"))
+          << fmt::format("{}", fmt::join(report.written, ", "));
+    }
+  }
+  // the outcomes' symbols have key entries too
+  const std::vector<std::string> outcome_titles =
+      Titles(ReadFile(dir / "plots" / "modelling_error_vs_success.gp"));
+  EXPECT_TRUE(has(outcome_titles, "success"));
+  EXPECT_TRUE(has(outcome_titles, "failure"));
   fs::remove_all(dir);
 }
 

@@ -85,18 +85,24 @@ struct CloudInfo {
 /// Writes a model's files into `dir`: initial.json and members.json (the
 /// truss schema), report.json (parameters, points, planes, cylinders, what
 /// TEM did, timings and, with an evaluation, the errors per member) and,
-/// with an evaluation, metrics.csv and figures/*.png (gnuplot, when it is
-/// installed). Throws models::FileError when a file cannot be written.
+/// with an evaluation, metrics.csv and per metric figures/<metric>.gp and
+/// (when gnuplot is installed) figures/<metric>.png. A metric with nothing
+/// to measure is null in report.json with its reason in the object's
+/// null_reasons, an empty cell in metrics.csv with its reason in the row's
+/// null_reasons column, and no bar in a figure. Throws models::FileError
+/// when a file cannot be written.
 void WriteModelOutputs(const std::filesystem::path& dir, const Modelled& m,
                        const ModellingConfig& config, const CloudInfo& cloud);
 
 /// The model's stage timings.
 ModelTimings ModelTimingsOf(const Modelled& m);
 
-/// One line per modelling stage, for a log.
+/// One line per modelling stage, for a log, and one per evaluated model
+/// (a metric without a value is "—" and its reason).
 std::string ModelSummary(const Modelled& m);
 
-/// The averages of an evaluation.
+/// The ratios and averages of an evaluation; one with nothing to measure
+/// is empty, with the evaluation's reason in null_reasons.
 ModelQuality QualityOf(const tem::Evaluation& e);
 
 /// The height of the ground seen by the modelling: the lowest

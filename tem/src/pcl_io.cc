@@ -1,14 +1,20 @@
 // PCD and PLY reading and writing with PCL.
 #include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <pcl/PCLPointCloud2.h>
 #include <pcl/console/print.h>
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <string>
 #include <system_error>
+#include <vector>
 
 #include "pcl_conversions.h"
 #include "tem/point_cloud.h"
@@ -32,62 +38,186 @@ Format FormatOf(const std::filesystem::path& path) {
       path.string(), path.extension().string()));
 }
 
-using PclCloud = pcl::PointCloud<pcl::PointXYZ>;
+// the type of a field as the file's format spells it (PCD: TYPE and SIZE;
+// PLY: the property type), for messages
+std::string TypeName(const pcl::PCLPointField& field, Format format) {
+  struct Name {
+    std::uint8_t datatype;
+    const char* pcd;
+    const char* ply;
+  };
+  using F = pcl::PCLPointField;
+  static constexpr Name kNames[] = {
+      {F::INT8, "TYPE I SIZE 1", "char"},
+      {F::UINT8, "TYPE U SIZE 1", "uchar"},
+      {F::INT16, "TYPE I SIZE 2", "short"},
+      {F::UINT16, "TYPE U SIZE 2", "ushort"},
+      {F::INT32, "TYPE I SIZE 4", "int"},
+      {F::UINT32, "TYPE U SIZE 4", "uint"},
+      {F::INT64, "TYPE I SIZE 8", "int64"},
+      {F::UINT64, "TYPE U SIZE 8", "uint64"},
+      {F::FLOAT32, "TYPE F SIZE 4", "float"},
+      {F::FLOAT64, "TYPE F SIZE 8", "double"},
+  };
+  for (const Name& n : kNames) {
+    if (n.datatype == field.datatype) {
+      return format == Format::kPcd ? n.pcd : n.ply;
+    }
+  }
+  return fmt::format("PCL datatype {}", field.datatype);
+}
 
-// reads a PCD file into `cloud`, after its header says it is one with x, y,
+// where one coordinate lies in a point's bytes, and its precision
+struct Coordinate {
+  std::size_t offset{0};
+  bool is_double{false};
+};
+using Xyz = std::array<Coordinate, 3>;
+
+const pcl::PCLPointField* FindField(const pcl::PCLPointCloud2& cloud,
+                                    const std::string& name) {
+  for (const pcl::PCLPointField& f : cloud.fields) {
+    if (f.name == name) return &f;
+  }
+  return nullptr;
+}
+
+// throws CloudError naming the coordinates that `cloud` lacks and listing
+// the fields it has (as PCL names them: PLY's nx becomes normal_x,
+// red/green/blue become rgb)
+void RequireXyz(const pcl::PCLPointCloud2& cloud,
+                const std::filesystem::path& path) {
+  std::vector<std::string> missing;
+  for (const char* name : {"x", "y", "z"}) {
+    if (!FindField(cloud, name)) missing.emplace_back(name);
+  }
+  if (missing.empty()) return;
+  std::vector<std::string> names;
+  for (const auto& f : cloud.fields) names.push_back(f.name);
+  const std::string has = names.empty()
+                              ? std::string("no fields at all")
+                              : fmt::format("{}", fmt::join(names, " "));
+  throw CloudError(fmt::format("{}: no {} field{}; it has: {}", path.string(),
+                               fmt::join(missing, ", "),
+                               missing.size() > 1 ? "s" : "", has));
+}
+
+// the x, y and z fields of the file's points; throws CloudError when one
+// is missing (RequireXyz), or cannot hold a coordinate (naming its type)
+Xyz CoordinateFields(const pcl::PCLPointCloud2& cloud, Format format,
+                     const std::filesystem::path& path) {
+  RequireXyz(cloud, path);
+  Xyz xyz;
+  for (int axis = 0; axis < 3; ++axis) {
+    const std::string name(1, "xyz"[axis]);
+    const pcl::PCLPointField* field = FindField(cloud, name);
+    const bool is_float = field->datatype == pcl::PCLPointField::FLOAT32;
+    const bool is_double = field->datatype == pcl::PCLPointField::FLOAT64;
+    if (!is_float && !is_double) {
+      throw CloudError(fmt::format(
+          "{}: field {} is {}; a coordinate must be {}", path.string(), name,
+          TypeName(*field, format),
+          format == Format::kPcd ? "TYPE F SIZE 4 or 8" : "float or double"));
+    }
+    if (field->count != 1) {
+      throw CloudError(fmt::format(
+          "{}: field {} has {} values per point; a coordinate has 1",
+          path.string(), name, field->count));
+    }
+    const std::size_t size = is_double ? sizeof(double) : sizeof(float);
+    if (field->offset + size > cloud.point_step) {
+      throw CloudError(fmt::format(
+          "{}: field {} lies outside the point ({} bytes at offset {} of "
+          "{})",
+          path.string(), name, size, field->offset, cloud.point_step));
+    }
+    xyz[axis] = {field->offset, is_double};
+  }
+  return xyz;
+}
+
+// reads a PCD file, after its header says that it is one with usable x, y,
 // z fields; throws CloudError
-void ReadPcd(const std::filesystem::path& path, PclCloud* cloud) {
+pcl::PCLPointCloud2 ReadPcd(const std::filesystem::path& path) {
   pcl::PCDReader reader;
-  pcl::PCLPointCloud2 header;
+  pcl::PCLPointCloud2 cloud;
   Eigen::Vector4f origin;
   Eigen::Quaternionf orientation;
   int version = 0, data_type = 0;
   unsigned int data_idx = 0;
-  if (reader.readHeader(path.string(), header, origin, orientation, version,
-                        data_type, data_idx) < 0) {
+  if (reader.readHeader(path.string(), cloud, origin, orientation, version,
+                        data_type, data_idx) < 0 ||
+      cloud.fields.empty()) {
     throw CloudError(fmt::format(
-        "{}: not a PCD file (its header could not be parsed)", path.string()));
+        "{}: not a PCD file (no valid header with FIELDS, SIZE, TYPE, "
+        "WIDTH, POINTS and DATA lines)",
+        path.string()));
   }
-  bool has_xyz = false;
-  for (const auto& f : header.fields) has_xyz |= f.name == "x";
-  if (header.fields.empty()) {
-    throw CloudError(fmt::format(
-        "{}: not a PCD file (no FIELDS line in its header)", path.string()));
-  }
-  if (!has_xyz) {
-    throw CloudError(
-        fmt::format("{}: the PCD file has no x, y, z fields", path.string()));
-  }
-  // PCL indexes the first point of an empty cloud: skip the read
-  int rc = 0;
-  if (header.width * header.height > 0) rc = reader.read(path.string(), *cloud);
-  if (rc < 0) {
+  CoordinateFields(cloud, Format::kPcd, path);
+  // PCL indexes the first point of an empty cloud: the header is the cloud
+  const std::size_t points = std::size_t{cloud.width} * cloud.height;
+  if (points > 0 && reader.read(path.string(), cloud) < 0) {
     throw CloudError(fmt::format(
         "{}: the PCD data could not be read (truncated or corrupt: the "
         "header announces {} points)",
-        path.string(), header.width * header.height));
+        path.string(), points));
   }
+  return cloud;
 }
 
-// reads a PLY file into `cloud`; throws CloudError
-void ReadPly(const std::filesystem::path& path, PclCloud* cloud) {
+// reads a PLY file's vertices; throws CloudError
+pcl::PCLPointCloud2 ReadPly(const std::filesystem::path& path) {
   pcl::PLYReader reader;
-  // as for PCD: PCL indexes the first vertex of an empty cloud
-  std::ifstream in(path, std::ios::binary);
-  std::string line;
-  bool empty = false;
-  while (std::getline(in, line) && line.rfind("end_header", 0) != 0) {
-    empty |= line.rfind("element vertex 0", 0) == 0 &&
-             line.find_first_not_of(" \r", 16) == std::string::npos;
-  }
-  int rc = 0;
-  if (!empty) rc = reader.read(path.string(), *cloud);
-  if (rc < 0) {
+  pcl::PCLPointCloud2 cloud;
+  if (reader.read(path.string(), cloud) < 0) {
     throw CloudError(fmt::format(
-        "{}: the PLY file could not be read (truncated, corrupt, or without "
-        "x, y, z vertex properties)",
+        "{}: the PLY file could not be read (not a PLY file, or truncated or "
+        "corrupt)",
         path.string()));
   }
+  return cloud;
+}
+
+// reads one coordinate of a point from its bytes, rounded to float
+float CoordinateAt(const std::uint8_t* point, const Coordinate& c) {
+  if (c.is_double) {
+    double v;
+    std::memcpy(&v, point + c.offset, sizeof v);
+    return static_cast<float>(v);
+  }
+  float v;
+  std::memcpy(&v, point + c.offset, sizeof v);
+  return v;
+}
+
+// the finite points of `cloud` (row by row); the others are counted in
+// `dropped`. Throws CloudError when the data is shorter than its header says.
+PointCloud FinitePoints(const pcl::PCLPointCloud2& cloud, const Xyz& xyz,
+                        const std::filesystem::path& path, size_t* dropped) {
+  const std::size_t rows = cloud.height, cols = cloud.width;
+  if (rows * cols > 0 && (cloud.row_step < cols * cloud.point_step ||
+                          cloud.data.size() < rows * cloud.row_step)) {
+    throw CloudError(fmt::format(
+        "{}: the data holds {} bytes; its header announces {} points of {} "
+        "bytes (truncated or corrupt)",
+        path.string(), cloud.data.size(), rows * cols, cloud.point_step));
+  }
+  PointCloud out;
+  out.points.reserve(rows * cols);
+  *dropped = 0;
+  for (std::size_t row = 0; row < rows; ++row) {
+    const std::uint8_t* p = cloud.data.data() + row * cloud.row_step;
+    for (std::size_t col = 0; col < cols; ++col, p += cloud.point_step) {
+      const Eigen::Vector3f q(CoordinateAt(p, xyz[0]), CoordinateAt(p, xyz[1]),
+                              CoordinateAt(p, xyz[2]));
+      if (q.allFinite()) {
+        out.points.push_back(q);
+      } else {
+        ++*dropped;
+      }
+    }
+  }
+  return out;
 }
 
 }  // namespace
@@ -103,26 +233,23 @@ PointCloud ReadCloud(const std::filesystem::path& path, CloudReadInfo* info) {
   }
   // PCL prints its own errors to stderr; ours say the same with the file
   pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
-  PclCloud cloud;
-  if (format == Format::kPcd) {
-    ReadPcd(path, &cloud);
-  } else {
-    ReadPly(path, &cloud);
-  }
-  // the finite points; the others are counted
-  PointCloud out;
-  out.points.reserve(cloud.size());
+  const pcl::PCLPointCloud2 cloud =
+      format == Format::kPcd ? ReadPcd(path) : ReadPly(path);
+  // PCL's typed conversion (fromPCLPointCloud2 into PointXYZ) matches
+  // fields by datatype too and leaves double x, y, z at 0: convert here
+  const Xyz xyz = CoordinateFields(cloud, format, path);
   size_t dropped = 0;
-  for (const pcl::PointXYZ& p : cloud.points) {
-    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) {
-      out.points.push_back(p.getVector3fMap());
-    } else {
-      ++dropped;
-    }
-  }
+  PointCloud out = FinitePoints(cloud, xyz, path, &dropped);
+  const size_t in_file = std::size_t{cloud.width} * cloud.height;
   if (info) {
-    info->points_in_file = cloud.size();
+    info->points_in_file = in_file;
     info->dropped_nonfinite = dropped;
+    info->warnings.clear();
+    if (2 * dropped > in_file) {
+      info->warnings.push_back(
+          fmt::format("{}: {} of {} points are not finite and were dropped",
+                      path.string(), dropped, in_file));
+    }
   }
   return out;
 }

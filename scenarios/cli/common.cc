@@ -1,6 +1,7 @@
 #include "common.h"
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -76,6 +77,13 @@ std::string ResolveScenario(const std::string& arg) {
 scenarios::Scenario Load(const std::string& arg,
                          std::optional<std::uint64_t> seed) {
   return scenarios::LoadScenario(ResolveScenario(arg), seed);
+}
+
+tem::PointCloud ReadCloudAndWarn(const std::string& path,
+                                 tem::CloudReadInfo* info) {
+  tem::PointCloud cloud = tem::ReadCloud(path, info);
+  for (const std::string& w : info->warnings) spdlog::warn("{}", w);
+  return cloud;
 }
 
 CLI::Validator IntegerIn(long long lo, long long hi, const std::string& what) {

@@ -13,6 +13,11 @@
 #include "scenarios/scenario.h"
 #include "sensors/sensor_config.h"
 
+namespace climb::tem {
+struct PointCloud;
+struct CloudReadInfo;
+}  // namespace climb::tem
+
 namespace climb::cli {
 
 inline constexpr int kExitBadInput = 2;
@@ -29,6 +34,12 @@ std::string ResolveScenario(const std::string& arg);
 /// `seed` replaces the scenario's seed (see scenarios::LoadScenario).
 scenarios::Scenario Load(const std::string& arg,
                          std::optional<std::uint64_t> seed = std::nullopt);
+
+/// Reads a PCD/PLY cloud (tem::ReadCloud) and prints the reader's warnings
+/// (e.g. most points not finite) through spdlog, so that every subcommand
+/// that reads a cloud says the same. Throws tem::CloudError.
+tem::PointCloud ReadCloudAndWarn(const std::string& path,
+                                 tem::CloudReadInfo* info);
 
 /// A CLI11 validator for an integer option in [lo, hi], with a plain
 /// message ("'x' is not allowed; expected <what>").

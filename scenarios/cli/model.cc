@@ -28,7 +28,7 @@ int RunModel(const ModelArgs& a) {
   std::optional<models::Truss> truth;
   if (!a.truth.empty()) truth = models::ReadTrussFile(a.truth);
   tem::CloudReadInfo info;
-  const tem::PointCloud cloud = tem::ReadCloud(a.cloud, &info);
+  const tem::PointCloud cloud = ReadCloudAndWarn(a.cloud, &info);
   scenarios::StagedOutputDir out(a.out);
   const scenarios::Modelled m =
       scenarios::ModelCloud(cloud, config, truth ? &*truth : nullptr);

@@ -214,6 +214,11 @@ printf 'VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\
 expect_exit 0 "NaN cloud gives an empty model" -- "$bin" model "$work/nan.pcd" --out "$work/m4"
 expect_text "NaN points are counted" "1 NaN/inf points dropped"
 expect_text "empty model says why" "empty model:"
+grep -q "not finite" "$work/out.txt" && fail "half NaN is not most: no warning expected" \
+  || pass "half NaN: no warning"
+printf 'VERSION 0.7\nFIELDS x y z\nSIZE 8 8 8\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 4\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 4\nDATA ascii\nnan nan nan\n1 2 3\nnan 0 0\n0 0 nan\n' > "$work/nan3.pcd"
+expect_exit 0 "mostly NaN cloud" -- "$bin" model "$work/nan3.pcd" --out "$work/m4b"
+expect_text "mostly NaN cloud warns with the count" "warning $work/nan3.pcd: 3 of 4 points are not finite and were dropped"
 expect_exit 2 "model of a missing cloud" -- "$bin" model "$work/none.pcd" --out "$work/m5"
 expect_text "missing cloud named" "none.pcd: no such file"
 printf 'tem:\n  lambda: 2.5\n  epsilom: 0.5\n' > "$work/tem.yaml"

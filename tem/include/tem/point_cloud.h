@@ -26,7 +26,8 @@ struct PointCloud {
 /// What ReadCloud found besides the points.
 struct CloudReadInfo {
   size_t points_in_file{0};     // as the header says (width × height)
-  size_t dropped_nonfinite{0};  // NaN or infinite points removed
+  size_t dropped_nonfinite{0};  // NaN or infinite points removed (a double
+                                // beyond float's range is infinite here)
   /// Things the user should hear about, each naming the file; tem has no
   /// logger, the caller prints them. Today: more than half of the points
   /// were not finite ("scan.pcd: 1500000 of 2000000 points are not finite

@@ -94,10 +94,10 @@ void RequireXyz(const pcl::PCLPointCloud2& cloud,
   if (missing.empty()) return;
   std::vector<std::string> names;
   for (const auto& f : cloud.fields) names.push_back(f.name);
-  const std::string has = names.empty()
-                              ? std::string("no fields at all")
-                              : fmt::format("{}", fmt::join(names, " "));
-  throw CloudError(fmt::format("{}: no {} field{}; it has: {}", path.string(),
+  const std::string has =
+      names.empty() ? std::string("it has no fields")
+                    : fmt::format("it has: {}", fmt::join(names, " "));
+  throw CloudError(fmt::format("{}: no {} field{}; {}", path.string(),
                                fmt::join(missing, ", "),
                                missing.size() > 1 ? "s" : "", has));
 }

@@ -238,6 +238,13 @@ TEST(CloudIo, FileWithoutCoordinatesNamesTheFieldsItHas) {
          "POINTS 1\nDATA ascii\n1 2 3\n";
   EXPECT_EQ(ErrorOf(d / "flat.pcd"),
             (d / "flat.pcd").string() + ": no z field; it has: x y intensity");
+  // a mesh without vertices has no fields at all
+  std::ofstream(d / "faces.ply")
+      << "ply\nformat ascii 1.0\nelement face 0\n"
+         "property list uchar int vertex_indices\nend_header\n";
+  EXPECT_EQ(
+      ErrorOf(d / "faces.ply"),
+      (d / "faces.ply").string() + ": no x, y, z fields; it has no fields");
 }
 
 // a PCD header with these FIELDS, SIZE, TYPE and COUNT lines and one point

@@ -666,7 +666,9 @@ TEST(Report, PlotsHaveAnXAxisTitleAndAKeyEntryPerModelSource) {
     for (const std::string& model : models)
       EXPECT_TRUE(has(titles, model)) << model << " has no key entry";
     // a source that is not in the plot has no key entry either
-    if (name != "success_rates") EXPECT_FALSE(has(titles, "initial"));
+    if (name != "success_rates") {
+      EXPECT_FALSE(has(titles, "initial"));
+    }
     // gnuplot draws every script that it is given
     if (!FindProgram("gnuplot").empty()) {
       EXPECT_TRUE(has(report.written, "plots/" + name + ".png"))

@@ -29,9 +29,11 @@ struct PlannerOptions {
   /// Cost of a step: 1 + motion_cost × |Δq|₂ (rad), so the search finds the
   /// fewest steps and, among those, the least joint motion.
   double motion_cost{0.02};
-  /// A* weight on the heuristic: 1 finds the fewest steps (the heuristic is
-  /// admissible); larger weights search greedily toward the goal and find
-  /// plans at most `heuristic_weight` times longer, much faster.
+  /// A* weight on the heuristic. The hop count is a lower bound on the
+  /// steps left, but the search raises a grasp's estimate from what its
+  /// expansion found (see PlanClimb), so even 1 does not guarantee the
+  /// fewest steps; larger weights search more greedily toward the goal,
+  /// much faster, for longer plans.
   double heuristic_weight{3.0};
   /// A step's first OMPL call may spend this many validity checks (0: the
   /// motion options' max_checks). When it runs out, the step is not dropped
@@ -101,8 +103,10 @@ struct PlanResult {
 /// either gripper as base), each edge checked by MotionPlanner only when the
 /// search reaches it; a failed edge is dropped and the search goes on. The
 /// heuristic is the number of reach-limited hops from the nearer gripper to
-/// the goal over the candidates (admissible: a step moves the nearer
-/// gripper's hop count down by at most one). No plan is a result (found =
+/// the goal over the candidates (a lower bound: a step moves the nearer
+/// gripper's hop count down by at most one), raised for a grasp the search
+/// has expanded to what that expansion learned, so that it leaves a region
+/// the hop count misjudged; the search is therefore not optimal. No plan is a result (found =
 /// false, reason set), not an error. Throws std::invalid_argument for bad
 /// options or a start that does not fit the truss.
 PlanResult PlanClimb(const models::Truss& truss,

@@ -106,9 +106,10 @@ struct PlanResult {
 /// the goal over the candidates (a lower bound: a step moves the nearer
 /// gripper's hop count down by at most one), raised for a grasp the search
 /// has expanded to what that expansion learned, so that it leaves a region
-/// the hop count misjudged; the search is therefore not optimal. No plan is a result (found =
-/// false, reason set), not an error. Throws std::invalid_argument for bad
-/// options or a start that does not fit the truss.
+/// the hop count misjudged; so the fewest steps are not guaranteed. No plan is
+/// a result (found = false, reason set), not an error. Throws
+/// std::invalid_argument for bad options or a start that does not fit the
+/// truss.
 PlanResult PlanClimb(const models::Truss& truss,
                      const models::RobotPlacement& start,
                      const Eigen::Vector3d& goal, double goal_tolerance,

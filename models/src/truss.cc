@@ -328,7 +328,8 @@ Truss TrussFromJson(const std::string& text, const std::string& source) {
   json root;
   try {
     root = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
+    // a syntax error, or a number beyond double's range (out_of_range 406)
     throw TrussError(fmt::format("{}: not valid JSON: {}", source, e.what()));
   }
   CheckKeys(root, {"members", "linkers", "ground_height"}, source);

@@ -209,6 +209,13 @@ TEST(TrussJson, BadInputNamesSourceAndField) {
       std::string::npos);
   EXPECT_NE(message(R"({"linkers": []})").find("missing key 'members'"),
             std::string::npos);
+  // found by fuzzing (tests/fuzz/corpus/truss_fuzz/regress-*): a number
+  // beyond double's range is nlohmann's out_of_range, not a parse_error,
+  // and escaped TrussFromJson as such
+  EXPECT_NE(message(R"({"members": [], "ground_height": 1e400})")
+                .find("in.json: not valid JSON: [json.exception.out_of_range."
+                      "406] number overflow parsing '1e400'"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -3,7 +3,9 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -327,6 +329,75 @@ json FullShape() {
   return RecordJson(r);
 }
 
+// A record with every part there is, the optional ones and one executed
+// step included: each number of the schema as the JSON type its C++ type
+// is written as (an int a signed integer, a std::uint64_t an unsigned one,
+// a double a float).
+json EveryPartShape() {
+  RunRecord r = {};
+  r.failure.emplace().step = 0;
+  r.failure->member = "";
+  r.plan.emplace();
+  r.execution.emplace().steps.emplace_back();
+  r.modelling.emplace();
+  r.stages.scan.emplace();
+  r.stages.map.emplace().ate_rmse = 0.0;
+  r.stages.map->ate_max = 0.0;
+  r.stages.model.emplace();
+  r.video.emplace();
+  r.timings = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  r.eval.emplace().work = "";
+  r.eval->exit_code = 0;
+  r.eval->signal = 0;
+  return RecordJson(r);
+}
+
+// What is wrong with the first integer field of `given` that does not hold
+// an integer its C++ type can take (`shape` is EveryPartShape()): "path:
+// value is not allowed; expected ...", "" when every one does. nlohmann
+// converts a float to an int with a cast, undefined beyond the int's range,
+// and wraps a negative or too large integer silently. Other types are left
+// to the reader's type check.
+std::string FirstBadInteger(const json& shape, const json& given,
+                            const std::string& path) {
+  const std::string where = path.empty() ? "(the record)" : path;
+  if (shape.is_number_unsigned()) {
+    if (!given.is_number() || given.is_number_unsigned()) return "";
+    return fmt::format("{}: {} is not allowed; expected an integer in [0, {}]",
+                       where, given.dump(),
+                       std::numeric_limits<std::uint64_t>::max());
+  }
+  if (shape.is_number_integer()) {
+    constexpr auto lo = std::numeric_limits<int>::min();
+    constexpr auto hi = std::numeric_limits<int>::max();
+    if (!given.is_number()) return "";
+    if (given.is_number_unsigned() && given.get<std::uint64_t>() <= hi)
+      return "";
+    if (given.is_number_integer() && !given.is_number_unsigned() &&
+        given.get<std::int64_t>() >= lo && given.get<std::int64_t>() <= hi)
+      return "";
+    return fmt::format("{}: {} is not allowed; expected an integer in [{}, {}]",
+                       where, given.dump(), lo, hi);
+  }
+  if (shape.is_object() && given.is_object()) {
+    for (const auto& [key, value] : shape.items()) {
+      const auto it = given.find(key);
+      if (it == given.end()) continue;
+      const std::string bad =
+          FirstBadInteger(value, *it, path.empty() ? key : path + "." + key);
+      if (!bad.empty()) return bad;
+    }
+  }
+  if (shape.is_array() && !shape.empty() && given.is_array()) {
+    for (size_t i = 0; i < given.size(); ++i) {
+      const std::string bad =
+          FirstBadInteger(shape[0], given[i], fmt::format("{}[{}]", path, i));
+      if (!bad.empty()) return bad;
+    }
+  }
+  return "";
+}
+
 }  // namespace
 
 std::string RunRecordToJson(const RunRecord& record) {
@@ -337,7 +408,8 @@ RunRecord ParseRunRecord(const std::string& text, const std::string& source) {
   json j;
   try {
     j = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
+    // a syntax error, or a number beyond double's range (out_of_range 406)
     throw RunRecordError(fmt::format(
         "{}: not a run record: it is not JSON ({})", source, e.what()));
   }
@@ -356,6 +428,12 @@ RunRecord ParseRunRecord(const std::string& text, const std::string& source) {
         source, version == j.end() ? "missing" : version->dump(),
         kRunRecordSchemaVersion,
         version == j.end() ? "" : SinceVersion(*version)));
+  }
+  static const json kEveryPart = EveryPartShape();
+  const std::string bad_integer = FirstBadInteger(kEveryPart, j, "");
+  if (!bad_integer.empty()) {
+    throw RunRecordError(
+        fmt::format("{}: not a valid run record: {}", source, bad_integer));
   }
   RunRecord r;
   try {

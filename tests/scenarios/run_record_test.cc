@@ -237,5 +237,65 @@ TEST(RunRecord, TruncatedTextAndUnknownOutcomesAreRefused) {
   EXPECT_THROW(ReadRunRecord("/nonexistent/report.json"), RunRecordError);
 }
 
+// The message of the RunRecordError that parsing FullRecord's JSON with
+// `from` replaced by `to` throws ("" when it is read).
+std::string ErrorWith(const std::string& from, const std::string& to) {
+  std::string text = RunRecordToJson(FullRecord());
+  const size_t at = text.find(from);
+  if (at == std::string::npos) return "'" + from + "' is not in the record";
+  text.replace(at, from.size(), to);
+  try {
+    ParseRunRecord(text, "runs/x.json");
+  } catch (const RunRecordError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// Found by fuzzing (tests/fuzz/corpus/run_record_fuzz/regress-*): nlohmann
+// converts a float to an int field with a cast, undefined behaviour beyond
+// int's range (UBSan stopped on "ompl_calls": 3.3e31), and wraps a negative
+// seed or a too large count silently. Each is refused, naming the field.
+TEST(RunRecord, AnIntegerFieldTakesOnlyAnIntegerOfItsType) {
+  const struct {
+    std::string from, to, message;
+  } cases[] = {
+      {"\"ompl_calls\": 12", "\"ompl_calls\": 33333333333333333333333333",
+       "runs/x.json: not a valid run record: plan.ompl_calls: "
+       "3.3333333333333335e+25 is "
+       "not allowed; expected an integer in [-2147483648, 2147483647]"},
+      {"\"steps\": 8", "\"steps\": 2.5", "plan.steps: 2.5 is not allowed"},
+      {"\"steps\": 8", "\"steps\": 2147483648",
+       "plan.steps: 2147483648 is not allowed"},
+      {"\"touches\": 2", "\"touches\": -1e10",
+       "execution.steps[0].touches: -10000000000.0 is not allowed"},
+      {"\"step\": 3", "\"step\": 3.5", "failure.step: 3.5 is not allowed"},
+      {"\"exit_code\": 0", "\"exit_code\": 1e300",
+       "exit_code: 1e+300 is not allowed"},
+      {"\"seed\": 4294967295", "\"seed\": -1",
+       "seed: -1 is not allowed; expected an integer in [0, "
+       "18446744073709551615]"},
+      {"\"bytes\": 123456789012", "\"bytes\": 1.5",
+       "stages.scan.bytes: 1.5 is not allowed"},
+  };
+  for (const auto& c : cases) {
+    const std::string what = ErrorWith(c.from, c.to);
+    EXPECT_NE(what.find(c.message), std::string::npos)
+        << c.to << " gave: " << what;
+  }
+  // the largest values of the types are read
+  EXPECT_EQ(ErrorWith("\"steps\": 8", "\"steps\": -2147483648"), "");
+  EXPECT_EQ(ErrorWith("\"seed\": 4294967295", "\"seed\": 18446744073709551615"),
+            "");
+}
+
+// Found by fuzzing: a number beyond double's range is nlohmann's
+// out_of_range, not a parse_error, and escaped the reader as such.
+TEST(RunRecord, ANumberBeyondDoublesRangeIsNotJson) {
+  EXPECT_NE(ErrorWith("\"seconds\": 0.51", "\"seconds\": 1e400")
+                .find("runs/x.json: not a run record: it is not JSON ("),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace climb::scenarios

@@ -6,9 +6,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <utility>
 
 #include "models/files.h"
 
@@ -84,9 +86,36 @@ std::vector<std::uint8_t> EncodeGrey16(const std::vector<std::uint16_t>& values,
   return EncodePng(raw.data(), w, h, 1, 16);
 }
 
+// The largest image the reader decodes, per side: CameraIntrinsics' limit.
+constexpr unsigned kMaxPngSide = 8192;
+
+// A PNG's width and height from its header, before anything is decoded:
+// lodepng allocates the whole image up front, so a file of 100 bytes that
+// claims to be 60000x60000 would cost 7 GB.
+std::pair<unsigned, unsigned> PngSize(const std::vector<std::uint8_t>& png,
+                                      const std::string& source) {
+  unsigned w = 0, h = 0;
+  LodePNGState state;
+  lodepng_state_init(&state);
+  const unsigned error =
+      lodepng_inspect(&w, &h, &state, png.data(), png.size());
+  lodepng_state_cleanup(&state);
+  if (error) {
+    throw DatasetError(fmt::format("{}: not a readable PNG: {}", source,
+                                   lodepng_error_text(error)));
+  }
+  return {w, h};
+}
+
 std::vector<std::uint16_t> DecodeGrey16(const std::vector<std::uint8_t>& png,
                                         const std::string& source, int* w,
                                         int* h) {
+  const auto [header_w, header_h] = PngSize(png, source);
+  if (header_w > kMaxPngSide || header_h > kMaxPngSide) {
+    throw DatasetError(
+        fmt::format("{}: the PNG is {}x{} pixels; at most {}x{} can be read",
+                    source, header_w, header_h, kMaxPngSide, kMaxPngSide));
+  }
   std::vector<std::uint8_t> raw;
   unsigned uw = 0, uh = 0;
   const unsigned error = lodepng::decode(raw, uw, uh, png, LCT_GREY, 16);
@@ -262,15 +291,30 @@ void DatasetWriter::Finish(const std::optional<models::Truss>& truth,
 
 // --------------------------------------------------------------- reader --
 
+namespace {
+
+// the bytes of a dataset's image of `what` ("image", "mask"), after its
+// header says that it has the intrinsics' size
+std::vector<std::uint8_t> ReadImageOfSize(const fs::path& path,
+                                          const models::CameraIntrinsics& K,
+                                          const char* what) {
+  std::vector<std::uint8_t> png = ReadBytes(path);
+  const auto [w, h] = PngSize(png, path.string());
+  if (w != static_cast<unsigned>(K.width) ||
+      h != static_cast<unsigned>(K.height)) {
+    throw DatasetError(
+        fmt::format("{}: {} is {}x{} but intrinsics.json says "
+                    "{}x{}",
+                    path.string(), what, w, h, K.width, K.height));
+  }
+  return png;
+}
+
+}  // namespace
+
 models::DepthImage Dataset::LoadDepth(size_t i) const {
   const fs::path path = dir / frames.at(i).depth_file;
-  models::DepthImage d = DecodeDepthPng(ReadBytes(path), path.string());
-  if (d.width != K.width || d.height != K.height) {
-    throw DatasetError(
-        fmt::format("{}: image is {}x{} but intrinsics.json says {}x{}",
-                    path.string(), d.width, d.height, K.width, K.height));
-  }
-  return d;
+  return DecodeDepthPng(ReadImageOfSize(path, K, "image"), path.string());
 }
 
 models::LabelImage Dataset::LoadMask(size_t i) const {
@@ -279,16 +323,24 @@ models::LabelImage Dataset::LoadMask(size_t i) const {
         fmt::format("{}: depth frame {} has no mask", dir.string(), i));
   }
   const fs::path path = dir / frames[i].mask_file;
-  models::LabelImage m = DecodeLabelPng(ReadBytes(path), path.string());
-  if (m.width != K.width || m.height != K.height) {
-    throw DatasetError(
-        fmt::format("{}: mask is {}x{} but intrinsics.json says {}x{}",
-                    path.string(), m.width, m.height, K.width, K.height));
-  }
-  return m;
+  return DecodeLabelPng(ReadImageOfSize(path, K, "mask"), path.string());
 }
 
 namespace {
+
+// intrinsics.json's width or height: an integer (a cast of 512.5 would
+// truncate it, one of 1e20 is undefined); K.Validate() checks the range
+int PixelCount(const json& j, const char* key, const fs::path& ipath) {
+  const json& v = j[key];
+  const bool integer = v.is_number_unsigned() ||
+                       (v.is_number_integer() && v.get<std::int64_t>() >= 0);
+  if (!integer || v.get<std::uint64_t>() > 1u << 30) {
+    throw DatasetError(fmt::format(
+        "{}: '{}' is {}; expected a whole number of pixels (1..8192)",
+        ipath.string(), key, v.dump()));
+  }
+  return static_cast<int>(v.get<std::uint64_t>());
+}
 
 // intrinsics.json: required (real TUM sequences need one written by hand)
 models::CameraIntrinsics ReadIntrinsics(const fs::path& ipath) {
@@ -312,8 +364,8 @@ models::CameraIntrinsics ReadIntrinsics(const fs::path& ipath) {
     K.fy = j["fy"].get<double>();
     K.cx = j["cx"].get<double>();
     K.cy = j["cy"].get<double>();
-    K.width = j["width"].get<int>();
-    K.height = j["height"].get<int>();
+    K.width = PixelCount(j, "width", ipath);
+    K.height = PixelCount(j, "height", ipath);
     if (j.contains("depth_units_per_metre") &&
         j["depth_units_per_metre"] != kDepthUnitsPerMetre) {
       throw DatasetError(

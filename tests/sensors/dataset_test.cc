@@ -2,8 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <vector>
 
 namespace climb::sensors {
 namespace {
@@ -93,6 +96,99 @@ TEST(Dataset, ReaderNamesFileAndLineOfBadInput) {
   std::ofstream(dir / "depth.txt") << "0.0 depth/0.png\n";
   std::ofstream(dir / "groundtruth.txt") << "0.0 1 2 3 0 0 0\n";
   expect_error("groundtruth.txt:1: expected 'timestamp tx ty tz qx qy qz qw'");
+  fs::remove_all(dir);
+}
+
+// Seen while writing the dataset fuzz target and confirmed with it
+// (tests/fuzz/corpus/dataset_fuzz/regress-width-1e20.bin): nlohmann's
+// conversion of "width": 1e20 to an int is undefined behaviour (UBSan
+// stopped there), and 32.5 was truncated to 32 without a word. A width or
+// height must be a whole number; the message names the file, key and value.
+TEST(Dataset, IntrinsicsWidthAndHeightAreWholeNumbers) {
+  const fs::path dir = TempDir("pixels");
+  std::ofstream(dir / "depth.txt") << "0.0 depth/0.png\n";
+  for (const std::string value : {"1e20", "32.5", "-24", "4294967296"}) {
+    std::ofstream(dir / "intrinsics.json")
+        << R"({"fx": 500, "fy": 500, "cx": 15.5, "cy": 11.5, "width": )"
+        << value << R"(, "height": 24})";
+    try {
+      ReadDataset(dir);
+      ADD_FAILURE() << "width " << value << " was read";
+    } catch (const DatasetError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("intrinsics.json: 'width' is "), std::string::npos)
+          << what;
+      EXPECT_NE(what.find("expected a whole number of pixels (1..8192)"),
+                std::string::npos)
+          << what;
+    }
+  }
+  fs::remove_all(dir);
+}
+
+// PNG's CRC-32 (ISO 3309) of n bytes
+std::uint32_t Crc32(const std::uint8_t* bytes, size_t n) {
+  std::uint32_t c = 0xffffffffu;
+  for (size_t i = 0; i < n; ++i) {
+    c ^= bytes[i];
+    for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
+  }
+  return c ^ 0xffffffffu;
+}
+
+// A 16-bit grey PNG whose header claims w x h pixels, with the image data
+// of 4 x 4 (far less than the header claims).
+std::vector<std::uint8_t> PngClaiming(std::uint32_t w, std::uint32_t h) {
+  std::vector<std::uint8_t> png = EncodeDepthPng(models::DepthImage(4, 4));
+  // IHDR's 13 bytes follow the 8-byte signature and the chunk's length and
+  // type: width and height first (big-endian), its CRC (of type and data)
+  // after them
+  const auto put = [&](size_t at, std::uint32_t v) {
+    for (int i = 0; i < 4; ++i)
+      png[at + i] = static_cast<std::uint8_t>(v >> (24 - 8 * i));
+  };
+  put(16, w);
+  put(20, h);
+  put(29, Crc32(png.data() + 12, 17));
+  return png;
+}
+
+// Seen while writing the dataset fuzz target and confirmed with it
+// (regress-png-60000x60000.bin: libFuzzer's malloc limit stopped it): a
+// 143-byte PNG whose header says 60000x60000 made the reader allocate
+// 7.2 GB (lodepng allocates the whole image first) before it compared the
+// size with intrinsics.json. The header is now checked first.
+TEST(Dataset, AnImageIsCheckedAgainstTheIntrinsicsBeforeItIsDecoded) {
+  const fs::path dir = TempDir("huge");
+  std::ofstream(dir / "intrinsics.json")
+      << R"({"fx": 5, "fy": 5, "cx": 1.5, "cy": 1.5, "width": 4, "height": 4})";
+  std::ofstream(dir / "depth.txt") << "0.0 depth/0.png\n";
+  fs::create_directories(dir / "depth");
+  const std::vector<std::uint8_t> png = PngClaiming(60000, 60000);
+  std::ofstream(dir / "depth/0.png", std::ios::binary)
+      .write(reinterpret_cast<const char*>(png.data()),
+             static_cast<std::streamsize>(png.size()));
+  const Dataset ds = ReadDataset(dir);
+  try {
+    ds.LoadDepth(0);
+    ADD_FAILURE() << "a 60000x60000 image was read";
+  } catch (const DatasetError& e) {
+    EXPECT_NE(std::string(e.what()).find(
+                  "depth/0.png: image is 60000x60000 but intrinsics.json "
+                  "says 4x4"),
+              std::string::npos)
+        << e.what();
+  }
+  // the decoders alone refuse images beyond the intrinsics' largest size
+  try {
+    DecodeDepthPng(png, "big.png");
+    ADD_FAILURE() << "a 60000x60000 image was decoded";
+  } catch (const DatasetError& e) {
+    EXPECT_NE(std::string(e.what()).find("big.png: the PNG is 60000x60000 "
+                                         "pixels; at most 8192x8192"),
+              std::string::npos)
+        << e.what();
+  }
   fs::remove_all(dir);
 }
 

@@ -12,6 +12,15 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 
 option(CLIMB_SANITIZE "Build with -fsanitize=address,undefined" OFF)
 option(CLIMB_BENCHMARKS "Build the benchmarks (tests/bench)" ON)
+# libFuzzer comes with clang, and its targets are only worth running under
+# the sanitizers: the fuzzers live in the clang sanitizer tree
+option(CLIMB_FUZZ "Build the libFuzzer targets (tests/fuzz); needs clang and CLIMB_SANITIZE" OFF)
+if(CLIMB_FUZZ AND NOT (CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND CLIMB_SANITIZE))
+  message(FATAL_ERROR "CLIMB_FUZZ needs clang and CLIMB_SANITIZE=ON (the "
+    "compiler is ${CMAKE_CXX_COMPILER_ID}): configure a fresh tree with "
+    "CC=clang CXX=clang++ cmake -DCLIMB_SANITIZE=ON -DCLIMB_FUZZ=ON, or use "
+    "./climb test --sanitize")
+endif()
 
 # gold links the test and tool binaries (PCL, VTK, OMPL, MuJoCo behind them)
 # faster than the default linker; it comes with binutils

@@ -36,6 +36,10 @@ climb_test(sensors_test
 if(CLIMB_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+# the libFuzzer targets, in the clang sanitizer tree only
+if(CLIMB_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 climb_test(tem_test
   SOURCES tem/gaps_test.cc tem/modelling_test.cc tem/mapping_test.cc
     tem/evaluation_test.cc tem/cloud_io_test.cc

@@ -292,7 +292,9 @@ void CheckNullReasons(const ModelQuality& q, const std::string& path,
           source, path, name, name, *(q.*metric)));
     }
   }
-  for (const auto& [name, reason] : q.null_reasons) {
+  // (the name is copied: C++17 lambdas cannot capture a structured binding)
+  for (const auto& entry : q.null_reasons) {
+    const std::string& name = entry.first;
     const auto& metrics = QualityMetrics();
     if (std::none_of(metrics.begin(), metrics.end(),
                      [&](const auto& m) { return m.first == name; })) {

@@ -292,7 +292,10 @@ void CheckNullReasons(const ModelQuality& q, const std::string& path,
           source, path, name, name, *(q.*metric)));
     }
   }
-  for (const auto& [name, reason] : q.null_reasons) {
+  // (the key as a plain reference: C++17 lambdas cannot capture a structured
+  // binding, which clang refuses and GCC allows)
+  for (const auto& entry : q.null_reasons) {
+    const std::string& name = entry.first;
     const auto& metrics = QualityMetrics();
     if (std::none_of(metrics.begin(), metrics.end(),
                      [&](const auto& m) { return m.first == name; })) {

@@ -292,7 +292,8 @@ void CheckNullReasons(const ModelQuality& q, const std::string& path,
           source, path, name, name, *(q.*metric)));
     }
   }
-  // (the name is copied: C++17 lambdas cannot capture a structured binding)
+  // (the key as a plain reference: C++17 lambdas cannot capture a structured
+  // binding, which clang refuses and GCC allows)
   for (const auto& entry : q.null_reasons) {
     const std::string& name = entry.first;
     const auto& metrics = QualityMetrics();

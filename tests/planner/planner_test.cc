@@ -17,12 +17,25 @@ scenarios::Scenario Shipped(const std::string& name) {
                                  name + ".yaml");
 }
 
+// Whether this is the sanitizer build: GCC says so with
+// __SANITIZE_ADDRESS__, clang only through __has_feature.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kSanitized = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
+#else
+constexpr bool kSanitized = false;
+#endif
+
 PlannerOptions TestOptions() {
   PlannerOptions o;
   o.time_limit = 60;  // generous on a loaded 2-core machine
-#if defined(__SANITIZE_ADDRESS__)
-  o.time_limit *= 8;  // ASan + UBSan run the search ~5-10x slower
-#endif
+  // ASan + UBSan run the search ~5-10x slower
+  if (kSanitized) o.time_limit *= 8;
   return o;
 }
 

@@ -4,6 +4,7 @@
 find_package(PCL 1.13 REQUIRED COMPONENTS common io filters features kdtree search
   sample_consensus segmentation registration)
 add_library(climb_tem
+  src/cloud_header.cc
   src/completion.cc
   src/evaluation.cc
   src/gaps.cc

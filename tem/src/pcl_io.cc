@@ -16,6 +16,7 @@
 #include <system_error>
 #include <vector>
 
+#include "cloud_header.h"
 #include "pcl_conversions.h"
 #include "tem/point_cloud.h"
 
@@ -136,45 +137,47 @@ Xyz CoordinateFields(const pcl::PCLPointCloud2& cloud, Format format,
   return xyz;
 }
 
-// reads a PCD file, after its header says that it is one with usable x, y,
-// z fields; throws CloudError
-pcl::PCLPointCloud2 ReadPcd(const std::filesystem::path& path) {
+// PCL's readers throw more than their return codes say (std::out_of_range,
+// boost's lexical casts, std::bad_alloc): every one is a file that could
+// not be read
+template <typename Read>
+void ReadWithPcl(const std::filesystem::path& path, const char* format,
+                 Read read) {
+  int rc = -1;
+  std::string why;
+  try {
+    rc = read();
+  } catch (const std::exception& e) {
+    why = fmt::format(": {}", e.what());
+  }
+  if (rc < 0) {
+    throw CloudError(fmt::format(
+        "{}: the {} data could not be read (truncated or corrupt{})",
+        path.string(), format, why));
+  }
+}
+
+// reads a PCD file whose header CheckPcdHeader passed, after PCL's own
+// header says that it has usable x, y, z fields; throws CloudError
+pcl::PCLPointCloud2 ReadPcd(const std::filesystem::path& path,
+                            std::size_t points) {
   pcl::PCDReader reader;
   pcl::PCLPointCloud2 cloud;
-  Eigen::Vector4f origin;
-  Eigen::Quaternionf orientation;
-  int version = 0, data_type = 0;
-  unsigned int data_idx = 0;
-  if (reader.readHeader(path.string(), cloud, origin, orientation, version,
-                        data_type, data_idx) < 0 ||
-      cloud.fields.empty()) {
-    throw CloudError(fmt::format(
-        "{}: not a PCD file (no valid header with FIELDS, SIZE, TYPE, "
-        "WIDTH, POINTS and DATA lines)",
-        path.string()));
-  }
+  ReadWithPcl(path, "PCD", [&] { return reader.readHeader(path.string(), cloud); });
   CoordinateFields(cloud, Format::kPcd, path);
   // PCL indexes the first point of an empty cloud: the header is the cloud
-  const std::size_t points = std::size_t{cloud.width} * cloud.height;
-  if (points > 0 && reader.read(path.string(), cloud) < 0) {
-    throw CloudError(fmt::format(
-        "{}: the PCD data could not be read (truncated or corrupt: the "
-        "header announces {} points)",
-        path.string(), points));
+  if (points > 0) {
+    ReadWithPcl(path, "PCD", [&] { return reader.read(path.string(), cloud); });
   }
   return cloud;
 }
 
-// reads a PLY file's vertices; throws CloudError
+// reads a PLY file's vertices, whose header CheckPlyHeader passed; throws
+// CloudError
 pcl::PCLPointCloud2 ReadPly(const std::filesystem::path& path) {
   pcl::PLYReader reader;
   pcl::PCLPointCloud2 cloud;
-  if (reader.read(path.string(), cloud) < 0) {
-    throw CloudError(fmt::format(
-        "{}: the PLY file could not be read (not a PLY file, or truncated or "
-        "corrupt)",
-        path.string()));
-  }
+  ReadWithPcl(path, "PLY", [&] { return reader.read(path.string(), cloud); });
   return cloud;
 }
 
@@ -195,8 +198,11 @@ float CoordinateAt(const std::uint8_t* point, const Coordinate& c) {
 PointCloud FinitePoints(const pcl::PCLPointCloud2& cloud, const Xyz& xyz,
                         const std::filesystem::path& path, size_t* dropped) {
   const std::size_t rows = cloud.height, cols = cloud.width;
-  if (rows * cols > 0 && (cloud.row_step < cols * cloud.point_step ||
-                          cloud.data.size() < rows * cloud.row_step)) {
+  *dropped = 0;
+  // a PLY camera viewport may make either 0 and the other 2^31
+  if (rows * cols == 0) return PointCloud{};
+  if (cloud.row_step < cols * cloud.point_step ||
+      cloud.data.size() < rows * cloud.row_step) {
     throw CloudError(fmt::format(
         "{}: the data holds {} bytes; its header announces {} points of {} "
         "bytes (truncated or corrupt)",
@@ -204,7 +210,6 @@ PointCloud FinitePoints(const pcl::PCLPointCloud2& cloud, const Xyz& xyz,
   }
   PointCloud out;
   out.points.reserve(rows * cols);
-  *dropped = 0;
   for (std::size_t row = 0; row < rows; ++row) {
     const std::uint8_t* p = cloud.data.data() + row * cloud.row_step;
     for (std::size_t col = 0; col < cols; ++col, p += cloud.point_step) {
@@ -233,14 +238,24 @@ PointCloud ReadCloud(const std::filesystem::path& path, CloudReadInfo* info) {
   }
   // PCL prints its own errors to stderr; ours say the same with the file
   pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
+  const internal::CloudHeader header = format == Format::kPcd
+                                           ? internal::CheckPcdHeader(path)
+                                           : internal::CheckPlyHeader(path);
   const pcl::PCLPointCloud2 cloud =
-      format == Format::kPcd ? ReadPcd(path) : ReadPly(path);
+      format == Format::kPcd ? ReadPcd(path, header.points) : ReadPly(path);
+  const size_t in_file = std::size_t{cloud.width} * cloud.height;
+  // a PLY camera element's viewport sets PCL's width and height
+  if (in_file != header.points) {
+    throw CloudError(fmt::format(
+        "{}: {} × {} points as read (a camera viewport or obj_info), but the "
+        "header announces {}",
+        path.string(), cloud.width, cloud.height, header.points));
+  }
   // PCL's typed conversion (fromPCLPointCloud2 into PointXYZ) matches
   // fields by datatype too and leaves double x, y, z at 0: convert here
   const Xyz xyz = CoordinateFields(cloud, format, path);
   size_t dropped = 0;
   PointCloud out = FinitePoints(cloud, xyz, path, &dropped);
-  const size_t in_file = std::size_t{cloud.width} * cloud.height;
   if (info) {
     info->points_in_file = in_file;
     info->dropped_nonfinite = dropped;

@@ -16,7 +16,7 @@ set(CLIMB_FUZZ_SECONDS 30 CACHE STRING
 set(climb_fuzz_instrumented
   climb_models models/src/truss.cc models/src/camera.cc models/src/check.cc
   climb_sensors sensors/src/dataset.cc sensors/src/scan.cc
-  climb_tem tem/src/pcl_io.cc tem/src/options.cc
+  climb_tem tem/src/pcl_io.cc tem/src/cloud_header.cc tem/src/options.cc
   climb_sim sim/src/execution.cc sim/src/scene.cc
   climb_scenarios scenarios/src/scenario.cc scenarios/src/generators.cc
     scenarios/src/run_record.cc scenarios/src/climb.cc)
@@ -85,12 +85,6 @@ climb_fuzz_target(pcd_fuzz SOURCES cloud_fuzz.cc
   LIBS climb_tem MAX_LEN 4096 DEFINITIONS CLIMB_FUZZ_EXT=".pcd")
 climb_fuzz_target(ply_fuzz SOURCES cloud_fuzz.cc
   LIBS climb_tem MAX_LEN 4096 DEFINITIONS CLIMB_FUZZ_EXT=".ply")
-# tem::ReadCloud lets PCL's exceptions, assertions and allocations of the
-# size a header claims through (the inputs in known_crashes/, found by these
-# two targets within seconds and reported; pcl_io.cc is another branch's to
-# change): their ctests are off until ReadCloud guards against them, or they
-# would fail every CI run. `./climb fuzz pcd_fuzz` still runs them.
-set_tests_properties(fuzz.pcd_fuzz fuzz.ply_fuzz PROPERTIES DISABLED TRUE)
 climb_fuzz_target(dataset_fuzz SOURCES dataset_fuzz.cc
   LIBS climb_sensors climb_models MAX_LEN 8192)
 climb_fuzz_target(run_record_fuzz SOURCES run_record_fuzz.cc

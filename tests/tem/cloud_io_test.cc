@@ -93,7 +93,7 @@ TEST(CloudIo, BadFilesGiveClearErrors) {
   EXPECT_NE(cut.find("1000 points"), std::string::npos) << cut;
 
   std::ofstream(d / "text.pcd") << "hello\n";
-  EXPECT_NE(ErrorOf(d / "text.pcd").find("text.pcd: not a PCD file"),
+  EXPECT_NE(ErrorOf(d / "text.pcd").find("text.pcd: line 1: not a PCD file"),
             std::string::npos)
       << ErrorOf(d / "text.pcd");
   std::ofstream(d / "empty.ply");
@@ -107,10 +107,11 @@ TEST(CloudIo, BadFilesGiveClearErrors) {
                                   "element vertex 100\nproperty float x\n"
                                   "property float y\nproperty float z\n"
                                   "end_header\n1234";
-  EXPECT_NE(
-      ErrorOf(d / "cut.ply").find("cut.ply: the PLY file could not be read"),
-      std::string::npos)
-      << ErrorOf(d / "cut.ply");
+  const std::string cut_ply = ErrorOf(d / "cut.ply");
+  EXPECT_NE(cut_ply.find("cut.ply: line 7: the data is truncated"),
+            std::string::npos)
+      << cut_ply;
+  EXPECT_NE(cut_ply.find("100 vertex rows"), std::string::npos) << cut_ply;
 }
 
 // point i of the fixtures' known cloud, metres, exactly as

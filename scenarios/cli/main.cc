@@ -74,7 +74,7 @@ int main(int argc, char** argv) {
       "climbsim: a simulation-in-the-loop testbed for biped climbing robots "
       "(Climbot-5D) on trusses.\nScenarios are YAML files (see "
       "scenarios/README.md) or the names of shipped ones (exp1, exp2, "
-      "ladder, scaffold_bay, random, sweep)."};
+      "ladder, scaffold_bay, tower, girder, random, sweep)."};
   app.set_version_flag("--version", CLIMBSIM_VERSION);
   app.require_subcommand(1);
   bool verbose = false;

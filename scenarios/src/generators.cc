@@ -1,12 +1,14 @@
 #include "scenarios/generators.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <map>
 #include <random>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -396,6 +398,120 @@ models::Truss GenerateScaffoldBay(const GeneratorParams& p) {
   return truss;
 }
 
+
+// -------------------------------------------------------------- tower ----
+
+// the corners of a square tower seen from above, counter-clockwise from
+// front-left: 0 (−,−), 1 (+,−), 2 (+,+), 3 (−,+); face f runs from corner f
+// to corner f + 1 (0 front −y, 1 right +x, 2 back +y, 3 left −x)
+Eigen::Vector2d TowerCorner(const GeneratorParams& p, int corner) {
+  const double x = (corner == 0 || corner == 3 ? -0.5 : 0.5) * p.bay_width;
+  const double y = (corner <= 1 ? -0.5 : 0.5) * p.bay_width;
+  return {x, y};
+}
+
+models::Truss GenerateTower(const GeneratorParams& p) {
+  models::Truss truss;
+  const double z0 = kGroundClearance + p.linker_half_size;
+  for (int level = 0; level <= p.lifts; ++level) {
+    for (int corner = 0; corner < 4; ++corner) {
+      const Eigen::Vector2d xy = TowerCorner(p, corner);
+      truss.linkers.push_back(
+          BoxLinker(fmt::format("n{}_{}", corner, level),
+                    Eigen::Vector3d(xy.x(), xy.y(), z0 + level * p.lift_height),
+                    p.linker_half_size));
+    }
+  }
+  const auto node = [&](int corner, int level) -> models::Linker {
+    return truss.linkers[level * 4 + corner % 4];
+  };
+  // legs split at every level, the four beams of each level above the feet,
+  // and a diagonal in every face of every lift
+  for (int lift = 0; lift < p.lifts; ++lift) {
+    for (int c = 0; c < 4; ++c) {
+      truss.members.push_back(Between(fmt::format("leg{}_{}", c, lift),
+                                      node(c, lift), node(c, lift + 1),
+                                      p.radius_max));
+    }
+  }
+  for (int lift = 0; lift < p.lifts; ++lift) {
+    for (int f = 0; f < 4; ++f) {
+      truss.members.push_back(Between(fmt::format("beam{}_{}", f, lift),
+                                      node(f, lift + 1), node(f + 1, lift + 1),
+                                      p.radius_min));
+    }
+  }
+  if (p.bracing == "none") return truss;
+  for (int lift = 0; lift < p.lifts; ++lift) {
+    // single: from corner f low to corner f + 1 high in face f; alternating
+    // reverses that on every other lift
+    const bool reversed = p.bracing == "alternating" && lift % 2 == 1;
+    for (int f = 0; f < 4; ++f) {
+      const int low = reversed ? f + 1 : f, high = reversed ? f : f + 1;
+      truss.members.push_back(Between(fmt::format("diag{}_{}", f, lift),
+                                      node(low, lift), node(high, lift + 1),
+                                      p.radius_min));
+    }
+  }
+  return truss;
+}
+
+// ------------------------------------------------------------- girder ----
+
+// the panel points of a girder: x of point i of `n` + 1 over the span
+double PanelX(const GeneratorParams& p, double i) {
+  return -0.5 * p.span + i * p.span / p.panels;
+}
+
+models::Truss GenerateGirder(const GeneratorParams& p) {
+  models::Truss truss;
+  const double z_foot = kGroundClearance + p.linker_half_size;
+  const double z_bottom = z_foot + p.elevation, z_top = z_bottom + p.depth;
+  const bool pratt = p.pattern == "pratt";
+  const int n = p.panels;
+  const auto add = [&](const std::string& id, double x, double z) {
+    truss.linkers.push_back(
+        BoxLinker(id, Eigen::Vector3d(x, 0, z), p.linker_half_size));
+  };
+  for (int i = 0; i <= n; ++i) add(fmt::format("nb{}", i), PanelX(p, i), z_bottom);
+  // Pratt: a top point over every bottom one; Warren: over the panel middles
+  const int tops = pratt ? n + 1 : n;
+  for (int i = 0; i < tops; ++i) {
+    add(fmt::format("nt{}", i), PanelX(p, pratt ? i : i + 0.5), z_top);
+  }
+  add("nf0", PanelX(p, 0), z_foot);
+  add("nf1", PanelX(p, n), z_foot);
+  const auto bottom = [&](int i) { return truss.linkers[i]; };
+  const auto top = [&](int i) { return truss.linkers[n + 1 + i]; };
+  const auto chord = [&](const std::string& id, const models::Linker& a,
+                         const models::Linker& b) {
+    truss.members.push_back(Between(id, a, b, p.radius_max));
+  };
+  const auto web = [&](const std::string& id, const models::Linker& a,
+                       const models::Linker& b) {
+    truss.members.push_back(Between(id, a, b, p.radius_min));
+  };
+  chord("post0", truss.linkers[n + 1 + tops], bottom(0));
+  chord("post1", truss.linkers[n + 2 + tops], bottom(n));
+  for (int i = 0; i < n; ++i) chord(fmt::format("bottom{}", i), bottom(i), bottom(i + 1));
+  for (int i = 0; i + 1 < tops; ++i) chord(fmt::format("top{}", i), top(i), top(i + 1));
+  for (int i = 0; i < n; ++i) {
+    if (pratt) {
+      // the diagonals fall from the ends toward midspan
+      const bool left = 2 * i + 1 < n;
+      web(fmt::format("diag{}", i), left ? top(i) : bottom(i),
+          left ? bottom(i + 1) : top(i + 1));
+    } else {
+      web(fmt::format("diag{}", 2 * i), bottom(i), top(i));
+      web(fmt::format("diag{}", 2 * i + 1), top(i), bottom(i + 1));
+    }
+  }
+  if (pratt) {
+    for (int i = 0; i <= n; ++i) web(fmt::format("vertical{}", i), bottom(i), top(i));
+  }
+  return truss;
+}
+
 }  // namespace
 
 GeneratorError::GeneratorError(std::string param, std::string detail)
@@ -404,13 +520,107 @@ GeneratorError::GeneratorError(std::string param, std::string detail)
       param_(std::move(param)),
       detail_(std::move(detail)) {}
 
+namespace {
+
+// the length of a member between two box linkers of half size `h` whose
+// centres are `d` apart: the centre distance less the parts inside the boxes
+double LengthBetweenBoxes(const Eigen::Vector3d& d, double h) {
+  const models::Linker box = BoxLinker("", Eigen::Vector3d::Zero(), h);
+  return d.norm() - 2 * (box.SurfacePoint(d) - box.position).norm();
+}
+
+void ValidateLadder(const GeneratorParams& p) {
+  const double h = p.linker_half_size;
+  CheckCount("rungs", p.rungs, 1, 50);
+  CheckRange("height", p.height, 0.9, 125.0, "metres");
+  CheckRange("width", p.width, 0.9, 2.6, "metres");
+  CheckImpliedLength("height", p.height, p.height / p.rungs - 2 * h,
+                     fmt::format("the rail segments (height / rungs − 2 × "
+                                 "linker_half_size, rungs = {})",
+                                 p.rungs));
+  CheckImpliedLength("width", p.width, p.width - 2 * h,
+                     "the rungs (width − 2 × linker_half_size)");
+}
+
+void ValidateScaffoldBay(const GeneratorParams& p) {
+  const double h = p.linker_half_size;
+  CheckCount("lifts", p.lifts, 1, 20);
+  CheckRange("bay_length", p.bay_length, 0.8, 2.4, "metres");
+  CheckRange("bay_width", p.bay_width, 0.8, 2.4, "metres");
+  CheckRange("lift_height", p.lift_height, 0.8, 2.6, "metres");
+  CheckImpliedLength("bay_length", p.bay_length, p.bay_length - 2 * h,
+                     "the ledgers (bay_length − 2 × linker_half_size)");
+  CheckImpliedLength("bay_width", p.bay_width, p.bay_width - 2 * h,
+                     "the transoms (bay_width − 2 × linker_half_size)");
+  CheckImpliedLength("lift_height", p.lift_height, p.lift_height - 2 * h,
+                     "the standards (lift_height − 2 × linker_half_size)");
+  CheckImpliedLength("lift_height", p.lift_height,
+                     LengthBetweenBoxes(BraceDirection(p), h),
+                     fmt::format("the brace (across bay_length {:g} and one "
+                                 "lift, minus the linkers)",
+                                 p.bay_length));
+}
+
+void CheckChoice(const std::string& param, const std::string& value,
+                 const std::vector<std::string>& allowed) {
+  if (std::find(allowed.begin(), allowed.end(), value) != allowed.end()) {
+    return;
+  }
+  Fail(param, fmt::format("'{}' is not allowed; expected one of: {}", value,
+                          fmt::join(allowed, ", ")));
+}
+
+void ValidateTower(const GeneratorParams& p) {
+  const double h = p.linker_half_size;
+  CheckCount("lifts", p.lifts, 1, 40);
+  CheckRange("bay_width", p.bay_width, 0.8, 2.6, "metres");
+  CheckRange("lift_height", p.lift_height, 0.8, 2.6, "metres");
+  CheckChoice("bracing", p.bracing, {"none", "single", "alternating"});
+  CheckImpliedLength("bay_width", p.bay_width, p.bay_width - 2 * h,
+                     "the beams (bay_width − 2 × linker_half_size)");
+  CheckImpliedLength("lift_height", p.lift_height, p.lift_height - 2 * h,
+                     "the legs (lift_height − 2 × linker_half_size)");
+  if (p.bracing == "none") return;
+  CheckImpliedLength(
+      "lift_height", p.lift_height,
+      LengthBetweenBoxes(Eigen::Vector3d(p.bay_width, 0, p.lift_height), h),
+      fmt::format("the diagonals (across bay_width {:g} and one lift, minus "
+                  "the linkers)",
+                  p.bay_width));
+}
+
+void ValidateGirder(const GeneratorParams& p) {
+  const double h = p.linker_half_size;
+  CheckChoice("pattern", p.pattern, {"pratt", "warren"});
+  CheckCount("panels", p.panels, 1, 40);
+  CheckRange("span", p.span, 0.9, 100.0, "metres");
+  CheckRange("depth", p.depth, 0.8, 2.6, "metres");
+  CheckRange("elevation", p.elevation, 0.8, 2.6, "metres");
+  const double panel = p.span / p.panels;
+  const bool pratt = p.pattern == "pratt";
+  CheckImpliedLength("span", p.span, panel - 2 * h,
+                     fmt::format("the chords (span / panels − 2 × "
+                                 "linker_half_size, panels = {})",
+                                 p.panels));
+  CheckImpliedLength("elevation", p.elevation, p.elevation - 2 * h,
+                     "the posts (elevation − 2 × linker_half_size)");
+  if (pratt) {
+    CheckImpliedLength("depth", p.depth, p.depth - 2 * h,
+                       "the verticals (depth − 2 × linker_half_size)");
+  }
+  const Eigen::Vector3d diagonal(pratt ? panel : 0.5 * panel, 0, p.depth);
+  CheckImpliedLength("depth", p.depth, LengthBetweenBoxes(diagonal, h),
+                     fmt::format("the diagonals (across {} panel of {:.4g} m "
+                                 "and the depth, minus the linkers)",
+                                 pratt ? "a" : "half a", panel));
+}
+
+}  // namespace
+
 void ValidateGeneratorParams(const GeneratorParams& p,
                              const models::ClimbotParams& robot) {
-  if (p.type != "random" && p.type != "ladder" && p.type != "scaffold_bay") {
-    Fail("type", fmt::format("'{}' is not allowed; expected one of: random, "
-                             "ladder, scaffold_bay",
-                             p.type));
-  }
+  CheckChoice("type", p.type,
+              {"random", "ladder", "scaffold_bay", "tower", "girder"});
 
   // radii the gripper can hold, members no thicker than the linker boxes
   const double r_lo = 0.5 * robot.min_pole_diameter;
@@ -431,50 +641,30 @@ void ValidateGeneratorParams(const GeneratorParams& p,
                      "{:g} (metres), so member ends fit on the linker faces",
                      p.linker_half_size, p.radius_max));
   }
-  const double h = p.linker_half_size;
-
   if (p.type == "random") {
     CheckCount("members", p.members, 1, 500);
     CheckRange("spacing", p.spacing, 1.0, 2.4, "metres");
     CheckRange("jitter", p.jitter, 0.0, 0.2, "metres");
   } else if (p.type == "ladder") {
-    CheckCount("rungs", p.rungs, 1, 50);
-    CheckRange("height", p.height, 0.9, 125.0, "metres");
-    CheckRange("width", p.width, 0.9, 2.6, "metres");
-    CheckImpliedLength("height", p.height, p.height / p.rungs - 2 * h,
-                       fmt::format("the rail segments (height / rungs − 2 × "
-                                   "linker_half_size, rungs = {})",
-                                   p.rungs));
-    CheckImpliedLength("width", p.width, p.width - 2 * h,
-                       "the rungs (width − 2 × linker_half_size)");
+    ValidateLadder(p);
+  } else if (p.type == "scaffold_bay") {
+    ValidateScaffoldBay(p);
+  } else if (p.type == "tower") {
+    ValidateTower(p);
   } else {
-    CheckCount("lifts", p.lifts, 1, 20);
-    CheckRange("bay_length", p.bay_length, 0.8, 2.4, "metres");
-    CheckRange("bay_width", p.bay_width, 0.8, 2.4, "metres");
-    CheckRange("lift_height", p.lift_height, 0.8, 2.6, "metres");
-    CheckImpliedLength("bay_length", p.bay_length, p.bay_length - 2 * h,
-                       "the ledgers (bay_length − 2 × linker_half_size)");
-    CheckImpliedLength("bay_width", p.bay_width, p.bay_width - 2 * h,
-                       "the transoms (bay_width − 2 × linker_half_size)");
-    CheckImpliedLength("lift_height", p.lift_height, p.lift_height - 2 * h,
-                       "the standards (lift_height − 2 × linker_half_size)");
-    const models::Linker box = BoxLinker("", Eigen::Vector3d::Zero(), h);
-    const Eigen::Vector3d d = BraceDirection(p);
-    CheckImpliedLength(
-        "lift_height", p.lift_height,
-        d.norm() - 2 * (box.SurfacePoint(d) - box.position).norm(),
-        fmt::format("the brace (across bay_length {:g} and one "
-                    "lift, minus the linkers)",
-                    p.bay_length));
+    ValidateGirder(p);
   }
 }
 
 models::Truss GenerateTruss(const GeneratorParams& params,
                             const models::ClimbotParams& robot) {
   ValidateGeneratorParams(params, robot);
-  models::Truss truss = params.type == "random"   ? GenerateRandom(params)
-                        : params.type == "ladder" ? GenerateLadder(params)
-                                                  : GenerateScaffoldBay(params);
+  models::Truss truss =
+      params.type == "random"         ? GenerateRandom(params)
+      : params.type == "ladder"       ? GenerateLadder(params)
+      : params.type == "scaffold_bay" ? GenerateScaffoldBay(params)
+      : params.type == "tower"        ? GenerateTower(params)
+                                      : GenerateGirder(params);
   // the construction guarantees this; a failure is a bug here
   models::ValidateTruss(truss);
   return truss;

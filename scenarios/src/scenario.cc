@@ -555,6 +555,12 @@ const std::vector<std::string>& GeneratorKeys(const std::string& type) {
       {"scaffold_bay",
        {"type", "seed", "radius_min", "radius_max", "linker_half_size",
         "bay_length", "bay_width", "lift_height", "lifts"}},
+      {"tower",
+       {"type", "seed", "radius_min", "radius_max", "linker_half_size",
+        "bay_width", "lift_height", "lifts", "bracing"}},
+      {"girder",
+       {"type", "seed", "radius_min", "radius_max", "linker_half_size",
+        "pattern", "span", "depth", "panels", "elevation"}},
   };
   return keys.at(type);
 }
@@ -570,7 +576,8 @@ ParsedTruss ReadGeneratedTruss(const Reader& r, const Item& item,
                             "type, seed and the parameters of that type",
                             Show(gen.node)));
   }
-  p.type = r.Choice(r.Child(gen, "type"), {"random", "ladder", "scaffold_bay"},
+  p.type = r.Choice(r.Child(gen, "type"),
+                    {"random", "ladder", "scaffold_bay", "tower", "girder"},
                     p.type);
   r.CheckMap(gen, GeneratorKeys(p.type),
              fmt::format(" for generator type '{}'", p.type));
@@ -592,6 +599,13 @@ ParsedTruss ReadGeneratedTruss(const Reader& r, const Item& item,
   p.bay_width = r.Number(r.Child(gen, "bay_width"), metres, p.bay_width);
   p.lift_height = r.Number(r.Child(gen, "lift_height"), metres, p.lift_height);
   p.lifts = r.Int(r.Child(gen, "lifts"), p.lifts);
+  // strings as written; ValidateGeneratorParams names the allowed ones
+  p.bracing = r.String(r.Child(gen, "bracing"), "a string", p.bracing);
+  p.pattern = r.String(r.Child(gen, "pattern"), "a string", p.pattern);
+  p.span = r.Number(r.Child(gen, "span"), metres, p.span);
+  p.depth = r.Number(r.Child(gen, "depth"), metres, p.depth);
+  p.panels = r.Int(r.Child(gen, "panels"), p.panels);
+  p.elevation = r.Number(r.Child(gen, "elevation"), metres, p.elevation);
 
   // a bad parameter points at its own key (or the generator when defaulted)
   try {

@@ -1,5 +1,6 @@
 #include "scenarios/generators.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -186,7 +187,7 @@ TEST(GenerateTruss, RandomRejectsBadParameters) {
   p.radius_min = std::nan("");
   EXPECT_EQ(BadParam(p), "radius_min");
   p = Random(10, 1);
-  p.type = "tower";
+  p.type = "pyramid";
   EXPECT_EQ(BadParam(p), "type");
 }
 
@@ -284,8 +285,148 @@ TEST(GenerateTruss, ScaffoldBayRejectsBadParameters) {
   EXPECT_EQ(BadParam(p), "lifts");
 }
 
+// -------------------------------------------------------------- tower ----
+
+TEST(GenerateTruss, TowerHasLegsBeamsAndABracedFaceEveryLift) {
+  for (const char* bracing : {"none", "single", "alternating"}) {
+    for (int lifts : {1, 4}) {
+      SCOPED_TRACE(std::string(bracing) + " " + std::to_string(lifts));
+      GeneratorParams p;
+      p.type = "tower";
+      p.bay_width = 1.2;
+      p.lift_height = 1.4;
+      p.lifts = lifts;
+      p.bracing = bracing;
+      const models::Truss truss = GenerateTruss(p);
+      const bool braced = std::string(bracing) != "none";
+      // per lift: 4 legs, 4 beams at its top, 4 diagonals when braced
+      EXPECT_EQ(truss.members.size(), (braced ? 12u : 8u) * lifts);
+      EXPECT_EQ(truss.linkers.size(), 4u * (lifts + 1));
+      ExpectWellFormed(truss, p);
+      const double h = p.linker_half_size;
+      EXPECT_NEAR(truss.MemberById("leg3_0").Length(), 1.4 - 2 * h, 1e-12);
+      EXPECT_NEAR(truss.MemberById("beam2_0").Length(), 1.2 - 2 * h, 1e-12);
+      // the top beams are at the top of the last lift
+      EXPECT_NEAR(truss.MemberById(fmt::format("beam0_{}", lifts - 1)).a.z(),
+                  0.1 + h + lifts * 1.4, 1e-12);
+      if (!braced) continue;
+      // face 0 is y = −w/2, face 1 is x = +w/2: a diagonal lies in its face
+      for (int lift = 0; lift < lifts; ++lift) {
+        const models::Member& d0 =
+            truss.MemberById(fmt::format("diag0_{}", lift));
+        const models::Member& d1 =
+            truss.MemberById(fmt::format("diag1_{}", lift));
+        EXPECT_NEAR(d0.a.y(), -0.6, 1e-12);
+        EXPECT_NEAR(d0.b.y(), -0.6, 1e-12);
+        EXPECT_NEAR(d1.a.x(), 0.6, 1e-12);
+        EXPECT_NEAR(d1.b.x(), 0.6, 1e-12);
+        // a rises to b; single always toward +x in face 0, alternating
+        // toward −x on every other lift
+        EXPECT_GT(d0.b.z(), d0.a.z() + 1.0);
+        const bool toward_plus_x =
+            std::string(bracing) == "single" || lift % 2 == 0;
+        EXPECT_EQ(d0.b.x() > d0.a.x(), toward_plus_x) << lift;
+      }
+    }
+  }
+}
+
+TEST(GenerateTruss, TowerRejectsBadParameters) {
+  GeneratorParams p;
+  p.type = "tower";
+  p.bracing = "x";
+  EXPECT_EQ(BadParam(p), "bracing");
+  p.bracing = "single";
+  p.bay_width = 1.2;
+  p.lift_height = 2.5;  // diagonals √(1.2² + 2.5²) − linkers ≈ 2.66 m
+  EXPECT_EQ(BadParam(p), "lift_height");
+  p.bracing = "none";  // without diagonals 2.4 m legs are fine
+  EXPECT_NO_THROW(ValidateGeneratorParams(p));
+  p.bay_width = 0.85;  // 0.75 m beams
+  EXPECT_EQ(BadParam(p), "bay_width");
+  p = GeneratorParams{};
+  p.type = "tower";
+  p.lifts = 0;
+  EXPECT_EQ(BadParam(p), "lifts");
+}
+
+// ------------------------------------------------------------- girder ----
+
+TEST(GenerateTruss, PrattGirderHasVerticalsAndDiagonalsFallingToMidspan) {
+  GeneratorParams p;
+  p.type = "girder";
+  p.pattern = "pratt";
+  p.span = 6.0;
+  p.panels = 4;
+  p.depth = 1.2;
+  p.elevation = 1.5;
+  const models::Truss truss = GenerateTruss(p);
+  // 2 posts, 4 + 4 chord segments, 4 diagonals, 5 verticals
+  EXPECT_EQ(truss.members.size(), 19u);
+  EXPECT_EQ(truss.linkers.size(), 12u);  // 5 + 5 panel points, 2 feet
+  ExpectWellFormed(truss, p);
+  const double h = p.linker_half_size;
+  EXPECT_NEAR(truss.MemberById("bottom1").Length(), 1.5 - 2 * h, 1e-12);
+  EXPECT_NEAR(truss.MemberById("vertical2").Length(), 1.2 - 2 * h, 1e-12);
+  EXPECT_NEAR(truss.MemberById("post1").Length(), 1.5 - 2 * h, 1e-12);
+  // the posts stand on the feet at the ends of the span
+  EXPECT_NEAR(truss.MemberById("post0").a.x(), -3.0, 1e-12);
+  EXPECT_NEAR(truss.MemberById("post1").a.x(), 3.0, 1e-12);
+  // left half: from the top down toward midspan; right half mirrored
+  for (int i = 0; i < 4; ++i) {
+    const models::Member& d = truss.MemberById(fmt::format("diag{}", i));
+    const Eigen::Vector3d& upper = d.a.z() > d.b.z() ? d.a : d.b;
+    const Eigen::Vector3d& lower = d.a.z() > d.b.z() ? d.b : d.a;
+    EXPECT_GT(std::abs(lower.x()), 0.0);
+    EXPECT_LT(std::abs(lower.x()), std::abs(upper.x())) << i;
+    EXPECT_NEAR(d.a.y(), 0.0, 1e-12);
+  }
+}
+
+TEST(GenerateTruss, WarrenGirderHasAlternatingDiagonalsOnly) {
+  GeneratorParams p;
+  p.type = "girder";
+  p.pattern = "warren";
+  p.span = 7.5;
+  p.panels = 5;
+  p.depth = 1.3;
+  const models::Truss truss = GenerateTruss(p);
+  // 2 posts, 5 bottom and 4 top chord segments, 10 diagonals
+  EXPECT_EQ(truss.members.size(), 21u);
+  EXPECT_EQ(truss.linkers.size(), 13u);  // 6 bottom, 5 top, 2 feet
+  ExpectWellFormed(truss, p);
+  EXPECT_EQ(truss.FindMember("vertical0"), std::nullopt);
+  // diag 2i rises to the top point over panel i's middle, 2i + 1 falls
+  const models::Member& up = truss.MemberById("diag2");
+  const models::Member& down = truss.MemberById("diag3");
+  EXPECT_GT(up.b.z(), up.a.z());
+  EXPECT_LT(down.b.z(), down.a.z());
+  EXPECT_NEAR(0.5 * (up.b.x() + down.a.x()), -3.75 + 1.5 * 1.5, 1e-9);
+}
+
+TEST(GenerateTruss, GirderRejectsBadParameters) {
+  GeneratorParams p;
+  p.type = "girder";
+  p.pattern = "howe";
+  EXPECT_EQ(BadParam(p), "pattern");
+  p.pattern = "pratt";
+  p.span = 3.0;  // 0.75 m panels: 0.65 m chords
+  EXPECT_EQ(BadParam(p), "span");
+  p.span = 6.0;
+  p.depth = 2.4;  // diagonals √(1.5² + 2.4²) − linkers ≈ 2.73 m
+  EXPECT_EQ(BadParam(p), "depth");
+  p.pattern = "warren";  // √(0.75² + 2.4²) − linkers ≈ 2.4 m
+  EXPECT_NO_THROW(ValidateGeneratorParams(p));
+  p.elevation = 0.7;
+  EXPECT_EQ(BadParam(p), "elevation");
+  p.elevation = 1.5;
+  p.panels = 0;
+  EXPECT_EQ(BadParam(p), "panels");
+}
+
 TEST(GenerateTruss, DefaultParamsOfEveryTypeAreValid) {
-  for (const char* type : {"random", "ladder", "scaffold_bay"}) {
+  for (const char* type :
+       {"random", "ladder", "scaffold_bay", "tower", "girder"}) {
     SCOPED_TRACE(type);
     GeneratorParams p;
     p.type = type;

@@ -554,8 +554,13 @@ TEST(ParseScenario, PointsGeneratorErrorsAtTheirKey) {
   // a key of another generator type is unknown here
   ExpectErrorAt("truss:\n  generator:\n    type: random\n    rungs: 3\n", 4,
                 "truss.generator.rungs");
-  ExpectErrorAt("truss:\n  generator:\n    type: tower\n", 3,
+  ExpectErrorAt("truss:\n  generator:\n    type: pyramid\n", 3,
                 "truss.generator.type");
+  // the generators' own choices point at their keys too
+  ExpectErrorAt("truss:\n  generator:\n    type: tower\n    bracing: x\n", 4,
+                "truss.generator.bracing");
+  ExpectErrorAt("truss:\n  generator:\n    type: girder\n    lifts: 2\n", 4,
+                "truss.generator.lifts");
 }
 
 TEST(LoadScenario, NamesFileAndLineOfFixture) {

@@ -28,8 +28,8 @@ class GeneratorError : public std::invalid_argument {
 void ValidateGeneratorParams(const GeneratorParams& params,
                              const models::ClimbotParams& robot = {});
 
-/// Builds the truss that `params` describes (type random, ladder or
-/// scaffold_bay). Deterministic for a given params (including the seed).
+/// Builds the truss that `params` describes (type random, ladder,
+/// scaffold_bay, tower or girder). Deterministic for a given params (including the seed).
 /// The result passes models::ValidateTruss; members meet only at box linkers
 /// and every member shares a linker with another one, so the robot can
 /// transfer between them at the joints. The truss stands on a ground at z = 0
@@ -39,7 +39,11 @@ void ValidateGeneratorParams(const GeneratorParams& params,
 /// Ids: random m0..m{N-1} and linkers l0..; ladder rung0.. (bottom to top),
 /// left0.., right0.. (rail segments, bottom to top), linkers nl0.., nr0..;
 /// scaffold_bay standard<corner>_<lift>, ledger<side>_<lift>,
-/// transom<side>_<lift>, brace, linkers n<corner>_<level>.
+/// transom<side>_<lift>, brace, linkers n<corner>_<level>; tower
+/// leg<corner>_<lift>, beam<face>_<lift> (at the top of the lift),
+/// diag<face>_<lift>, linkers n<corner>_<level>; girder post0, post1,
+/// bottom<i>, top<i>, diag<i>, vertical<i> (pratt), linkers nb<i>, nt<i>,
+/// nf0, nf1.
 models::Truss GenerateTruss(const GeneratorParams& params,
                             const models::ClimbotParams& robot = {});
 

@@ -33,7 +33,8 @@ class UsageError : public std::runtime_error {
 
 /// Parameters of a truss generator (scenario key truss.generator).
 struct GeneratorParams {
-  std::string type{"random"};  // "random", "ladder", "scaffold_bay"
+  // "random", "ladder", "scaffold_bay", "tower", "girder"
+  std::string type{"random"};
   std::uint64_t seed{1};
   // random: N members on a jittered lattice of nodes `spacing` apart
   int members{10};
@@ -53,6 +54,19 @@ struct GeneratorParams {
   double bay_width{1.0};    // m
   double lift_height{1.5};  // m
   int lifts{1};
+  // tower: a square tower of `lifts` lifts of lift_height on a bay_width
+  // square; bracing "none", "single" (every face's diagonals rise the same
+  // way) or "alternating" (reversed every lift: a zigzag up each face)
+  std::string bracing{"alternating"};
+  // girder: a plane girder (y = 0) of `panels` panels over `span`, `depth`
+  // between its chords, on two posts `elevation` high; pattern "pratt"
+  // (verticals, diagonals falling toward midspan) or "warren" (diagonals
+  // only, alternating)
+  std::string pattern{"pratt"};
+  double span{6.0};       // m
+  double depth{1.2};      // m, chord centre lines
+  int panels{4};
+  double elevation{1.5};  // m, foot linkers to the bottom chord
 };
 
 // the sensor's parameters are the sensors module's own types

@@ -17,9 +17,9 @@ set(climb_fuzz_instrumented
   climb_models models/src/truss.cc models/src/camera.cc models/src/check.cc
   climb_sensors sensors/src/dataset.cc sensors/src/scan.cc
   climb_tem tem/src/pcl_io.cc tem/src/cloud_header.cc tem/src/options.cc
-  climb_sim sim/src/execution.cc sim/src/scene.cc
+  climb_planner planner/src/plan_json.cc
   climb_scenarios scenarios/src/scenario.cc scenarios/src/generators.cc
-    scenarios/src/run_record.cc scenarios/src/climb.cc)
+    scenarios/src/run_record.cc)
 foreach(item IN LISTS climb_fuzz_instrumented)
   if(TARGET ${item})
     set(library ${item})
@@ -89,9 +89,5 @@ climb_fuzz_target(dataset_fuzz SOURCES dataset_fuzz.cc
   LIBS climb_sensors climb_models MAX_LEN 8192)
 climb_fuzz_target(run_record_fuzz SOURCES run_record_fuzz.cc
   LIBS climb_scenarios MAX_LEN 8192)
-# plan.json has no reader: this one runs the execution path, seconds of
-# simulation an input (plan_fuzz.cc)
 climb_fuzz_target(plan_fuzz SOURCES plan_fuzz.cc
-  LIBS climb_scenarios climb_planner climb_sim climb_models
-    nlohmann_json::nlohmann_json
-  MAX_LEN 16384 TIMEOUT 60)
+  LIBS climb_planner climb_models MAX_LEN 16384)

@@ -338,12 +338,26 @@ models::Truss GenerateLadder(const GeneratorParams& p) {
 
 // ------------------------------------------------------- scaffold bay ----
 
-// the corners of the bay seen from above: 0 front-left, 1 front-right,
-// 2 back-right, 3 back-left (front is the −y side)
-Eigen::Vector2d BayCorner(const GeneratorParams& p, int corner) {
-  const double x = (corner == 0 || corner == 3 ? -0.5 : 0.5) * p.bay_length;
-  const double y = (corner <= 1 ? -0.5 : 0.5) * p.bay_width;
-  return {x, y};
+// The linkers at the corners of an x_size × y_size rectangle centred over
+// the origin, at every level of `lifts` lifts from the feet up: n<c>_<level>,
+// level by level. The corners, seen from above, counter-clockwise from
+// front-left: 0 (−x, −y), 1 (+x, −y), 2 (+x, +y), 3 (−x, +y), so side c
+// runs from corner c to c + 1 (0 front −y, 1 right +x, 2 back +y, 3 left −x).
+std::vector<models::Linker> CornerLinkers(const GeneratorParams& p,
+                                          double x_size, double y_size) {
+  std::vector<models::Linker> linkers;
+  const double z0 = kGroundClearance + p.linker_half_size;
+  for (int level = 0; level <= p.lifts; ++level) {
+    for (int corner = 0; corner < 4; ++corner) {
+      const double x = (corner == 0 || corner == 3 ? -0.5 : 0.5) * x_size;
+      const double y = (corner <= 1 ? -0.5 : 0.5) * y_size;
+      linkers.push_back(BoxLinker(
+          fmt::format("n{}_{}", corner, level),
+          Eigen::Vector3d(x, y, z0 + level * p.lift_height),
+          p.linker_half_size));
+    }
+  }
+  return linkers;
 }
 
 Eigen::Vector3d BraceDirection(const GeneratorParams& p) {
@@ -353,19 +367,10 @@ Eigen::Vector3d BraceDirection(const GeneratorParams& p) {
 models::Truss GenerateScaffoldBay(const GeneratorParams& p) {
   // linkers at the four corners of every level (0 = the feet)
   models::Truss truss;
-  const double z0 = kGroundClearance + p.linker_half_size;
+  truss.linkers = CornerLinkers(p, p.bay_length, p.bay_width);
   auto node = [&](int corner, int level) -> const models::Linker& {
     return truss.linkers[level * 4 + corner];
   };
-  for (int level = 0; level <= p.lifts; ++level) {
-    for (int corner = 0; corner < 4; ++corner) {
-      const Eigen::Vector2d xy = BayCorner(p, corner);
-      truss.linkers.push_back(
-          BoxLinker(fmt::format("n{}_{}", corner, level),
-                    Eigen::Vector3d(xy.x(), xy.y(), z0 + level * p.lift_height),
-                    p.linker_half_size));
-    }
-  }
 
   // standards split at every level, then the ledgers (along the length) and
   // transoms (along the width) at the top of each lift
@@ -401,27 +406,10 @@ models::Truss GenerateScaffoldBay(const GeneratorParams& p) {
 
 // -------------------------------------------------------------- tower ----
 
-// the corners of a square tower seen from above, counter-clockwise from
-// front-left: 0 (−,−), 1 (+,−), 2 (+,+), 3 (−,+); face f runs from corner f
-// to corner f + 1 (0 front −y, 1 right +x, 2 back +y, 3 left −x)
-Eigen::Vector2d TowerCorner(const GeneratorParams& p, int corner) {
-  const double x = (corner == 0 || corner == 3 ? -0.5 : 0.5) * p.bay_width;
-  const double y = (corner <= 1 ? -0.5 : 0.5) * p.bay_width;
-  return {x, y};
-}
-
 models::Truss GenerateTower(const GeneratorParams& p) {
+  // a square of linkers at every level (CornerLinkers: face f is side f)
   models::Truss truss;
-  const double z0 = kGroundClearance + p.linker_half_size;
-  for (int level = 0; level <= p.lifts; ++level) {
-    for (int corner = 0; corner < 4; ++corner) {
-      const Eigen::Vector2d xy = TowerCorner(p, corner);
-      truss.linkers.push_back(
-          BoxLinker(fmt::format("n{}_{}", corner, level),
-                    Eigen::Vector3d(xy.x(), xy.y(), z0 + level * p.lift_height),
-                    p.linker_half_size));
-    }
-  }
+  truss.linkers = CornerLinkers(p, p.bay_width, p.bay_width);
   const auto node = [&](int corner, int level) -> models::Linker {
     return truss.linkers[level * 4 + corner % 4];
   };

@@ -547,6 +547,7 @@ bool GraspSearch::OverBudget() {
   } else if (Seconds(t0_) > options_.time_limit) {
     budget_spent_ = fmt::format("the time limit of {:.1f} s was reached",
                                 options_.time_limit);
+    stats_.time_limit_reached = true;
   } else {
     return false;
   }
@@ -669,6 +670,7 @@ bool GraspSearch::PlanMotion(Edge* e) {
       motion_->Plan(r, seed, first_call ? options_.first_call_checks : 0);
   ++stats_.ompl_calls;
   stats_.ompl_seconds.push_back(m.ompl_seconds);
+  if (m.stopped_by_clock) ++stats_.wall_clock_stops;
   if (!m.found && first_call && m.ompl_exhausted) {
     e->deferred = true;
     e->cost += options_.deferred_cost;

@@ -465,7 +465,7 @@ struct MotionPlanner::Impl {
   // after qa up to qb
   bool Ompl(const JointVector& qa, const JointVector& qb, std::uint32_t seed,
             int max_checks, std::vector<JointVector>* path, int* raw_states,
-            std::string* why) {
+            bool* stopped_by_clock, std::string* why) {
     sampler_seed = seed * 7919u + 17u;
     ob::ScopedState<> start(space), goal(space);
     FromJoints(qa, start.get());
@@ -488,6 +488,9 @@ struct MotionPlanner::Impl {
             }));
     const ob::PlannerStatus status = planner->solve(ptc);
     if (status != ob::PlannerStatus::EXACT_SOLUTION) {
+      // neither deterministic limit was reached: the clock ended it
+      *stopped_by_clock = iterations <= max_iterations &&
+                          ctx.step_checks - checks_before <= max_checks;
       if (why)
         *why = fmt::format(
             "OMPL {} found no joint path ({}, {} iterations, {} checks)",
@@ -635,7 +638,8 @@ StepMotion MotionPlanner::Plan(const StepRequest& r, std::uint32_t seed,
   const auto t_ompl = std::chrono::steady_clock::now();
   const bool ok = im.Ompl(retreat.back(), approach.front(), seed,
                           max_checks > 0 ? max_checks : im.options.max_checks,
-                          &middle, &out.ompl_states, &why);
+                          &middle, &out.ompl_states, &out.stopped_by_clock,
+                          &why);
   out.ompl_seconds = Seconds(t_ompl);
   if (!ok) {
     out.ompl_exhausted = true;

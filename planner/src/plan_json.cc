@@ -65,6 +65,8 @@ std::string PlanToJson(const PlanResult& r) {
                      {"candidates_seconds", st.candidates_seconds},
                      {"search_seconds", st.search_seconds},
                      {"total_seconds", st.total_seconds},
+                     {"wall_clock_stops", st.wall_clock_stops},
+                     {"time_limit_reached", st.time_limit_reached},
                      {"plan_steps", steps_time},
                      {"seed", st.seed}};
   j["failed_steps"] = r.failed_steps;

@@ -237,7 +237,10 @@ ClimbResult Climb(const models::Truss& truth, const models::Truss& model,
   result.plan_seconds = Seconds(t);
   if (!result.plan.found) {
     result.outcome = "failure";
-    result.failure_kind = "no plan";
+    // a stop by the wall clock is no property of the truss or the planner:
+    // a kind of its own, so that sweeps can tell it from "no plan"
+    result.failure_kind =
+        result.plan.statistics.time_limit_reached ? "time limit" : "no plan";
     result.reason = result.plan.reason.rfind("no plan", 0) == 0
                         ? result.plan.reason
                         : "no plan: " + result.plan.reason;

@@ -5,6 +5,7 @@
 #include <chrono>
 
 #include "planner/kinematics.h"
+#include "scenarios/climb.h"
 #include "scenarios/scenario.h"
 
 namespace climb::planner {
@@ -236,6 +237,14 @@ TEST(PlanClimb, TimeLimitEndsTheSearchWithAReason) {
   EXPECT_FALSE(r.found);
   EXPECT_NE(r.reason.find("time limit of 0.3 s"), std::string::npos)
       << r.reason;
+  EXPECT_TRUE(r.statistics.time_limit_reached);
+  // a climb whose search the clock ended is a failure of its own kind
+  scenarios::ClimbOptions climb_options;
+  climb_options.planner = o;
+  const scenarios::ClimbResult climb =
+      scenarios::Climb(sc.truss, sc.truss, sc.start, sc.goal.point,
+                       sc.goal.tolerance, {}, climb_options);
+  EXPECT_EQ(climb.failure_kind, "time limit") << climb.reason;
   // the limit is checked between expansions and before each OMPL call
   // (each at most planning_time = 0.5 s): 0.3 + 0.5 s plus slack for a
   // loaded machine
@@ -256,6 +265,26 @@ TEST(PlanClimb, CheckBudgetEndsTheSearchTheSameWayEveryTime) {
   EXPECT_EQ(a.reason, b.reason);
   EXPECT_EQ(a.statistics.ompl_calls, b.statistics.ompl_calls);
   EXPECT_EQ(a.statistics.validity_checks, b.statistics.validity_checks);
+  EXPECT_FALSE(a.statistics.time_limit_reached);
+}
+
+TEST(PlanClimb, OmplCallsTheClockCutAreCounted) {
+  // 1 µs is less than any of exp1's OMPL calls needs (a straight joint
+  // path alone takes tens of checks of ~9 µs): every call that does not
+  // succeed at once is cut by the clock, not by its check budget
+  const auto sc = Shipped("exp1");
+  PlannerOptions o = TestOptions();
+  o.motion.planning_time = 1e-6;
+  o.max_expansions = 50;
+  const PlanResult r = Plan(sc, o);
+  EXPECT_GT(r.statistics.wall_clock_stops, 0) << r.reason;
+  EXPECT_LE(r.statistics.wall_clock_stops, r.statistics.ompl_calls);
+  // with the default 12000-check budget per call and a generous clock,
+  // every call ends on its own
+  o = TestOptions();
+  o.max_validity_checks = 30000;
+  const PlanResult own = Plan(sc, o);
+  EXPECT_EQ(own.statistics.wall_clock_stops, 0) << own.reason;
 }
 
 TEST(PlanClimb, BadOptionsNameTheField) {

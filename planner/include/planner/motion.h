@@ -111,6 +111,10 @@ struct StepMotion {
   /// OMPL ran out of its budget without a path (rather than the straight
   /// ends, or the re-check, failing): a larger budget might find one.
   bool ompl_exhausted{false};
+  /// OMPL's wall-clock limit (MotionOptions::planning_time), not its
+  /// deterministic budget, ended the call without a path: on another
+  /// machine or load the step might have been found.
+  bool stopped_by_clock{false};
   int validity_checks{0};  // configurations checked in this step
 };
 

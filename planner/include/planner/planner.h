@@ -81,6 +81,12 @@ struct PlanStatistics {
   double candidates_seconds{0};
   double search_seconds{0};
   double total_seconds{0};
+  /// Where the wall clock, not a deterministic budget, decided: OMPL calls
+  /// that their planning_time ended without a path, and whether the
+  /// search's time_limit ended the search. Both 0/false on an unloaded
+  /// machine with the defaults; otherwise the result may differ on another.
+  int wall_clock_stops{0};
+  bool time_limit_reached{false};
   std::uint64_t seed{1};
 };
 

@@ -87,7 +87,8 @@ class StepReplanner {
 struct ClimbResult {
   /// "success" or "failure".
   std::string outcome;
-  /// "" on success; "no plan", or sim::ExecutionResult::failure_kind.
+  /// "" on success; "no plan", "time limit" (the search's wall-clock limit
+  /// ended it), or sim::ExecutionResult::failure_kind.
   std::string failure_kind;
   int failed_step{-1};
   std::string failure_member;

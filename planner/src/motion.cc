@@ -636,10 +636,10 @@ StepMotion MotionPlanner::Plan(const StepRequest& r, std::uint32_t seed,
   // the free motion between the end of the retreat and the approach
   std::vector<JointVector> middle;
   const auto t_ompl = std::chrono::steady_clock::now();
-  const bool ok = im.Ompl(retreat.back(), approach.front(), seed,
-                          max_checks > 0 ? max_checks : im.options.max_checks,
-                          &middle, &out.ompl_states, &out.stopped_by_clock,
-                          &why);
+  const bool ok =
+      im.Ompl(retreat.back(), approach.front(), seed,
+              max_checks > 0 ? max_checks : im.options.max_checks, &middle,
+              &out.ompl_states, &out.stopped_by_clock, &why);
   out.ompl_seconds = Seconds(t_ompl);
   if (!ok) {
     out.ompl_exhausted = true;

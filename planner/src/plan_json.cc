@@ -99,9 +99,8 @@ class Reader {
                   const std::string& key) const {
     const auto it = object.find(key);
     if (it == object.end()) {
-      throw PlanFormatError(
-          fmt::format("{}: {}{}{}: missing", source_, path,
-                      path.empty() ? "" : ".", key));
+      throw PlanFormatError(fmt::format("{}: {}{}{}: missing", source_, path,
+                                        path.empty() ? "" : ".", key));
     }
     return *it;
   }
@@ -122,8 +121,8 @@ class Reader {
     return v;
   }
   int Gripper(const json& j, const std::string& path) const {
-    if (!j.is_number_integer() || (j.get<long long>() != 1 &&
-                                   j.get<long long>() != 2)) {
+    if (!j.is_number_integer() ||
+        (j.get<long long>() != 1 && j.get<long long>() != 2)) {
       Fail(path, j, "1 or 2");
     }
     return static_cast<int>(j.get<long long>());
@@ -153,7 +152,8 @@ Grasp ReadGrasp(const Reader& r, const json& j, const std::string& path) {
   g.member = r.String(r.Key(j, path, "member"), path + ".member");
   if (g.member.empty()) r.Fail(path + ".member", j["member"], "a member id");
   g.s = r.Number(r.Key(j, path, "s"), path + ".s");
-  if (g.s < 0) r.Fail(path + ".s", j["s"], "a number >= 0 (m along the member)");
+  if (g.s < 0)
+    r.Fail(path + ".s", j["s"], "a number >= 0 (m along the member)");
   g.angle = r.Number(r.Key(j, path, "angle"), path + ".angle");
   return g;
 }
@@ -192,7 +192,8 @@ PlanStep ReadStep(const Reader& r, const json& j, const std::string& path,
                   const Grasp& before, const Grasp& after) {
   r.Keys(j, path, {"swing_gripper", "base", "target", "waypoints"});
   PlanStep step;
-  step.swing = r.Gripper(r.Key(j, path, "swing_gripper"), path + ".swing_gripper");
+  step.swing =
+      r.Gripper(r.Key(j, path, "swing_gripper"), path + ".swing_gripper");
   step.base = ReadGrasp(r, r.Key(j, path, "base"), path + ".base");
   step.target = ReadGrasp(r, r.Key(j, path, "target"), path + ".target");
   if (step.target.gripper != step.swing || step.base.gripper == step.swing) {
@@ -220,9 +221,10 @@ PlanResult PlanFromJson(const std::string& text, const std::string& source) {
     // a syntax error, or a number beyond double's range (out_of_range)
     throw PlanFormatError(fmt::format("{}: not JSON: {}", source, e.what()));
   }
-  r.Keys(j, "", {"found", "reason", "seed", "grasps", "steps", "statistics",
-                 "failed_steps", "members", "goal", "model_source", "scenario",
-                 "scenario_file", "start_match", "versions"});
+  r.Keys(j, "",
+         {"found", "reason", "seed", "grasps", "steps", "statistics",
+          "failed_steps", "members", "goal", "model_source", "scenario",
+          "scenario_file", "start_match", "versions"});
   PlanResult plan;
   const json& found = r.Key(j, "", "found");
   if (!found.is_boolean()) r.Fail("found", found, "true or false");
@@ -236,7 +238,8 @@ PlanResult PlanFromJson(const std::string& text, const std::string& source) {
   }
   const json& grasps = r.Array(r.Key(j, "", "grasps"), "grasps");
   for (size_t i = 0; i < grasps.size(); ++i) {
-    plan.grasps.push_back(ReadGrasp(r, grasps[i], fmt::format("grasps[{}]", i)));
+    plan.grasps.push_back(
+        ReadGrasp(r, grasps[i], fmt::format("grasps[{}]", i)));
   }
   const json& steps = r.Array(r.Key(j, "", "steps"), "steps");
   const size_t expected = plan.found ? plan.grasps.size() - 1 : 0;

@@ -351,10 +351,10 @@ std::vector<models::Linker> CornerLinkers(const GeneratorParams& p,
     for (int corner = 0; corner < 4; ++corner) {
       const double x = (corner == 0 || corner == 3 ? -0.5 : 0.5) * x_size;
       const double y = (corner <= 1 ? -0.5 : 0.5) * y_size;
-      linkers.push_back(BoxLinker(
-          fmt::format("n{}_{}", corner, level),
-          Eigen::Vector3d(x, y, z0 + level * p.lift_height),
-          p.linker_half_size));
+      linkers.push_back(
+          BoxLinker(fmt::format("n{}_{}", corner, level),
+                    Eigen::Vector3d(x, y, z0 + level * p.lift_height),
+                    p.linker_half_size));
     }
   }
   return linkers;
@@ -402,7 +402,6 @@ models::Truss GenerateScaffoldBay(const GeneratorParams& p) {
       Between("brace", node(0, 0), node(1, 1), p.radius_min));
   return truss;
 }
-
 
 // -------------------------------------------------------------- tower ----
 
@@ -461,7 +460,8 @@ models::Truss GenerateGirder(const GeneratorParams& p) {
     truss.linkers.push_back(
         BoxLinker(id, Eigen::Vector3d(x, 0, z), p.linker_half_size));
   };
-  for (int i = 0; i <= n; ++i) add(fmt::format("nb{}", i), PanelX(p, i), z_bottom);
+  for (int i = 0; i <= n; ++i)
+    add(fmt::format("nb{}", i), PanelX(p, i), z_bottom);
   // Pratt: a top point over every bottom one; Warren: over the panel middles
   const int tops = pratt ? n + 1 : n;
   for (int i = 0; i < tops; ++i) {
@@ -481,8 +481,10 @@ models::Truss GenerateGirder(const GeneratorParams& p) {
   };
   chord("post0", truss.linkers[n + 1 + tops], bottom(0));
   chord("post1", truss.linkers[n + 2 + tops], bottom(n));
-  for (int i = 0; i < n; ++i) chord(fmt::format("bottom{}", i), bottom(i), bottom(i + 1));
-  for (int i = 0; i + 1 < tops; ++i) chord(fmt::format("top{}", i), top(i), top(i + 1));
+  for (int i = 0; i < n; ++i)
+    chord(fmt::format("bottom{}", i), bottom(i), bottom(i + 1));
+  for (int i = 0; i + 1 < tops; ++i)
+    chord(fmt::format("top{}", i), top(i), top(i + 1));
   for (int i = 0; i < n; ++i) {
     if (pratt) {
       // the diagonals fall from the ends toward midspan
@@ -495,7 +497,8 @@ models::Truss GenerateGirder(const GeneratorParams& p) {
     }
   }
   if (pratt) {
-    for (int i = 0; i <= n; ++i) web(fmt::format("vertical{}", i), bottom(i), top(i));
+    for (int i = 0; i <= n; ++i)
+      web(fmt::format("vertical{}", i), bottom(i), top(i));
   }
   return truss;
 }
@@ -647,12 +650,12 @@ void ValidateGeneratorParams(const GeneratorParams& p,
 models::Truss GenerateTruss(const GeneratorParams& params,
                             const models::ClimbotParams& robot) {
   ValidateGeneratorParams(params, robot);
-  models::Truss truss =
-      params.type == "random"         ? GenerateRandom(params)
-      : params.type == "ladder"       ? GenerateLadder(params)
-      : params.type == "scaffold_bay" ? GenerateScaffoldBay(params)
-      : params.type == "tower"        ? GenerateTower(params)
-                                      : GenerateGirder(params);
+  models::Truss truss = params.type == "random"   ? GenerateRandom(params)
+                        : params.type == "ladder" ? GenerateLadder(params)
+                        : params.type == "scaffold_bay"
+                            ? GenerateScaffoldBay(params)
+                        : params.type == "tower" ? GenerateTower(params)
+                                                 : GenerateGirder(params);
   // the construction guarantees this; a failure is a bug here
   models::ValidateTruss(truss);
   return truss;

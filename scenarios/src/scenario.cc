@@ -576,9 +576,9 @@ ParsedTruss ReadGeneratedTruss(const Reader& r, const Item& item,
                             "type, seed and the parameters of that type",
                             Show(gen.node)));
   }
-  p.type = r.Choice(r.Child(gen, "type"),
-                    {"random", "ladder", "scaffold_bay", "tower", "girder"},
-                    p.type);
+  p.type =
+      r.Choice(r.Child(gen, "type"),
+               {"random", "ladder", "scaffold_bay", "tower", "girder"}, p.type);
   r.CheckMap(gen, GeneratorKeys(p.type),
              fmt::format(" for generator type '{}'", p.type));
 

@@ -71,7 +71,7 @@ std::string Quoted(const std::string& text) {
   for (const char c : text.substr(0, 60)) {
     const auto u = static_cast<unsigned char>(c);
     out += (u >= 0x20 && u < 0x7f) ? std::string(1, c)
-                                    : fmt::format("\\x{:02x}", u);
+                                   : fmt::format("\\x{:02x}", u);
   }
   return "'" + out + (text.size() > 60 ? "…'" : "'");
 }
@@ -85,8 +85,8 @@ std::string Quoted(const std::string& text) {
 // reads the lines of a header up to the first one for which `last` holds,
 // split into words at `separators`
 template <typename IsLast>
-HeaderText ReadHeader(const std::filesystem::path& path,
-                      const char* separators, IsLast last) {
+HeaderText ReadHeader(const std::filesystem::path& path, const char* separators,
+                      IsLast last) {
   std::error_code ec;
   const std::uint64_t file_size = std::filesystem::file_size(path, ec);
   std::ifstream in(path, std::ios::binary);
@@ -100,8 +100,8 @@ HeaderText ReadHeader(const std::filesystem::path& path,
   std::size_t begin = 0;
   while (begin < bytes.size()) {
     const std::size_t newline = bytes.find('\n', begin);
-    const std::size_t end = newline == std::string::npos ? bytes.size()
-                                                         : newline;
+    const std::size_t end =
+        newline == std::string::npos ? bytes.size() : newline;
     Line line{header.lines.size() + 1, bytes.substr(begin, end - begin), {}};
     line.words = Words(line.text, separators);
     header.lines.push_back(std::move(line));
@@ -122,9 +122,9 @@ void RequireComplete(const std::filesystem::path& path,
                      const HeaderText& header, const char* format,
                      const char* last_line) {
   if (header.complete) return;
-  throw CloudError(fmt::format(
-      "{}: not a {} file: no {} line in its first {} bytes", path.string(),
-      format, last_line, header.bytes_read));
+  throw CloudError(
+      fmt::format("{}: not a {} file: no {} line in its first {} bytes",
+                  path.string(), format, last_line, header.bytes_read));
 }
 
 // a count written in decimal digits only (no sign, no exponent), at most
@@ -162,9 +162,16 @@ struct PcdKeyword {
   bool optional;
 };
 constexpr std::array<PcdKeyword, 10> kPcdKeywords = {{
-    {"VERSION", true}, {"FIELDS", false}, {"SIZE", false}, {"TYPE", false},
-    {"COUNT", true}, {"WIDTH", false}, {"HEIGHT", true},
-    {"VIEWPOINT", true}, {"POINTS", false}, {"DATA", false},
+    {"VERSION", true},
+    {"FIELDS", false},
+    {"SIZE", false},
+    {"TYPE", false},
+    {"COUNT", true},
+    {"WIDTH", false},
+    {"HEIGHT", true},
+    {"VIEWPOINT", true},
+    {"POINTS", false},
+    {"DATA", false},
 }};
 
 std::string PcdKeywordList() {
@@ -213,8 +220,8 @@ void ReadPerFieldLine(const std::filesystem::path& path, const Line& line,
         Fail(path, line, fmt::format("TYPE {} is not I, U or F", Quoted(v)));
       }
       if (v == "F" && f.size != 4 && f.size != 8) {
-        Fail(path, line, fmt::format("TYPE F of SIZE {}: F is 4 or 8 bytes",
-                                     f.size));
+        Fail(path, line,
+             fmt::format("TYPE F of SIZE {}: F is 4 or 8 bytes", f.size));
       }
     } else {
       // a field of more values than this is no point's field
@@ -229,8 +236,8 @@ void RequireValues(const std::filesystem::path& path, const Line& line,
   if (line.words.size() != n + 1) {
     Fail(path, line,
          fmt::format("{} has {} value{}; it takes {}", line.words[0],
-                     line.words.size() - 1,
-                     line.words.size() == 2 ? "" : "s", n));
+                     line.words.size() - 1, line.words.size() == 2 ? "" : "s",
+                     n));
   }
 }
 
@@ -246,16 +253,18 @@ void ReadPcdLine(const std::filesystem::path& path, const Line& line,
   } else if (key == "WIDTH" || key == "HEIGHT" || key == "POINTS") {
     RequireValues(path, line, 1);
     const std::uint64_t n = CountAt(path, line, 1, kMaxCount, key.c_str());
-    (key == "WIDTH" ? pcd->width : key == "HEIGHT" ? pcd->height
-                                                   : pcd->points) = n;
+    (key == "WIDTH"    ? pcd->width
+     : key == "HEIGHT" ? pcd->height
+                       : pcd->points) = n;
   } else if (key == "VIEWPOINT") {
     RequireValues(path, line, 7);
     for (std::size_t i = 1; i < 8; ++i) {
       char* end = nullptr;
       const double v = std::strtod(line.words[i].c_str(), &end);
       if (*end != '\0' || !std::isfinite(v)) {
-        Fail(path, line, fmt::format("VIEWPOINT value {} is not a number",
-                                     Quoted(line.words[i])));
+        Fail(path, line,
+             fmt::format("VIEWPOINT value {} is not a number",
+                         Quoted(line.words[i])));
       }
     }
   } else if (key == "DATA") {
@@ -263,9 +272,10 @@ void ReadPcdLine(const std::filesystem::path& path, const Line& line,
     pcd->data = line.words[1];
     if (pcd->data != "ascii" && pcd->data != "binary" &&
         pcd->data != "binary_compressed") {
-      Fail(path, line, fmt::format("DATA {} is not ascii, binary or "
-                                   "binary_compressed",
-                                   Quoted(pcd->data)));
+      Fail(path, line,
+           fmt::format("DATA {} is not ascii, binary or "
+                       "binary_compressed",
+                       Quoted(pcd->data)));
     }
   } else {
     RequireValues(path, line, 1);  // VERSION
@@ -292,15 +302,16 @@ Pcd ReadPcdLines(const std::filesystem::path& path, const HeaderText& text) {
     }
     const auto at = static_cast<std::size_t>(k - kPcdKeywords.begin());
     if (at < next) {
-      Fail(path, line, fmt::format("{} comes after {} or twice; the order is "
-                                   "{}",
-                                   k->name, kPcdKeywords[next - 1].name,
-                                   PcdKeywordList()));
+      Fail(path, line,
+           fmt::format("{} comes after {} or twice; the order is "
+                       "{}",
+                       k->name, kPcdKeywords[next - 1].name, PcdKeywordList()));
     }
     for (std::size_t i = next; i < at; ++i) {
       if (!kPcdKeywords[i].optional) {
-        Fail(path, line, fmt::format("no {} line before {}",
-                                     kPcdKeywords[i].name, k->name));
+        Fail(
+            path, line,
+            fmt::format("no {} line before {}", kPcdKeywords[i].name, k->name));
       }
     }
     next = at + 1;
@@ -332,9 +343,10 @@ void CheckPcdData(const std::filesystem::path& path, const Line& data_line,
   // every value of a point is a word and a separator (the last newline may
   // be missing)
   if (pcd.data == "ascii" && 2 * n * values > bytes + 1) {
-    truncated(fmt::format("the file holds {} bytes of text, too few for {} "
-                          "values",
-                          bytes, n * values));
+    truncated(
+        fmt::format("the file holds {} bytes of text, too few for {} "
+                    "values",
+                    bytes, n * values));
   }
   if (pcd.data != "binary_compressed") return;
   std::uint32_t sizes[2] = {0, 0};  // compressed, uncompressed (PCL: native)
@@ -344,9 +356,10 @@ void CheckPcdData(const std::filesystem::path& path, const Line& data_line,
     in.read(reinterpret_cast<char*>(sizes), sizeof sizes);
   }
   if (bytes < 8 || sizes[0] > bytes - 8) {
-    truncated(fmt::format("its lzf block of {} bytes does not fit the {} "
-                          "bytes of data",
-                          sizes[0], bytes));
+    truncated(
+        fmt::format("its lzf block of {} bytes does not fit the {} "
+                    "bytes of data",
+                    sizes[0], bytes));
   }
   // lzf writes at least 3 bytes for every 264 it restores (a back reference
   // of the longest kind): more than 88 times its size is no lzf block
@@ -362,14 +375,14 @@ void CheckPcdData(const std::filesystem::path& path, const Line& data_line,
 void CheckPcdAfterData(const std::filesystem::path& path,
                        const HeaderText& text) {
   static constexpr const char* kPclPrefixes[] = {
-      "VERSION", "FIELDS", "COLUMNS", "SIZE", "TYPE", "COUNT",
-      "WIDTH", "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
+      "VERSION", "FIELDS", "COLUMNS",   "SIZE",   "TYPE", "COUNT",
+      "WIDTH",   "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
   const std::string& data = text.data_start;
   std::size_t begin = 0, number = text.lines.size();
   while (begin < data.size()) {
     const std::size_t newline = data.find('\n', begin);
-    const std::size_t end = newline == std::string::npos ? data.size()
-                                                         : newline;
+    const std::size_t end =
+        newline == std::string::npos ? data.size() : newline;
     const Line line{++number, data.substr(begin, end - begin),
                     Words(data.substr(begin, end - begin), " \t\r")};
     begin = end + 1;
@@ -378,9 +391,10 @@ void CheckPcdAfterData(const std::filesystem::path& path,
     if (line.words[0][0] == '#') continue;
     for (const char* prefix : kPclPrefixes) {
       if (line.words[0].rfind(prefix, 0) == 0) {
-        Fail(path, line, fmt::format("the data after DATA begins with {}, "
-                                     "which PCL would read as a header line",
-                                     Quoted(line.text)));
+        Fail(path, line,
+             fmt::format("the data after DATA begins with {}, "
+                         "which PCL would read as a header line",
+                         Quoted(line.text)));
       }
     }
     return;
@@ -390,10 +404,22 @@ void CheckPcdAfterData(const std::filesystem::path& path,
 // ---------------------------------------------------------------- PLY ---
 
 constexpr std::array<std::pair<const char*, std::uint64_t>, 16> kPlyTypes = {{
-    {"char", 1}, {"uchar", 1}, {"short", 2}, {"ushort", 2}, {"int", 4},
-    {"uint", 4}, {"float", 4}, {"double", 8}, {"int8", 1}, {"uint8", 1},
-    {"int16", 2}, {"uint16", 2}, {"int32", 4}, {"uint32", 4},
-    {"float32", 4}, {"float64", 8},
+    {"char", 1},
+    {"uchar", 1},
+    {"short", 2},
+    {"ushort", 2},
+    {"int", 4},
+    {"uint", 4},
+    {"float", 4},
+    {"double", 8},
+    {"int8", 1},
+    {"uint8", 1},
+    {"int16", 2},
+    {"uint16", 2},
+    {"int32", 4},
+    {"uint32", 4},
+    {"float32", 4},
+    {"float64", 8},
 }};
 
 // the bytes of a PLY type; 0 when it is none
@@ -443,10 +469,11 @@ void ReadPlyProperty(const std::filesystem::path& path, const Line& line,
   }
   PlyProperty p{line.words.back(), line.words[is_list ? 3 : 1], 0, is_list};
   if (PlyTypeSize(p.type) == 0) {
-    Fail(path, line, fmt::format("type {} is not a PLY type (char, uchar, "
-                                 "short, ushort, int, uint, float, double, "
-                                 "int8 … float64)",
-                                 Quoted(p.type)));
+    Fail(path, line,
+         fmt::format("type {} is not a PLY type (char, uchar, "
+                     "short, ushort, int, uint, float, double, "
+                     "int8 … float64)",
+                     Quoted(p.type)));
   }
   p.min_bytes = PlyTypeSize(p.type);
   if (is_list) {
@@ -454,21 +481,24 @@ void ReadPlyProperty(const std::filesystem::path& path, const Line& line,
     if (count_type != "uchar" && count_type != "ushort" &&
         count_type != "uint" && count_type != "uint8" &&
         count_type != "uint16" && count_type != "uint32") {
-      Fail(path, line, fmt::format("a list's count type {} is not uchar, "
-                                   "ushort or uint",
-                                   Quoted(count_type)));
+      Fail(path, line,
+           fmt::format("a list's count type {} is not uchar, "
+                       "ushort or uint",
+                       Quoted(count_type)));
     }
     if (element.name == "vertex" || element.name == "camera") {
-      Fail(path, line, fmt::format("a list property of the {} element is not "
-                                   "supported (a point has fixed fields)",
-                                   element.name));
+      Fail(path, line,
+           fmt::format("a list property of the {} element is not "
+                       "supported (a point has fixed fields)",
+                       element.name));
     }
     p.min_bytes = PlyTypeSize(count_type);
   }
   for (const PlyProperty& q : element.properties) {
     if (q.name == p.name) {
-      Fail(path, line, fmt::format("property {} of element {} is there twice",
-                                   p.name, element.name));
+      Fail(path, line,
+           fmt::format("property {} of element {} is there twice", p.name,
+                       element.name));
     }
   }
   element.properties.push_back(std::move(p));
@@ -476,16 +506,20 @@ void ReadPlyProperty(const std::filesystem::path& path, const Line& line,
 
 void ReadPlyElement(const std::filesystem::path& path, const Line& line,
                     Ply* ply) {
-  if (ply->format.empty()) Fail(path, line, "an element before the format line");
+  if (ply->format.empty())
+    Fail(path, line, "an element before the format line");
   if (line.words.size() != 3) {
-    Fail(path, line, fmt::format("{} is not 'element NAME COUNT'",
-                                 Quoted(line.text)));
+    Fail(path, line,
+         fmt::format("{} is not 'element NAME COUNT'", Quoted(line.text)));
   }
-  PlyElement e{line.words[1], CountAt(path, line, 2, kMaxCount, "the count"),
-               line.number, {}};
+  PlyElement e{line.words[1],
+               CountAt(path, line, 2, kMaxCount, "the count"),
+               line.number,
+               {}};
   if (e.name == "range_grid") {
-    Fail(path, line, "a range_grid element (an organized PCL cloud) is not "
-                     "supported; save the cloud unorganized");
+    Fail(path, line,
+         "a range_grid element (an organized PCL cloud) is not "
+         "supported; save the cloud unorganized");
   }
   for (const PlyElement& other : ply->elements) {
     if (other.name == e.name) {
@@ -503,15 +537,16 @@ bool HasElement(const Ply& ply, const std::string& name) {
 void ReadPlyObjInfo(const std::filesystem::path& path, const Line& line,
                     Ply* ply) {
   if (line.words.size() != 3) {
-    Fail(path, line, fmt::format("{} is not 'obj_info KEY VALUE'",
-                                 Quoted(line.text)));
+    Fail(path, line,
+         fmt::format("{} is not 'obj_info KEY VALUE'", Quoted(line.text)));
   }
   const std::string& key = line.words[1];
   if (key != "num_cols" && key != "num_rows") return;
   if (HasElement(*ply, "vertex")) {
-    Fail(path, line, fmt::format("obj_info {} after the vertex element; it "
-                                 "comes before",
-                                 key));
+    Fail(path, line,
+         fmt::format("obj_info {} after the vertex element; it "
+                     "comes before",
+                     key));
   }
   // PCL reads these with atoi: a signed int
   (key == "num_cols" ? ply->cols : ply->rows) =
@@ -559,28 +594,31 @@ void CheckPlyColours(const std::filesystem::path& path, const Line& line,
                           ps[i].name == std::string(prefix) + "green" ||
                           ps[i].name == std::string(prefix) + "blue";
       if (!colour || !IsUcharType(ps[i].type)) continue;
-      const bool triple =
-          ps[i].name == red && i + 2 < ps.size() &&
-          ps[i + 1].name == std::string(prefix) + "green" &&
-          ps[i + 2].name == std::string(prefix) + "blue" &&
-          IsUcharType(ps[i + 1].type) && IsUcharType(ps[i + 2].type);
+      const bool triple = ps[i].name == red && i + 2 < ps.size() &&
+                          ps[i + 1].name == std::string(prefix) + "green" &&
+                          ps[i + 2].name == std::string(prefix) + "blue" &&
+                          IsUcharType(ps[i + 1].type) &&
+                          IsUcharType(ps[i + 2].type);
       if (!triple) {
-        Fail(path, line, fmt::format("uchar {} of the vertex element: uchar "
-                                     "colours are {}red, {}green, {}blue in "
-                                     "this order",
-                                     ps[i].name, prefix, prefix, prefix));
+        Fail(path, line,
+             fmt::format("uchar {} of the vertex element: uchar "
+                         "colours are {}red, {}green, {}blue in "
+                         "this order",
+                         ps[i].name, prefix, prefix, prefix));
       }
       ++triples;
       i += 2;
     }
     if (ps[i].name == "alpha" && IsUcharType(ps[i].type) && triples == 0) {
-      Fail(path, line, "uchar alpha of the vertex element comes after the "
-                       "uchar red, green and blue");
+      Fail(path, line,
+           "uchar alpha of the vertex element comes after the "
+           "uchar red, green and blue");
     }
   }
   if (triples > 1) {
-    Fail(path, line, "the vertex element has two uchar colours (red and "
-                     "diffuse_red); it may have one");
+    Fail(path, line,
+         "the vertex element has two uchar colours (red and "
+         "diffuse_red); it may have one");
   }
 }
 
@@ -591,9 +629,10 @@ void CheckPlyData(const std::filesystem::path& path, const Line& end,
   std::uint64_t need = 0;  // bytes (binary) or words (ascii), at least
   for (const PlyElement& e : ply.elements) {
     if (e.count > 0 && e.properties.empty()) {
-      Fail(path, end, fmt::format("element {} (line {}) has {} rows but no "
-                                  "property",
-                                  e.name, e.line, e.count));
+      Fail(path, end,
+           fmt::format("element {} (line {}) has {} rows but no "
+                       "property",
+                       e.name, e.line, e.count));
     }
     std::uint64_t row = 0;
     for (const PlyProperty& p : e.properties) {
@@ -602,9 +641,8 @@ void CheckPlyData(const std::filesystem::path& path, const Line& end,
     // `need` was at most the file's size before: no overflow (a row is
     // at most 2^20 × 8 bytes, a count at most 2^32)
     need += e.count * row;
-    const std::uint64_t have = ply.format == "ascii"
-                                   ? (text.data_bytes + 1) / 2
-                                   : text.data_bytes;
+    const std::uint64_t have =
+        ply.format == "ascii" ? (text.data_bytes + 1) / 2 : text.data_bytes;
     if (need > have) {
       Fail(path, end,
            fmt::format("the data is truncated or corrupt: the header "
@@ -630,8 +668,9 @@ CloudHeader CheckPcdHeader(const std::filesystem::path& path) {
   RequireComplete(path, text, "PCD", "DATA");
   const Line& data = text.lines.back();
   if (pcd.width * pcd.height != pcd.points) {
-    Fail(path, data, fmt::format("POINTS {} is not WIDTH {} × HEIGHT {}",
-                                 pcd.points, pcd.width, pcd.height));
+    Fail(path, data,
+         fmt::format("POINTS {} is not WIDTH {} × HEIGHT {}", pcd.points,
+                     pcd.width, pcd.height));
   }
   CheckPcdData(path, data, pcd, text);
   CheckPcdAfterData(path, text);
@@ -668,9 +707,10 @@ CloudHeader CheckPlyHeader(const std::filesystem::path& path) {
     if (e.name == "vertex") vertices = e.count;
   }
   if (ply.cols && ply.rows && *ply.cols * *ply.rows != vertices) {
-    Fail(path, end, fmt::format("obj_info num_cols {} × num_rows {} is not "
-                                "the {} vertices",
-                                *ply.cols, *ply.rows, vertices));
+    Fail(path, end,
+         fmt::format("obj_info num_cols {} × num_rows {} is not "
+                     "the {} vertices",
+                     *ply.cols, *ply.rows, vertices));
   }
   return CloudHeader{vertices};
 }

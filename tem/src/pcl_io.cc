@@ -163,7 +163,8 @@ pcl::PCLPointCloud2 ReadPcd(const std::filesystem::path& path,
                             std::size_t points) {
   pcl::PCDReader reader;
   pcl::PCLPointCloud2 cloud;
-  ReadWithPcl(path, "PCD", [&] { return reader.readHeader(path.string(), cloud); });
+  ReadWithPcl(path, "PCD",
+              [&] { return reader.readHeader(path.string(), cloud); });
   CoordinateFields(cloud, Format::kPcd, path);
   // PCL indexes the first point of an empty cloud: the header is the cloud
   if (points > 0) {

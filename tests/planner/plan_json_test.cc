@@ -118,17 +118,20 @@ TEST(PlanJson, RefusesWhatAPlanCannotBeNamingTheField) {
   const json good = json::parse(PlanToJson(TwoSteps()));
   json j = good;
   j["grasps"][1]["gripper"] = 3;
-  EXPECT_EQ(ErrorOf(j), "p.json: grasps[1].gripper: 3 is not allowed; "
-                        "expected 1 or 2");
+  EXPECT_EQ(ErrorOf(j),
+            "p.json: grasps[1].gripper: 3 is not allowed; "
+            "expected 1 or 2");
   j = good;
   j["steps"][1]["waypoints"][2]["t"] = 0.5;  // before 0.7
-  EXPECT_EQ(ErrorOf(j), "p.json: steps[1].waypoints[2].t: 0.5 is not "
-                        "allowed; expected a time after 0.7 (s)");
+  EXPECT_EQ(ErrorOf(j),
+            "p.json: steps[1].waypoints[2].t: 0.5 is not "
+            "allowed; expected a time after 0.7 (s)");
   j = good;
   j["steps"][0]["waypoints"][1]["q"].erase(4);
-  EXPECT_EQ(ErrorOf(j), "p.json: steps[0].waypoints[1].q: "
-                        "[0.1,0.1,0.1,0.1] is not allowed; expected 5 joint "
-                        "angles (rad)");
+  EXPECT_EQ(ErrorOf(j),
+            "p.json: steps[0].waypoints[1].q: "
+            "[0.1,0.1,0.1,0.1] is not allowed; expected 5 joint "
+            "angles (rad)");
   j = good;
   j["steps"][1]["base"]["s"] = 0.5;  // not where gripper 2 closed
   EXPECT_EQ(ErrorOf(j).rfind("p.json: steps[1].base: ", 0), 0u) << ErrorOf(j);
@@ -136,8 +139,9 @@ TEST(PlanJson, RefusesWhatAPlanCannotBeNamingTheField) {
             std::string::npos);
   j = good;
   j["steps"][0]["swing_gripper"] = 1;
-  EXPECT_EQ(ErrorOf(j), "p.json: steps[0].swing_gripper: 1 is not allowed; "
-                        "expected the gripper of the target, not of the base");
+  EXPECT_EQ(ErrorOf(j),
+            "p.json: steps[0].swing_gripper: 1 is not allowed; "
+            "expected the gripper of the target, not of the base");
   j = good;
   j["steps"].erase(1);
   EXPECT_EQ(ErrorOf(j).rfind("p.json: steps: ", 0), 0u);

@@ -350,9 +350,11 @@ constexpr const char* kPcdStart =
     "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n";
 
 TEST(CloudHeader, PcdKeywordsMustComeInOrderWithTheirValues) {
-  EXPECT_EQ(ErrorOfBytes("a.pcd", "DATA\n"), "line 1: no FIELDS line before DATA");
-  EXPECT_EQ(ErrorOfBytes("a.pcd", "FIELDS x y z\nPOINTS 4294672950\nDATA ascii\n"),
-            "line 2: no SIZE line before POINTS");
+  EXPECT_EQ(ErrorOfBytes("a.pcd", "DATA\n"),
+            "line 1: no FIELDS line before DATA");
+  EXPECT_EQ(
+      ErrorOfBytes("a.pcd", "FIELDS x y z\nPOINTS 4294672950\nDATA ascii\n"),
+      "line 2: no SIZE line before POINTS");
   EXPECT_EQ(ErrorOfBytes("a.pcd", std::string(kPcdStart) + "WIDTH -5\n"),
             "line 6: WIDTH '-5' is not a count (decimal digits, at most "
             "4294967295)");
@@ -362,21 +364,23 @@ TEST(CloudHeader, PcdKeywordsMustComeInOrderWithTheirValues) {
             "line 2: SIZE 3 is not 1, 2, 4 or 8");
   EXPECT_EQ(ErrorOfBytes("a.pcd", "FIELDS x y z\nSIZE 4 4 2\nTYPE F F F\n"),
             "line 3: TYPE F of SIZE 2: F is 4 or 8 bytes");
-  EXPECT_EQ(ErrorOfBytes("a.pcd", std::string(kPcdStart) + "WIDTH 1\nCOUNT 1 1 1\n"),
-            "line 7: COUNT comes after WIDTH or twice; the order is VERSION, "
-            "FIELDS, SIZE, TYPE, COUNT, WIDTH, HEIGHT, VIEWPOINT, POINTS, "
-            "DATA");
+  EXPECT_EQ(
+      ErrorOfBytes("a.pcd", std::string(kPcdStart) + "WIDTH 1\nCOUNT 1 1 1\n"),
+      "line 7: COUNT comes after WIDTH or twice; the order is VERSION, "
+      "FIELDS, SIZE, TYPE, COUNT, WIDTH, HEIGHT, VIEWPOINT, POINTS, "
+      "DATA");
+  EXPECT_EQ(
+      ErrorOfBytes("a.pcd", std::string(kPcdStart) +
+                                "WIDTH 2\nHEIGHT 3\nPOINTS 5\nDATA ascii\n"),
+      "line 9: POINTS 5 is not WIDTH 2 × HEIGHT 3");
   EXPECT_EQ(ErrorOfBytes("a.pcd", std::string(kPcdStart) +
-                                 "WIDTH 2\nHEIGHT 3\nPOINTS 5\nDATA ascii\n"),
-            "line 9: POINTS 5 is not WIDTH 2 × HEIGHT 3");
-  EXPECT_EQ(ErrorOfBytes("a.pcd", std::string(kPcdStart) +
-                                 "WIDTH 1\nPOINTS 1\nDATA binary_lzf\n"),
+                                      "WIDTH 1\nPOINTS 1\nDATA binary_lzf\n"),
             "line 8: DATA 'binary_lzf' is not ascii, binary or "
             "binary_compressed");
   // PCL reads header lines on after DATA while they begin with a keyword
   EXPECT_EQ(ErrorOfBytes("a.pcd", std::string(kPcdStart) +
-                                 "WIDTH 1\nPOINTS 1\nDATA binary\n\n# a\n"
-                                 "POINTS 99999999\n"),
+                                      "WIDTH 1\nPOINTS 1\nDATA binary\n\n# a\n"
+                                      "POINTS 99999999\n"),
             "line 11: the data after DATA begins with 'POINTS 99999999', "
             "which PCL would read as a header line");
   // PCL matches keywords by their first letters: this was VIEWPOINT to it
@@ -424,18 +428,19 @@ TEST(CloudHeader, PlyHeaderLinesAreChecked) {
   const std::string ply = "ply\nformat ascii 1.0\n";
   EXPECT_EQ(ErrorOfBytes("a.ply", "ply\n obj_info\nend_header\n"),
             "line 2: a header line starts with a space");
-  EXPECT_EQ(ErrorOfBytes("a.ply", ply + "element vertex 44294967295\nend_header\n"),
-            "line 3: the count '44294967295' is not a count (decimal digits, "
-            "at most 4294967295)");
+  EXPECT_EQ(
+      ErrorOfBytes("a.ply", ply + "element vertex 44294967295\nend_header\n"),
+      "line 3: the count '44294967295' is not a count (decimal digits, "
+      "at most 4294967295)");
   EXPECT_EQ(ErrorOfBytes("a.ply", ply + "element vertex -4\nend_header\n"),
             "line 3: the count '-4' is not a count (decimal digits, at most "
             "4294967295)");
   EXPECT_EQ(ErrorOfBytes("a.ply", ply + "element vertex 3\nproperty list uchar "
-                                   "int idx\nend_header\n"),
+                                        "int idx\nend_header\n"),
             "line 4: a list property of the vertex element is not supported "
             "(a point has fixed fields)");
   EXPECT_EQ(ErrorOfBytes("a.ply", ply + "element vertex 1\nproperty half x\n"
-                                   "end_header\n"),
+                                        "end_header\n"),
             "line 4: type 'half' is not a PLY type (char, uchar, short, "
             "ushort, int, uint, float, double, int8 … float64)");
   EXPECT_EQ(ErrorOfBytes("a.ply", ply + "element range_grid 4\nend_header\n"),
@@ -455,20 +460,21 @@ TEST(CloudHeader, PlyVertexPropertiesThatPclMisplacesAreRefused) {
       "property float y\nproperty float z\n";
   // PCL writes uchar colours at red's place when it reads blue
   EXPECT_EQ(ErrorOfBytes("a.ply", ply + "property uchar blue\nend_header\n"
-                                   "1 2 3 4\n"),
+                                        "1 2 3 4\n"),
             "line 3: uchar blue of the vertex element: uchar colours are red, "
             "green, blue in this order");
-  EXPECT_EQ(ErrorOfBytes("a.ply", ply + "property uchar alpha\nproperty uchar "
-                                   "red\nproperty uchar green\nproperty uchar "
-                                   "blue\nend_header\n1 2 3 4 5 6 7\n"),
-            "line 3: uchar alpha of the vertex element comes after the uchar "
-            "red, green and blue");
+  EXPECT_EQ(
+      ErrorOfBytes("a.ply", ply + "property uchar alpha\nproperty uchar "
+                                  "red\nproperty uchar green\nproperty uchar "
+                                  "blue\nend_header\n1 2 3 4 5 6 7\n"),
+      "line 3: uchar alpha of the vertex element comes after the uchar "
+      "red, green and blue");
   // the triple, and float colours, are read
   EXPECT_EQ(ErrorOfBytes("a.ply", ply + "property uchar red\nproperty uchar "
-                                   "green\nproperty uchar blue\nproperty "
-                                   "uchar alpha\nproperty float "
-                                   "blue_float\nend_header\n1 2 3 4 5 6 7 "
-                                   "8\n"),
+                                        "green\nproperty uchar blue\nproperty "
+                                        "uchar alpha\nproperty float "
+                                        "blue_float\nend_header\n1 2 3 4 5 6 7 "
+                                        "8\n"),
             "");
 }
 
@@ -477,30 +483,32 @@ TEST(CloudHeader, PlySizesMustAgreeWithTheVertices) {
       "element vertex 3\nproperty float x\nproperty float y\n"
       "property float z\n";
   // obj_info's organized size is where PCL puts the vertices
-  EXPECT_EQ(ErrorOfBytes("a.ply", "ply\nformat ascii 1.0\nobj_info num_cols 1\n"
-                             "obj_info num_rows 2\n" +
-                                 vertices + "end_header\n1 2 3\n4 5 6\n7 8 9\n"),
+  EXPECT_EQ(ErrorOfBytes("a.ply",
+                         "ply\nformat ascii 1.0\nobj_info num_cols 1\n"
+                         "obj_info num_rows 2\n" +
+                             vertices + "end_header\n1 2 3\n4 5 6\n7 8 9\n"),
             "line 9: obj_info num_cols 1 × num_rows 2 is not the 3 vertices");
   EXPECT_EQ(ErrorOfBytes("a.ply", "ply\nformat ascii 1.0\n" + vertices +
-                                 "obj_info num_cols 3\nend_header\n"),
+                                      "obj_info num_cols 3\nend_header\n"),
             "line 7: obj_info num_cols after the vertex element; it comes "
             "before");
   // a camera element's viewport sets PCL's width and height as it reads
-  EXPECT_EQ(ErrorOfBytes("a.ply", "ply\nformat ascii 1.0\n" + vertices +
-                                 "element camera 1\nproperty int viewportx\n"
-                                 "property int viewporty\nend_header\n"
-                                 "1 2 3\n4 5 6\n7 8 9\n1 1\n"),
-            "1 × 1 points as read (a camera viewport or obj_info), but the "
-            "header announces 3");
+  EXPECT_EQ(
+      ErrorOfBytes("a.ply", "ply\nformat ascii 1.0\n" + vertices +
+                                "element camera 1\nproperty int viewportx\n"
+                                "property int viewporty\nend_header\n"
+                                "1 2 3\n4 5 6\n7 8 9\n1 1\n"),
+      "1 × 1 points as read (a camera viewport or obj_info), but the "
+      "header announces 3");
   // 3 binary rows of 12 bytes need 36
   EXPECT_EQ(ErrorOfBytes("a.ply", "ply\nformat binary_little_endian 1.0\n" +
-                                 vertices + "end_header\n" +
-                                 std::string(35, '\0')),
+                                      vertices + "end_header\n" +
+                                      std::string(35, '\0')),
             "line 7: the data is truncated or corrupt: the header announces 3 "
             "vertex rows (line 3), which need at least 36 bytes up to there; "
             "the file holds 35 bytes of data");
   EXPECT_EQ(ErrorOfBytes("a.ply", "ply\nformat ascii 1.0\nelement face 5\n" +
-                                 vertices + "end_header\n"),
+                                      vertices + "end_header\n"),
             "line 8: element face (line 3) has 5 rows but no property");
 }
 

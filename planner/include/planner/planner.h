@@ -138,13 +138,13 @@ class PlanFormatError : public std::runtime_error {
 /// Reads the plan of a plan.json: found, reason, seed, grasps and steps
 /// (their statistics, the search's own report, are not read; neither are
 /// the keys scenarios::PlanFileJson adds: goal, model_source, scenario,
-/// scenario_file, start_match, versions). Checks what a plan must be to run: grippers 1 or 2, finite
-/// grasps on named members, each step swinging the gripper its target
-/// names from the grasp before it (steps[k].base = grasps[k], .target =
-/// grasps[k + 1], so grasps has one more entry than steps when found, and
-/// there are no steps when not), and waypoints of 5 finite joint angles at
-/// finite times from 0, strictly increasing. Unknown keys are errors.
-/// Throws PlanFormatError naming `source` and the field.
+/// scenario_file, start_match, versions). Checks what a plan must be to run:
+/// grippers 1 or 2, finite grasps on named members, each step swinging the
+/// gripper its target names from the grasp before it (steps[k].base =
+/// grasps[k], .target = grasps[k + 1], so grasps has one more entry than steps
+/// when found, and there are no steps when not), and waypoints of 5 finite
+/// joint angles at finite times from 0, strictly increasing. Unknown keys are
+/// errors. Throws PlanFormatError naming `source` and the field.
 PlanResult PlanFromJson(const std::string& text, const std::string& source);
 
 }  // namespace climb::planner

@@ -29,9 +29,9 @@ void ValidateGeneratorParams(const GeneratorParams& params,
                              const models::ClimbotParams& robot = {});
 
 /// Builds the truss that `params` describes (type random, ladder,
-/// scaffold_bay, tower or girder). Deterministic for a given params (including the seed).
-/// The result passes models::ValidateTruss; members meet only at box linkers
-/// and every member shares a linker with another one, so the robot can
+/// scaffold_bay, tower or girder). Deterministic for a given params (including
+/// the seed). The result passes models::ValidateTruss; members meet only at box
+/// linkers and every member shares a linker with another one, so the robot can
 /// transfer between them at the joints. The truss stands on a ground at z = 0
 /// (every linker at least 0.1 m above it). Throws GeneratorError (a
 /// std::invalid_argument) naming the bad parameter, value and allowed range.

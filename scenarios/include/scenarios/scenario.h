@@ -63,8 +63,8 @@ struct GeneratorParams {
   // (verticals, diagonals falling toward midspan) or "warren" (diagonals
   // only, alternating)
   std::string pattern{"pratt"};
-  double span{6.0};       // m
-  double depth{1.2};      // m, chord centre lines
+  double span{6.0};   // m
+  double depth{1.2};  // m, chord centre lines
   int panels{4};
   double elevation{1.5};  // m, foot linkers to the bottom chord
 };

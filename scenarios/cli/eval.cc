@@ -23,7 +23,7 @@ void AddOptions(CLI::App* eval, scenarios::EvalOptions* args) {
       ->required();
   eval->add_option("--models", args->models,
                    "model sources the planner sees, comma-separated: truth, "
-                   "initial, tem")
+                   "initial, tem, online (see run --model)")
       ->capture_default_str();
   eval->add_option("--out", args->out,
                    "output directory DIR (eval.json, runs/, logs/, work/)")

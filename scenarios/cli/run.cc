@@ -38,8 +38,9 @@ void AddOptions(CLI::App* run, RunArgs* a) {
   run->add_option("--out", a->out, "output directory")->capture_default_str();
   run->add_option("--model", a->model,
                   "truss model the planner sees: truth (no scan), initial "
-                  "(RANSAC cylinders) or tem (completed members)")
-      ->check(CLI::IsMember({"truth", "initial", "tem"}))
+                  "(RANSAC cylinders), tem (completed members) or online "
+                  "(tem with the member the robot holds, from its gripper)")
+      ->check(CLI::IsMember(scenarios::ModelSources()))
       ->capture_default_str();
   run->add_option("--seed", a->seed,
                   "run seed: sensor noise, odometry, OMPL (default: the "

@@ -28,6 +28,7 @@
 
 #include "models/files.h"
 #include "scenarios/process.h"
+#include "scenarios/run.h"
 #include "scenarios/run_record.h"
 #include "scenarios/scenario.h"
 
@@ -49,7 +50,6 @@ constexpr double kTermGraceSeconds = 10;
 constexpr std::size_t kMaxReasonLine = 300;
 // what `climbsim run` exits with on bad input
 constexpr int kExitBadInput = 2;
-const std::vector<std::string> kModels{"truth", "initial", "tem"};
 
 double SecondsSince(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
@@ -108,10 +108,11 @@ std::string ScenarioStem(const std::string& scenario) {
 }
 
 void CheckModel(const std::string& model, const std::string& text) {
-  if (std::find(kModels.begin(), kModels.end(), model) == kModels.end()) {
+  const std::vector<std::string>& sources = ModelSources();
+  if (std::find(sources.begin(), sources.end(), model) == sources.end()) {
     throw UsageError(
         fmt::format("--models '{}': '{}' is not a model source; allowed: {}",
-                    text, model, Join(kModels)));
+                    text, model, Join(ModelSources())));
   }
 }
 
@@ -794,8 +795,9 @@ std::vector<long long> ParseSeeds(const std::string& text) {
 
 std::vector<std::string> ParseModels(const std::string& text) {
   if (text.empty()) {
-    throw UsageError(fmt::format(
-        "--models is empty: expected a comma list of {}", Join(kModels)));
+    throw UsageError(
+        fmt::format("--models is empty: expected a comma list of {}",
+                    Join(ModelSources())));
   }
   const std::vector<std::string> models = Split(text, ',');
   for (const std::string& model : models) CheckModel(model, text);

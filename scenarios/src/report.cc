@@ -23,6 +23,7 @@
 #include "output_text.h"
 #include "scenarios/eval.h"
 #include "scenarios/process.h"
+#include "scenarios/run.h"
 #include "scenarios/scenario.h"
 
 namespace climb::scenarios {
@@ -184,12 +185,13 @@ std::vector<Run> ParseRuns(const std::vector<RunRecord>& results,
   return runs;
 }
 
-// the model sources of the runs and the `asked` ones: truth, initial and
-// tem first, then the others alphabetically
+// the model sources of the runs and the `asked` ones: in ModelSources()'s
+// order first, then the others alphabetically
 std::vector<std::string> ModelOrder(const std::vector<Run>& runs,
                                     const std::vector<std::string>& asked) {
   const auto rank = [](const std::string& m) {
-    return m == "truth" ? 0 : m == "initial" ? 1 : m == "tem" ? 2 : 3;
+    const std::vector<std::string>& known = ModelSources();
+    return std::find(known.begin(), known.end(), m) - known.begin();
   };
   std::vector<std::string> models = asked;
   for (const Run& r : runs) models.push_back(r.model);

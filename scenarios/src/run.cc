@@ -1,6 +1,7 @@
 #include "scenarios/run.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <chrono>
@@ -101,6 +102,35 @@ tem::PointCloud Map(const Scenario& sc, const fs::path& dir,
   return std::move(map.cloud);
 }
 
+// What the start grasp's closed jaws measure (tem::HeldGrasp): the true
+// member's axis through the grasp centre, its radius from the jaw opening.
+// The jaws cover half the gripper's diameter each side; the gripper and the
+// I module next to it (masked out of the scan) hide up to two diameters more.
+tem::HeldGrasp HeldGraspOf(const models::Truss& truth,
+                           const models::RobotPlacement& start,
+                           const models::ClimbotParams& params) {
+  const models::Member& m = truth.MemberById(start.member);
+  const Eigen::Isometry3d X_WG = models::GraspFrame(m, start.s, start.angle);
+  tem::HeldGrasp held;
+  held.centre = X_WG.translation();
+  held.direction = X_WG.linear().col(0);
+  held.radius = m.radius;
+  held.half_width = params.gripper_diameter / 2;
+  held.hidden = 2 * params.gripper_diameter;
+  return held;
+}
+
+HeldRecord HeldRecordOf(const tem::HeldMemberResult& held) {
+  HeldRecord r;
+  const models::Member& m = held.members[held.held];
+  r.member = m.id;
+  r.added = held.added;
+  r.replaced = held.replaced;
+  r.length = m.Length();
+  if (std::isfinite(held.offset_before)) r.offset_before = held.offset_before;
+  return r;
+}
+
 // model: initial modelling and TEM, evaluated against the truth; the
 // linkers measured in the cloud at the members' ends, the ground from the
 // planes removed
@@ -116,9 +146,22 @@ models::Truss Model(const Scenario& sc, const tem::PointCloud& cloud,
   info.file = "cloud.pcd";
   info.points = cloud.size();
   WriteModelOutputs(dir, m, sc.modelling, info);
-  const bool tem = options.model_source == "tem";
+  const bool initial = options.model_source == "initial";
   models::Truss model = sc.truss;
-  model.members = tem ? m.tem.members : m.initial.members;
+  model.members = initial ? m.initial.members : m.tem.members;
+  ModellingRecord& modelling = record->modelling.emplace();
+  modelling.quality = QualityOf(initial ? *m.initial_eval : *m.tem_eval);
+  if (options.model_source == "online") {
+    // the member the robot holds is known from its gripper
+    const tem::HeldMemberResult held = tem::AddHeldMember(
+        m.initial.cloud, model.members, HeldGraspOf(sc.truss, sc.start, {}),
+        sc.modelling.tem, m.initial.normals);
+    model.members = held.members;
+    modelling.held = HeldRecordOf(held);
+    // the model the planner sees, with the held member, against the truth
+    modelling.quality = QualityOf(tem::Evaluate(sc.truss, model.members, &cloud,
+                                                sc.modelling.evaluation));
+  }
   // TEM models members only: the linkers are measured at their ends, in
   // the cloud without its planes
   model.linkers = tem::ModelLinkers(m.initial.cloud, model.members);
@@ -127,8 +170,6 @@ models::Truss Model(const Scenario& sc, const tem::PointCloud& cloud,
   const double seconds = laps.Lap();
   record->timings.model = seconds;
 
-  ModellingRecord& modelling = record->modelling.emplace();
-  modelling.quality = QualityOf(tem ? *m.tem_eval : *m.initial_eval);
   modelling.ground_height = model.ground_height;
   modelling.ground_from = ground ? "the lowest horizontal plane removed"
                                  : "the true truss (no plane found)";
@@ -238,13 +279,19 @@ ClimbResult PlanAndExecute(const Scenario& sc, const models::Truss& model,
 
 }  // namespace
 
+const std::vector<std::string>& ModelSources() {
+  static const std::vector<std::string> kSources{"truth", "initial", "tem",
+                                                 "online"};
+  return kSources;
+}
+
 void RunOptions::Validate() const {
-  if (model_source != "truth" && model_source != "initial" &&
-      model_source != "tem") {
+  const std::vector<std::string>& sources = ModelSources();
+  if (std::find(sources.begin(), sources.end(), model_source) ==
+      sources.end()) {
     throw std::invalid_argument(fmt::format(
-        "{}.model_source = \"{}\" is not allowed; expected truth, initial or "
-        "tem",
-        kScope, model_source));
+        "{}.model_source = \"{}\" is not allowed; expected one of {}", kScope,
+        model_source, fmt::join(sources, ", ")));
   }
   if (!fs::is_directory(out_dir)) {
     throw std::invalid_argument(fmt::format(

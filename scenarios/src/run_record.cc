@@ -64,6 +64,8 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ExecutionRecord, success, steps_executed,
                                    max_tracking_error, max_radial_offset,
                                    goal_distance, steps)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(FailureRecord, kind, step, member, reason)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(HeldRecord, member, added, replaced, length,
+                                   offset_before)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ScanStageRecord, dataset, frames,
                                    frames_seeing_truss, bytes, warnings)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ModelTimings, normals, planes, cylinders,
@@ -79,11 +81,14 @@ void to_json(json& j, const ModellingRecord& m) {
   j = m.quality;
   j["ground_height"] = m.ground_height;
   j["ground_from"] = m.ground_from;
+  j["held"] = m.held;
 }
 void from_json(const json& j, ModellingRecord& m) {
   j.get_to(m.quality);
   j.at("ground_height").get_to(m.ground_height);
   j.at("ground_from").get_to(m.ground_from);
+  // absent from the records of climbsims before it
+  if (j.contains("held")) j.at("held").get_to(m.held);
 }
 
 // the mapping's timings grouped under "seconds"
@@ -342,7 +347,7 @@ json EveryPartShape() {
   r.failure->member = "";
   r.plan.emplace();
   r.execution.emplace().steps.emplace_back();
-  r.modelling.emplace();
+  r.modelling.emplace().held.emplace().offset_before = 0.0;
   r.stages.scan.emplace();
   r.stages.map.emplace().ate_rmse = 0.0;
   r.stages.map->ate_max = 0.0;

@@ -177,7 +177,43 @@ class Slider : SurfaceReader {
     return out;
   }
 
+  // The held member's seed (AddHeldMember) slid out at both ends, each end
+  // first moved across the robot's shadow: to the nearest dense surface
+  // points within `hidden` of it. No initial member owns a point here, and
+  // the boxes reach `reach` past the end. Returns the new ends' s along the
+  // seed's a → b in `s_a` and `s_b`
+  void SlideHeld(const models::Member& seed, double hidden, double reach,
+                 double* s_a, double* s_b) const {
+    SlidMember sm;
+    sm.member = &seed;
+    sm.X_WM = MemberFrame(seed);
+    sm.section = CrossSection(*cloud_, {}, sm.X_WM.inverse(), seed.radius,
+                              options_.box_margin);
+    sm.reach = reach;
+    int slides = 0;
+    size_t collected = 0;
+    *s_b = Slide(sm, Unhide(sm, seed.Length(), +1.0, hidden), +1.0, &slides,
+                 &collected);
+    *s_a = Slide(sm, Unhide(sm, 0.0, -1.0, hidden), -1.0, &slides, &collected);
+  }
+
  private:
+  // the end s moved (sign +1 past b, −1 past a) to the first dense surface
+  // points within `hidden` of it; s when there are none
+  double Unhide(const SlidMember& sm, double s, double sign,
+                double hidden) const {
+    const double z0 = sign > 0 ? s : s - hidden;
+    const double z1 = sign > 0 ? s + hidden : s;
+    const std::vector<int> box =
+        Crop(cloud_, sm.X_WM, {sm.section.x0, sm.section.y0, z0},
+             {sm.section.x1, sm.section.y1, z1});
+    std::vector<double> d = SurfaceProjections(sm, box, s, sign);
+    const double per_bin = MedianBinCount(d, options_.density_bin);
+    d = KeepDense(std::move(d), options_.density_bin,
+                  options_.min_density * per_bin);
+    return d.empty() ? s : s + sign * d.front();
+  }
+
   // One end: `sign` +1 slides past b (s = L), −1 past a (s = 0); s is the
   // current end along M's z, D = sign·(z − s) ≥ 0 (Eq. 3). Returns the new
   // end's s; counts the boxes in `slides` and their points up to the new
@@ -412,7 +448,114 @@ void RefitMembers(const Refitter& refitter,
   }
 }
 
+// the first id "m<k>" that no member has
+std::string FreeMemberId(const std::vector<models::Member>& members) {
+  for (size_t k = 0;; ++k) {
+    const std::string id = fmt::format("m{}", k);
+    if (std::none_of(members.begin(), members.end(),
+                     [&](const models::Member& m) { return m.id == id; }))
+      return id;
+  }
+}
+
+// Moves the members of `rest` that are pieces of the held member `h` (on
+// its axis: within max(merge_distance, the sum of the radii); spans
+// overlapping or within merge_gap) into `replaced`, until none is left, and
+// stretches h along its own axis over them
+void AbsorbPieces(const TemOptions& options, models::Member* h,
+                  std::vector<models::Member>* rest,
+                  std::vector<models::Member>* replaced) {
+  const Eigen::Vector3d u = h->Direction();
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (size_t i = 0; i < rest->size() && !changed; ++i) {
+      const models::Member& m = (*rest)[i];
+      TemOptions rule = options;
+      rule.merge_distance =
+          std::max(options.merge_distance, h->radius + m.radius);
+      if (!PiecesOfOneMember(*h, m, rule)) continue;
+      double lo = 0, hi = h->Length();
+      for (const Eigen::Vector3d& e : {m.a, m.b}) {
+        lo = std::min(lo, (e - h->a).dot(u));
+        hi = std::max(hi, (e - h->a).dot(u));
+      }
+      const Eigen::Vector3d a = h->a;
+      h->a = a + lo * u;
+      h->b = a + hi * u;
+      replaced->push_back(m);
+      rest->erase(rest->begin() + static_cast<std::ptrdiff_t>(i));
+      changed = true;
+    }
+  }
+}
+
+void ValidateHeld(const HeldGrasp& held) {
+  if (!held.centre.allFinite() || !held.direction.allFinite() ||
+      !(held.direction.norm() > 0.5)) {
+    throw std::invalid_argument(
+        "AddHeldMember: the grasp centre and direction must be finite, the "
+        "direction a unit vector");
+  }
+  if (!(held.radius > 0) || !(held.half_width > 0) || !(held.hidden >= 0) ||
+      !std::isfinite(held.radius + held.half_width + held.hidden)) {
+    throw std::invalid_argument(fmt::format(
+        "AddHeldMember: radius = {}, half_width = {}, hidden = {}; expected "
+        "radius > 0, half_width > 0, hidden >= 0 (m)",
+        held.radius, held.half_width, held.hidden));
+  }
+}
+
 }  // namespace
+
+HeldMemberResult AddHeldMember(const PointCloud& cloud,
+                               const std::vector<models::Member>& members,
+                               const HeldGrasp& held, const TemOptions& options,
+                               const std::vector<Eigen::Vector3f>& normals) {
+  options.Validate();
+  ValidateHeld(held);
+  if (!normals.empty() && normals.size() != cloud.size()) {
+    throw std::invalid_argument(
+        fmt::format("AddHeldMember: {} normals for {} points", normals.size(),
+                    cloud.size()));
+  }
+  HeldMemberResult result;
+  result.offset_before = std::numeric_limits<double>::infinity();
+  for (const models::Member& m : members) {
+    result.offset_before =
+        std::min(result.offset_before, models::DistanceToAxis(held.centre, m));
+  }
+  const Eigen::Vector3d u = held.direction.normalized();
+  models::Member h;
+  h.radius = held.radius;
+  h.a = held.centre - held.half_width * u;
+  h.b = held.centre + held.half_width * u;
+  // the surface past the jaws, as TEM's boxes slide (the reach of a piece
+  // as long as the jaws and both shadows)
+  if (!cloud.empty()) {
+    const std::vector<int> owner(cloud.size(), -1);
+    const Slider slider(internal::ToPcl(cloud.points), normals, owner, options);
+    double s_a = 0, s_b = 0;
+    slider.SlideHeld(h, held.hidden, options.lambda * held.hidden, &s_a, &s_b);
+    const models::Member seed = h;
+    h.a = seed.PointAt(s_a);
+    h.b = seed.PointAt(s_b);
+  }
+  // the modelled pieces of the held member
+  std::vector<models::Member> rest = members;
+  std::vector<models::Member> replaced;
+  AbsorbPieces(options, &h, &rest, &replaced);
+  const models::Member* longest = nullptr;
+  for (const models::Member& m : replaced) {
+    if (!longest || m.Length() > longest->Length()) longest = &m;
+    result.replaced.push_back(m.id);
+  }
+  result.added = replaced.empty();
+  h.id = longest ? longest->id : FreeMemberId(members);
+  result.members = std::move(rest);
+  result.held = result.members.size();
+  result.members.push_back(h);
+  return result;
+}
 
 std::vector<int> CropOrientedBox(const PointCloud& cloud,
                                  const Eigen::Isometry3d& X_WB,

@@ -16,27 +16,6 @@ double LineDistance(const Eigen::Vector3d& p, const models::Member& m) {
   return (d - d.dot(u) * u).norm();
 }
 
-// the paper's criterion: the axes coincide when every end of each member
-// lies within merge_distance of the other's axis line. A short piece's
-// direction is the least certain (2° over a 0.7 m piece puts a 1.7 m
-// member's far end 40 mm off its line), so a piece whose own two ends lie on
-// the longer member's line merges too. The span gap keeps collinear members
-// on either side of a linker apart.
-bool ShouldMerge(const models::Member& p_in, const models::Member& q_in,
-                 const TemOptions& options) {
-  const bool q_shorter = q_in.Length() <= p_in.Length();
-  const models::Member& p = q_shorter ? p_in : q_in;  // the longer
-  const models::Member& q = q_shorter ? q_in : p_in;
-  const bool on_line = LineDistance(q.a, p) <= options.merge_distance &&
-                       LineDistance(q.b, p) <= options.merge_distance;
-  if (!on_line && !AxesCoincide(p, q, options.merge_distance)) return false;
-  const Eigen::Vector3d u = p.Direction();
-  const double s1 = (q.a - p.a).dot(u), s2 = (q.b - p.a).dot(u);
-  const double lo = std::min(s1, s2), hi = std::max(s1, s2);
-  const double gap = std::max({0.0, lo - p.Length(), -hi});
-  return gap <= options.merge_gap;
-}
-
 // one member over the union of p and q on their length-weighted mean axis
 models::Member Union(const models::Member& p, const models::Member& q) {
   const double lp = p.Length(), lq = q.Length();
@@ -65,6 +44,25 @@ bool AxesCoincide(const models::Member& p, const models::Member& q,
                   double distance) {
   return std::max({LineDistance(q.a, p), LineDistance(q.b, p),
                    LineDistance(p.a, q), LineDistance(p.b, q)}) <= distance;
+}
+
+// A short piece's direction is the least certain (2° over a 0.7 m piece
+// puts a 1.7 m member's far end 40 mm off its line), so a piece whose own
+// two ends lie on the longer member's line merges too. The span gap keeps
+// collinear members on either side of a linker apart.
+bool PiecesOfOneMember(const models::Member& p_in, const models::Member& q_in,
+                       const TemOptions& options) {
+  const bool q_shorter = q_in.Length() <= p_in.Length();
+  const models::Member& p = q_shorter ? p_in : q_in;  // the longer
+  const models::Member& q = q_shorter ? q_in : p_in;
+  const bool on_line = LineDistance(q.a, p) <= options.merge_distance &&
+                       LineDistance(q.b, p) <= options.merge_distance;
+  if (!on_line && !AxesCoincide(p, q, options.merge_distance)) return false;
+  const Eigen::Vector3d u = p.Direction();
+  const double s1 = (q.a - p.a).dot(u), s2 = (q.b - p.a).dot(u);
+  const double lo = std::min(s1, s2), hi = std::max(s1, s2);
+  const double gap = std::max({0.0, lo - p.Length(), -hi});
+  return gap <= options.merge_gap;
 }
 
 GapEndpoint FindGapEndpoint(std::vector<double> projections, double epsilon,
@@ -155,7 +153,7 @@ std::vector<models::Member> MergeMembers(
     changed = false;
     for (size_t i = 0; i < out.size() && !changed; ++i) {
       for (size_t j = i + 1; j < out.size() && !changed; ++j) {
-        if (!ShouldMerge(out[i], out[j], options)) continue;
+        if (!PiecesOfOneMember(out[i], out[j], options)) continue;
         out[i] = Union(out[i], out[j]);
         from[i].insert(from[i].end(), from[j].begin(), from[j].end());
         out.erase(out.begin() + static_cast<std::ptrdiff_t>(j));

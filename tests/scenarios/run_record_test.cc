@@ -2,10 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 namespace climb::scenarios {
 namespace {
+
+using nlohmann::json;
 
 // The quality of a model of a misread cloud: no member visible, none
 // modelled, so no metric has a value, and each says why.
@@ -57,6 +61,7 @@ RunRecord FullRecord() {
   m.quality.max_axis_offset = 0.046;
   m.ground_height = -0.001;
   m.ground_from = "the lowest horizontal plane removed";
+  m.held = HeldRecord{"m3", false, {"m3", "m9"}, 1.21, 0.034};
   r.modelling = m;
   r.stages.scan = ScanStageRecord{"scan", 16, 15, 123456789012ull, {"w"}};
   MapStageRecord map;
@@ -89,6 +94,14 @@ TEST(RunRecord, RoundTripsThroughJson) {
   ASSERT_TRUE(back.modelling);
   EXPECT_EQ(back.modelling->quality.recall, 6.0 / 7.0);  // exact
   EXPECT_TRUE(back.modelling->quality.null_reasons.empty());
+  ASSERT_TRUE(back.modelling->held);
+  EXPECT_EQ(back.modelling->held->replaced,
+            (std::vector<std::string>{"m3", "m9"}));
+  EXPECT_EQ(back.modelling->held->offset_before, 0.034);
+  // a record of a climbsim before the held member reads without it
+  json old = json::parse(text);
+  old["modelling"].erase("held");
+  EXPECT_FALSE(ParseRunRecord(old.dump(), "old.json").modelling->held);
   // the initial model's metrics are null in JSON, each with its reason
   ASSERT_TRUE(back.stages.model);
   const ModelQuality& initial = back.stages.model->initial;

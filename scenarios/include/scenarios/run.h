@@ -18,9 +18,14 @@
 
 namespace climb::scenarios {
 
+/// The truss models a run can plan on, in their order: "truth" (no scan),
+/// "initial" (RANSAC cylinders), "tem" (completed members) and "online" (the
+/// TEM model corrected by what the robot knows: the member its gripper holds
+/// at the start, tem::AddHeldMember).
+const std::vector<std::string>& ModelSources();
+
 struct RunOptions {
-  /// The truss model the planner sees: "truth" (no scan), "initial"
-  /// (RANSAC cylinders) or "tem" (completed members).
+  /// The truss model the planner sees, one of ModelSources().
   std::string model_source{"tem"};
   /// Where the run's files go (scene.xml, truss.json, scan/, cloud.pcd,
   /// model/, model_truss.json, plan.json); it must exist. The record is

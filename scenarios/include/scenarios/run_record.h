@@ -49,11 +49,24 @@ struct ModelQuality {
 using QualityMetric = std::optional<double> ModelQuality::*;
 const std::vector<std::pair<std::string, QualityMetric>>& QualityMetrics();
 
+/// The member the robot holds at its start, put into the model from its
+/// gripper (tem::AddHeldMember).
+struct HeldRecord {
+  std::string member;                 // its id in the model
+  bool added{false};                  // no modelled member lay on its axis
+  std::vector<std::string> replaced;  // the modelled members it replaced
+  double length{0};                   // m, as modelled
+  /// the grasp centre to the nearest axis of the model without it (m); none
+  /// for a model without members
+  std::optional<double> offset_before;
+};
+
 /// The model the planner saw, against the truth (none for "truth").
 struct ModellingRecord {
   ModelQuality quality;
-  double ground_height{0};  // m, of the model
-  std::string ground_from;  // where ground_height came from
+  std::optional<HeldRecord> held;  // none in records written before it was
+  double ground_height{0};         // m, of the model
+  std::string ground_from;         // where ground_height came from
 };
 
 struct PlanRecord {

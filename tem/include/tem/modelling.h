@@ -217,6 +217,47 @@ TemResult CompleteMembers(const PointCloud& cloud,
                           const TemOptions& options,
                           const std::vector<Eigen::Vector3f>& normals = {});
 
+/// What a gripper's closed jaws tell about the member they hold: its axis
+/// passes through the grasp centre along the jaws' axis, with the radius the
+/// jaw opening measures. A fact, where the cloud is an estimate.
+struct HeldGrasp {
+  Eigen::Vector3d centre{Eigen::Vector3d::Zero()};      // on the axis (W)
+  Eigen::Vector3d direction{Eigen::Vector3d::UnitX()};  // along it (unit)
+  double radius{0};                                     // m
+  /// the stretch of the member the jaws cover each side of the centre (m):
+  /// certainly member
+  double half_width{0.05};
+  /// how far past the jaws the robot's own body may hide the member from the
+  /// scan (m): the robot's pixels are masked out, so the member's points
+  /// start only beyond its gripper and wrist
+  double hidden{0.2};
+};
+
+/// A model with the held member in it (AddHeldMember).
+struct HeldMemberResult {
+  std::vector<models::Member> members;
+  size_t held{0};                     // index of the held member in `members`
+  bool added{false};                  // no modelled member lay on the held axis
+  std::vector<std::string> replaced;  // modelled members it took the place of
+  double offset_before{0};  // the grasp centre to the nearest modelled axis (m;
+                            // infinity for a model without members)
+};
+
+/// Puts the member that `held` grasps into the model `members`: on the held
+/// axis, with the held radius, spanning the jaws, the member's surface in
+/// `cloud` (the cloud without planes) slid out from them as TEM's boxes do
+/// (first across the stretch the robot hides, HeldGrasp::hidden), and every
+/// modelled member on that axis whose span overlaps it or lies within
+/// merge_gap of it; those members are replaced. A member is on the held axis
+/// when both its ends lie within max(merge_distance, the sum of the radii) of
+/// it: two distinct members cannot be closer. The held member keeps the id of
+/// the longest member it replaces, or takes the first free "m<k>". Throws
+/// std::invalid_argument for a non-finite grasp or a radius ≤ 0.
+HeldMemberResult AddHeldMember(
+    const PointCloud& cloud, const std::vector<models::Member>& members,
+    const HeldGrasp& held, const TemOptions& options,
+    const std::vector<Eigen::Vector3f>& normals = {});
+
 /// Where a member ends inside one slid box (Eq. 3-4). `projections` are
 /// the distances D_j ≥ 0 along the axis from the current end e of the
 /// points in the box, in any order (sorted here); e itself is D_0 = 0.
@@ -248,6 +289,12 @@ std::vector<double> KeepDense(std::vector<double> d, double bin,
 /// end of each lies within `distance` of the other's axis line.
 bool AxesCoincide(const models::Member& p, const models::Member& q,
                   double distance);
+
+/// TEM's merging rule for two members: their axes coincide (AxesCoincide), or
+/// the shorter one's ends both lie within merge_distance of the longer one's
+/// axis line; and their spans along it overlap or leave at most merge_gap.
+bool PiecesOfOneMember(const models::Member& p, const models::Member& q,
+                       const TemOptions& options);
 
 /// Merges members whose axes coincide (TemOptions::merge_distance,
 /// merge_gap) until no pair is left; the result spans the union of the

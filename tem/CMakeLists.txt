@@ -2,7 +2,7 @@
 # Eigen. PCL translation units are slow (4-18 s each), so PCL is included
 # only by pcl_io.cc, mapping.cc, initial.cc and completion.cc.
 find_package(PCL 1.13 REQUIRED COMPONENTS common io filters features kdtree search
-  sample_consensus segmentation registration)
+  sample_consensus segmentation registration surface)
 add_library(climb_tem
   src/cloud_header.cc
   src/completion.cc

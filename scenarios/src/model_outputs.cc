@@ -49,6 +49,7 @@ json ParametersJson(const scenarios::ModellingConfig& c) {
             {"plane_iterations", i.plane_iterations},
             {"plane_min_share", i.plane_min_share},
             {"max_planes", i.max_planes},
+            {"smoothing_radius", i.smoothing_radius},
             {"normal_neighbours", i.normal_neighbours},
             {"cylinder_threshold", i.cylinder_threshold},
             {"cylinder_normal_weight", i.cylinder_normal_weight},

@@ -1078,6 +1078,7 @@ tem::InitialOptions ReadInitial(const Reader& r, const Item& m) {
   tem::InitialOptions o;
   ReadFields(r, m,
              {{"leaf", &o.leaf, "m"},
+              {"smoothing_radius", &o.smoothing_radius, "m"},
               {"run_bin", &o.run_bin, "m"},
               {"run_density", &o.run_density, ""},
               {"plane_threshold", &o.plane_threshold, "m"},

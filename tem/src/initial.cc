@@ -5,6 +5,7 @@
 #include <pcl/filters/extract_indices.h>
 #include <pcl/search/kdtree.h>
 #include <pcl/segmentation/sac_segmentation.h>
+#include <pcl/surface/mls.h>
 
 #include <algorithm>
 #include <chrono>
@@ -189,6 +190,38 @@ Normals::Ptr EstimateNormals(const PclCloud::Ptr& cloud, int neighbours) {
   return normals;
 }
 
+// The cloud's points projected onto their moving-least-squares surface
+// (PCL MovingLeastSquares, a 2nd-order polynomial over `radius`), in place,
+// and that surface's normals; a point with too few neighbours for a fit
+// keeps its place and gets a NaN normal. Single-threaded: deterministic.
+Normals::Ptr SmoothWithNormals(double radius, PclCloud* cloud) {
+  auto normals = pcl::make_shared<Normals>();
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  normals->resize(cloud->size());
+  for (pcl::Normal& n : normals->points)
+    n.normal_x = n.normal_y = n.normal_z = nan;
+  if (cloud->empty()) return normals;
+  pcl::MovingLeastSquares<pcl::PointXYZ, pcl::PointNormal> mls;
+  const PclCloud::ConstPtr input = pcl::make_shared<PclCloud>(*cloud);
+  mls.setInputCloud(input);
+  mls.setSearchMethod(pcl::make_shared<pcl::search::KdTree<pcl::PointXYZ>>());
+  mls.setSearchRadius(radius);
+  mls.setPolynomialOrder(2);
+  mls.setComputeNormals(true);
+  pcl::PointCloud<pcl::PointNormal> out;
+  mls.process(out);
+  const pcl::PointIndicesPtr from = mls.getCorrespondingIndices();
+  for (size_t k = 0; k < out.size() && k < from->indices.size(); ++k) {
+    const int i = from->indices[k];
+    const pcl::PointNormal& p = out[k];
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+      continue;
+    cloud->points[i].getVector3fMap() = p.getVector3fMap();
+    normals->points[i].getNormalVector3fMap() = p.getNormalVector3fMap();
+  }
+  return normals;
+}
+
 // Cylinder extraction (the second half of TPEA): RANSAC cylinders one after
 // another over a shrinking pool of points, each fit's inliers split into
 // runs that become members. A class, because every step reads the same
@@ -366,10 +399,12 @@ InitialResult ModelInitial(const PointCloud& input,
   auto rest = pcl::make_shared<PclCloud>();
   for (int i : remaining) rest->push_back(cloud->points[i]);
   result.points_after_planes = rest->size();
-  result.cloud.points = internal::FromPcl(*rest);
   t0 = Clock::now();
   const Normals::Ptr rest_normals =
-      EstimateNormals(rest, options.normal_neighbours);
+      options.smoothing_radius > 0
+          ? SmoothWithNormals(options.smoothing_radius, rest.get())
+          : EstimateNormals(rest, options.normal_neighbours);
+  result.cloud.points = internal::FromPcl(*rest);
   result.seconds_normals = Seconds(t0);
   result.normals.reserve(rest_normals->size());
   for (const pcl::Normal& n : rest_normals->points) {

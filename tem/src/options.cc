@@ -83,6 +83,11 @@ void InitialOptions::Validate() const {
       "plane_min_share", plane_min_share, "0 < plane_min_share <= 1");
   RequireField(max_planes >= 0 && max_planes <= 100, s, "max_planes",
                max_planes, "0 <= max_planes <= 100");
+  RequireField(Finite(smoothing_radius) &&
+                   (smoothing_radius == 0 ||
+                    (smoothing_radius >= 0.005 && smoothing_radius <= 0.2)),
+               s, "smoothing_radius", smoothing_radius,
+               "0 (off) or 0.005 <= smoothing_radius <= 0.2 (m)");
   RequireField(normal_neighbours >= 3 && normal_neighbours <= 1000, s,
                "normal_neighbours", normal_neighbours,
                "3 <= normal_neighbours <= 1000");

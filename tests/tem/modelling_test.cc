@@ -133,6 +133,31 @@ TEST(Modelling, IsDeterministic) {
   }
 }
 
+// Smoothing (InitialOptions::smoothing_radius) must not bend a thin pole's
+// geometry: a 44 mm pole seen from one side through 5 mm of noise is found
+// on its MLS surface with its radius and axis. (Why smoothing is on: RANSAC
+// found no ladder rung in voxel-fused Kinect maps without it; isotropic
+// synthetic noise does not reproduce that, so it is measured on scans.)
+TEST(Modelling, SmoothingFindsAThinPoleInNoise) {
+  models::Truss t;
+  t.members.push_back(
+      models::Member{"rung", {-0.45, 0, 1}, {0.45, 0, 1}, 0.022});
+  SyntheticOptions o;
+  o.ground = false;
+  o.noise = 0.005;
+  const PointCloud cloud = SampleTrussCloud(t, o);
+  InitialOptions smooth;
+  smooth.max_planes = 0;
+  const InitialResult r = ModelInitial(cloud, smooth);
+  ASSERT_EQ(r.members.size(), 1u);
+  const models::Member& m = r.members[0];
+  // RANSAC's radius within its inlier threshold's share of the shell (5 mm);
+  // the axis within 10 mm (the grasp tolerance) and 2° of the pole's
+  EXPECT_NEAR(m.radius, 0.022, 0.005);
+  EXPECT_LT(models::DistanceToAxis(Eigen::Vector3d(0, 0, 1), m), 0.01);
+  EXPECT_GT(std::abs(m.Direction().x()), std::cos(2 * M_PI / 180));
+}
+
 TEST(Modelling, EmptyCloudGivesNoMembersWithAReason) {
   const InitialResult r = ModelInitial(PointCloud{}, InitialOptions{});
   EXPECT_TRUE(r.members.empty());

@@ -29,8 +29,18 @@ struct InitialOptions {
   double plane_min_share{0.15};
   double plane_min_fill{0.5};  // measured: ground 0.67-0.71, a frame face 0.31
   int max_planes{4};
-  // normals: k nearest neighbours (20 at the 1 cm working leaf: more
-  // smear the normals of 40 mm poles and RANSAC then underestimates r)
+  /// smoothing: the cloud without planes is projected onto its moving
+  /// least-squares surface over this radius (m; PCL MovingLeastSquares, 2nd
+  /// order), which also gives the normals; 0: raw points, k-NN normals. The
+  /// voxel-fused map keeps each frame's depth noise as a shell several mm
+  /// thick (σ ≈ 4-5 mm at 3 m), and k-NN normals over it on a 44 mm pole
+  /// face the sensor, not the axis: RANSAC then finds no cylinder there in
+  /// 40000 iterations (ladder rungs, measured), where the MLS normals are
+  /// radial. 20 mm spans a pole's visible half without reaching past it
+  double smoothing_radius{0.02};
+  // normals without smoothing: k nearest neighbours (20 at the 1 cm working
+  // leaf: more smear the normals of 40 mm poles and RANSAC then
+  // underestimates r)
   int normal_neighbours{20};
   // cylinders (SACSegmentationFromNormals, RANSAC), removed one by one;
   // radius limits default to the gripper's pole range (40-80 mm diameter)
@@ -85,7 +95,8 @@ struct CylinderInfo {
 struct InitialResult {
   /// Members, ids "i0", "i1", ... in extraction order.
   std::vector<models::Member> members;
-  /// The cloud without the removed planes: TEM crops from it.
+  /// The cloud without the removed planes, smoothed when smoothing_radius >
+  /// 0: TEM crops from it.
   PointCloud cloud;
   /// Unit normals of `cloud`'s points (NaN where too few neighbours).
   std::vector<Eigen::Vector3f> normals;

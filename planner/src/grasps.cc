@@ -53,6 +53,9 @@ void GraspOptions::Validate() const {
   models::RequireField(member_clearance >= 0 && member_clearance <= 1, kScope,
                        "member_clearance", member_clearance,
                        "0 <= metres <= 1");
+  models::RequireField(diameter_margin >= 0 && diameter_margin <= 0.02, kScope,
+                       "diameter_margin", diameter_margin,
+                       "0 <= metres <= 0.02");
   models::RequireField(angle_step >= 0.01 && angle_step <= M_PI, kScope,
                        "angle_step", angle_step, "0.01 <= rad <= pi");
   models::RequireField(body_radius >= 0 && body_radius <= 0.5, kScope,
@@ -80,12 +83,14 @@ bool GraspPositionAllowed(const models::Truss& truss, size_t member, double s,
   };
   const models::Member& m = truss.members.at(member);
   const double diameter = 2 * m.radius;
-  if (diameter < params.min_pole_diameter - 1e-12 ||
-      diameter > params.max_pole_diameter + 1e-12) {
+  const double margin = o.diameter_margin + 1e-12;
+  if (diameter < params.min_pole_diameter - margin ||
+      diameter > params.max_pole_diameter + margin) {
     return fail(fmt::format(
-        "diameter {:.1f} mm is outside the gripper's range {:.0f}-{:.0f} mm",
+        "diameter {:.1f} mm is outside the gripper's range {:.0f}-{:.0f} mm "
+        "(with a margin of {:.0f} mm)",
         diameter * 1e3, params.min_pole_diameter * 1e3,
-        params.max_pole_diameter * 1e3));
+        params.max_pole_diameter * 1e3, o.diameter_margin * 1e3));
   }
   if (s < o.end_clearance - 1e-12 || s > m.Length() - o.end_clearance + 1e-12)
     return fail(fmt::format("s = {:.3f} m is within {:.3f} m of an end", s,

@@ -28,6 +28,11 @@ namespace {
 
 constexpr const char* kScope = "RunOptions";
 
+// How far outside the gripper's 40-80 mm a modelled member's diameter may
+// lie for the planner to grasp it (m): twice TEM's radius error on thin
+// rungs (~3 mm; a 44 mm top rung seen only from below was modelled 39 mm).
+constexpr double kModelDiameterMargin = 0.006;
+
 // Seconds since the last lap (or construction).
 class Laps {
  public:
@@ -261,6 +266,9 @@ ClimbResult PlanAndExecute(const Scenario& sc, const models::Truss& model,
                            const RunOptions& options, RunObserver& observer) {
   ClimbOptions climb;
   climb.planner.seed = sc.seed;
+  // a modelled radius is a measurement: see GraspOptions::diameter_margin
+  if (options.model_source != "truth")
+    climb.planner.grasps.diameter_margin = kModelDiameterMargin;
   climb.planner.time_limit = options.time_limit;
   climb.closed_loop = options.closed_loop;
   if (options.overlay_model && options.model_source != "truth")

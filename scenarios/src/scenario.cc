@@ -1117,6 +1117,8 @@ tem::TemOptions ReadTem(const Reader& r, const Item& m) {
               {"min_density", &o.min_density, ""},
               {"merge_distance", &o.merge_distance, "m"},
               {"merge_gap", &o.merge_gap, "m"},
+              {"bridge_gap", &o.bridge_gap, "m"},
+              {"bridge_margin", &o.bridge_margin, "m"},
               {"refit_band", &o.refit_band, "m"},
               {"refit_max_radius_change", &o.refit_max_radius_change, "m"},
               {"refit_min_arc", &o.refit_min_arc, "rad"},

@@ -421,6 +421,83 @@ class Refitter : SurfaceReader {
   }
 };
 
+// True when the gap between p and q along p's axis shows nothing: of the
+// points of `cloud` within `reach` of the axis, the gap (less one
+// density_bin at each end, the sparse fringe that TEM's density rule left
+// past each piece's end) holds fewer per density_bin than min_density × the
+// median bin count of the pieces' own stretch. A seen linker's faces are as
+// dense as a member's surface. False when the spans overlap.
+bool GapUnseen(const PclCloud::ConstPtr& cloud, const models::Member& p,
+               const models::Member& q, double reach,
+               const TemOptions& options) {
+  const Eigen::Vector3d u = p.Direction();
+  const double s1 = (q.a - p.a).dot(u), s2 = (q.b - p.a).dot(u);
+  double gap_lo = 0, gap_hi = 0;  // the gap along p's axis, from p.a
+  if (std::min(s1, s2) > p.Length()) {
+    gap_lo = p.Length();
+    gap_hi = std::min(s1, s2);
+  } else if (std::max(s1, s2) < 0) {
+    gap_lo = std::max(s1, s2);
+    gap_hi = 0;
+  } else {
+    return false;
+  }
+  const double bin = options.density_bin;
+  const double inner = gap_hi - gap_lo - 2 * bin;  // the gap less its fringes
+  if (!(inner > 0)) return true;  // all fringe: nothing seen between
+  const double from = std::min({0.0, s1, s2});
+  const double to = std::max({p.Length(), s1, s2});
+  const Eigen::Isometry3d X_WM = MemberFrame(p);
+  const Eigen::Isometry3d X_MW = X_WM.inverse();
+  std::vector<double> pieces;
+  size_t in_gap = 0;
+  for (int j : Crop(cloud, X_WM, {-reach, -reach, from}, {reach, reach, to})) {
+    const double z =
+        (X_MW * cloud->points[j].getVector3fMap().cast<double>()).z();
+    if (z < gap_lo || z > gap_hi) {
+      pieces.push_back(z - from);
+    } else if (z > gap_lo + bin && z < gap_hi - bin) {
+      ++in_gap;
+    }
+  }
+  const double per_bin = static_cast<double>(in_gap) * bin / inner;
+  return per_bin < options.min_density * MedianBinCount(pieces, bin);
+}
+
+// Merges pieces on one axis across gaps the scan never saw
+// (TemOptions::bridge_*), pair by pair until none is left; `from` follows.
+void BridgeUnseenGaps(const PclCloud::ConstPtr& cloud,
+                      const TemOptions& options,
+                      std::vector<models::Member>* members,
+                      std::vector<std::vector<size_t>>* from) {
+  TemOptions rule = options;
+  rule.merge_gap = options.bridge_gap;
+  for (bool changed = options.bridge_gap > 0; changed;) {
+    changed = false;
+    for (size_t i = 0; i < members->size() && !changed; ++i) {
+      for (size_t j = i + 1; j < members->size() && !changed; ++j) {
+        const models::Member& p = (*members)[i];
+        const models::Member& q = (*members)[j];
+        if (!PiecesOfOneMember(p, q, rule)) continue;
+        const models::Member& longer = p.Length() >= q.Length() ? p : q;
+        const models::Member& shorter = &longer == &p ? q : p;
+        const double reach =
+            std::max(p.radius, q.radius) + options.bridge_margin;
+        if (!GapUnseen(cloud, longer, shorter, reach, options)) continue;
+        TemOptions join = rule;
+        join.merge_gap = std::numeric_limits<double>::infinity();
+        (*members)[i] = MergeMembers({p, q}, join).front();
+        (*from)[i].insert((*from)[i].end(), (*from)[j].begin(),
+                          (*from)[j].end());
+        std::sort((*from)[i].begin(), (*from)[i].end());
+        members->erase(members->begin() + static_cast<std::ptrdiff_t>(j));
+        from->erase(from->begin() + static_cast<std::ptrdiff_t>(j));
+        changed = true;
+      }
+    }
+  }
+}
+
 // refits each merged member over its whole length (members[k] is made of
 // the initial members from[k]) and records the mean change in `result`
 void RefitMembers(const Refitter& refitter,
@@ -599,6 +676,7 @@ TemResult CompleteMembers(const PointCloud& cloud,
   t0 = Clock::now();
   std::vector<std::vector<size_t>> from;
   result.members = MergeMembers(completed, options, &from);
+  BridgeUnseenGaps(pcl_cloud, options, &result.members, &from);
   for (size_t k = 0; k < result.members.size(); ++k) {
     result.members[k].id = fmt::format("m{}", k);
     std::vector<std::string> ids;

@@ -155,6 +155,11 @@ void TemOptions::Validate() const {
                "merge_distance", merge_distance, "merge_distance >= 0 (m)");
   RequireField(Finite(merge_gap) && merge_gap >= 0, s, "merge_gap", merge_gap,
                "merge_gap >= 0 (m)");
+  RequireField(Finite(bridge_gap) && bridge_gap >= 0 && bridge_gap <= 10, s,
+               "bridge_gap", bridge_gap, "0 <= bridge_gap <= 10 (m)");
+  RequireField(Finite(bridge_margin) && bridge_margin >= 0, s, "bridge_margin",
+               bridge_margin, "bridge_margin >= 0 (m)");
+
   RequireField(refit_iterations >= 0 && refit_iterations <= 10, s,
                "refit_iterations", refit_iterations,
                "0 <= refit_iterations <= 10");

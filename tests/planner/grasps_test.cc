@@ -53,6 +53,25 @@ TEST(GraspCandidates, MembersOutsideTheGripperRangeAreExcluded) {
   EXPECT_EQ(found.members[2].candidates, 9);  // 0.08 .. 0.92 every 0.1 m
 }
 
+TEST(GraspCandidates, ADiameterMarginAdmitsModelledPolesNearTheRange) {
+  models::Truss truss;  // 38 and 84 mm: 2 and 4 mm outside 40-80 mm
+  truss.members.push_back({"thin", {0, 0, 0.5}, {1, 0, 0.5}, 0.019});
+  truss.members.push_back({"thick", {0, 1, 0.5}, {1, 1, 0.5}, 0.042});
+  truss.members.push_back({"thinner", {0, 2, 0.5}, {1, 2, 0.5}, 0.016});
+  GraspOptions options;
+  EXPECT_FALSE(GraspPositionAllowed(truss, 0, 0.5, {}, options, nullptr));
+  EXPECT_FALSE(GraspPositionAllowed(truss, 1, 0.5, {}, options, nullptr));
+  options.diameter_margin = 0.005;
+  EXPECT_TRUE(GraspPositionAllowed(truss, 0, 0.5, {}, options, nullptr));
+  EXPECT_TRUE(GraspPositionAllowed(truss, 1, 0.5, {}, options, nullptr));
+  std::string why;
+  // 32 mm is 8 mm short: beyond the margin
+  EXPECT_FALSE(GraspPositionAllowed(truss, 2, 0.5, {}, options, &why));
+  EXPECT_NE(why.find("margin of 5 mm"), std::string::npos) << why;
+  options.diameter_margin = -0.001;
+  EXPECT_THROW(options.Validate(), std::invalid_argument);
+}
+
 TEST(GraspCandidates, OrientationsIntoANeighbourAreClosed) {
   // two parallel horizontal members 0.2 m apart: from the lower one, angle 0
   // (world +z, up) points the gripper into the upper one

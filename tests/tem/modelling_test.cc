@@ -158,6 +158,49 @@ TEST(Modelling, SmoothingFindsAThinPoleInNoise) {
   EXPECT_GT(std::abs(m.Direction().x()), std::cos(2 * M_PI / 180));
 }
 
+// TEM on one straight stretch of members between box linkers (half size
+// 0.05, at the given x on the line y = 0, z = 1), radius 25 mm, scanned
+// from one side with `gaps` cut out.
+TemResult TemOnLine(const std::vector<double>& linker_x,
+                    const std::vector<SyntheticOptions::Gap>& gaps) {
+  models::Truss t;
+  for (size_t i = 0; i < linker_x.size(); ++i) {
+    models::Linker l;
+    l.id = "n" + std::to_string(i);
+    l.position = {linker_x[i], 0, 1};
+    t.linkers.push_back(l);
+    if (i == 0) continue;
+    t.members.push_back(models::Member{"m" + std::to_string(i - 1),
+                                       {linker_x[i - 1] + 0.05, 0, 1},
+                                       {linker_x[i] - 0.05, 0, 1},
+                                       0.025});
+  }
+  SyntheticOptions o;
+  o.ground = false;
+  o.gaps = gaps;
+  const PointCloud cloud = SampleTrussCloud(t, o);
+  InitialOptions initial;
+  initial.max_planes = 0;
+  const InitialResult r = ModelInitial(cloud, initial);
+  return CompleteMembers(r.cloud, r.members, r.member_points, TemOptions{},
+                         r.normals);
+}
+
+TEST(TemBridging, AGapTheScanNeverSawIsBridged) {
+  // 0.25 m of a 1.5 m member without a point (out of view)
+  const TemResult r = TemOnLine({-0.8, 0.8}, {{0, 0.6, 0.85}});
+  ASSERT_EQ(r.members.size(), 1u);
+  // the ends where the surface ends: within a density bin (20 mm)
+  EXPECT_NEAR(r.members[0].Length(), 1.5, 0.04);
+}
+
+TEST(TemBridging, ALinkerBetweenCollinearMembersIsNotBridged) {
+  // the linker at x = 0 is seen: its faces leave points in the 0.1 m gap
+  const TemResult r = TemOnLine({-1.0, 0.0, 1.0}, {});
+  ASSERT_EQ(r.members.size(), 2u);
+  for (const models::Member& m : r.members) EXPECT_NEAR(m.Length(), 0.9, 0.04);
+}
+
 TEST(Modelling, EmptyCloudGivesNoMembersWithAReason) {
   const InitialResult r = ModelInitial(PointCloud{}, InitialOptions{});
   EXPECT_TRUE(r.members.empty());

@@ -28,6 +28,11 @@ struct GraspOptions {
   /// Minimum distance from a candidate to the surface of any other member
   /// (m); the gripper housing's radius is 0.05 m.
   double member_clearance{0.06};
+  /// How far a member's diameter may lie outside the gripper's range and
+  /// still be grasped (m). 0 on a true truss. On a modelled one the radius
+  /// is a measurement (TEM's errors on 44 mm rungs here: up to ~5 mm), and
+  /// the jaws meet the real pole: execution checks the true diameter.
+  double diameter_margin{0.0};
   /// Resolution of the table of reachable orientations around the axis (rad).
   double angle_step{M_PI / 12};
   /// The gripper and I module, for the orientation table: a cylinder of this

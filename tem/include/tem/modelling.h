@@ -166,6 +166,18 @@ struct TemOptions {
   /// long member fitted separately differ by 20-30 mm at their far ends
   double merge_distance{0.04};  // m
   double merge_gap{0.08};       // m, below the narrowest linker here (0.1 m)
+  /// bridging (an addition to the paper): pieces on one axis (as merging)
+  /// with a longer gap, up to `bridge_gap`, become one when, of the cloud's
+  /// points within the pieces' radius + `bridge_margin` of the axis, no
+  /// density_bin of the gap holds min_density × the pieces' median bin
+  /// count (a bin at each end of the gap aside: the fringe past the pieces'
+  /// ends). Nothing was seen there: a linker, wider than its members, would
+  /// have left its faces, so the gap is space the scan never saw (out of the
+  /// field of view, or hidden), not the end of a member. The middle of a
+  /// ladder's top rung above every view (measured: 18 cm without a dense
+  /// bin) is such a gap. 0 = off
+  double bridge_gap{0.4};      // m
+  double bridge_margin{0.06};  // m
   /// Refit (an addition to the paper, whose merged member keeps the axes of
   /// its initial pieces): each merged member's axis and radius are fitted
   /// again by least squares (PCL's Levenberg–Marquardt cylinder

@@ -5,32 +5,14 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "line_truss.h"
 #include "tem/modelling.h"
 #include "tem/synthetic.h"
 
 namespace climb::tem {
 namespace {
 
-// Members on the line y = 0, z = 1 between box linkers (half size 0.05) at
-// the given x, radius 25 mm, ids "m0", "m1", ...
-models::Truss Line(const std::vector<double>& linker_x) {
-  models::Truss t;
-  for (size_t i = 0; i < linker_x.size(); ++i) {
-    models::Linker l;
-    l.id = "n" + std::to_string(i);
-    l.position = {linker_x[i], 0, 1};
-    t.linkers.push_back(l);
-  }
-  for (size_t i = 0; i + 1 < linker_x.size(); ++i) {
-    models::Member m;
-    m.id = "m" + std::to_string(i);
-    m.a = {linker_x[i] + 0.05, 0, 1};
-    m.b = {linker_x[i + 1] - 0.05, 0, 1};
-    m.radius = 0.025;
-    t.members.push_back(m);
-  }
-  return t;
-}
+using testing::LineTruss;
 
 // The grasp of member m at s from a, as the gripper measures it.
 HeldGrasp GraspOn(const models::Member& m, double s) {
@@ -69,7 +51,7 @@ void ExpectOnTrueMember(const models::Member& held, const models::Member& truth,
 constexpr double kEndTolerance = 0.02;
 
 TEST(HeldMember, AMissingMemberIsAddedWithTheExtentOfItsSurface) {
-  const models::Truss t = Line({-0.8, 0.8});
+  const models::Truss t = LineTruss({-0.8, 0.8});
   const models::Member& truth = t.members[0];  // 1.5 m
   // the robot hides 0.15 m each side of its grasp: the jaws (0.05 m) and
   // 0.1 m more, within HeldGrasp::hidden
@@ -86,7 +68,7 @@ TEST(HeldMember, AMissingMemberIsAddedWithTheExtentOfItsSurface) {
 }
 
 TEST(HeldMember, AModelledMemberOffTheGraspIsReplacedOnTheHeldAxis) {
-  const models::Truss t = Line({-0.8, 0.8});
+  const models::Truss t = LineTruss({-0.8, 0.8});
   const PointCloud cloud = ScanWithShadow(t, 0.5, 0.12);
   // the model's piece of the member: 30 mm off, a little tilted, short
   models::Member piece = t.members[0];
@@ -114,7 +96,7 @@ TEST(HeldMember, AModelledMemberOffTheGraspIsReplacedOnTheHeldAxis) {
 
 TEST(HeldMember, ACollinearMemberBeyondALinkerIsKept) {
   // two members on one line, 0.1 m of linker between them
-  const models::Truss t = Line({-1.0, 0.0, 1.0});
+  const models::Truss t = LineTruss({-1.0, 0.0, 1.0});
   const PointCloud cloud = ScanWithShadow(t, 0.45, 0.12);
   const HeldMemberResult r = AddHeldMember(
       cloud, {t.members[1]}, GraspOn(t.members[0], 0.45), TemOptions{});
@@ -126,7 +108,7 @@ TEST(HeldMember, ACollinearMemberBeyondALinkerIsKept) {
 }
 
 TEST(HeldMember, WithoutPointsTheJawsAreTheMember) {
-  const models::Truss t = Line({-0.8, 0.8});
+  const models::Truss t = LineTruss({-0.8, 0.8});
   HeldGrasp g = GraspOn(t.members[0], 0.6);
   g.half_width = 0.04;
   const HeldMemberResult r = AddHeldMember(PointCloud{}, {}, g, TemOptions{});
@@ -136,7 +118,7 @@ TEST(HeldMember, WithoutPointsTheJawsAreTheMember) {
 }
 
 TEST(HeldMember, BadGraspsAreRefused) {
-  const models::Truss t = Line({-0.8, 0.8});
+  const models::Truss t = LineTruss({-0.8, 0.8});
   HeldGrasp g = GraspOn(t.members[0], 0.6);
   g.radius = 0;
   EXPECT_THROW(AddHeldMember(PointCloud{}, {}, g, TemOptions{}),

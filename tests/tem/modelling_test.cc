@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "line_truss.h"
 #include "tem/evaluation.h"
 #include "tem/synthetic.h"
 
@@ -158,23 +159,11 @@ TEST(Modelling, SmoothingFindsAThinPoleInNoise) {
   EXPECT_GT(std::abs(m.Direction().x()), std::cos(2 * M_PI / 180));
 }
 
-// TEM on one straight stretch of members between box linkers (half size
-// 0.05, at the given x on the line y = 0, z = 1), radius 25 mm, scanned
-// from one side with `gaps` cut out.
+// TEM on testing::LineTruss(linker_x) scanned from one side with `gaps`
+// cut out.
 TemResult TemOnLine(const std::vector<double>& linker_x,
                     const std::vector<SyntheticOptions::Gap>& gaps) {
-  models::Truss t;
-  for (size_t i = 0; i < linker_x.size(); ++i) {
-    models::Linker l;
-    l.id = "n" + std::to_string(i);
-    l.position = {linker_x[i], 0, 1};
-    t.linkers.push_back(l);
-    if (i == 0) continue;
-    t.members.push_back(models::Member{"m" + std::to_string(i - 1),
-                                       {linker_x[i - 1] + 0.05, 0, 1},
-                                       {linker_x[i] - 0.05, 0, 1},
-                                       0.025});
-  }
+  const models::Truss t = testing::LineTruss(linker_x);
   SyntheticOptions o;
   o.ground = false;
   o.gaps = gaps;

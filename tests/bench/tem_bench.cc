@@ -5,7 +5,8 @@
 // initial modelling (planes, normals, cylinders) and TEM (sliding boxes,
 // merging) on the same cloud; the counters give every stage's seconds and
 // the cost of TEM relative to the initial modelling measured in the same
-// run.
+// run. The second argument turns the MLS smoothing off (0), the baseline of
+// its cost.
 //
 //   build/tests/bench/tem_bench --benchmark_out=tem.json
 //   --benchmark_out_format=json
@@ -77,9 +78,12 @@ void BM_Modelling(benchmark::State& state) {
   double planes = 0, normals = 0, cylinders = 0, initial = 0, sliding = 0,
          merging = 0;
   size_t members = 0;
+  // arg 2: the MLS smoothing (the default), or 0: raw points and k-NN
+  // normals, the baseline it is measured against
+  tem::InitialOptions options;
+  if (state.range(1) == 0) options.smoothing_radius = 0;
   for (auto _ : state) {
-    const tem::InitialResult r =
-        tem::ModelInitial(cloud, tem::InitialOptions{});
+    const tem::InitialResult r = tem::ModelInitial(cloud, options);
     const tem::TemResult t = tem::CompleteMembers(
         r.cloud, r.members, r.member_points, tem::TemOptions{}, r.normals);
     planes += r.seconds_planes;
@@ -105,9 +109,8 @@ void BM_Modelling(benchmark::State& state) {
   state.counters["tem_over_initial"] = (sliding + merging) / initial;
 }
 BENCHMARK(BM_Modelling)
-    ->Arg(0)
-    ->Arg(1)
-    ->ArgName("map")  // 0: cropped (~200k), 1: full (~1.2M)
+    ->ArgsProduct({{0, 1}, {0, 1}})
+    ->ArgNames({"map", "smoothing"})  // map 0: cropped (~200k), 1: full (~1.2M)
     ->Unit(benchmark::kSecond)
     ->Iterations(3);
 

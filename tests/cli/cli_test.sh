@@ -147,7 +147,7 @@ expect_text "eval counts the runs" "[2/2]"
 expect_exit 2 "eval refuses existing results without --resume" -- "$bin" eval exp1 --seeds 1..2 --models truth --out "$work/ev"
 expect_exit 0 "eval --resume has nothing to do" -- "$bin" eval exp1 --seeds 1..2 --models truth --out "$work/ev" --resume
 expect_exit 2 "eval rejects an unknown model" -- "$bin" eval exp1 --seeds 1 --models truth,oracle --out "$work/ev2"
-expect_text "eval names the allowed models" "truth, initial, tem"
+expect_text "eval names the allowed models" "truth, initial, tem, online"
 expect_exit 0 "report" -- "$bin" report "$work/ev"
 python3 - "$work/ev/summary.json" <<'PY' && pass "summary.json: 2 truth runs, 2 successes" || fail "summary.json wrong"
 import json, sys

@@ -88,7 +88,7 @@ TEST(Eval, ParseModelsNamesTheValueAndTheAllowedOnes) {
             (std::vector<std::string>{"tem", "truth"}));
   EXPECT_EQ(UsageErrorOf([] { ParseModels("truth,oracle"); }),
             "--models 'truth,oracle': 'oracle' is not a model source; "
-            "allowed: truth, initial, tem");
+            "allowed: truth, initial, tem, online");
   EXPECT_FALSE(UsageErrorOf([] { ParseModels(""); }).empty());
   EXPECT_FALSE(UsageErrorOf([] { ParseModels("truth,"); }).empty());
 }

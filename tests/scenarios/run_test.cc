@@ -173,10 +173,10 @@ TEST(RunScenario, BadOptionsAreNamed) {
   };
   RunOptions o;
   o.out_dir = Folder("bad");
-  o.model_source = "online";
+  o.model_source = "oracle";
   EXPECT_EQ(error(o),
-            "RunOptions.model_source = \"online\" is not allowed; expected "
-            "truth, initial or tem");
+            "RunOptions.model_source = \"oracle\" is not allowed; expected "
+            "one of truth, initial, tem, online");
   o.model_source = "truth";
   o.time_limit = 0;
   EXPECT_NE(error(o).find("RunOptions.time_limit"), std::string::npos);

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -81,6 +82,65 @@ StartMatch MatchStart(const models::Truss& truth,
   match.offset = best_distance;
   match.angle = std::acos(std::min(1.0, std::abs(axis.dot(x_true))));
   return match;
+}
+
+namespace {
+
+// the robot–linker contacts of the robot straight at `placement` on `model`
+std::vector<sim::RobotContact> StartLinkerContacts(
+    const models::Truss& model, const models::RobotPlacement& placement,
+    const models::ClimbotParams& params) {
+  sim::SceneOptions options;
+  options.robot = params;
+  options.offscreen_width = 64;
+  options.offscreen_height = 64;
+  options.validate_truss = false;  // a model may overlap itself
+  sim::World world(sim::BuildScene(model, placement, options), "the model");
+  world.IgnoreContacts(placement.gripper, placement.member);
+  world.UpdateCollisions();
+  std::vector<sim::RobotContact> contacts;
+  for (const sim::RobotContact& c : world.RobotTrussContacts()) {
+    if (!c.is_member && c.truss_object != sim::kGroundName)
+      contacts.push_back(c);
+  }
+  return contacts;
+}
+
+}  // namespace
+
+std::vector<std::string> ClipLinkersAtStart(const models::Truss& truth,
+                                            const models::RobotPlacement& start,
+                                            const models::ClimbotParams& params,
+                                            models::Truss* model) {
+  // clear of the robot by 2 mm; a few rounds, as shrinking one linker may
+  // leave another's contact the deepest
+  constexpr double kClearance = 0.002, kMinSize = 0.005;
+  std::vector<std::string> clipped;
+  for (int round = 0; round < 8; ++round) {
+    const StartMatch match = MatchStart(truth, start, *model);
+    if (!match.found) break;
+    const std::vector<sim::RobotContact> contacts =
+        StartLinkerContacts(match.model, match.placement, params);
+    if (contacts.empty()) break;
+    for (const sim::RobotContact& c : contacts) {
+      auto it = std::find_if(
+          model->linkers.begin(), model->linkers.end(),
+          [&](const models::Linker& l) { return l.id == c.truss_object; });
+      if (it == model->linkers.end()) continue;  // removed this round
+      const double by = c.penetration + kClearance;
+      const bool sphere = it->shape == models::LinkerShape::kSphere;
+      if (sphere) {
+        it->size.x() -= by;
+      } else {
+        it->size.array() -= by;
+      }
+      if (std::find(clipped.begin(), clipped.end(), it->id) == clipped.end())
+        clipped.push_back(it->id);
+      if ((sphere ? it->size.x() : it->size.minCoeff()) < kMinSize)
+        model->linkers.erase(it);
+    }
+  }
+  return clipped;
 }
 
 std::vector<sim::ExecutionStep> ExecutionSteps(

@@ -170,6 +170,10 @@ models::Truss Model(const Scenario& sc, const tem::PointCloud& cloud,
   // TEM models members only: the linkers are measured at their ends, in
   // the cloud without its planes
   model.linkers = tem::ModelLinkers(m.initial.cloud, model.members);
+  // and where the robot's body is, no linker can be
+  if (modelling.held)
+    modelling.held->linkers_clipped =
+        ClipLinkersAtStart(sc.truss, sc.start, {}, &model);
   const std::optional<double> ground = GroundFromPlanes(m.initial);
   model.ground_height = ground.value_or(sc.truss.ground_height);
   const double seconds = laps.Lap();

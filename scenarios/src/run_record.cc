@@ -65,7 +65,7 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ExecutionRecord, success, steps_executed,
                                    goal_distance, steps)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(FailureRecord, kind, step, member, reason)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(HeldRecord, member, added, replaced, length,
-                                   offset_before)
+                                   offset_before, linkers_clipped)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ScanStageRecord, dataset, frames,
                                    frames_seeing_truss, bytes, warnings)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ModelTimings, normals, planes, cylinders,

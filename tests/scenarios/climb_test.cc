@@ -62,6 +62,48 @@ TEST(CheckCapture, AcceptsWithinToleranceAndNamesTheOffsetOtherwise) {
   EXPECT_NE(c.why.find("30 mm beyond end b"), std::string::npos) << c.why;
 }
 
+TEST(ClipLinkersAtStart, ShrinksALinkerTheStartBodyOccupies) {
+  const models::Truss truth = OneMember();
+  models::RobotPlacement start;  // angle 0: the robot stands up (+z)
+  start.member = "m0";
+  start.s = 1.0;
+  models::Truss model = truth;
+  // a sphere beside the robot's body (radius 45-50 mm), its surface 30 mm
+  // from the body's axis: 15-20 mm into the body
+  models::Linker over;
+  over.id = "n0";
+  over.shape = models::LinkerShape::kSphere;
+  over.position = {1.0, 0.15, 1.2};
+  over.size.x() = 0.12;
+  models::Linker away = over;  // at the member's end, clear of the robot
+  away.id = "n1";
+  away.position = {0, 0, 1};
+  away.size.x() = 0.05;
+  model.linkers = {over, away};
+  const models::ClimbotParams params;
+  const std::vector<std::string> clipped =
+      ClipLinkersAtStart(truth, start, params, &model);
+  EXPECT_EQ(clipped, std::vector<std::string>{"n0"});
+  ASSERT_EQ(model.linkers.size(), 2u);
+  // shrunk by that depth and the 2 mm clearance (MuJoCo's depth of the
+  // deepest geom, a round at a time)
+  EXPECT_LT(model.linkers[0].size.x(), 0.12 - 0.02);
+  EXPECT_GT(model.linkers[0].size.x(), 0.12 - 0.05);
+  EXPECT_EQ(model.linkers[1].size.x(), 0.05);
+  // the robot at its start touches no linker of the clipped model
+  sim::SceneOptions options;
+  options.validate_truss = false;
+  sim::World world(sim::BuildScene(model, start, options));
+  world.UpdateCollisions();
+  for (const sim::RobotContact& c : world.RobotTrussContacts())
+    EXPECT_TRUE(c.is_member) << c.robot_geom << " ~ " << c.truss_object;
+  // a linker about a point of the robot's body cannot be: it is removed
+  model.linkers = {over};
+  model.linkers[0].position = {1.0, 0, 1.25};
+  EXPECT_EQ(ClipLinkersAtStart(truth, start, params, &model).size(), 1u);
+  EXPECT_TRUE(model.linkers.empty());
+}
+
 TEST(MatchStart, ProjectsOntoTheNearestModelledAxisAndOrientsIt) {
   const models::Truss truth = OneMember();
   models::RobotPlacement start{"m0", 0.8, 0.4, 1};

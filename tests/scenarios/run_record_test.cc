@@ -61,7 +61,7 @@ RunRecord FullRecord() {
   m.quality.max_axis_offset = 0.046;
   m.ground_height = -0.001;
   m.ground_from = "the lowest horizontal plane removed";
-  m.held = HeldRecord{"m3", false, {"m3", "m9"}, 1.21, 0.034};
+  m.held = HeldRecord{"m3", false, {"m3", "m9"}, 1.21, 0.034, {"n4"}};
   r.modelling = m;
   r.stages.scan = ScanStageRecord{"scan", 16, 15, 123456789012ull, {"w"}};
   MapStageRecord map;

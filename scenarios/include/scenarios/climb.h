@@ -38,6 +38,17 @@ StartMatch MatchStart(const models::Truss& truth,
                       const models::RobotPlacement& start,
                       const models::Truss& model, double max_offset = 0.05);
 
+/// The linkers of `model` that the robot's body occupies at its true start
+/// (straight, as `start` on `truth` places it, matched onto the model by
+/// MatchStart) shrunk until they leave it: the robot is there, so the
+/// modelled sphere (or box) is larger than the linker. One shrunk below 5 mm
+/// is removed. Returns the ids clipped, in the order they were; nothing when
+/// the start matches no modelled member.
+std::vector<std::string> ClipLinkersAtStart(const models::Truss& truth,
+                                            const models::RobotPlacement& start,
+                                            const models::ClimbotParams& params,
+                                            models::Truss* model);
+
 /// A plan's steps as joint trajectories for sim::ExecuteClimb.
 std::vector<sim::ExecutionStep> ExecutionSteps(const planner::PlanResult& plan);
 

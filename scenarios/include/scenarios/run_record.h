@@ -59,6 +59,9 @@ struct HeldRecord {
   /// the grasp centre to the nearest axis of the model without it (m); none
   /// for a model without members
   std::optional<double> offset_before;
+  /// the modelled linkers the robot's start body occupied, shrunk clear of
+  /// it (ClipLinkersAtStart)
+  std::vector<std::string> linkers_clipped;
 };
 
 /// The model the planner saw, against the truth (none for "truth").

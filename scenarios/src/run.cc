@@ -136,6 +136,25 @@ HeldRecord HeldRecordOf(const tem::HeldMemberResult& held) {
   return r;
 }
 
+// the summary line of the held member ("" without one)
+std::string HeldSummary(const std::optional<HeldRecord>& held) {
+  if (!held) return "";
+  const std::string before =
+      held->offset_before ? fmt::format("{:.0f} mm", *held->offset_before * 1e3)
+                          : std::string("none");
+  return fmt::format(
+      "  held     {} on the gripper's axis, {:.2f} m long, {} (nearest "
+      "modelled axis before: {}); linkers clipped at the start: {}\n",
+      held->member, held->length,
+      held->added
+          ? std::string("added")
+          : "in place of " + fmt::format("{}", fmt::join(held->replaced, ", ")),
+      before,
+      held->linkers_clipped.empty()
+          ? std::string("none")
+          : fmt::format("{}", fmt::join(held->linkers_clipped, ", ")));
+}
+
 // model: initial modelling and TEM, evaluated against the truth; the
 // linkers measured in the cloud at the members' ends, the ground from the
 // planes removed
@@ -185,7 +204,8 @@ models::Truss Model(const Scenario& sc, const tem::PointCloud& cloud,
   record->stages.model =
       ModelStageRecord{"model", QualityOf(*m.initial_eval),
                        QualityOf(*m.tem_eval), ModelTimingsOf(m)};
-  observer.OnStageEnd("model", seconds, ModelSummary(m));
+  observer.OnStageEnd("model", seconds,
+                      ModelSummary(m) + HeldSummary(modelling.held));
   return model;
 }
 

@@ -139,6 +139,19 @@ expect_exit 0 "run again" -- "$bin" run exp1 --out "$work/run_again" --model tem
 [ "$(plan_part "$work/run/plan.json")" = "$(plan_part "$work/run_again/plan.json")" ] \
   && cmp -s "$work/run/model_truss.json" "$work/run_again/model_truss.json" \
   && pass "same seed, same model and plan" || fail "model or plan differs between two runs of one seed"
+# online: the TEM model with the member the robot holds, put in from its
+# gripper: the true start grasp lies on that member's axis
+expect_exit 0 "run exp1 --model online (12 frames)" -- "$bin" run exp1 --out "$work/run_online" --model online --frames 12
+expect_text "online run prints the held member" "on the gripper's axis"
+python3 - "$work/run_online/report.json" "$work/run_online/plan.json" <<'PY' && pass "online: the start grasp on the held member's axis" || fail "online: held member missing or off the grasp"
+import json, sys
+r = json.load(open(sys.argv[1])); p = json.load(open(sys.argv[2]))
+h = r["modelling"]["held"]
+assert r["model_source"] == "online" and h is not None
+assert p["start_match"]["found"] and p["start_match"]["member"] == h["member"]
+# the axis is the grasp's own: the offset is rounding only
+assert p["start_match"]["offset"] < 1e-9, p["start_match"]["offset"]
+PY
 # eval + report: two truth runs of exp1 in two processes, then the summary
 expect_exit 0 "eval exp1 seeds 1..2" -- "$bin" eval exp1 --seeds 1..2 --models truth --jobs 2 --out "$work/ev"
 expect_text "eval counts the runs" "[2/2]"

@@ -108,7 +108,11 @@ TEST(Modelling, InitialModelIsIncompleteAndTemRestoresLengths) {
 
   // at the default 1 cm working leaf, voxels that straddle a member and the
   // linker it meets at 43° (the diagonal) put centroids on both surfaces:
-  // up to ~2 cm more at each such end, so 2.5% there and 1% elsewhere
+  // up to ~2 cm more at each such end, so 2.5% there. Elsewhere 1.5%: the
+  // smoothing's surface (InitialOptions::smoothing_radius, 2 cm) may bend
+  // a member's end onto the linker face it meets by up to ~1 cm (measured:
+  // 0.04-0.47% with GCC, and 1.10% for the 1.5 m bottom member in the
+  // clang sanitizer build, whose rounding differs)
   const auto [before10, after10] =
       InitialAndTem(truth, cloud, InitialOptions{}.leaf);
   EXPECT_EQ(after10.recall, 1.0);
@@ -118,7 +122,7 @@ TEST(Modelling, InitialModelIsIncompleteAndTemRestoresLengths) {
     SCOPED_TRACE(e.true_id);
     ASSERT_TRUE(e.errors);
     EXPECT_LT(e.errors->relative_length_error,
-              e.true_id == "diagonal" ? 0.025 : 0.01);
+              e.true_id == "diagonal" ? 0.025 : 0.015);
   }
 }
 

@@ -29,16 +29,8 @@ tem::MapResult MapDataset(const sensors::Dataset& dataset,
     models::DepthImage depth = dataset.LoadDepth(i);
     // robot self-filtering: the robot's own body is not truss (the
     // simulated Climbot knows where it is; the masks say which pixels)
-    if (remove_robot && !dataset.frames[i].mask_file.empty()) {
-      const models::LabelImage mask = dataset.LoadMask(i);
-      for (size_t p = 0; p < depth.depth.size(); ++p) {
-        const int label = mask.label[p];
-        if (label >= sensors::kLabelRobotBase &&
-            label < sensors::kLabelRobotBase + 10000) {
-          depth.depth[p] = 0.0f;
-        }
-      }
-    }
+    if (remove_robot && !dataset.frames[i].mask_file.empty())
+      sensors::DropRobotPixels(dataset.LoadMask(i), &depth);
     mapper.Add(depth, *dataset.frames[i].X_WO);
     if (progress) progress(i + 1, total);
   }

@@ -19,6 +19,7 @@
 #include "models/camera.h"
 #include "models/check.h"
 #include "models/climbot.h"
+#include "planner/motion.h"
 #include "scenarios/generators.h"
 #include "sensors/noise.h"
 #include "sensors/scan.h"
@@ -728,7 +729,7 @@ std::optional<models::RobotPlacement> ClearStart(const models::Truss& truss,
 models::RobotPlacement ReadStart(const Reader& r, const Item& root,
                                  const ParsedTruss& parsed) {
   const Item robot = r.Child(root, "robot");
-  r.CheckMap(robot, {"start"});
+  r.CheckMap(robot, {"start", "camera"});
   const Item start = r.Child(robot, "start");
   r.CheckMap(start, {"member", "s", "angle", "gripper"});
 
@@ -881,10 +882,11 @@ Eigen::Vector3d BoundsCentre(const models::Truss& truss) {
   return 0.5 * (lo + hi);
 }
 
-CameraParams ReadCamera(const Reader& r, const Item& item) {
+CameraParams ReadCamera(const Reader& r, const Item& item,
+                        const CameraParams& defaults = {}) {
   r.CheckMap(item, {"width", "height", "fovy", "min_range", "max_range"});
   // numbers as written; sensors::ValidateCamera checks the ranges
-  CameraParams c;
+  CameraParams c = defaults;
   c.width = r.Int(r.Child(item, "width"), c.width, "pixels");
   c.height = r.Int(r.Child(item, "height"), c.height, "pixels");
   c.fovy = r.Number(r.Child(item, "fovy"), AnyNumber("radians"), c.fovy);
@@ -964,13 +966,14 @@ SensorTrajectory ReadTrajectory(const Reader& r, const Item& item,
   return t;
 }
 
-NoiseParams ReadNoise(const Reader& r, const Item& item) {
+NoiseParams ReadNoise(const Reader& r, const Item& item,
+                      const NoiseParams& defaults = {}) {
   const std::vector<std::string> keys = {
       "model",         "axial_c0",           "axial_c1",
       "axial_c2",      "axial_c3",           "lateral_sigma_px",
       "grazing_angle", "drop_flying_pixels", "flying_pixel_threshold",
-      "dropout"};
-  NoiseParams n;
+      "dropout",       "stereo_baseline",    "stereo_subpixel"};
+  NoiseParams n = defaults;
   if (!item.Given()) return n;
   if (item.node.IsScalar() && item.node.Scalar() == "none") {
     n.enabled = false;
@@ -983,7 +986,7 @@ NoiseParams ReadNoise(const Reader& r, const Item& item) {
   }
   r.CheckMap(item, keys);
   // numbers as written; sensors::ValidateNoise checks the ranges
-  n.model = r.Choice(r.Child(item, "model"), {"kinect2"}, n.model);
+  n.model = r.Choice(r.Child(item, "model"), {"kinect2", "stereo"}, n.model);
   n.axial_c0 = r.Number(r.Child(item, "axial_c0"), AnyNumber("mm"), n.axial_c0);
   n.axial_c1 =
       r.Number(r.Child(item, "axial_c1"), AnyNumber("mm/m"), n.axial_c1);
@@ -1001,8 +1004,66 @@ NoiseParams ReadNoise(const Reader& r, const Item& item) {
                n.flying_pixel_threshold);
   n.dropout = r.Number(r.Child(item, "dropout"),
                        AnyNumber("fraction of pixels"), n.dropout);
+  n.stereo_baseline = r.Number(r.Child(item, "stereo_baseline"),
+                               AnyNumber("metres"), n.stereo_baseline);
+  n.stereo_subpixel = r.Number(r.Child(item, "stereo_subpixel"),
+                               AnyNumber("pixels"), n.stereo_subpixel);
   r.Validate(item, [&] { sensors::ValidateNoise(n); });
   return n;
+}
+
+// A hand camera that can see the target when it looks, at the start of the
+// final approach: outside the gripper's housing (a cylinder of the
+// gripper's diameter around z_G; inside it the camera sees only the
+// gripper), and with the target's surface, mount.z + approach_distance
+// minus the pole's radius (at most 40 mm) away, within its range.
+void CheckHandCameraSees(const Reader& r, const Item& item,
+                         const sensors::HandCamera& h) {
+  const models::ClimbotParams robot;
+  const double housing = robot.gripper_diameter / 2;
+  const double radial = std::hypot(h.mount.x(), h.mount.y());
+  if (radial < housing) {
+    r.Fail(r.Child(item, "mount"),
+           fmt::format("{} is not allowed; expected a mount outside the "
+                       "gripper's housing, >= {} m from its z axis (this one "
+                       "is {:.3f} m from it)",
+                       Vec(h.mount), housing, radial));
+  }
+  const double axis = h.mount.z() + planner::MotionOptions{}.approach_distance;
+  const double nearest = axis - robot.max_pole_diameter / 2;
+  const CameraParams& c = h.camera;
+  if (c.min_range > nearest || c.max_range < axis) {
+    r.Fail(
+        r.Child(item, "camera"),
+        fmt::format("the range {}..{} m can never see the target: when "
+                    "the camera looks, the target's surface is {:.3f}..{:.3f} "
+                    "m away (mount z {} m + the {} m approach, minus the "
+                    "pole's radius); expected min_range <= {:.3f} and "
+                    "max_range >= {:.3f}",
+                    c.min_range, c.max_range, nearest, axis, h.mount.z(),
+                    planner::MotionOptions{}.approach_distance, nearest, axis));
+  }
+}
+
+// robot.camera: the cameras on the grippers (sensors::HandCamera)
+sensors::HandCamera ReadHandCamera(const Reader& r, const Item& root) {
+  const Item item = r.Child(r.Child(root, "robot"), "camera");
+  sensors::HandCamera h;
+  if (!item.Given()) return h;
+  r.CheckMap(item, {"camera", "noise", "mount", "frames"});
+  h.camera = ReadCamera(r, r.Child(item, "camera"), h.camera);
+  h.noise = ReadNoise(r, r.Child(item, "noise"), h.noise);
+  h.mount =
+      r.Vector3(r.Child(item, "mount"), "metres in the grasp frame", h.mount);
+  const Item frames = r.Child(item, "frames");
+  h.frames = r.Int(frames, h.frames);
+  if (h.frames < 1 || h.frames > 100) {
+    r.Fail(frames, fmt::format("{} is not allowed; expected 1..100 frames per "
+                               "look",
+                               h.frames));
+  }
+  CheckHandCameraSees(r, item, h);
+  return h;
 }
 
 SensorConfig ReadSensor(const Reader& r, const Item& root,
@@ -1191,6 +1252,7 @@ Scenario ParseScenario(const std::string& yaml, const std::string& source,
     sc.start = ReadStart(r, root, parsed);
     sc.goal = ReadGoal(r, root, parsed, sc.start);
     sc.sensor = ReadSensor(r, root, sc.truss);
+    sc.hand_camera = ReadHandCamera(r, root);
     sc.modelling = ReadModelling(r, r.Child(root, "modelling"));
     return sc;
   } catch (const YAML::Exception& e) {

@@ -97,7 +97,14 @@ std::uint64_t Mix(std::uint64_t seed, std::uint64_t frame) {
 
 void ValidateNoise(const NoiseParams& p) {
   const char* s = "sensor.noise";
-  models::RequireField(p.model == "kinect2", s, "model", p.model, "'kinect2'");
+  models::RequireField(p.model == "kinect2" || p.model == "stereo", s, "model",
+                       p.model, "'kinect2' or 'stereo'");
+  models::RequireField(std::isfinite(p.stereo_baseline) &&
+                           p.stereo_baseline > 0 && p.stereo_baseline <= 1,
+                       s, "stereo_baseline", p.stereo_baseline, "0 < b <= 1 m");
+  models::RequireField(std::isfinite(p.stereo_subpixel) &&
+                           p.stereo_subpixel >= 0 && p.stereo_subpixel <= 5,
+                       s, "stereo_subpixel", p.stereo_subpixel, "0..5 pixels");
   models::RequireField(std::isfinite(p.axial_c0), s, "axial_c0", p.axial_c0,
                        "a finite number (mm)");
   models::RequireField(std::isfinite(p.axial_c1), s, "axial_c1", p.axial_c1,
@@ -120,11 +127,31 @@ void ValidateNoise(const NoiseParams& p) {
                        "0 <= dropout < 1");
 }
 
-double AxialSigma(const NoiseParams& p, double z, double theta) {
+NoiseParams NoiseParams::NearRangeStereo() {
+  NoiseParams p;
+  p.model = "stereo";
+  // a stereo matcher's disparity noise shows as depth noise only: no
+  // pixel-position jitter beyond the Kinect's; its dropout is of the same
+  // order (texture-less patches are filled by the projector's pattern)
+  p.lateral_sigma_px = 0.3;
+  p.flying_pixel_threshold = 0.01;  // at 10–50 cm, 1 cm is an edge
+  return p;
+}
+
+AxialModel AxialCoefficients(const NoiseParams& p,
+                             const models::CameraIntrinsics& K) {
+  if (p.model == "stereo")
+    return {0, 0, 1e3 * p.stereo_subpixel / (K.fx * p.stereo_baseline), 0};
+  return {p.axial_c0, p.axial_c1, p.axial_c2, p.axial_c3};
+}
+
+double AxialSigma(const NoiseParams& p, const models::CameraIntrinsics& K,
+                  double z, double theta) {
+  const AxialModel c = AxialCoefficients(p, K);
   const double t = std::min(theta, M_PI / 2 - 1e-3);
   const double angular = t * t / ((M_PI / 2 - t) * (M_PI / 2 - t));
-  const double mm = p.axial_c0 + p.axial_c1 * z + p.axial_c2 * z * z +
-                    p.axial_c3 * z * std::sqrt(z) * angular;
+  const double mm =
+      c.c0 + c.c1 * z + c.c2 * z * z + c.c3 * z * std::sqrt(z) * angular;
   return std::max(mm, 0.0) * 1e-3;
 }
 
@@ -544,16 +571,17 @@ int LateralOffsets(double sigma_px, std::int32_t* lateral) {
 // the camera and the noise model as pass 1 reads them, in float
 Geometry MakeGeometry(const models::CameraIntrinsics& K, const NoiseParams& p) {
   const double cg = std::cos(p.grazing_angle);
+  const AxialModel c = AxialCoefficients(p, K);
   return Geometry{static_cast<float>(1.0 / K.fx),
                   static_cast<float>(1.0 / K.fy),
                   static_cast<float>(K.cx),
                   static_cast<float>(K.cy),
                   static_cast<float>(p.flying_pixel_threshold),
                   static_cast<float>(cg * cg),
-                  static_cast<float>(p.axial_c0),
-                  static_cast<float>(p.axial_c1),
-                  static_cast<float>(p.axial_c2),
-                  static_cast<float>(p.axial_c3)};
+                  static_cast<float>(c.c0),
+                  static_cast<float>(c.c1),
+                  static_cast<float>(c.c2),
+                  static_cast<float>(c.c3)};
 }
 
 // the offsets' steps into row->steps, when few (the AVX2 loop compares

@@ -90,6 +90,25 @@ Eigen::Isometry3d EyeInHandMount() {
   return X_GO;
 }
 
+size_t DropRobotPixels(const models::LabelImage& mask,
+                       models::DepthImage* depth) {
+  if (mask.width != depth->width || mask.height != depth->height) {
+    throw std::invalid_argument(
+        fmt::format("DropRobotPixels: a {}x{} mask for a {}x{} depth image",
+                    mask.width, mask.height, depth->width, depth->height));
+  }
+  size_t cleared = 0;
+  for (size_t p = 0; p < depth->depth.size(); ++p) {
+    const int label = mask.label[p];
+    if (label >= kLabelRobotBase && label < kLabelRobotBase + 10000 &&
+        depth->depth[p] > 0) {
+      depth->depth[p] = 0.0f;
+      ++cleared;
+    }
+  }
+  return cleared;
+}
+
 bool SeesTruss(const models::Truss& truth, const Eigen::Isometry3d& X_WO,
                const models::CameraIntrinsics& K, double min_range,
                double max_range) {

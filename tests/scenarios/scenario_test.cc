@@ -123,6 +123,61 @@ sensor:
   EXPECT_EQ(sc.sensor.noise.grazing_angle, 1.2);
 }
 
+TEST(ParseScenario, ReadsTheHandCameras) {
+  // without robot.camera: the D405-like defaults, stereo noise
+  const Scenario plain = ParseScenario(kMinimal, "minimal.yaml");
+  EXPECT_EQ(plain.hand_camera.camera.width, 424);
+  EXPECT_EQ(plain.hand_camera.camera.min_range, 0.07);
+  EXPECT_EQ(plain.hand_camera.noise.model, "stereo");
+  EXPECT_EQ(plain.hand_camera.noise.stereo_baseline, 0.018);
+  EXPECT_EQ(plain.hand_camera.frames, 3);
+  const std::string yaml = R"(truss:
+  members:
+    - {id: m0, a: [0, 0, 0.5], b: [1.5, 0, 0.5], radius: 0.03}
+robot:
+  start: {member: m0}
+  camera:
+    camera: {width: 320, height: 240, fovy: 0.9, min_range: 0.1, max_range: 0.8}
+    noise: {model: stereo, stereo_baseline: 0.05, stereo_subpixel: 0.1}
+    mount: [0, 0.05, 0.1]
+    frames: 5
+goal:
+  point: [1.0, 0, 0.5]
+)";
+  const Scenario sc = ParseScenario(yaml, "hand.yaml");
+  EXPECT_EQ(sc.hand_camera.camera.width, 320);
+  EXPECT_EQ(sc.hand_camera.camera.max_range, 0.8);
+  EXPECT_EQ(sc.hand_camera.noise.stereo_baseline, 0.05);
+  EXPECT_EQ(sc.hand_camera.noise.stereo_subpixel, 0.1);
+  // a key not given keeps the near-range profile's value
+  EXPECT_EQ(sc.hand_camera.noise.flying_pixel_threshold, 0.01);
+  EXPECT_TRUE(sc.hand_camera.mount.isApprox(Eigen::Vector3d(0, 0.05, 0.1)));
+  EXPECT_EQ(sc.hand_camera.frames, 5);
+  // bad values name the line and the key
+  std::string bad = yaml;
+  bad.replace(bad.find("frames: 5"), 9, "frames: 0");
+  ExpectErrorAt(bad, 10, "robot.camera.frames");
+  bad = yaml;
+  bad.replace(bad.find("stereo_baseline: 0.05"), 21, "stereo_baseline: -1");
+  ExpectErrorAt(bad, 8, "robot.camera.noise.stereo_baseline");
+  bad = yaml;
+  bad.replace(bad.find("mount:"), 6, "mounts:");
+  ExpectErrorAt(bad, 9, "robot.camera.mounts");
+  // 20 mm off the gripper's axis: inside its 100 mm housing
+  bad = yaml;
+  bad.replace(bad.find("[0, 0.05, 0.1]"), 14, "[0, 0.02, 0.1]");
+  ExpectErrorAt(bad, 9, "robot.camera.mount");
+  EXPECT_TRUE(Contains(ErrorOf(bad), "outside the gripper's housing"));
+  // the target's axis is 0.16 m away when the camera looks: 0.8 m from the
+  // nearest return on, it never sees it
+  bad = yaml;
+  bad.replace(bad.find("min_range: 0.1"), 14, "min_range: 0.8");
+  bad.replace(bad.find("max_range: 0.8"), 14, "max_range: 2.0");
+  ExpectErrorAt(bad, 7, "robot.camera.camera");
+  EXPECT_TRUE(Contains(ErrorOf(bad), "can never see the target"))
+      << ErrorOf(bad);
+}
+
 TEST(ParseScenario, PutsMemberEndsOnLinkerSurfaces) {
   // box linkers 1.0 m apart centre to centre with half size 0.05 along the
   // axis: the member runs from face to face, 0.9 m (a few ulps of rounding)

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <stdexcept>
+#include <string>
 #include <utility>
 
 namespace climb::sensors {
@@ -23,11 +25,11 @@ DepthImage Plane(double z) {
 TEST(AxialSigma, MatchesTheFankhauserFormula) {
   const NoiseParams p;
   // σ[mm] = 1.5 − 0.5 z + 0.3 z² at θ = 0: 1.3 mm at 1 m, 1.7 at 2, 2.7 at 3
-  EXPECT_NEAR(AxialSigma(p, 1.0, 0.0), 1.3e-3, 1e-12);
-  EXPECT_NEAR(AxialSigma(p, 2.0, 0.0), 1.7e-3, 1e-12);
-  EXPECT_NEAR(AxialSigma(p, 3.0, 0.0), 2.7e-3, 1e-12);
+  EXPECT_NEAR(AxialSigma(p, kK, 1.0, 0.0), 1.3e-3, 1e-12);
+  EXPECT_NEAR(AxialSigma(p, kK, 2.0, 0.0), 1.7e-3, 1e-12);
+  EXPECT_NEAR(AxialSigma(p, kK, 3.0, 0.0), 2.7e-3, 1e-12);
   // at θ = 45° the angular term is 0.1 · z^1.5 · (π/4)²/(π/4)² = 0.1 z^1.5
-  EXPECT_NEAR(AxialSigma(p, 2.0, M_PI / 4),
+  EXPECT_NEAR(AxialSigma(p, kK, 2.0, M_PI / 4),
               (1.7 + 0.1 * std::pow(2.0, 1.5)) * 1e-3, 1e-12);
 }
 
@@ -45,7 +47,7 @@ TEST(ApplyNoise, StandardDeviationMatchesTheModelAt1To3Metres) {
       for (int u = 1; u < kK.width - 1; ++u) {
         const Eigen::Vector3d ray = kK.Ray(u, v);
         const double theta = std::acos(1.0 / ray.norm());
-        const double r = (noisy.at(u, v) - z) / AxialSigma(p, z, theta);
+        const double r = (noisy.at(u, v) - z) / AxialSigma(p, kK, z, theta);
         sum += r;
         sum2 += r * r;
         ++n;
@@ -57,6 +59,71 @@ TEST(ApplyNoise, StandardDeviationMatchesTheModelAt1To3Metres) {
     EXPECT_NEAR(sd, 1.0, 0.10) << "z = " << z;
     EXPECT_NEAR(mean, 0.0, 0.02) << "z = " << z;
   }
+}
+
+TEST(AxialSigma, StereoFollowsTheRmsErrorFormula) {
+  // Intel's RMS error formula σ = z² · subpixel / (fx · baseline): the D405
+  // profile (18 mm, 0.08 px) in a 424×240 image with 58° vertical field
+  // of view (fx = 120 / tan 29° = 216.5 px) gives 0.185 mm at 0.1 m and
+  // 4.6 mm at 0.5 m, 25 times as much; the incidence angle adds nothing
+  const NoiseParams p = NoiseParams::NearRangeStereo();
+  const CameraIntrinsics K =
+      CameraIntrinsics::FromFovy(424, 240, 58.0 * M_PI / 180);
+  const double fx = 120.0 / std::tan(29.0 * M_PI / 180);
+  EXPECT_NEAR(K.fx, fx, 1e-9);
+  EXPECT_NEAR(AxialSigma(p, K, 0.1, 0.0), 0.01 * 0.08 / (fx * 0.018), 1e-15);
+  EXPECT_NEAR(AxialSigma(p, K, 0.5, 0.0), 25 * AxialSigma(p, K, 0.1, 0.0),
+              1e-15);
+  EXPECT_NEAR(AxialSigma(p, K, 0.5, 1.0), AxialSigma(p, K, 0.5, 0.0), 1e-15);
+  // the same camera at twice the resolution matches half the disparity
+  // noise in depth
+  const CameraIntrinsics K2 =
+      CameraIntrinsics::FromFovy(848, 480, 58.0 * M_PI / 180);
+  EXPECT_NEAR(AxialSigma(p, K2, 0.3, 0.0), 0.5 * AxialSigma(p, K, 0.3, 0.0),
+              1e-9 * AxialSigma(p, K, 0.3, 0.0));
+}
+
+TEST(ApplyNoise, StereoStandardDeviationMatchesTheModelAtHandRange) {
+  NoiseParams p = NoiseParams::NearRangeStereo();
+  p.lateral_sigma_px = 0;
+  p.dropout = 0;
+  const CameraIntrinsics K =
+      CameraIntrinsics::FromFovy(424, 240, 58.0 * M_PI / 180);
+  for (const double z : {0.1, 0.3, 0.5}) {
+    DepthImage plane(K.width, K.height);
+    std::fill(plane.depth.begin(), plane.depth.end(), static_cast<float>(z));
+    const DepthImage noisy = ApplyNoise(plane, K, p, 42, 0);
+    double sum = 0, sum2 = 0;
+    size_t n = 0;
+    for (int v = 1; v < K.height - 1; ++v) {
+      for (int u = 1; u < K.width - 1; ++u) {
+        const double r = (noisy.at(u, v) - z) / AxialSigma(p, K, z, 0.0);
+        sum += r;
+        sum2 += r * r;
+        ++n;
+      }
+    }
+    // 1e5 samples: the sample σ is within ~0.3% of the truth; at 0.1 m the
+    // σ (0.19 mm) is 2500 times a float's rounding there (6e-9 m)
+    const double mean = sum / n, sd = std::sqrt(sum2 / n - mean * mean);
+    EXPECT_NEAR(sd, 1.0, 0.05) << "z = " << z;
+    EXPECT_NEAR(mean, 0.0, 0.02) << "z = " << z;
+  }
+}
+
+TEST(ValidateNoise, NamesABadStereoField) {
+  NoiseParams p = NoiseParams::NearRangeStereo();
+  p.stereo_baseline = 0;
+  try {
+    ValidateNoise(p);
+    FAIL() << "a zero baseline passed";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("stereo_baseline"), std::string::npos)
+        << e.what();
+  }
+  p = NoiseParams::NearRangeStereo();
+  p.model = "sonar";
+  EXPECT_THROW(ValidateNoise(p), std::invalid_argument);
 }
 
 TEST(ApplyNoise, SameSeedSameImageOtherFrameOtherImage) {

@@ -86,6 +86,26 @@ TEST(TrajectoryPoses, EmptyTrajectoryIsAClearError) {
   }
 }
 
+TEST(DropRobotPixels, ClearsOnlyTheRobotsReturns) {
+  // labels: background, member 3, linker 0, ground, robot body 7, robot's
+  // last id, "other"; only the two robot pixels lose their depth (the one
+  // without a return is not counted)
+  models::LabelImage mask{
+      4,
+      2,
+      {0, 4, kLabelLinkerBase, kLabelGround, kLabelRobotBase + 7,
+       kLabelRobotBase + 9999, kLabelOther, kLabelRobotBase}};
+  models::DepthImage depth(4, 2);
+  for (float& z : depth.depth) z = 1.5f;
+  depth.depth[7] = 0.0f;
+  EXPECT_EQ(DropRobotPixels(mask, &depth), 2u);
+  const std::vector<float> expected{1.5f, 1.5f, 1.5f, 1.5f,
+                                    0.0f, 0.0f, 1.5f, 0.0f};
+  EXPECT_EQ(depth.depth, expected);
+  models::DepthImage small(2, 2);
+  EXPECT_THROW(DropRobotPixels(mask, &small), std::invalid_argument);
+}
+
 TEST(Scan, SameSeedGivesIdenticalPngBytes) {
   sim::World world(sim::BuildScene(Frame(), {"m0", 1.0, M_PI / 2, 1}));
   Renderer renderer(world);

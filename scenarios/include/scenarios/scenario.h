@@ -100,6 +100,8 @@ struct Scenario {
   models::RobotPlacement start;
   Goal goal;
   SensorConfig sensor;
+  /// robot.camera: the grippers' cameras (used by the `online` model)
+  sensors::HandCamera hand_camera;
   ModellingConfig modelling;
 };
 

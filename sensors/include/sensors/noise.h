@@ -11,9 +11,19 @@ namespace climb::sensors {
 /// field, its value and the allowed range.
 void ValidateNoise(const NoiseParams& params);
 
-/// Axial standard deviation (metres) of the Kinect v2 model at depth z (m)
-/// and incidence angle theta (rad).
-double AxialSigma(const NoiseParams& params, double z, double theta);
+/// The axial σ of either model as one polynomial, in mm with z in metres:
+/// σ = c0 + c1 z + c2 z² + c3 z^1.5 θ²/(π/2 − θ)². kinect2: the axial_c*
+/// fields; stereo: c2 = 1000 · subpixel / (fx · baseline), the rest 0.
+struct AxialModel {
+  double c0{0}, c1{0}, c2{0}, c3{0};
+};
+AxialModel AxialCoefficients(const NoiseParams& params,
+                             const models::CameraIntrinsics& K);
+
+/// Axial standard deviation (metres) at depth z (m) and incidence angle
+/// theta (rad) for a camera with intrinsics K.
+double AxialSigma(const NoiseParams& params, const models::CameraIntrinsics& K,
+                  double z, double theta);
 
 /// What the noise model did to one frame.
 struct NoiseSummary {
@@ -25,7 +35,7 @@ struct NoiseSummary {
   size_t output_returns{0};
 };
 
-/// Applies the Kinect v2 noise model to a clean metric depth image.
+/// Applies the noise model to a clean metric depth image.
 /// Deterministic: the same (seed, frame) gives the same image on every run.
 /// Incidence angles come from the surface normal of neighbouring pixels.
 models::DepthImage ApplyNoise(const models::DepthImage& clean,

@@ -82,6 +82,12 @@ ScanSummary Scan(sim::World& world, Renderer& renderer,
                  const std::function<void(const ScanFrame&)>& sink,
                  const std::function<void(int, int)>& progress = {});
 
+/// Robot self-filtering: clears the depth of the pixels that `mask` labels
+/// as a robot body (the robot is not truss). Returns how many it cleared.
+/// Throws std::invalid_argument when the images differ in size.
+size_t DropRobotPixels(const models::LabelImage& mask,
+                       models::DepthImage* depth);
+
 /// True when some sampled point of some member lies in front of the camera,
 /// inside the image and within [min_range, max_range] (occlusion ignored).
 bool SeesTruss(const models::Truss& truth, const Eigen::Isometry3d& X_WO,

@@ -689,6 +689,7 @@ bool GraspSearch::PlanMotion(Edge* e) {
   step.target = ToGrasp(truss_, nodes_[e->to].hold[e->swing - 1], e->swing);
   step.t = m.t;
   step.q = m.q;
+  step.approach_start = m.approach_start;
   step.ompl_seconds = m.ompl_seconds;
   step.seconds = m.total_seconds;
   step.validity_checks = m.validity_checks;

@@ -661,6 +661,7 @@ StepMotion MotionPlanner::Plan(const StepRequest& r, std::uint32_t seed,
     }
   }
   out.t = im.Times(out.q);
+  out.approach_start = static_cast<int>(out.q.size() - approach.size());
   return finish("");
 }
 

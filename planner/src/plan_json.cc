@@ -36,6 +36,7 @@ std::string PlanToJson(const PlanResult& r) {
                  {"base", GraspJson(s.base)},
                  {"target", GraspJson(s.target)},
                  {"waypoints", json::array()}};
+    if (s.approach_start >= 0) step["approach_start"] = s.approach_start;
     for (size_t i = 0; i < s.q.size(); ++i) {
       step["waypoints"].push_back(
           {{"t", s.t[i]},
@@ -190,7 +191,8 @@ void ReadWaypoints(const Reader& r, const json& j, const std::string& path,
 
 PlanStep ReadStep(const Reader& r, const json& j, const std::string& path,
                   const Grasp& before, const Grasp& after) {
-  r.Keys(j, path, {"swing_gripper", "base", "target", "waypoints"});
+  r.Keys(j, path,
+         {"swing_gripper", "base", "target", "waypoints", "approach_start"});
   PlanStep step;
   step.swing =
       r.Gripper(r.Key(j, path, "swing_gripper"), path + ".swing_gripper");
@@ -207,6 +209,16 @@ PlanStep ReadStep(const Reader& r, const json& j, const std::string& path,
     r.Fail(path + ".target", j["target"], "the grasp after it in grasps");
   }
   ReadWaypoints(r, r.Key(j, path, "waypoints"), path + ".waypoints", &step);
+  // optional: the waypoint where the final approach starts
+  if (j.contains("approach_start")) {
+    const json& a = j["approach_start"];
+    const std::string at = path + ".approach_start";
+    if (!a.is_number_integer() || a.get<long long>() < 0 ||
+        a.get<long long>() >= static_cast<long long>(step.q.size())) {
+      r.Fail(at, a, fmt::format("a waypoint index 0..{}", step.q.size() - 1));
+    }
+    step.approach_start = a.get<int>();
+  }
   return step;
 }
 

@@ -115,7 +115,24 @@ void ValidateClimb(const World& world, const std::vector<ExecutionStep>& steps,
           "ExecuteClimb: swing gripper {} is not 1 or 2", step.swing));
     }
     step.trajectory.Validate();
+    if (step.approach_start >= static_cast<int>(step.trajectory.q.size())) {
+      throw std::invalid_argument(fmt::format(
+          "ExecuteClimb: approach_start {} is beyond the trajectory's {} "
+          "waypoints",
+          step.approach_start, step.trajectory.q.size()));
+    }
   }
+}
+
+// the part of `t` from waypoint `from` on (times from 0), or up to it
+JointTrajectory Part(const JointTrajectory& t, size_t from, bool rest) {
+  JointTrajectory part;
+  const size_t begin = rest ? from : 0, end = rest ? t.q.size() : from + 1;
+  for (size_t i = begin; i < end; ++i) {
+    part.t.push_back(t.t[i] - t.t[begin]);
+    part.q.push_back(t.q[i]);
+  }
+  return part;
 }
 
 // One climb in progress: the frame clock, the checks made at every physics
@@ -134,6 +151,7 @@ class ClimbRun {
  private:
   void Start();
   bool RunStep(size_t k, ExecutionStep step);
+  TrackingSummary Follow(size_t k, ExecutionStep* step, StepRecord* record);
   bool Monitor(int number, int swing, const models::JointVector& q_ref,
                StepRecord* record);
   bool CheckTracking(int number, const models::JointVector& q,
@@ -203,14 +221,7 @@ bool ClimbRun::RunStep(size_t k, ExecutionStep step) {
   const double t_step = world_.time();
   if (world_.WeldActive(step.swing)) world_.Release(step.swing);
 
-  // follow the trajectory, checked at every physics step
-  auto monitor = [&](const models::JointVector& q_ref) {
-    return Monitor(number, step.swing, q_ref, &record);
-  };
-  TrackingOptions tracking;
-  tracking.settle_time = options_.settle_time;
-  const TrackingSummary followed =
-      FollowTrajectory(world_, step.trajectory, tracking, monitor);
+  const TrackingSummary followed = Follow(k, &step, &record);
   record.simulated_seconds = world_.time() - t_step;
   result_.max_tracking_error =
       std::max(result_.max_tracking_error, record.max_tracking_error);
@@ -220,6 +231,41 @@ bool ClimbRun::RunStep(size_t k, ExecutionStep step) {
       !followed.stopped && Close(number, step.swing, t_step, &record);
   result_.steps.push_back(record);
   return closed;
+}
+
+// follows the step's trajectory, checked at every physics step; with a
+// before_approach hook, in two parts: to the approach's start, where the
+// robot holds still and the hook may replace the rest, then the rest
+TrackingSummary ClimbRun::Follow(size_t k, ExecutionStep* step,
+                                 StepRecord* record) {
+  const int number = static_cast<int>(k) + 1;
+  auto monitor = [&](const models::JointVector& q_ref) {
+    return Monitor(number, step->swing, q_ref, record);
+  };
+  TrackingOptions tracking;
+  tracking.settle_time = options_.settle_time;
+  const int split = step->approach_start;
+  if (!options_.before_approach || split <= 0)
+    return FollowTrajectory(world_, step->trajectory, tracking, monitor);
+  const TrackingSummary to_look = FollowTrajectory(
+      world_, Part(step->trajectory, split, false), tracking, monitor);
+  if (to_look.stopped) return to_look;
+  ExecutionStep rest = *step;
+  rest.trajectory = Part(step->trajectory, split, true);
+  rest.approach_start = -1;
+  const auto t0 = std::chrono::steady_clock::now();
+  record->look = options_.before_approach(k, world_, &rest);
+  result_.replan_seconds +=
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+          .count();
+  rest.trajectory.Validate();
+  *step = rest;
+  TrackingSummary summary =
+      FollowTrajectory(world_, step->trajectory, tracking, monitor);
+  summary.duration += to_look.duration;
+  summary.steps += to_look.steps;
+  summary.max_error = std::max(summary.max_error, to_look.max_error);
+  return summary;
 }
 
 // every physics step: a frame when due, then tracking error, joint limits

@@ -42,6 +42,8 @@ PlanResult TwoSteps() {
     step.q = {models::JointVector::Zero(),
               models::JointVector::Constant(0.1 * (k + 1)),
               models::JointVector::LinSpaced(5, -1.5, 1.5 + 1e-12)};
+    // the first step knows where its approach starts, the second does not
+    step.approach_start = k == 0 ? 1 : -1;
     plan.steps.push_back(step);
   }
   return plan;
@@ -62,6 +64,7 @@ TEST(PlanJson, ReadsBackWhatItWritesBitForBit) {
   ASSERT_EQ(back.steps.size(), 2u);
   for (size_t k = 0; k < 2; ++k) {
     EXPECT_EQ(back.steps[k].swing, plan.steps[k].swing);
+    EXPECT_EQ(back.steps[k].approach_start, plan.steps[k].approach_start);
     EXPECT_EQ(back.steps[k].t, plan.steps[k].t);
     ASSERT_EQ(back.steps[k].q.size(), 3u);
     for (size_t i = 0; i < 3; ++i) {
@@ -147,6 +150,11 @@ TEST(PlanJson, RefusesWhatAPlanCannotBeNamingTheField) {
   EXPECT_EQ(ErrorOf(j).rfind("p.json: steps: ", 0), 0u);
   EXPECT_NE(ErrorOf(j).find("one step between each two of the 3 grasps"),
             std::string::npos);
+  j = good;
+  j["steps"][0]["approach_start"] = 3;  // of waypoints 0..2
+  EXPECT_EQ(ErrorOf(j),
+            "p.json: steps[0].approach_start: 3 is not allowed; expected a "
+            "waypoint index 0..2");
   j = good;
   j["found"] = false;
   EXPECT_NE(ErrorOf(j).find("expected no steps (found is false)"),

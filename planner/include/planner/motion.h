@@ -105,6 +105,9 @@ struct StepMotion {
   /// collision-free at the validity resolution.
   std::vector<double> t;
   std::vector<models::JointVector> q;
+  /// Index of the waypoint where the straight final approach starts (the
+  /// swing gripper approach_distance back from its grasp); −1 when not found.
+  int approach_start{-1};
   double ompl_seconds{0};   // the OMPL call (planning + simplification)
   double total_seconds{0};  // the whole step
   int ompl_states{0};       // path states before simplification

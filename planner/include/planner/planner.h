@@ -62,6 +62,7 @@ struct PlanStep {
   Grasp target;
   std::vector<double> t;
   std::vector<models::JointVector> q;
+  int approach_start{-1};  // StepMotion::approach_start
   double ompl_seconds{0};
   double seconds{0};
   int validity_checks{0};

@@ -80,6 +80,16 @@ struct ExecutionOptions {
   std::function<std::string(size_t index, const World& world,
                             ExecutionStep* step)>
       before_step;
+  /// Called in step `index` (0-based) when the swing gripper has followed
+  /// its trajectory to ExecutionStep::approach_start and held there for
+  /// settle_time, before the final approach: the robot may look (render
+  /// from `world`; the hook must leave its state as it found it) and replace
+  /// `rest`, the rest of the step from that waypoint with times from 0 (e.g.
+  /// a new approach from the measured joints to a corrected grasp). Its
+  /// return value is recorded as StepRecord::look. Off when empty, and for
+  /// steps without an approach_start.
+  std::function<std::string(size_t index, World& world, ExecutionStep* rest)>
+      before_approach;
 
   /// Throws std::invalid_argument naming the field, value and allowed range.
   void Validate() const;
@@ -92,6 +102,9 @@ struct ExecutionStep {
   JointTrajectory trajectory;
   /// What the planner meant to grasp (for messages, e.g. "m3 at s = 0.45").
   std::string planned_target;
+  /// Waypoint of `trajectory` where the final approach starts (see
+  /// ExecutionOptions::before_approach); −1 for none.
+  int approach_start{-1};
 };
 
 struct StepRecord {
@@ -104,6 +117,7 @@ struct StepRecord {
   double max_tracking_error{0};  // rad
   int touches{0};      // shallow or grasp contacts seen during the step
   std::string replan;  // what ExecutionOptions::before_step said ("" = none)
+  std::string look;    // what ExecutionOptions::before_approach said
 };
 
 struct ExecutionResult {

@@ -13,6 +13,7 @@ add_library(climb_tem
   src/mapping.cc
   src/options.cc
   src/pcl_io.cc
+  src/refit.cc
   src/synthetic.cc
 )
 target_include_directories(climb_tem PUBLIC include PRIVATE src)

@@ -384,6 +384,37 @@ std::vector<models::Linker> ModelLinkers(
     const PointCloud& cloud, const std::vector<models::Member>& members,
     const LinkerOptions& options = {});
 
+/// Points of unequal precision: the scan's cloud (metres from the camera)
+/// and a close look from the hand (centimetres), each with its axial σ (m).
+struct WeightedPoints {
+  std::vector<Eigen::Vector3f> points;
+  std::vector<float> sigma;  // one per point, > 0
+};
+
+/// What RefitMemberWeighted did.
+struct WeightedRefit {
+  bool accepted{false};
+  std::string why;        // when not accepted
+  models::Member member;  // the refitted member (the input when rejected)
+  size_t points{0};       // surface points the last iteration used
+  double axis_shift{0};   // the old axis at `at` to the new axis (m)
+  double tilt{0};         // between the old and the new axis (rad)
+};
+
+/// Refits `member`'s axis and radius by weighted least squares to the points
+/// within TemOptions::refit_band of its surface along its length (each
+/// residual, the point's distance to the surface, weighted by 1/σ²): TEM's
+/// refit, with points of unequal noise. Iterated refit_iterations times
+/// (at least once) with the band halved each time. The ends are the old
+/// ones projected onto the new axis. Rejected, the member unchanged, with
+/// fewer than 20 surface points, a tilt beyond refit_max_tilt, or a move of
+/// the axis at the point `at` (on the old axis) beyond refit_band. Uses
+/// Eigen's Levenberg–Marquardt solver.
+WeightedRefit RefitMemberWeighted(const models::Member& member,
+                                  const WeightedPoints& points,
+                                  const Eigen::Vector3d& at,
+                                  const TemOptions& options);
+
 /// A right-handed frame M for a member: origin at a, z along a → b.
 Eigen::Isometry3d MemberFrame(const models::Member& member);
 

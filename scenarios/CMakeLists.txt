@@ -5,6 +5,7 @@ add_library(climb_scenarios
   src/output_text.cc
   src/eval.cc
   src/generators.cc
+  src/look.cc
   src/model_outputs.cc
   src/model_stage.cc
   src/output_dir.cc

@@ -8,6 +8,7 @@
 #include <limits>
 #include <utility>
 
+#include "look.h"
 #include "planner/kinematics.h"
 #include "sim/world.h"
 
@@ -18,6 +19,13 @@ namespace {
 // The largest change of a step's goal joints that re-planning accepts
 // (rad): the corrections are ~0.02 rad; a flipped grasp differs by π.
 constexpr double kMaxReplanChange = 0.25;
+// The same after a look: a target the look moved by up to its 40 mm band
+// changes the wrist joints by up to ~0.3 rad at the robot's reach
+constexpr double kMaxLookChange = 0.6;
+// Where on the corrected target re-planning after a look tries, from the
+// planned s (m): a grasp the correction moved may have come too close to
+// the other gripper or a linker; the planner's candidates are ~0.1 m apart
+const std::vector<double> kLookShifts{0.0, 0.03, -0.03, 0.06, -0.06};
 
 // The trajectory moved by whole turns of its I joints to start nearest q.
 void ShiftTurns(const models::ClimbotParams& params,
@@ -26,6 +34,11 @@ void ShiftTurns(const models::ClimbotParams& params,
   const models::JointVector shift =
       planner::NearestTurn(params, t->q.front(), q) - t->q.front();
   for (models::JointVector& w : t->q) w += shift;
+}
+
+// OMPL's seed for re-planning step `index`, one stream per kind of re-plan
+std::uint32_t Seed(std::uint64_t seed, std::uint64_t stride, size_t index) {
+  return static_cast<std::uint32_t>(seed + stride * (index + 1));
 }
 
 double Seconds(std::chrono::steady_clock::time_point since) {
@@ -153,6 +166,7 @@ std::vector<sim::ExecutionStep> ExecutionSteps(
     step.trajectory.q = p.q;
     step.planned_target =
         fmt::format("{} at s = {:.3f} m", p.target.member, p.target.s);
+    step.approach_start = p.approach_start;
     steps.push_back(std::move(step));
   }
   return steps;
@@ -165,7 +179,8 @@ struct StepReplanner::Impl {
         plan(p),
         params(prm),
         options(o),
-        motion(m, prm, WithTurnMargin(o.motion)) {}
+        motion(std::make_unique<planner::MotionPlanner>(
+            m, prm, WithTurnMargin(o.motion))) {}
 
   // the measured I joints may lie just beyond ±π
   static planner::MotionOptions WithTurnMargin(planner::MotionOptions o) {
@@ -177,10 +192,26 @@ struct StepReplanner::Impl {
   const planner::PlanResult& plan;
   models::ClimbotParams params;
   planner::PlannerOptions options;
-  planner::MotionPlanner motion;
-  int holder{1};  // the gripper that holds
+  std::unique_ptr<planner::MotionPlanner> motion;  // on `model`
+  int holder{1};                                   // the gripper that holds
   Eigen::Isometry3d X_WH{Eigen::Isometry3d::Identity()};  // its belief
   std::string held;                                       // the modelled member
+  bool corrected{false};  // the model changed since the plan (ModelChanged)
+
+  // a re-planned motion, how far its goal moved from the planned one and
+  // how much its goal joints changed
+  struct Motion {
+    planner::StepMotion step;
+    double moved{0};   // m
+    double change{0};  // rad
+  };
+  std::string TryPlan(size_t index, const models::JointVector& q,
+                      const std::string& from_member, double s,
+                      std::uint32_t seed, double max_change, Motion* motion);
+  std::string PlanTo(size_t index, const models::JointVector& q,
+                     const std::string& from_member, std::uint32_t seed,
+                     double max_change, const std::vector<double>& shifts,
+                     sim::ExecutionStep* step);
 };
 
 StepReplanner::StepReplanner(const models::Truss& model,
@@ -221,10 +252,52 @@ std::string StepReplanner::operator()(size_t index, const sim::World& world,
   ShiftTurns(r.params, q, &step->trajectory);
   const planner::PlanStep& p = r.plan.steps[index];
   if (p.swing != 3 - r.holder) return "kept: the plan's grippers differ";
+  const std::string from = index > 0 ? r.plan.steps[index - 1].base.member : "";
+  // once a look has corrected the model, the robot may hold where the plan
+  // never meant it to: re-planning allows what it allows after a look
+  if (r.corrected) {
+    return r.PlanTo(index, q, from, Seed(r.options.seed, 7919, index),
+                    kMaxLookChange, kLookShifts, step);
+  }
+  return r.PlanTo(index, q, from, Seed(r.options.seed, 7919, index),
+                  kMaxReplanChange, {0.0}, step);
+}
+
+std::string StepReplanner::ReplanApproach(size_t index, const sim::World& world,
+                                          sim::ExecutionStep* rest) {
+  Impl& r = *impl_;
+  if (index >= r.plan.steps.size()) return "kept: not a step of the plan";
+  const models::JointVector q = world.JointPositions();
+  ShiftTurns(r.params, q, &rest->trajectory);
+  // the swing gripper holds nothing: no retreat, a free motion (from the
+  // approach's start, a short one) and the approach
+  return r.PlanTo(index, q, "", Seed(r.options.seed, 104729, index),
+                  kMaxLookChange, kLookShifts, rest);
+}
+
+void StepReplanner::ModelChanged() {
+  Impl& r = *impl_;
+  r.motion = std::make_unique<planner::MotionPlanner>(
+      r.model, r.params, Impl::WithTurnMargin(r.options.motion));
+  r.corrected = true;
+}
+
+// IK from the holder's believed pose to step `index`'s planned target on
+// the model at `s` (the solution nearest the planned one) and a motion to
+// it from the measured joints q, with the swing gripper leaving
+// `from_member` ("": holding nothing). "" with *motion on success, else
+// why not.
+std::string StepReplanner::Impl::TryPlan(size_t index,
+                                         const models::JointVector& q,
+                                         const std::string& from_member,
+                                         double s, std::uint32_t seed,
+                                         double max_change, Motion* motion) {
+  Impl& r = *this;
+  const planner::PlanStep& p = r.plan.steps[index];
   const models::Member& target = r.model.MemberById(p.target.member);
   const std::vector<planner::GraspIkSolution> sols =
-      planner::GraspInverseKinematics(r.params, r.holder, r.X_WH, target,
-                                      p.target.s, r.options.grasps.angle_step);
+      planner::GraspInverseKinematics(r.params, r.holder, r.X_WH, target, s,
+                                      r.options.grasps.angle_step);
   const planner::GraspIkSolution* best = nullptr;
   auto change_of = [&](const planner::GraspIkSolution& sol) {
     return (planner::NearestTurn(r.params, sol.q, p.q.back()) - p.q.back())
@@ -233,20 +306,21 @@ std::string StepReplanner::operator()(size_t index, const sim::World& world,
   for (const planner::GraspIkSolution& sol : sols) {
     if (!best || change_of(sol) < change_of(*best)) best = &sol;
   }
-  if (!best) return "kept: no IK solution from the measured grasp";
+  if (!best) return "no IK solution from the measured grasp";
   // another branch or the jaws turned round is another motion, not a
   // correction of this one
-  const double change = change_of(*best);
-  if (change > kMaxReplanChange) {
+  motion->change = change_of(*best);
+  if (motion->change > max_change) {
     return fmt::format(
-        "kept: the nearest IK solution is {:.2f} rad from the planned one",
-        change);
+        "the nearest IK solution is {:.2f} rad from the "
+        "planned one",
+        motion->change);
   }
   planner::StepRequest request;
   request.base = r.holder;
   request.X_WB = r.X_WH;
   request.base_member = r.held;
-  request.from_member = index > 0 ? r.plan.steps[index - 1].base.member : "";
+  request.from_member = from_member;
   request.target_member = p.target.member;
   // planned in the planner's joint space, (−π, π] widened by its turn
   // margin for the I joints: the goal the turn nearest the start, then both
@@ -263,17 +337,45 @@ std::string StepReplanner::operator()(size_t index, const sim::World& world,
   }
   request.q_start = q_start;
   request.q_goal = q_goal;
-  const planner::StepMotion m = r.motion.Plan(
-      request, static_cast<std::uint32_t>(r.options.seed + 7919 * (index + 1)));
-  if (!m.found) return "kept: re-planning failed: " + m.failure;
-  const Eigen::Vector3d moved =
-      planner::SwingPose(r.params, r.holder, r.X_WH, best->q).translation() -
-      planner::SwingPose(r.params, r.holder, r.X_WH, p.q.back()).translation();
-  step->trajectory.t = m.t;
-  step->trajectory.q = m.q;
-  ShiftTurns(r.params, q, &step->trajectory);
-  return fmt::format("re-planned: target moved {:.1f} mm, |dq| {:.4f} rad",
-                     moved.norm() * 1e3, change);
+  motion->step = r.motion->Plan(request, seed);
+  if (!motion->step.found) return "re-planning failed: " + motion->step.failure;
+  motion->moved =
+      (planner::SwingPose(r.params, r.holder, r.X_WH, best->q).translation() -
+       planner::SwingPose(r.params, r.holder, r.X_WH, p.q.back()).translation())
+          .norm();
+  return "";
+}
+
+// TryPlan at the planned s moved by each of `shifts` in turn (clamped to the
+// member) until one succeeds; replaces step's trajectory then
+std::string StepReplanner::Impl::PlanTo(size_t index,
+                                        const models::JointVector& q,
+                                        const std::string& from_member,
+                                        std::uint32_t seed, double max_change,
+                                        const std::vector<double>& shifts,
+                                        sim::ExecutionStep* step) {
+  const planner::PlanStep& p = plan.steps[index];
+  const double length = model.MemberById(p.target.member).Length();
+  std::string first_failure;
+  for (const double ds : shifts) {
+    Motion m;
+    const double s = std::clamp(p.target.s + ds, 0.0, length);
+    const std::string why =
+        TryPlan(index, q, from_member, s, seed, max_change, &m);
+    if (!why.empty()) {
+      if (first_failure.empty()) first_failure = why;
+      continue;
+    }
+    step->trajectory.t = m.step.t;
+    step->trajectory.q = m.step.q;
+    step->approach_start = m.step.approach_start;
+    ShiftTurns(params, q, &step->trajectory);
+    return fmt::format(
+        "re-planned: target moved {:.1f} mm{}, |dq| {:.4f} rad", m.moved * 1e3,
+        ds == 0 ? std::string() : fmt::format(" (at s {:+.0f} mm)", ds * 1e3),
+        m.change);
+  }
+  return "kept: " + first_failure;
 }
 
 ClimbResult Climb(const models::Truss& truth, const models::Truss& model,
@@ -313,18 +415,30 @@ ClimbResult Climb(const models::Truss& truth, const models::Truss& model,
   scene.robot = params;
   sim::World world(sim::BuildScene(truth, start, scene), "true scene");
   sim::ExecutionOptions execution = options.execution;
+  // the model as the robot corrects it while it climbs (when it looks)
+  models::Truss corrected = result.start.model;
   std::optional<StepReplanner> replanner;
+  std::optional<internal::Looker> looker;
   if (options.closed_loop) {
-    replanner.emplace(result.start.model, result.start.placement, result.plan,
-                      params, options.planner);
+    replanner.emplace(corrected, result.start.placement, result.plan, params,
+                      options.planner);
     execution.before_step = [&replanner](size_t index, const sim::World& w,
                                          sim::ExecutionStep* step) {
       return (*replanner)(index, w, step);
     };
+    if (options.look) {
+      looker.emplace(world, truth, &corrected, result.plan, &*replanner,
+                     *options.look);
+      execution.before_approach = [&looker](size_t index, sim::World& w,
+                                            sim::ExecutionStep* rest) {
+        return (*looker)(index, w, rest);
+      };
+    }
   }
   result.execution =
       sim::ExecuteClimb(world, truth, ExecutionSteps(result.plan), goal,
                         goal_tolerance, params, execution);
+  if (looker) result.looks = looker->records();
   result.execute_seconds = Seconds(t);
   const sim::ExecutionResult& e = *result.execution;
   result.outcome = e.success ? "success" : "failure";

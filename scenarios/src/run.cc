@@ -160,7 +160,7 @@ std::string HeldSummary(const std::optional<HeldRecord>& held) {
 // planes removed
 models::Truss Model(const Scenario& sc, const tem::PointCloud& cloud,
                     const RunOptions& options, RunObserver& observer,
-                    RunRecord* record) {
+                    RunRecord* record, tem::PointCloud* surface) {
   observer.OnStageStart("model");
   Laps laps;
   const fs::path dir = options.out_dir / "model";
@@ -206,6 +206,7 @@ models::Truss Model(const Scenario& sc, const tem::PointCloud& cloud,
                        QualityOf(*m.tem_eval), ModelTimingsOf(m)};
   observer.OnStageEnd("model", seconds,
                       ModelSummary(m) + HeldSummary(modelling.held));
+  *surface = m.initial.cloud;
   return model;
 }
 
@@ -239,7 +240,7 @@ ExecutionRecord ExecutionRecordOf(const sim::ExecutionResult& e) {
   for (const sim::StepRecord& s : e.steps) {
     r.steps.push_back({s.swing, s.member, s.radial_offset, s.angle_offset, s.s,
                        s.simulated_seconds, s.max_tracking_error, s.touches,
-                       s.replan});
+                       s.replan, std::nullopt});
   }
   return r;
 }
@@ -249,7 +250,25 @@ void RecordClimb(const ClimbResult& climb, RunRecord* record) {
   record->timings.plan = climb.plan_seconds;
   record->timings.execute = climb.execute_seconds;
   record->plan = PlanRecordOf(climb);
-  if (climb.execution) record->execution = ExecutionRecordOf(*climb.execution);
+  if (climb.execution) {
+    record->execution = ExecutionRecordOf(*climb.execution);
+    // the looks, each with the step it was made in
+    for (const LookRecord& l : climb.looks) {
+      const size_t k = static_cast<size_t>(l.step - 1);
+      if (k >= record->execution->steps.size()) continue;
+      ExecutedStepRecord& step = record->execution->steps[k];
+      step.look = LookStepRecord{l.member,
+                                 l.frames,
+                                 static_cast<int>(l.points),
+                                 static_cast<int>(l.surface_points),
+                                 l.refitted,
+                                 l.why,
+                                 l.offset_before,
+                                 l.offset_after,
+                                 l.seconds,
+                                 climb.execution->steps[k].look};
+    }
+  }
   record->outcome = climb.outcome;
   record->failure_reason = climb.reason;
   if (climb.outcome != "success") {
@@ -283,11 +302,31 @@ void ReportClimb(const ClimbResult& climb, RunObserver& observer) {
                     e.simulated_seconds / std::max(e.wall_seconds, 1e-9),
                     e.max_radial_offset * 1e3));
   }
+  if (!climb.looks.empty()) {
+    int refitted = 0;
+    double before = 0, after = 0, seconds = 0;
+    for (const LookRecord& l : climb.looks) {
+      refitted += l.refitted;
+      before += l.offset_before;
+      after += l.offset_after;
+      seconds += l.seconds;
+    }
+    const double n = static_cast<double>(climb.looks.size());
+    observer.OnStageEnd(
+        "look", seconds,
+        fmt::format(
+            "  looked   {} times before a grasp, {} refits: the planned "
+            "grasps {:.1f} mm from the true axes before, {:.1f} mm "
+            "after (mean), {:.2f} s\n",
+            climb.looks.size(), refitted, before / n * 1e3, after / n * 1e3,
+            seconds));
+  }
 }
 
 // plan on the model, execute on the truth
 ClimbResult PlanAndExecute(const Scenario& sc, const models::Truss& model,
-                           const RunOptions& options, RunObserver& observer) {
+                           const RunOptions& options, RunObserver& observer,
+                           tem::PointCloud surface) {
   ClimbOptions climb;
   climb.planner.seed = sc.seed;
   // a modelled radius is a measurement: see GraspOptions::diameter_margin
@@ -295,6 +334,14 @@ ClimbResult PlanAndExecute(const Scenario& sc, const models::Truss& model,
     climb.planner.grasps.diameter_margin = kModelDiameterMargin;
   climb.planner.time_limit = options.time_limit;
   climb.closed_loop = options.closed_loop;
+  if (options.model_source == "online") {
+    // the robot looks before each grasp with its hand cameras
+    LookOptions& look = climb.look.emplace();
+    look.camera = sc.hand_camera;
+    look.tem = sc.modelling.tem;
+    look.cloud = std::move(surface);
+    look.seed = sc.seed;
+  }
   if (options.overlay_model && options.model_source != "truth")
     climb.scene.overlay = model.members;
   if (observer.frame_period() > 0) {
@@ -358,15 +405,17 @@ RunRecord RunScenario(const Scenario& sc, const RunOptions& options,
 
   // the truss model the planner sees
   models::Truss model = sc.truss;
+  tem::PointCloud surface;  // the cloud without its planes
   if (options.model_source != "truth") {
     Scan(sc, options.out_dir, obs, &record);
     const tem::PointCloud cloud = Map(sc, options.out_dir, obs, &record);
-    model = Model(sc, cloud, options, obs, &record);
+    model = Model(sc, cloud, options, obs, &record, &surface);
   }
   models::WriteFileAtomically(options.out_dir / "model_truss.json",
                               models::TrussToJson(model));
 
-  const ClimbResult climb = PlanAndExecute(sc, model, options, obs);
+  const ClimbResult climb =
+      PlanAndExecute(sc, model, options, obs, std::move(surface));
   RecordClimb(climb, &record);
   models::WriteFileAtomically(
       options.out_dir / "plan.json",

@@ -54,10 +54,11 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ModelQuality, members, recall, precision,
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(PlanRecord, found, reason, steps, grasps,
                                    seconds, ompl_calls, graph_nodes,
                                    graph_edges, edges_failed, file)
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ExecutedStepRecord, swing_gripper, member,
-                                   radial_offset, angle_offset, s,
-                                   simulated_seconds, max_tracking_error,
-                                   touches, replan)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(LookStepRecord, member, frames, points,
+                                   surface_points, refitted, why, offset_before,
+                                   offset_after, seconds, replan)
+void to_json(json& j, const ExecutedStepRecord& s);
+void from_json(const json& j, ExecutedStepRecord& s);
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ExecutionRecord, success, steps_executed,
                                    simulated_seconds, wall_seconds,
                                    real_time_factor, replan_seconds,
@@ -75,6 +76,33 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(VideoRecord, file, frames, fps, speed,
                                    overlay)
 
 // ------------------------------------------- the parts laid out by hand --
+
+// a step, with its look when there was one
+void to_json(json& j, const ExecutedStepRecord& s) {
+  j = {{"swing_gripper", s.swing_gripper},
+       {"member", s.member},
+       {"radial_offset", s.radial_offset},
+       {"angle_offset", s.angle_offset},
+       {"s", s.s},
+       {"simulated_seconds", s.simulated_seconds},
+       {"max_tracking_error", s.max_tracking_error},
+       {"touches", s.touches},
+       {"replan", s.replan}};
+  if (s.look) j["look"] = *s.look;
+}
+void from_json(const json& j, ExecutedStepRecord& s) {
+  j.at("swing_gripper").get_to(s.swing_gripper);
+  j.at("member").get_to(s.member);
+  j.at("radial_offset").get_to(s.radial_offset);
+  j.at("angle_offset").get_to(s.angle_offset);
+  j.at("s").get_to(s.s);
+  j.at("simulated_seconds").get_to(s.simulated_seconds);
+  j.at("max_tracking_error").get_to(s.max_tracking_error);
+  j.at("touches").get_to(s.touches);
+  j.at("replan").get_to(s.replan);
+  // absent from the records of climbsims before it, and without a look
+  if (j.contains("look")) j.at("look").get_to(s.look.emplace());
+}
 
 // the model's quality and its ground in one object
 void to_json(json& j, const ModellingRecord& m) {
@@ -346,7 +374,7 @@ json EveryPartShape() {
   r.failure.emplace().step = 0;
   r.failure->member = "";
   r.plan.emplace();
-  r.execution.emplace().steps.emplace_back();
+  r.execution.emplace().steps.emplace_back().look.emplace();
   r.modelling.emplace().held.emplace().offset_before = 0.0;
   r.stages.scan.emplace();
   r.stages.map.emplace().ate_rmse = 0.0;

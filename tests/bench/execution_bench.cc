@@ -7,6 +7,15 @@
 //   BM_ExecuteClimbClosedLoop/<scenario>  the same with every step re-planned
 //                               from the measured joints (StepReplanner, as
 //                               `climbsim run` does)
+//   BM_Climb/<scenario>/look:0|1  scenarios::Climb on the true truss as
+//                               `climbsim run` executes it (closed loop),
+//                               look:1 with the hand camera's look before
+//                               each grasp (render 3 frames, refit the
+//                               target, re-plan the approach), look:0 the
+//                               baseline without; counters execute_s (wall
+//                               seconds of the execution) and, per step,
+//                               look_s (rendering, refit and re-planning)
+//                               and added_s (execute_s over look:0's / steps)
 //   BM_BareStepping/<scenario>  mj_step only (World::Step), the robot held,
 //                               for the simulated time of that climb
 //   BM_CollisionUpdate/<scenario>/prefilter:1  World::UpdateCollisions
@@ -23,6 +32,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <chrono>
 #include <map>
 #include <optional>
@@ -115,6 +125,42 @@ void BM_ExecuteClimbClosedLoop(benchmark::State& state,
   ExecuteClimb(state, name, true);
 }
 
+// execute_s of the last look:0 run per scenario, the baseline of added_s
+std::map<std::string, double>& ClimbBaseline() {
+  static std::map<std::string, double> baseline;
+  return baseline;
+}
+
+void BM_Climb(benchmark::State& state, const std::string& name) {
+  const Climb& c = Planned(name);
+  const bool look = state.range(0) != 0;
+  scenarios::ClimbOptions options;
+  options.planner.motion.planning_time = 30;  // budgets, not the clock
+  if (look) options.look.emplace().seed = 1;
+  double execute = 0, look_seconds = 0, steps = 0;
+  bool success = true;
+  for (auto _ : state) {
+    planner::SeedOmpl(1);
+    const scenarios::ClimbResult r =
+        scenarios::Climb(c.sc.truss, c.sc.truss, c.sc.start, c.sc.goal.point,
+                         c.sc.goal.tolerance, {}, options);
+    execute += r.execute_seconds;
+    for (const scenarios::LookRecord& l : r.looks) look_seconds += l.seconds;
+    steps += r.execution ? static_cast<double>(r.execution->steps.size()) : 0;
+    success = success && r.outcome == "success";
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["execute_s"] = execute / n;
+  state.counters["look_s"] = look_seconds / std::max(steps, 1.0);
+  state.counters["success"] = success ? 1 : 0;
+  if (!look) {
+    ClimbBaseline()[name] = execute / n;
+  } else if (ClimbBaseline().count(name)) {
+    state.counters["added_s"] =
+        (execute / n - ClimbBaseline()[name]) / std::max(steps / n, 1.0);
+  }
+}
+
 void BM_BareStepping(benchmark::State& state, const std::string& name) {
   const Climb& c = Planned(name);
   // the simulated time of one execution of the climb
@@ -195,6 +241,19 @@ BENCHMARK_CAPTURE(BM_ExecuteClimbClosedLoop, ladder, std::string("ladder"))
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);
 BENCHMARK_CAPTURE(BM_BareStepping, ladder, std::string("ladder"))
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+// look:0 first: it is look:1's baseline
+BENCHMARK_CAPTURE(BM_Climb, exp1, std::string("exp1"))
+    ->ArgName("look")
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+BENCHMARK_CAPTURE(BM_Climb, ladder, std::string("ladder"))
+    ->ArgName("look")
+    ->Arg(0)
+    ->Arg(1)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);
 

@@ -242,5 +242,90 @@ TEST_F(Exp1Climb, ReplanningFromTheMeasuredJointsCorrectsAMisplacedStart) {
   EXPECT_LT(r.max_radial_offset, 0.005);
 }
 
+TEST_F(Exp1Climb, TheRobotPausesAtEachApproachesStart) {
+  // the hook is called once per step, with the robot at rest where the
+  // final approach starts (the servos lag ~0.01 rad), and the rest of the
+  // step it is handed starts there at t = 0
+  const planner::PlanResult plan =
+      planner::PlanClimb(sc_.truss, sc_.start, sc_.goal.point,
+                         sc_.goal.tolerance, {}, options_.planner);
+  ASSERT_TRUE(plan.found) << plan.reason;
+  sim::World world(sim::BuildScene(sc_.truss, sc_.start, {}), "test");
+  std::vector<size_t> calls;
+  sim::ExecutionOptions options;
+  options.before_approach = [&](size_t k, sim::World& w,
+                                sim::ExecutionStep* rest) {
+    calls.push_back(k);
+    EXPECT_EQ(rest->trajectory.t.front(), 0.0);
+    EXPECT_LT(
+        (w.JointPositions() - rest->trajectory.q.front()).cwiseAbs().maxCoeff(),
+        0.02)
+        << "step " << k + 1;
+    const planner::PlanStep& p = plan.steps[k];
+    EXPECT_EQ(rest->trajectory.q.back(), p.q.back());
+    // the swing gripper is approach_distance from its grasp
+    const Eigen::Isometry3d X_WG = models::GraspFrame(
+        sc_.truss.MemberById(p.target.member), p.target.s, p.target.angle);
+    EXPECT_NEAR(
+        (w.GraspPose(p.swing).translation() - X_WG.translation()).norm(),
+        planner::MotionOptions{}.approach_distance, 0.01);
+    return "paused";
+  };
+  const sim::ExecutionResult r =
+      sim::ExecuteClimb(world, sc_.truss, ExecutionSteps(plan), sc_.goal.point,
+                        sc_.goal.tolerance, {}, options);
+  EXPECT_TRUE(r.success) << r.reason;
+  ASSERT_EQ(calls.size(), plan.steps.size());
+  for (size_t k = 0; k < calls.size(); ++k) {
+    EXPECT_EQ(calls[k], k);
+    EXPECT_EQ(r.steps[k].look, "paused");
+  }
+}
+
+TEST_F(Exp1Climb, LookingBeforeAGraspCorrectsAMemberModelled30mmOff) {
+  // every member but the start one modelled 30 mm off across its axis: blind,
+  // the first transfer misses (MembersShiftedAcrossTheirAxesMissTheFirst-
+  // Transfer). Looking with the hand camera at each approach's start refits
+  // the target (no scan points here: the look's alone), and the first
+  // transfer lands. (Later steps of the old plan may then no longer fit the
+  // robot, which holds 30 mm from where the plan meant: re-planning the
+  // rest of the climb is not built, so the climb's outcome is not asserted.)
+  models::Truss model = sc_.truss;
+  for (models::Member& m : model.members) {
+    if (m.id == sc_.start.member) continue;
+    const Eigen::Vector3d shift =
+        0.03 * models::ReferencePerpendicular(m.Direction());
+    m.a += shift;
+    m.b += shift;
+  }
+  options_.look.emplace().seed = 3;
+  const ClimbResult r = Climb(sc_.truss, model, sc_.start, sc_.goal.point,
+                              sc_.goal.tolerance, {}, options_);
+  ASSERT_TRUE(r.plan.found) << r.plan.reason;
+  ASSERT_TRUE(r.execution.has_value());
+  size_t first_transfer = r.plan.steps.size();
+  for (size_t k = 0; k < r.plan.steps.size(); ++k) {
+    if (r.plan.steps[k].target.member != sc_.start.member) {
+      first_transfer = k;
+      break;
+    }
+  }
+  ASSERT_LT(first_transfer, r.execution->steps.size()) << r.reason;
+  ASSERT_GT(r.looks.size(), first_transfer);
+  for (size_t k = 0; k <= first_transfer; ++k) {
+    const LookRecord& l = r.looks[k];
+    EXPECT_EQ(l.step, static_cast<int>(k) + 1);
+    EXPECT_GT(l.points, 1000u) << "step " << l.step;
+    EXPECT_TRUE(l.refitted) << "step " << l.step << ": " << l.why;
+    // the stereo camera's σ at 15 cm is ~0.4 mm: the refit axis lands
+    // within 3 mm of the truth (the figure) wherever it looked
+    EXPECT_LT(l.offset_after, 0.003) << "step " << l.step;
+    // the grasp after the look closed on the member the plan meant
+    EXPECT_EQ(r.execution->steps[k].member, r.plan.steps[k].target.member)
+        << "step " << l.step << ": " << r.reason;
+  }
+  EXPECT_NEAR(r.looks[first_transfer].offset_before, 0.03, 0.001);
+}
+
 }  // namespace
 }  // namespace climb::scenarios

@@ -46,7 +46,12 @@ RunRecord FullRecord() {
   e.wall_seconds = 2.5;
   e.real_time_factor = 12.5;
   e.max_radial_offset = 0.013;
-  e.steps.push_back({2, "m4", 0.013, 0.02, 0.45, 10.5, 0.01, 2, "kept"});
+  e.steps.push_back(
+      {2, "m4", 0.013, 0.02, 0.45, 10.5, 0.01, 2, "kept", std::nullopt});
+  // a step the robot looked before: the look's record
+  e.steps.push_back({1, "m5", 0.001, 0.002, 0.3, 9.5, 0.01, 1, "re-planned",
+                     LookStepRecord{"m5", 3, 43477, 41738, true, "", 0.0301,
+                                    0.0001, 0.1, "re-planned: ..."}});
   r.execution = e;
   ModellingRecord m;
   m.quality.members = 7;
@@ -102,6 +107,12 @@ TEST(RunRecord, RoundTripsThroughJson) {
   json old = json::parse(text);
   old["modelling"].erase("held");
   EXPECT_FALSE(ParseRunRecord(old.dump(), "old.json").modelling->held);
+  // the look of a step, and none where there was none
+  ASSERT_EQ(back.execution->steps.size(), 2u);
+  EXPECT_FALSE(back.execution->steps[0].look);
+  ASSERT_TRUE(back.execution->steps[1].look);
+  EXPECT_EQ(back.execution->steps[1].look->offset_before, 0.0301);
+  EXPECT_EQ(back.execution->steps[1].look->surface_points, 41738);
   // the initial model's metrics are null in JSON, each with its reason
   ASSERT_TRUE(back.stages.model);
   const ModelQuality& initial = back.stages.model->initial;

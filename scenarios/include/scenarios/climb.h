@@ -12,8 +12,11 @@
 #include "models/climbot.h"
 #include "models/truss.h"
 #include "planner/planner.h"
+#include "sensors/sensor_config.h"
 #include "sim/execution.h"
 #include "sim/scene.h"
+#include "tem/modelling.h"
+#include "tem/point_cloud.h"
 
 namespace climb::scenarios {
 
@@ -52,6 +55,45 @@ std::vector<std::string> ClipLinkersAtStart(const models::Truss& truth,
 /// A plan's steps as joint trajectories for sim::ExecuteClimb.
 std::vector<sim::ExecutionStep> ExecutionSteps(const planner::PlanResult& plan);
 
+/// Looking before each grasp (the `online` model source): at the start of
+/// each step's final approach the swing gripper's camera takes a few frames
+/// of the target member around the planned grasp; their points, with the
+/// scan's, refit the target member (tem::RefitMemberWeighted, each point
+/// weighted by its noise), and the approach is planned again from the
+/// measured joints onto the refitted member.
+struct LookOptions {
+  sensors::HandCamera camera;
+  tem::TemOptions tem;  // the refit's tilt limit
+  /// The refit's first band around the modelled surface and its iterations
+  /// (the band halved each time): wider than TEM's, as a model may be
+  /// 30 mm off where few views saw a member, and the close look's points
+  /// are precise enough to narrow it to 10 mm by the third.
+  double band{0.04};  // m
+  int iterations{3};
+  /// The scan's cloud the model came from (planes removed), or empty, and
+  /// the σ of its points: the Kinect's axial σ at 2–3 m is 1.7–2.7 mm, and
+  /// mapping adds its own error.
+  tem::PointCloud cloud;
+  double cloud_sigma{0.003};  // m
+  std::uint64_t seed{1};      // of the camera's noise
+};
+
+/// What one look did.
+struct LookRecord {
+  int step{0};         // 1-based
+  std::string member;  // the modelled target member
+  int frames{0};
+  size_t points{0};  // back-projected from the frames (robot pixels out)
+  size_t surface_points{0};  // of the refit's last iteration, both sources
+  bool refitted{false};
+  std::string why;  // when not refitted
+  /// The planned grasp centre (on the modelled axis at the planned s) to the
+  /// nearest true axis, before and after the refit (m).
+  double offset_before{0};
+  double offset_after{0};
+  double seconds{0};  // wall time: rendering, refitting and re-planning
+};
+
 struct ClimbOptions {
   planner::PlannerOptions planner;
   sim::ExecutionOptions execution;
@@ -60,6 +102,8 @@ struct ClimbOptions {
   /// Re-plan each step's motion on the model just before it runs, from the
   /// measured joints (see StepReplanner). Off: the plan runs open loop.
   bool closed_loop{true};
+  /// Look before each grasp (needs closed_loop). Off when empty.
+  std::optional<LookOptions> look;
 };
 
 /// Closed-loop execution of a plan on a model (an ExecutionOptions::
@@ -89,6 +133,14 @@ class StepReplanner {
   /// The before_step hook: returns "re-planned: ..." or "kept: <why>".
   std::string operator()(size_t index, const sim::World& world,
                          sim::ExecutionStep* step);
+  /// Re-plans the rest of step `index` from the measured joints (the swing
+  /// gripper free, at its approach's start) to its target on the model, as
+  /// the model now is: "re-planned: ..." or "kept: <why>".
+  std::string ReplanApproach(size_t index, const sim::World& world,
+                             sim::ExecutionStep* rest);
+  /// To be called after the model (the one given to the constructor) was
+  /// changed: the motion planner's scene of it is built again.
+  void ModelChanged();
 
  private:
   struct Impl;
@@ -107,6 +159,7 @@ struct ClimbResult {
   StartMatch start;
   planner::PlanResult plan;
   std::optional<sim::ExecutionResult> execution;  // when there was a plan
+  std::vector<LookRecord> looks;                  // one per look, in order
   double plan_seconds{0};
   double execute_seconds{0};  // wall clock, scene compilation included
 };

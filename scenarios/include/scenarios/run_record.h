@@ -85,6 +85,20 @@ struct PlanRecord {
   std::string file;  // plan.json, relative to the run folder
 };
 
+/// What looking before a grasp did (scenarios::LookRecord).
+struct LookStepRecord {
+  std::string member;  // the modelled target
+  int frames{0};
+  int points{0};          // from the frames
+  int surface_points{0};  // that the refit used, the scan's included
+  bool refitted{false};
+  std::string why;          // when not refitted
+  double offset_before{0};  // planned grasp centre to the true axis (m)
+  double offset_after{0};
+  double seconds{0};
+  std::string replan;  // what re-planning the approach did
+};
+
 /// One executed step (sim::StepRecord).
 struct ExecutedStepRecord {
   int swing_gripper{2};
@@ -96,6 +110,9 @@ struct ExecutedStepRecord {
   double max_tracking_error{0};  // rad
   int touches{0};
   std::string replan;  // what closed-loop re-planning did
+  /// the look before the final approach (model `online`); none otherwise
+  /// and in records written before it was
+  std::optional<LookStepRecord> look;
 };
 
 struct ExecutionRecord {

@@ -1,0 +1,173 @@
+#include "look.h"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <limits>
+
+#include "sensors/noise.h"
+#include "sensors/scan.h"
+#include "tem/mapping.h"
+
+namespace climb::scenarios::internal {
+namespace {
+
+// how close to another modelled member's surface, or a modelled linker, a
+// point is that structure's rather than the target's (m): a model's
+// surfaces are good to a few mm, and the target's own points near a linker
+// are few
+constexpr double kOtherMargin = 0.01;
+
+// the camera's pose in its gripper's grasp frame: at the mount, looking
+// along −z_G with the image's x along x_G
+Eigen::Isometry3d MountPose(const Eigen::Vector3d& mount) {
+  Eigen::Isometry3d X_GO = Eigen::Isometry3d::Identity();
+  X_GO.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal();
+  X_GO.translation() = mount;
+  return X_GO;
+}
+
+// the distance of p from the nearest true axis (m)
+double OffsetFromTruth(const models::Truss& truth, const Eigen::Vector3d& p) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const models::Member& m : truth.members)
+    best = std::min(best, models::DistanceToAxis(p, m));
+  return best;
+}
+
+// Whether the model explains p by something other than member `target`:
+// p lies within `margin` of a modelled linker or of another member's
+// surface. A member ends on a linker, and other members start there, within
+// the refit's band of the target's surface; their points would pull it.
+bool OtherStructure(const models::Truss& model, size_t target,
+                    const Eigen::Vector3d& p, double margin) {
+  for (size_t i = 0; i < model.members.size(); ++i) {
+    const models::Member& m = model.members[i];
+    if (i != target && models::DistanceToAxis(p, m) <= m.radius + margin)
+      return true;
+  }
+  for (const models::Linker& l : model.linkers) {
+    const Eigen::Vector3d d = (p - l.position).cwiseAbs();
+    if (l.shape == models::LinkerShape::kSphere
+            ? d.norm() <= l.size.x() + margin
+            : (d.array() <= l.size.array() + margin).all())
+      return true;
+  }
+  return false;
+}
+
+// the points of `in` within the band of the target's axis that the model
+// does not explain otherwise, with their σ (or `sigma` when in has none)
+void AddTargetPoints(const std::vector<Eigen::Vector3f>& in,
+                     const std::vector<float>& sigmas, float sigma,
+                     const models::Truss& model, size_t target, double band,
+                     tem::WeightedPoints* out) {
+  const models::Member& m = model.members[target];
+  const double reach = m.radius + band;
+  for (size_t i = 0; i < in.size(); ++i) {
+    const Eigen::Vector3d p = in[i].cast<double>();
+    if (models::DistanceToAxis(p, m) > reach) continue;
+    if (OtherStructure(model, target, p, kOtherMargin)) continue;
+    out->points.push_back(in[i]);
+    out->sigma.push_back(sigmas.empty() ? sigma : sigmas[i]);
+  }
+}
+
+}  // namespace
+
+Looker::Looker(sim::World& world, const models::Truss& truth,
+               models::Truss* model, const planner::PlanResult& plan,
+               StepReplanner* replanner, const LookOptions& options)
+    : truth_(truth),
+      model_(model),
+      plan_(plan),
+      replanner_(replanner),
+      options_(options),
+      renderer_(world) {}
+
+tem::WeightedPoints Looker::Look(size_t index, sim::World& world, int swing,
+                                 LookRecord* record) {
+  const sensors::HandCamera& cam = options_.camera;
+  sensors::ScanOptions scan;
+  scan.sensor.camera = cam.camera;
+  scan.sensor.noise = cam.noise;
+  scan.sensor.trajectory.type = "poses";
+  const Eigen::Isometry3d X_WO = world.GraspPose(swing) * MountPose(cam.mount);
+  scan.sensor.trajectory.poses.assign(static_cast<size_t>(cam.frames), X_WO);
+  scan.sensor.trajectory.frames = cam.frames;
+  // each look its own noise stream: the run's seed mixed with the step
+  scan.seed = options_.seed * 0x9E3779B97F4A7C15ull + index;
+  scan.masks = true;
+  const models::CameraIntrinsics K = sensors::Intrinsics(cam.camera);
+  tem::WeightedPoints points;
+  sensors::Scan(
+      world, renderer_, truth_, scan, [&](const sensors::ScanFrame& f) {
+        models::DepthImage depth = f.depth;
+        if (f.mask) sensors::DropRobotPixels(*f.mask, &depth);
+        for (const Eigen::Vector3f& p :
+             tem::BackProject(depth, K, f.X_WO, cam.camera.min_range,
+                              cam.camera.max_range)) {
+          const double z = (f.X_WO.inverse() * p.cast<double>()).z();
+          points.points.push_back(p);
+          points.sigma.push_back(
+              static_cast<float>(sensors::AxialSigma(cam.noise, K, z, 0.0)));
+        }
+      });
+  record->frames = cam.frames;
+  record->points = points.points.size();
+  return points;
+}
+
+std::string Looker::operator()(size_t index, sim::World& world,
+                               sim::ExecutionStep* rest) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const planner::PlanStep& p = plan_.steps.at(index);
+  LookRecord record;
+  record.step = static_cast<int>(index) + 1;
+  record.member = p.target.member;
+  const tem::WeightedPoints seen = Look(index, world, rest->swing, &record);
+
+  const auto found = model_->FindMember(p.target.member);
+  if (!found) {
+    record.why = "the target is not in the model";
+    records_.push_back(record);
+    return "looked: " + record.why;
+  }
+  models::Member& target = model_->members[*found];
+  const Eigen::Vector3d at = target.PointAt(p.target.s);
+  record.offset_before = OffsetFromTruth(truth_, at);
+  tem::TemOptions refit_options = options_.tem;
+  refit_options.refit_band = options_.band;
+  refit_options.refit_iterations = options_.iterations;
+  tem::WeightedPoints points;
+  AddTargetPoints(seen.points, seen.sigma, 0, *model_, *found, options_.band,
+                  &points);
+  AddTargetPoints(options_.cloud.points, {},
+                  static_cast<float>(options_.cloud_sigma), *model_, *found,
+                  options_.band, &points);
+  const tem::WeightedRefit refit =
+      tem::RefitMemberWeighted(target, points, at, refit_options);
+  record.surface_points = refit.points;
+  record.refitted = refit.accepted;
+  record.why = refit.why;
+  std::string said;
+  if (refit.accepted) {
+    target = refit.member;
+    replanner_->ModelChanged();
+    said = fmt::format("looked: {} points, refit {} moved {:.1f} mm; ",
+                       record.points, target.id, refit.axis_shift * 1e3);
+  } else {
+    said = fmt::format("looked: {} points, {} kept: {}; ", record.points,
+                       target.id, refit.why);
+  }
+  record.offset_after = OffsetFromTruth(
+      truth_, model_->MemberById(p.target.member).PointAt(p.target.s));
+  said += replanner_->ReplanApproach(index, world, rest);
+  record.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+          .count();
+  records_.push_back(record);
+  return said;
+}
+
+}  // namespace climb::scenarios::internal

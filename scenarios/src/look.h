@@ -1,0 +1,49 @@
+#pragma once
+
+// The robot looks before it grasps: the before_approach hook of a climb on
+// the `online` model (see scenarios::LookOptions).
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "models/climbot.h"
+#include "models/truss.h"
+#include "planner/planner.h"
+#include "scenarios/climb.h"
+#include "sensors/renderer.h"
+#include "sim/execution.h"
+#include "sim/world.h"
+
+namespace climb::scenarios::internal {
+
+/// Renders the swing gripper's camera in the true scene, refits the target
+/// member of `model` (which `replanner` plans on) and re-plans the
+/// approach. `truth` is read only to record the offsets against it.
+class Looker {
+ public:
+  Looker(sim::World& world, const models::Truss& truth, models::Truss* model,
+         const planner::PlanResult& plan, StepReplanner* replanner,
+         const LookOptions& options);
+
+  /// The before_approach hook: "looked: ...; re-planned: ..." or why not.
+  std::string operator()(size_t index, sim::World& world,
+                         sim::ExecutionStep* rest);
+
+  const std::vector<LookRecord>& records() const { return records_; }
+
+ private:
+  // the frames' points, each with its axial σ
+  tem::WeightedPoints Look(size_t index, sim::World& world, int swing,
+                           LookRecord* record);
+
+  const models::Truss& truth_;
+  models::Truss* model_;
+  const planner::PlanResult& plan_;
+  StepReplanner* replanner_;
+  const LookOptions& options_;
+  sensors::Renderer renderer_;
+  std::vector<LookRecord> records_;
+};
+
+}  // namespace climb::scenarios::internal

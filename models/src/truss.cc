@@ -23,6 +23,12 @@ std::string Vec(const Eigen::Vector3d& v) {
 
 }  // namespace
 
+bool Linker::Contains(const Eigen::Vector3d& p, double margin) const {
+  const Eigen::Vector3d d = (p - position).cwiseAbs();
+  if (shape == LinkerShape::kSphere) return d.norm() <= size.x() + margin;
+  return (d.array() <= size.array() + margin).all();
+}
+
 double Linker::BoundingRadius() const {
   return shape == LinkerShape::kSphere ? size.x() : size.norm();
 }

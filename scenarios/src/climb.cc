@@ -22,6 +22,8 @@ constexpr double kMaxReplanChange = 0.25;
 // The same after a look: a target the look moved by up to its 40 mm band
 // changes the wrist joints by up to ~0.3 rad at the robot's reach
 constexpr double kMaxLookChange = 0.6;
+// How far a look may move the target: LookOptions::band's default (m)
+constexpr double kLookBand = 0.04;
 // Where on the corrected target re-planning after a look tries, from the
 // planned s (m): a grasp the correction moved may have come too close to
 // the other gripper or a linker; the planner's candidates are ~0.1 m apart
@@ -193,7 +195,22 @@ struct StepReplanner::Impl {
   models::ClimbotParams params;
   planner::PlannerOptions options;
   std::unique_ptr<planner::MotionPlanner> motion;  // on `model`
-  int holder{1};                                   // the gripper that holds
+  // the same for approaches re-planned after a look (made when first
+  // needed): the swing gripper rests at the approach's start, up to
+  // approach_distance + kLookBand from the corrected grasp, its open fingers
+  // already about the target; touching the target there is part of
+  // grasping it (the executor allows it within 0.12 m of the axis)
+  std::unique_ptr<planner::MotionPlanner> approach_motion;
+  planner::MotionPlanner& ApproachMotion() {
+    if (!approach_motion) {
+      planner::MotionOptions o = WithTurnMargin(options.motion);
+      o.contact_zone = o.approach_distance + kLookBand;
+      approach_motion =
+          std::make_unique<planner::MotionPlanner>(model, params, o);
+    }
+    return *approach_motion;
+  }
+  int holder{1};  // the gripper that holds
   Eigen::Isometry3d X_WH{Eigen::Isometry3d::Identity()};  // its belief
   std::string held;                                       // the modelled member
   bool corrected{false};  // the model changed since the plan (ModelChanged)
@@ -207,11 +224,12 @@ struct StepReplanner::Impl {
   };
   std::string TryPlan(size_t index, const models::JointVector& q,
                       const std::string& from_member, double s,
-                      std::uint32_t seed, double max_change, Motion* motion);
+                      std::uint32_t seed, double max_change,
+                      planner::MotionPlanner* planner, Motion* motion);
   std::string PlanTo(size_t index, const models::JointVector& q,
                      const std::string& from_member, std::uint32_t seed,
                      double max_change, const std::vector<double>& shifts,
-                     sim::ExecutionStep* step);
+                     planner::MotionPlanner* planner, sim::ExecutionStep* step);
 };
 
 StepReplanner::StepReplanner(const models::Truss& model,
@@ -257,10 +275,10 @@ std::string StepReplanner::operator()(size_t index, const sim::World& world,
   // never meant it to: re-planning allows what it allows after a look
   if (r.corrected) {
     return r.PlanTo(index, q, from, Seed(r.options.seed, 7919, index),
-                    kMaxLookChange, kLookShifts, step);
+                    kMaxLookChange, kLookShifts, r.motion.get(), step);
   }
   return r.PlanTo(index, q, from, Seed(r.options.seed, 7919, index),
-                  kMaxReplanChange, {0.0}, step);
+                  kMaxReplanChange, {0.0}, r.motion.get(), step);
 }
 
 std::string StepReplanner::ReplanApproach(size_t index, const sim::World& world,
@@ -272,13 +290,14 @@ std::string StepReplanner::ReplanApproach(size_t index, const sim::World& world,
   // the swing gripper holds nothing: no retreat, a free motion (from the
   // approach's start, a short one) and the approach
   return r.PlanTo(index, q, "", Seed(r.options.seed, 104729, index),
-                  kMaxLookChange, kLookShifts, rest);
+                  kMaxLookChange, kLookShifts, &r.ApproachMotion(), rest);
 }
 
 void StepReplanner::ModelChanged() {
   Impl& r = *impl_;
   r.motion = std::make_unique<planner::MotionPlanner>(
       r.model, r.params, Impl::WithTurnMargin(r.options.motion));
+  r.approach_motion.reset();
   r.corrected = true;
 }
 
@@ -287,11 +306,10 @@ void StepReplanner::ModelChanged() {
 // it from the measured joints q, with the swing gripper leaving
 // `from_member` ("": holding nothing). "" with *motion on success, else
 // why not.
-std::string StepReplanner::Impl::TryPlan(size_t index,
-                                         const models::JointVector& q,
-                                         const std::string& from_member,
-                                         double s, std::uint32_t seed,
-                                         double max_change, Motion* motion) {
+std::string StepReplanner::Impl::TryPlan(
+    size_t index, const models::JointVector& q, const std::string& from_member,
+    double s, std::uint32_t seed, double max_change,
+    planner::MotionPlanner* planner, Motion* motion) {
   Impl& r = *this;
   const planner::PlanStep& p = r.plan.steps[index];
   const models::Member& target = r.model.MemberById(p.target.member);
@@ -337,7 +355,7 @@ std::string StepReplanner::Impl::TryPlan(size_t index,
   }
   request.q_start = q_start;
   request.q_goal = q_goal;
-  motion->step = r.motion->Plan(request, seed);
+  motion->step = planner->Plan(request, seed);
   if (!motion->step.found) return "re-planning failed: " + motion->step.failure;
   motion->moved =
       (planner::SwingPose(r.params, r.holder, r.X_WH, best->q).translation() -
@@ -348,12 +366,10 @@ std::string StepReplanner::Impl::TryPlan(size_t index,
 
 // TryPlan at the planned s moved by each of `shifts` in turn (clamped to the
 // member) until one succeeds; replaces step's trajectory then
-std::string StepReplanner::Impl::PlanTo(size_t index,
-                                        const models::JointVector& q,
-                                        const std::string& from_member,
-                                        std::uint32_t seed, double max_change,
-                                        const std::vector<double>& shifts,
-                                        sim::ExecutionStep* step) {
+std::string StepReplanner::Impl::PlanTo(
+    size_t index, const models::JointVector& q, const std::string& from_member,
+    std::uint32_t seed, double max_change, const std::vector<double>& shifts,
+    planner::MotionPlanner* planner, sim::ExecutionStep* step) {
   const planner::PlanStep& p = plan.steps[index];
   const double length = model.MemberById(p.target.member).Length();
   std::string first_failure;
@@ -361,7 +377,7 @@ std::string StepReplanner::Impl::PlanTo(size_t index,
     Motion m;
     const double s = std::clamp(p.target.s + ds, 0.0, length);
     const std::string why =
-        TryPlan(index, q, from_member, s, seed, max_change, &m);
+        TryPlan(index, q, from_member, s, seed, max_change, planner, &m);
     if (!why.empty()) {
       if (first_failure.empty()) first_failure = why;
       continue;

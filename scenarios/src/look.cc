@@ -47,11 +47,7 @@ bool OtherStructure(const models::Truss& model, size_t target,
       return true;
   }
   for (const models::Linker& l : model.linkers) {
-    const Eigen::Vector3d d = (p - l.position).cwiseAbs();
-    if (l.shape == models::LinkerShape::kSphere
-            ? d.norm() <= l.size.x() + margin
-            : (d.array() <= l.size.array() + margin).all())
-      return true;
+    if (l.Contains(p, margin)) return true;
   }
   return false;
 }
@@ -126,48 +122,57 @@ std::string Looker::operator()(size_t index, sim::World& world,
   record.step = static_cast<int>(index) + 1;
   record.member = p.target.member;
   const tem::WeightedPoints seen = Look(index, world, rest->swing, &record);
-
+  std::string said = "looked: " + std::to_string(record.points) + " points";
   const auto found = model_->FindMember(p.target.member);
   if (!found) {
     record.why = "the target is not in the model";
-    records_.push_back(record);
-    return "looked: " + record.why;
-  }
-  models::Member& target = model_->members[*found];
-  const Eigen::Vector3d at = target.PointAt(p.target.s);
-  record.offset_before = OffsetFromTruth(truth_, at);
-  tem::TemOptions refit_options = options_.tem;
-  refit_options.refit_band = options_.band;
-  refit_options.refit_iterations = options_.iterations;
-  tem::WeightedPoints points;
-  AddTargetPoints(seen.points, seen.sigma, 0, *model_, *found, options_.band,
-                  &points);
-  AddTargetPoints(options_.cloud.points, {},
-                  static_cast<float>(options_.cloud_sigma), *model_, *found,
-                  options_.band, &points);
-  const tem::WeightedRefit refit =
-      tem::RefitMemberWeighted(target, points, at, refit_options);
-  record.surface_points = refit.points;
-  record.refitted = refit.accepted;
-  record.why = refit.why;
-  std::string said;
-  if (refit.accepted) {
-    target = refit.member;
-    replanner_->ModelChanged();
-    said = fmt::format("looked: {} points, refit {} moved {:.1f} mm; ",
-                       record.points, target.id, refit.axis_shift * 1e3);
+    said += ", " + record.why;
   } else {
-    said = fmt::format("looked: {} points, {} kept: {}; ", record.points,
-                       target.id, refit.why);
+    said += Refit(*found, p.target.s, seen, &record);
   }
-  record.offset_after = OffsetFromTruth(
-      truth_, model_->MemberById(p.target.member).PointAt(p.target.s));
-  said += replanner_->ReplanApproach(index, world, rest);
+  // what the look shows that the model lacks
+  for (const models::Member& m : tem::FindUnmodelledMembers(
+           seen.points, *model_, kOtherMargin, options_.view, options_.tem)) {
+    model_->members.push_back(m);
+    record.added.push_back(m.id);
+  }
+  if (!record.added.empty())
+    said += fmt::format(", added {}", fmt::join(record.added, ", "));
+  if (record.refitted || !record.added.empty()) replanner_->ModelChanged();
+  said += "; " + replanner_->ReplanApproach(index, world, rest);
   record.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
           .count();
   records_.push_back(record);
   return said;
+}
+
+// refits the target (model member `target`) on the look's points and the
+// scan's near it; records the planned grasp's offsets before and after
+std::string Looker::Refit(size_t target, double s,
+                          const tem::WeightedPoints& seen, LookRecord* record) {
+  models::Member& m = model_->members[target];
+  const Eigen::Vector3d at = m.PointAt(s);
+  record->offset_before = OffsetFromTruth(truth_, at);
+  tem::TemOptions refit_options = options_.tem;
+  refit_options.refit_band = options_.band;
+  refit_options.refit_iterations = options_.iterations;
+  tem::WeightedPoints points;
+  AddTargetPoints(seen.points, seen.sigma, 0, *model_, target, options_.band,
+                  &points);
+  AddTargetPoints(options_.cloud.points, {},
+                  static_cast<float>(options_.cloud_sigma), *model_, target,
+                  options_.band, &points);
+  const tem::WeightedRefit refit =
+      tem::RefitMemberWeighted(m, points, at, refit_options);
+  record->surface_points = refit.points;
+  record->refitted = refit.accepted;
+  record->why = refit.why;
+  if (refit.accepted) m = refit.member;
+  record->offset_after = OffsetFromTruth(truth_, m.PointAt(s));
+  return refit.accepted ? fmt::format(", refit {} moved {:.1f} mm", m.id,
+                                      refit.axis_shift * 1e3)
+                        : fmt::format(", {} kept: {}", m.id, refit.why);
 }
 
 }  // namespace climb::scenarios::internal

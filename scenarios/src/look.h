@@ -36,6 +36,8 @@ class Looker {
   // the frames' points, each with its axial σ
   tem::WeightedPoints Look(size_t index, sim::World& world, int swing,
                            LookRecord* record);
+  std::string Refit(size_t target, double s, const tem::WeightedPoints& seen,
+                    LookRecord* record);
 
   const models::Truss& truth_;
   models::Truss* model_;

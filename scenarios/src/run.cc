@@ -32,6 +32,12 @@ constexpr const char* kScope = "RunOptions";
 // lie for the planner to grasp it (m): twice TEM's radius error on thin
 // rungs (~3 mm; a 44 mm top rung seen only from below was modelled 39 mm).
 constexpr double kModelDiameterMargin = 0.006;
+// The same for the online robot, which measures the member with its hand
+// camera before it closes the gripper: it may try a member the scan saw
+// too thin. A pole seen from 3 m has its silhouette pixels dropped as
+// flying pixels, a Kinect pixel (7 mm there) each side, so its radius
+// comes out up to 7 mm small (22 mm top ledgers of scaffold_bay: 14.5–18).
+constexpr double kLookingDiameterMargin = 0.014;
 
 // Seconds since the last lap (or construction).
 class Laps {
@@ -330,8 +336,11 @@ ClimbResult PlanAndExecute(const Scenario& sc, const models::Truss& model,
   ClimbOptions climb;
   climb.planner.seed = sc.seed;
   // a modelled radius is a measurement: see GraspOptions::diameter_margin
-  if (options.model_source != "truth")
-    climb.planner.grasps.diameter_margin = kModelDiameterMargin;
+  if (options.model_source != "truth") {
+    climb.planner.grasps.diameter_margin = options.model_source == "online"
+                                               ? kLookingDiameterMargin
+                                               : kModelDiameterMargin;
+  }
   climb.planner.time_limit = options.time_limit;
   climb.closed_loop = options.closed_loop;
   if (options.model_source == "online") {

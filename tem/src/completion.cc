@@ -525,7 +525,8 @@ void RefitMembers(const Refitter& refitter,
   }
 }
 
-// the first id "m<k>" that no member has
+}  // namespace
+
 std::string FreeMemberId(const std::vector<models::Member>& members) {
   for (size_t k = 0;; ++k) {
     const std::string id = fmt::format("m{}", k);
@@ -534,6 +535,8 @@ std::string FreeMemberId(const std::vector<models::Member>& members) {
       return id;
   }
 }
+
+namespace {
 
 // Moves the members of `rest` that are pieces of the held member `h` (on
 // its axis: within max(merge_distance, the sum of the radii); spans

@@ -69,6 +69,16 @@ void MappingOptions::Validate() const {
                fmt::format("leaf = {} <= icp_leaf <= 0.5 (m)", leaf));
 }
 
+InitialOptions InitialOptions::CloseView() {
+  InitialOptions o;
+  o.leaf = 0.005;
+  o.max_planes = 0;
+  o.smoothing_radius = 0;
+  o.cylinder_threshold = 0.004;
+  o.min_run_length = 0.1;
+  return o;
+}
+
 void InitialOptions::Validate() const {
   const std::string s = "initial";
   RequireField(Finite(plane_threshold) && plane_threshold > 0, s,

@@ -1,6 +1,9 @@
-// Weighted least-squares refit of one member (RefitMemberWeighted): the
-// cylinder's residuals are written here, the optimisation is Eigen's
-// Levenberg–Marquardt (PCL's cylinder optimiser takes no weights).
+// Modelling from a close look. The weighted least-squares refit of one
+// member (RefitMemberWeighted): the cylinder's residuals are written here,
+// the optimisation is Eigen's Levenberg–Marquardt (PCL's cylinder optimiser
+// takes no weights). And the members a view shows that the model lacks
+// (FindUnmodelledMembers): the initial modelling of what the model does not
+// explain.
 
 #include <algorithm>
 #include <cmath>
@@ -141,6 +144,36 @@ WeightedRefit RefitMemberWeighted(const models::Member& member,
   out.accepted = true;
   out.member = fit;
   return out;
+}
+
+std::vector<models::Member> FindUnmodelledMembers(
+    const std::vector<Eigen::Vector3f>& view, const models::Truss& model,
+    double margin, const InitialOptions& options, const TemOptions& tem) {
+  PointCloud rest;
+  for (const Eigen::Vector3f& pf : view) {
+    const Eigen::Vector3d p = pf.cast<double>();
+    bool explained = false;
+    for (const models::Member& m : model.members)
+      explained =
+          explained || models::DistanceToAxis(p, m) <= m.radius + margin;
+    for (const models::Linker& l : model.linkers)
+      explained = explained || l.Contains(p, margin);
+    if (!explained) rest.points.push_back(pf);
+  }
+  std::vector<models::Member> found;
+  if (static_cast<int>(rest.size()) < options.min_cylinder_points) return found;
+  const InitialResult initial = ModelInitial(rest, options);
+  std::vector<models::Member> all = model.members;
+  for (models::Member m : initial.members) {
+    const bool known = std::any_of(
+        all.begin(), all.end(),
+        [&](const models::Member& k) { return PiecesOfOneMember(m, k, tem); });
+    if (known) continue;
+    m.id = FreeMemberId(all);
+    all.push_back(m);
+    found.push_back(m);
+  }
+  return found;
 }
 
 }  // namespace climb::tem

@@ -138,6 +138,20 @@ TEST(MatchStart, ProjectsOntoTheNearestModelledAxisAndOrientsIt) {
   EXPECT_NE(far.reason.find("80 mm"), std::string::npos) << far.reason;
 }
 
+// the scenario's truss with every member but the start one moved `d` across
+// its axis (toward +z, projected off the axis)
+models::Truss ShiftedOffTheStart(const Scenario& sc, double d) {
+  models::Truss model = sc.truss;
+  for (models::Member& m : model.members) {
+    if (m.id == sc.start.member) continue;
+    const Eigen::Vector3d shift =
+        d * models::ReferencePerpendicular(m.Direction());
+    m.a += shift;
+    m.b += shift;
+  }
+  return model;
+}
+
 class Exp1Climb : public ::testing::Test {
  protected:
   static void SetUpTestSuite() { planner::SeedOmpl(1); }
@@ -173,14 +187,7 @@ TEST_F(Exp1Climb, MembersShiftedAcrossTheirAxesMissTheFirstTransfer) {
   // every member but the start one moved 30 mm across its axis (toward +z,
   // projected off the axis): inchworm steps on the start member still land,
   // the first transfer reaches for a member that is not there
-  models::Truss model = sc_.truss;
-  for (models::Member& m : model.members) {
-    if (m.id == sc_.start.member) continue;
-    const Eigen::Vector3d shift =
-        0.03 * models::ReferencePerpendicular(m.Direction());
-    m.a += shift;
-    m.b += shift;
-  }
+  const models::Truss model = ShiftedOffTheStart(sc_, 0.03);
   const ClimbResult r = Climb(sc_.truss, model, sc_.start, sc_.goal.point,
                               sc_.goal.tolerance, {}, options_);
   ASSERT_TRUE(r.plan.found) << r.plan.reason;
@@ -290,14 +297,7 @@ TEST_F(Exp1Climb, LookingBeforeAGraspCorrectsAMemberModelled30mmOff) {
   // transfer lands. (Later steps of the old plan may then no longer fit the
   // robot, which holds 30 mm from where the plan meant: re-planning the
   // rest of the climb is not built, so the climb's outcome is not asserted.)
-  models::Truss model = sc_.truss;
-  for (models::Member& m : model.members) {
-    if (m.id == sc_.start.member) continue;
-    const Eigen::Vector3d shift =
-        0.03 * models::ReferencePerpendicular(m.Direction());
-    m.a += shift;
-    m.b += shift;
-  }
+  const models::Truss model = ShiftedOffTheStart(sc_, 0.03);
   options_.look.emplace().seed = 3;
   const ClimbResult r = Climb(sc_.truss, model, sc_.start, sc_.goal.point,
                               sc_.goal.tolerance, {}, options_);

@@ -22,6 +22,31 @@ DepthImage Plane(double z) {
   return d;
 }
 
+// The mean and standard deviation of a noisy plane's depths at z over the
+// interior pixels, each residual divided by the σ its pixel should have
+// (at the incidence angle of its ray, or at 0).
+std::pair<double, double> NormalisedResiduals(const NoiseParams& p,
+                                              const CameraIntrinsics& K,
+                                              double z, bool incidence) {
+  DepthImage plane(K.width, K.height);
+  std::fill(plane.depth.begin(), plane.depth.end(), static_cast<float>(z));
+  const DepthImage noisy = ApplyNoise(plane, K, p, 42, 0);
+  double sum = 0, sum2 = 0;
+  size_t n = 0;
+  for (int v = 1; v < K.height - 1; ++v) {
+    for (int u = 1; u < K.width - 1; ++u) {
+      const double theta =
+          incidence ? std::acos(1.0 / K.Ray(u, v).norm()) : 0.0;
+      const double r = (noisy.at(u, v) - z) / AxialSigma(p, K, z, theta);
+      sum += r;
+      sum2 += r * r;
+      ++n;
+    }
+  }
+  const double mean = sum / n;
+  return {mean, std::sqrt(sum2 / n - mean * mean)};
+}
+
 TEST(AxialSigma, MatchesTheFankhauserFormula) {
   const NoiseParams p;
   // σ[mm] = 1.5 − 0.5 z + 0.3 z² at θ = 0: 1.3 mm at 1 m, 1.7 at 2, 2.7 at 3
@@ -38,22 +63,9 @@ TEST(ApplyNoise, StandardDeviationMatchesTheModelAt1To3Metres) {
   p.lateral_sigma_px = 0;  // a constant plane: jitter changes nothing but θ
   p.dropout = 0;
   for (const double z : {1.0, 2.0, 3.0}) {
-    const DepthImage noisy = ApplyNoise(Plane(z), kK, p, 42, 0);
     // residuals normalised by the σ each pixel should have (θ = the angle
     // between its ray and the plane normal, up to ~40° at the corners)
-    double sum = 0, sum2 = 0;
-    size_t n = 0;
-    for (int v = 1; v < kK.height - 1; ++v) {
-      for (int u = 1; u < kK.width - 1; ++u) {
-        const Eigen::Vector3d ray = kK.Ray(u, v);
-        const double theta = std::acos(1.0 / ray.norm());
-        const double r = (noisy.at(u, v) - z) / AxialSigma(p, kK, z, theta);
-        sum += r;
-        sum2 += r * r;
-        ++n;
-      }
-    }
-    const double mean = sum / n, sd = std::sqrt(sum2 / n - mean * mean);
+    const auto [mean, sd] = NormalisedResiduals(p, kK, z, true);
     // 2e5 samples: the sample σ is within ~0.2% of the truth; float depth
     // rounding at 3 m (2.4e-7 m) is negligible; the issue allows 10%
     EXPECT_NEAR(sd, 1.0, 0.10) << "z = " << z;
@@ -90,22 +102,10 @@ TEST(ApplyNoise, StereoStandardDeviationMatchesTheModelAtHandRange) {
   const CameraIntrinsics K =
       CameraIntrinsics::FromFovy(424, 240, 58.0 * M_PI / 180);
   for (const double z : {0.1, 0.3, 0.5}) {
-    DepthImage plane(K.width, K.height);
-    std::fill(plane.depth.begin(), plane.depth.end(), static_cast<float>(z));
-    const DepthImage noisy = ApplyNoise(plane, K, p, 42, 0);
-    double sum = 0, sum2 = 0;
-    size_t n = 0;
-    for (int v = 1; v < K.height - 1; ++v) {
-      for (int u = 1; u < K.width - 1; ++u) {
-        const double r = (noisy.at(u, v) - z) / AxialSigma(p, K, z, 0.0);
-        sum += r;
-        sum2 += r * r;
-        ++n;
-      }
-    }
+    // the stereo σ does not depend on the incidence angle
+    const auto [mean, sd] = NormalisedResiduals(p, K, z, false);
     // 1e5 samples: the sample σ is within ~0.3% of the truth; at 0.1 m the
     // σ (0.19 mm) is 2500 times a float's rounding there (6e-9 m)
-    const double mean = sum / n, sd = std::sqrt(sum2 / n - mean * mean);
     EXPECT_NEAR(sd, 1.0, 0.05) << "z = " << z;
     EXPECT_NEAR(mean, 0.0, 0.02) << "z = " << z;
   }

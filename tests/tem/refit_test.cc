@@ -1,4 +1,5 @@
-// tem::RefitMemberWeighted: a member refitted to points of unequal noise.
+// Modelling from a close look: tem::RefitMemberWeighted (a member refitted
+// to points of unequal noise) and tem::FindUnmodelledMembers.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -6,6 +7,7 @@
 #include <stdexcept>
 
 #include "tem/modelling.h"
+#include "tem/synthetic.h"
 
 namespace climb::tem {
 namespace {
@@ -97,6 +99,55 @@ TEST(RefitMemberWeighted, KeepsTheMemberWithoutEnoughSurface) {
   bad.sigma.pop_back();
   EXPECT_THROW(RefitMemberWeighted(scene.model, bad, at, options),
                std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace climb::tem
+
+namespace climb::tem {
+namespace {
+
+// A close view (0.5 mm noise, from above) of a pole m0 along x and of m1
+// along y crossing 0.15 m above it, cut to 0.25 m around the crossing.
+std::vector<Eigen::Vector3f> CrossingView(const models::Truss& truth) {
+  SyntheticOptions o;
+  o.noise = 0.0005;
+  o.view = {0, 0, 1};
+  o.ground = false;
+  std::vector<Eigen::Vector3f> view;
+  for (const Eigen::Vector3f& p : SampleTrussCloud(truth, o).points) {
+    if ((p - Eigen::Vector3f(0.5f, 0.0f, 1.07f)).norm() < 0.25f)
+      view.push_back(p);
+  }
+  return view;
+}
+
+TEST(FindUnmodelledMembers, AddsWhatTheViewShowsAndTheModelLacks) {
+  models::Truss truth;
+  truth.members.push_back({"m0", {0, 0, 1}, {1, 0, 1}, 0.025});
+  truth.members.push_back({"p", {0.5, -0.6, 1.15}, {0.5, 0.6, 1.15}, 0.022});
+  const std::vector<Eigen::Vector3f> view = CrossingView(truth);
+  models::Truss model;
+  model.members.push_back(truth.members[0]);
+  const std::vector<models::Member> found = FindUnmodelledMembers(
+      view, model, 0.01, InitialOptions::CloseView(), TemOptions{});
+  ASSERT_EQ(found.size(), 1u);
+  const models::Member& m = found[0];
+  EXPECT_EQ(m.id, "m1");  // the model's first free id
+  // 0.5 mm noise over a 0.5 m run: the axis within 2 mm, 1°, the radius
+  // within 2 mm (the view sees the upper half)
+  EXPECT_LT(models::DistanceToAxis(m.a, truth.members[1]), 0.002);
+  EXPECT_LT(models::DistanceToAxis(m.b, truth.members[1]), 0.002);
+  EXPECT_GT(std::abs(m.Direction().dot(truth.members[1].Direction())),
+            std::cos(M_PI / 180));
+  EXPECT_NEAR(m.radius, 0.022, 0.002);
+  // the view's stretch of it: 2 × sqrt(0.25² − 0.08²) ≈ 0.47 m
+  EXPECT_NEAR(m.Length(), 0.47, 0.05);
+  // a model with both explains the whole view
+  model.members.push_back(truth.members[1]);
+  EXPECT_TRUE(FindUnmodelledMembers(view, model, 0.01,
+                                    InitialOptions::CloseView(), TemOptions{})
+                  .empty());
 }
 
 }  // namespace

@@ -40,6 +40,8 @@ struct Linker {
   /// The point where the ray from the centre along `direction` leaves the
   /// linker's surface (the centre itself for a zero direction).
   Eigen::Vector3d SurfacePoint(const Eigen::Vector3d& direction) const;
+  /// Whether p lies inside the linker grown by `margin` (m) on every side.
+  bool Contains(const Eigen::Vector3d& p, double margin = 0) const;
 };
 
 std::string ToString(LinkerShape shape);

@@ -70,6 +70,9 @@ struct LookOptions {
   /// are precise enough to narrow it to 10 mm by the third.
   double band{0.04};  // m
   int iterations{3};
+  /// Initial modelling of what a look shows and the model does not explain
+  /// (tem::FindUnmodelledMembers): members missing from the model are added.
+  tem::InitialOptions view = tem::InitialOptions::CloseView();
   /// The scan's cloud the model came from (planes removed), or empty, and
   /// the σ of its points: the Kinect's axial σ at 2–3 m is 1.7–2.7 mm, and
   /// mapping adds its own error.
@@ -86,7 +89,8 @@ struct LookRecord {
   size_t points{0};  // back-projected from the frames (robot pixels out)
   size_t surface_points{0};  // of the refit's last iteration, both sources
   bool refitted{false};
-  std::string why;  // when not refitted
+  std::string why;                 // when not refitted
+  std::vector<std::string> added;  // members the look found the model lacked
   /// The planned grasp centre (on the modelled axis at the planned s) to the
   /// nearest true axis, before and after the refit (m).
   double offset_before{0};

@@ -74,6 +74,13 @@ struct InitialOptions {
 
   /// Throws std::invalid_argument naming the field, value and allowed range.
   void Validate() const;
+
+  /// For a close view (a hand camera at 10–50 cm): 5 mm voxels, no plane
+  /// removal (there a pole's visible half fills its bounding strip like a
+  /// plane, and the ground, when in view, holds no cylinder), no smoothing
+  /// (a stereo σ of ~0.4 mm at 15 cm leaves no noise shell), a 4 mm
+  /// cylinder threshold and runs from 10 cm.
+  static InitialOptions CloseView();
 };
 
 /// One plane removed.
@@ -414,6 +421,20 @@ WeightedRefit RefitMemberWeighted(const models::Member& member,
                                   const WeightedPoints& points,
                                   const Eigen::Vector3d& at,
                                   const TemOptions& options);
+
+/// Members that a close view shows and the model lacks: initial modelling
+/// (ModelInitial with `options`) of the view's points that no modelled
+/// member (within its radius + `margin` of its axis) or linker (grown by
+/// `margin`) explains; of the members it finds, those that are no piece of a
+/// modelled member (PiecesOfOneMember with `tem`). They take the first free
+/// ids "m<k>" of the model. None when fewer than
+/// options.min_cylinder_points points are unexplained.
+std::vector<models::Member> FindUnmodelledMembers(
+    const std::vector<Eigen::Vector3f>& view, const models::Truss& model,
+    double margin, const InitialOptions& options, const TemOptions& tem);
+
+/// The first id "m<k>" that no member of `members` has.
+std::string FreeMemberId(const std::vector<models::Member>& members);
 
 /// A right-handed frame M for a member: origin at a, z along a → b.
 Eigen::Isometry3d MemberFrame(const models::Member& member);

@@ -106,13 +106,17 @@ expect_text "negative --seed explained" "expected an integer in 0..4294967295"
 
 # run: the whole loop. With the true truss (no scan) and with the TEM model
 # of a CI-sized scan (the first 12 frames of exp1's 30), exp1 climbs to its
-# goal; planning and execution are deterministic for a seed
-expect_exit 0 "run exp1 --model truth" -- "$bin" run exp1 --out "$work/run_truth" --model truth
+# goal; planning and execution are deterministic for a seed. The planner's
+# wall-clock limit is raised to 600 s so that its deterministic budgets end
+# the search even under the sanitizers beside other tests (at the default
+# 60 s a loaded sanitizer run stopped on the clock after 133 expansions)
+tl=(--time-limit 600)
+expect_exit 0 "run exp1 --model truth" -- "$bin" run exp1 --out "$work/run_truth" --model truth "${tl[@]}"
 expect_text "truth run reaches the goal" "outcome: success"
 grep -q '"outcome": "success"' "$work/run_truth/report.json" && pass "truth report: success" \
   || fail "truth report.json lacks success"
 [ ! -e "$work/run_truth/scan" ] && pass "truth run does not scan" || fail "truth run wrote a scan"
-expect_exit 0 "run exp1 --model tem (12 frames)" -- "$bin" run exp1 --out "$work/run" --model tem --frames 12
+expect_exit 0 "run exp1 --model tem (12 frames)" -- "$bin" run exp1 --out "$work/run" --model tem --frames 12 "${tl[@]}"
 cp "$work/out.txt" "$work/run/stdout.txt"
 expect_text "tem run reaches the goal" "outcome: success"
 expect_text "run prints the report path" "report: $work/run/report.json"
@@ -135,13 +139,13 @@ for k in ("scan", "map", "model", "plan", "execute", "total"):
     assert r["timings"][k] >= 0, k
 assert "ompl" in r["versions"] and "mujoco" in r["versions"]
 PY
-expect_exit 0 "run again" -- "$bin" run exp1 --out "$work/run_again" --model tem --frames 12
+expect_exit 0 "run again" -- "$bin" run exp1 --out "$work/run_again" --model tem --frames 12 "${tl[@]}"
 [ "$(plan_part "$work/run/plan.json")" = "$(plan_part "$work/run_again/plan.json")" ] \
   && cmp -s "$work/run/model_truss.json" "$work/run_again/model_truss.json" \
   && pass "same seed, same model and plan" || fail "model or plan differs between two runs of one seed"
 # online: the TEM model with the member the robot holds, put in from its
 # gripper: the true start grasp lies on that member's axis
-expect_exit 0 "run exp1 --model online (12 frames)" -- "$bin" run exp1 --out "$work/run_online" --model online --frames 12
+expect_exit 0 "run exp1 --model online (12 frames)" -- "$bin" run exp1 --out "$work/run_online" --model online --frames 12 "${tl[@]}"
 expect_text "online run prints the held member" "on the gripper's axis"
 python3 - "$work/run_online/report.json" "$work/run_online/plan.json" <<'PY' && pass "online: the start grasp on the held member's axis" || fail "online: held member missing or off the grasp"
 import json, sys
@@ -176,7 +180,7 @@ expect_exit 2 "report of a folder without results" -- "$bin" report "$work/run"
 # truth (5 frames per second at twice real time keeps the test short)
 expect_exit 2 "run --video-speed 0" -- "$bin" run exp1 --out "$work/neg" --video --video-speed 0
 expect_text "the bad speed is named" "--video-speed 0"
-expect_exit 0 "run --video" -- "$bin" run exp1 --out "$work/run_video" --model tem --frames 12 --video --video-fps 5 --video-speed 2
+expect_exit 0 "run --video" -- "$bin" run exp1 --out "$work/run_video" --model tem --frames 12 --video --video-fps 5 --video-speed 2 "${tl[@]}"
 expect_text "run says where the video is" "video: $work/run_video/climb.mp4"
 frames=$(ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=nb_read_frames,width,height -of csv=p=0 "$work/run_video/climb.mp4" 2>/dev/null)
 python3 - "$frames" "$work/run_video/report.json" <<'PY' && pass "climb.mp4 is a 640x480 H.264 video of the whole climb" || fail "climb.mp4: ffprobe says '$frames'"

@@ -143,9 +143,15 @@ expect_exit 0 "run again" -- "$bin" run exp1 --out "$work/run_again" --model tem
 [ "$(plan_part "$work/run/plan.json")" = "$(plan_part "$work/run_again/plan.json")" ] \
   && cmp -s "$work/run/model_truss.json" "$work/run_again/model_truss.json" \
   && pass "same seed, same model and plan" || fail "model or plan differs between two runs of one seed"
-# online: the TEM model with the member the robot holds, put in from its
-# gripper: the true start grasp lies on that member's axis
-expect_exit 0 "run exp1 --model online (12 frames)" -- "$bin" run exp1 --out "$work/run_online" --model online --frames 12 "${tl[@]}"
+# online, filmed: the TEM model with the member the robot holds, put in
+# from its gripper (the true start grasp lies on that member's axis); the
+# execution as an MP4 with the model drawn over the truth (5 frames per
+# second at twice real time keeps the test short). One run for both: a
+# climb under the sanitizers takes over a minute.
+expect_exit 2 "run --video-speed 0" -- "$bin" run exp1 --out "$work/neg" --video --video-speed 0
+expect_text "the bad speed is named" "--video-speed 0"
+expect_exit 0 "run exp1 --model online (12 frames) --video" -- "$bin" run exp1 --out "$work/run_online" --model online --frames 12 --video --video-fps 5 --video-speed 2 "${tl[@]}"
+expect_text "run says where the video is" "video: $work/run_online/climb.mp4"
 expect_text "online run prints the held member" "on the gripper's axis"
 python3 - "$work/run_online/report.json" "$work/run_online/plan.json" <<'PY' && pass "online: the start grasp on the held member's axis" || fail "online: held member missing or off the grasp"
 import json, sys
@@ -156,13 +162,26 @@ assert p["start_match"]["found"] and p["start_match"]["member"] == h["member"]
 # the axis is the grasp's own: the offset is rounding only
 assert p["start_match"]["offset"] < 1e-9, p["start_match"]["offset"]
 PY
-# eval + report: two truth runs of exp1 in two processes, then the summary
-expect_exit 0 "eval exp1 seeds 1..2" -- "$bin" eval exp1 --seeds 1..2 --models truth --jobs 2 --out "$work/ev"
+frames=$(ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=nb_read_frames,width,height -of csv=p=0 "$work/run_online/climb.mp4" 2>/dev/null)
+python3 - "$frames" "$work/run_online/report.json" <<'PY' && pass "climb.mp4 is a 640x480 H.264 video of the whole climb" || fail "climb.mp4: ffprobe says '$frames'"
+import json, sys
+w, h, n = (int(x) for x in sys.argv[1].split(","))
+r = json.load(open(sys.argv[2]))
+sim = r["execution"]["simulated_seconds"]
+# one frame every 2 / 5 = 0.4 simulated seconds from the start, the first
+# included
+assert (w, h) == (640, 480), (w, h)
+assert r["video"]["fps"] == 5 and r["video"]["speed"] == 2, r["video"]
+assert n == r["video"]["frames"] and abs(n - (sim / 0.4 + 1)) <= 2, (n, sim)
+PY
+# eval + report: two truth runs of the ladder (the quickest shipped climb)
+# in two processes, then the summary
+expect_exit 0 "eval ladder seeds 1..2" -- "$bin" eval ladder --seeds 1..2 --models truth --jobs 2 --out "$work/ev"
 expect_text "eval counts the runs" "[2/2]"
-[ -s "$work/ev/runs/exp1__s1__truth.json" ] && [ -s "$work/ev/runs/exp1__s2__truth.json" ] \
+[ -s "$work/ev/runs/ladder__s1__truth.json" ] && [ -s "$work/ev/runs/ladder__s2__truth.json" ] \
   && pass "eval writes one result per run" || fail "eval results missing"
-expect_exit 2 "eval refuses existing results without --resume" -- "$bin" eval exp1 --seeds 1..2 --models truth --out "$work/ev"
-expect_exit 0 "eval --resume has nothing to do" -- "$bin" eval exp1 --seeds 1..2 --models truth --out "$work/ev" --resume
+expect_exit 2 "eval refuses existing results without --resume" -- "$bin" eval ladder --seeds 1..2 --models truth --out "$work/ev"
+expect_exit 0 "eval --resume has nothing to do" -- "$bin" eval ladder --seeds 1..2 --models truth --out "$work/ev" --resume
 expect_exit 2 "eval rejects an unknown model" -- "$bin" eval exp1 --seeds 1 --models truth,oracle --out "$work/ev2"
 expect_text "eval names the allowed models" "truth, initial, tem, online"
 expect_exit 0 "report" -- "$bin" report "$work/ev"
@@ -176,24 +195,6 @@ PY
 [ -s "$work/ev/summary.csv" ] && [ -s "$work/ev/summary.md" ] && pass "report writes csv and md" || fail "report outputs missing"
 expect_exit 2 "report of a folder without results" -- "$bin" report "$work/run"
 
-# --video: the TEM run's execution as an MP4 with the model drawn over the
-# truth (5 frames per second at twice real time keeps the test short)
-expect_exit 2 "run --video-speed 0" -- "$bin" run exp1 --out "$work/neg" --video --video-speed 0
-expect_text "the bad speed is named" "--video-speed 0"
-expect_exit 0 "run --video" -- "$bin" run exp1 --out "$work/run_video" --model tem --frames 12 --video --video-fps 5 --video-speed 2 "${tl[@]}"
-expect_text "run says where the video is" "video: $work/run_video/climb.mp4"
-frames=$(ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=nb_read_frames,width,height -of csv=p=0 "$work/run_video/climb.mp4" 2>/dev/null)
-python3 - "$frames" "$work/run_video/report.json" <<'PY' && pass "climb.mp4 is a 640x480 H.264 video of the whole climb" || fail "climb.mp4: ffprobe says '$frames'"
-import json, sys
-w, h, n = (int(x) for x in sys.argv[1].split(","))
-r = json.load(open(sys.argv[2]))
-sim = r["execution"]["simulated_seconds"]
-# one frame every 2 / 5 = 0.4 simulated seconds from the start, the first
-# included
-assert (w, h) == (640, 480), (w, h)
-assert r["video"]["fps"] == 5 and r["video"]["speed"] == 2, r["video"]
-assert n == r["video"]["frames"] and abs(n - (sim / 0.4 + 1)) <= 2, (n, sim)
-PY
 ls "$work" | grep -q "partial" && fail "a partial output was left behind" || pass "no partial outputs left"
 
 expect_exit 2 "run --frames 0" -- "$bin" run exp1 --out "$work/neg" --frames 0

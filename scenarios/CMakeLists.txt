@@ -15,6 +15,7 @@ add_library(climb_scenarios
   src/run_record.cc
   src/scan_stage.cc
   src/scenario.cc
+  src/search.cc
 )
 target_include_directories(climb_scenarios PUBLIC include PRIVATE src)
 target_link_libraries(climb_scenarios

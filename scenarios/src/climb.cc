@@ -10,6 +10,7 @@
 
 #include "look.h"
 #include "planner/kinematics.h"
+#include "search.h"
 #include "sim/world.h"
 
 namespace climb::scenarios {
@@ -394,6 +395,23 @@ std::string StepReplanner::Impl::PlanTo(
   return "kept: " + first_failure;
 }
 
+namespace {
+
+// what the looks for missing members did, for a failure's reason
+std::string SearchSummary(const std::vector<SearchLookRecord>& searches) {
+  std::vector<std::string> added;
+  for (const SearchLookRecord& r : searches)
+    added.insert(added.end(), r.added.begin(), r.added.end());
+  if (searches.empty())
+    return "no view toward the goal could be reached on the model";
+  return fmt::format("looked toward the goal from the start {} times, added {}",
+                     searches.size(),
+                     added.empty() ? std::string("nothing")
+                                   : fmt::format("{}", fmt::join(added, ", ")));
+}
+
+}  // namespace
+
 ClimbResult Climb(const models::Truss& truth, const models::Truss& model,
                   const models::RobotPlacement& start,
                   const Eigen::Vector3d& goal, double goal_tolerance,
@@ -409,9 +427,30 @@ ClimbResult Climb(const models::Truss& truth, const models::Truss& model,
     result.plan.reason = result.reason;
     return result;
   }
-  result.plan =
-      planner::PlanClimb(result.start.model, result.start.placement, goal,
-                         goal_tolerance, params, options.planner);
+  // the true scene the robot climbs in, the robot at its true start grasp
+  std::optional<sim::World> true_scene;
+  auto true_world = [&]() -> sim::World& {
+    if (!true_scene) {
+      sim::SceneOptions scene = options.scene;
+      scene.robot = params;
+      true_scene.emplace(sim::BuildScene(truth, start, scene), "true scene");
+    }
+    return *true_scene;
+  };
+  auto plan = [&] {
+    result.plan =
+        planner::PlanClimb(result.start.model, result.start.placement, goal,
+                           goal_tolerance, params, options.planner);
+    return result.plan.found;
+  };
+  plan();
+  // no plan on the model: the robot looks for what the model lacks
+  if (!result.plan.found && options.look && options.closed_loop &&
+      !result.plan.statistics.time_limit_reached) {
+    result.searches = internal::LookForMissing(
+        true_world(), truth, &result.start.model, result.start.placement, goal,
+        params, options.planner, *options.look, plan);
+  }
   result.plan_seconds = Seconds(t);
   if (!result.plan.found) {
     result.outcome = "failure";
@@ -422,16 +461,16 @@ ClimbResult Climb(const models::Truss& truth, const models::Truss& model,
     result.reason = result.plan.reason.rfind("no plan", 0) == 0
                         ? result.plan.reason
                         : "no plan: " + result.plan.reason;
+    if (options.look && result.failure_kind == "no plan")
+      result.reason += "; " + SearchSummary(result.searches);
     return result;
   }
 
-  // execute in the TRUE scene, the robot at its true start grasp
+  // execute in the TRUE scene
   t = std::chrono::steady_clock::now();
-  sim::SceneOptions scene = options.scene;
-  scene.robot = params;
-  sim::World world(sim::BuildScene(truth, start, scene), "true scene");
   sim::ExecutionOptions execution = options.execution;
   // the model as the robot corrects it while it climbs (when it looks)
+  sim::World& world = true_world();
   models::Truss corrected = result.start.model;
   std::optional<StepReplanner> replanner;
   std::optional<internal::Looker> looker;

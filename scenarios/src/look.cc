@@ -12,21 +12,6 @@
 namespace climb::scenarios::internal {
 namespace {
 
-// how close to another modelled member's surface, or a modelled linker, a
-// point is that structure's rather than the target's (m): a model's
-// surfaces are good to a few mm, and the target's own points near a linker
-// are few
-constexpr double kOtherMargin = 0.01;
-
-// the camera's pose in its gripper's grasp frame: at the mount, looking
-// along −z_G with the image's x along x_G
-Eigen::Isometry3d MountPose(const Eigen::Vector3d& mount) {
-  Eigen::Isometry3d X_GO = Eigen::Isometry3d::Identity();
-  X_GO.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal();
-  X_GO.translation() = mount;
-  return X_GO;
-}
-
 // the distance of p from the nearest true axis (m)
 double OffsetFromTruth(const models::Truss& truth, const Eigen::Vector3d& p) {
   double best = std::numeric_limits<double>::infinity();
@@ -71,6 +56,44 @@ void AddTargetPoints(const std::vector<Eigen::Vector3f>& in,
 
 }  // namespace
 
+Eigen::Isometry3d MountPose(const Eigen::Vector3d& mount) {
+  Eigen::Isometry3d X_GO = Eigen::Isometry3d::Identity();
+  X_GO.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal();
+  X_GO.translation() = mount;
+  return X_GO;
+}
+
+tem::WeightedPoints TakeFrames(sim::World& world, sensors::Renderer& renderer,
+                               const models::Truss& truth,
+                               const sensors::HandCamera& cam,
+                               const Eigen::Isometry3d& X_WO,
+                               std::uint64_t seed) {
+  sensors::ScanOptions scan;
+  scan.sensor.camera = cam.camera;
+  scan.sensor.noise = cam.noise;
+  scan.sensor.trajectory.type = "poses";
+  scan.sensor.trajectory.poses.assign(static_cast<size_t>(cam.frames), X_WO);
+  scan.sensor.trajectory.frames = cam.frames;
+  scan.seed = seed;
+  scan.masks = true;
+  const models::CameraIntrinsics K = sensors::Intrinsics(cam.camera);
+  // the camera does not move while it takes its frames
+  const Eigen::Isometry3d X_OW = X_WO.inverse();
+  tem::WeightedPoints points;
+  sensors::Scan(world, renderer, truth, scan, [&](const sensors::ScanFrame& f) {
+    models::DepthImage depth = f.depth;
+    if (f.mask) sensors::DropRobotPixels(*f.mask, &depth);
+    for (const Eigen::Vector3f& p : tem::BackProject(
+             depth, K, f.X_WO, cam.camera.min_range, cam.camera.max_range)) {
+      const double z = (X_OW * p.cast<double>()).z();
+      points.points.push_back(p);
+      points.sigma.push_back(
+          static_cast<float>(sensors::AxialSigma(cam.noise, K, z, 0.0)));
+    }
+  });
+  return points;
+}
+
 Looker::Looker(sim::World& world, const models::Truss& truth,
                models::Truss* model, const planner::PlanResult& plan,
                StepReplanner* replanner, const LookOptions& options)
@@ -84,31 +107,11 @@ Looker::Looker(sim::World& world, const models::Truss& truth,
 tem::WeightedPoints Looker::Look(size_t index, sim::World& world, int swing,
                                  LookRecord* record) {
   const sensors::HandCamera& cam = options_.camera;
-  sensors::ScanOptions scan;
-  scan.sensor.camera = cam.camera;
-  scan.sensor.noise = cam.noise;
-  scan.sensor.trajectory.type = "poses";
   const Eigen::Isometry3d X_WO = world.GraspPose(swing) * MountPose(cam.mount);
-  scan.sensor.trajectory.poses.assign(static_cast<size_t>(cam.frames), X_WO);
-  scan.sensor.trajectory.frames = cam.frames;
   // each look its own noise stream: the run's seed mixed with the step
-  scan.seed = options_.seed * 0x9E3779B97F4A7C15ull + index;
-  scan.masks = true;
-  const models::CameraIntrinsics K = sensors::Intrinsics(cam.camera);
-  tem::WeightedPoints points;
-  sensors::Scan(
-      world, renderer_, truth_, scan, [&](const sensors::ScanFrame& f) {
-        models::DepthImage depth = f.depth;
-        if (f.mask) sensors::DropRobotPixels(*f.mask, &depth);
-        for (const Eigen::Vector3f& p :
-             tem::BackProject(depth, K, f.X_WO, cam.camera.min_range,
-                              cam.camera.max_range)) {
-          const double z = (f.X_WO.inverse() * p.cast<double>()).z();
-          points.points.push_back(p);
-          points.sigma.push_back(
-              static_cast<float>(sensors::AxialSigma(cam.noise, K, z, 0.0)));
-        }
-      });
+  tem::WeightedPoints points =
+      TakeFrames(world, renderer_, truth_, cam, X_WO,
+                 options_.seed * 0x9E3779B97F4A7C15ull + index);
   record->frames = cam.frames;
   record->points = points.points.size();
   return points;

@@ -17,6 +17,24 @@
 
 namespace climb::scenarios::internal {
 
+/// How close to another modelled member's surface, or a modelled linker, a
+/// point is that structure's rather than the target's (m): a model's
+/// surfaces are good to a few mm, and the target's own points near a linker
+/// are few.
+constexpr double kOtherMargin = 0.01;
+
+/// The hand camera's pose in its gripper's grasp frame: at `mount`, looking
+/// along −z_G with the image's x along x_G.
+Eigen::Isometry3d MountPose(const Eigen::Vector3d& mount);
+
+/// `camera.frames` frames of the hand camera at X_WO in the true scene
+/// (robot pixels dropped), back-projected, each point with its axial σ.
+tem::WeightedPoints TakeFrames(sim::World& world, sensors::Renderer& renderer,
+                               const models::Truss& truth,
+                               const sensors::HandCamera& camera,
+                               const Eigen::Isometry3d& X_WO,
+                               std::uint64_t seed);
+
 /// Renders the swing gripper's camera in the true scene, refits the target
 /// member of `model` (which `replanner` plans on) and re-plans the
 /// approach. `truth` is read only to record the offsets against it.

@@ -229,6 +229,11 @@ PlanRecord PlanRecordOf(const ClimbResult& climb) {
   p.graph_edges = st.graph_edges;
   p.edges_failed = st.edges_failed;
   p.file = "plan.json";
+  for (const SearchLookRecord& r : climb.searches) {
+    p.searches.push_back(
+        {r.view, std::vector<double>(r.q.data(), r.q.data() + 5), r.frames,
+         static_cast<int>(r.points), r.added, r.note, r.seconds});
+  }
   return p;
 }
 
@@ -288,6 +293,19 @@ void RecordClimb(const ClimbResult& climb, RunRecord* record) {
 
 // the one-line summaries of planning and execution
 void ReportClimb(const ClimbResult& climb, RunObserver& observer) {
+  if (!climb.searches.empty()) {
+    double seconds = 0;
+    for (const SearchLookRecord& r : climb.searches) seconds += r.seconds;
+    const std::vector<std::string>& added = climb.searches.back().added;
+    observer.OnStageEnd(
+        "search", seconds,
+        fmt::format("  searched {} views toward the goal (no plan on the "
+                    "model), added {} in {:.2f} s\n",
+                    climb.searches.size(),
+                    added.empty() ? std::string("nothing")
+                                  : fmt::format("{}", fmt::join(added, ", ")),
+                    seconds));
+  }
   if (climb.plan.found) {
     observer.OnStageEnd(
         "plan", climb.plan_seconds,

@@ -51,9 +51,10 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ModelQuality, members, recall, precision,
                                    mean_axis_angle, mean_radius_error,
                                    mean_axis_offset, max_axis_offset,
                                    null_reasons)
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(PlanRecord, found, reason, steps, grasps,
-                                   seconds, ompl_calls, graph_nodes,
-                                   graph_edges, edges_failed, file)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(SearchLookStepRecord, view, q, frames,
+                                   points, added, note, seconds)
+void to_json(json& j, const PlanRecord& p);
+void from_json(const json& j, PlanRecord& p);
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(LookStepRecord, member, frames, points,
                                    surface_points, refitted, why, offset_before,
                                    offset_after, seconds, replan)
@@ -76,6 +77,35 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(VideoRecord, file, frames, fps, speed,
                                    overlay)
 
 // ------------------------------------------- the parts laid out by hand --
+
+// the plan, with the looks for missing members when there were any
+void to_json(json& j, const PlanRecord& p) {
+  j = {{"found", p.found},
+       {"reason", p.reason},
+       {"steps", p.steps},
+       {"grasps", p.grasps},
+       {"seconds", p.seconds},
+       {"ompl_calls", p.ompl_calls},
+       {"graph_nodes", p.graph_nodes},
+       {"graph_edges", p.graph_edges},
+       {"edges_failed", p.edges_failed},
+       {"file", p.file}};
+  if (!p.searches.empty()) j["searches"] = p.searches;
+}
+void from_json(const json& j, PlanRecord& p) {
+  j.at("found").get_to(p.found);
+  j.at("reason").get_to(p.reason);
+  j.at("steps").get_to(p.steps);
+  j.at("grasps").get_to(p.grasps);
+  j.at("seconds").get_to(p.seconds);
+  j.at("ompl_calls").get_to(p.ompl_calls);
+  j.at("graph_nodes").get_to(p.graph_nodes);
+  j.at("graph_edges").get_to(p.graph_edges);
+  j.at("edges_failed").get_to(p.edges_failed);
+  j.at("file").get_to(p.file);
+  // absent from the records of climbsims before it, and without searches
+  if (j.contains("searches")) j.at("searches").get_to(p.searches);
+}
 
 // a step, with its look when there was one
 void to_json(json& j, const ExecutedStepRecord& s) {

@@ -327,5 +327,46 @@ TEST_F(Exp1Climb, LookingBeforeAGraspCorrectsAMemberModelled30mmOff) {
   EXPECT_NEAR(r.looks[first_transfer].offset_before, 0.03, 0.001);
 }
 
+TEST(LookForMissing, AMemberDeletedFromTheModelIsRefoundByLooking) {
+  // two level poles 0.4 m apart, one above the other, the robot on the
+  // lower, the goal on the upper, which the model lacks: no plan on the
+  // model. The robot turns its free gripper's camera toward the goal from
+  // its start, models the pole it sees, plans on that and climbs over
+  planner::SeedOmpl(1);
+  models::Truss truth;
+  truth.members.push_back({"p0", {-0.6, 0, 1.2}, {0.6, 0, 1.2}, 0.025});
+  truth.members.push_back({"p1", {-0.6, 0, 1.6}, {0.6, 0, 1.6}, 0.025});
+  models::Truss model = truth;
+  model.members.pop_back();
+  models::RobotPlacement start;
+  start.member = "p0";
+  start.s = 0.6;
+  start.angle = M_PI / 2;  // the straight robot out level, not toward p1
+  start.gripper = 1;
+  const Eigen::Vector3d goal(0, 0, 1.6);
+  ClimbOptions options;
+  options.planner.motion.planning_time = 30;  // the check budgets end calls
+  options.look.emplace().seed = 2;
+  const ClimbResult r = Climb(truth, model, start, goal, 0.15, {}, options);
+  ASSERT_FALSE(r.searches.empty()) << r.reason;
+  ASSERT_TRUE(r.plan.found) << r.reason;
+  // the member the looks added lies on p1's axis: within 5 mm (the stereo
+  // camera's σ at 30 cm is ~1.7 mm; the fit averages thousands of points)
+  // and within 2 degrees of level
+  const models::Member* added = nullptr;
+  for (const SearchLookRecord& s : r.searches) {
+    for (const std::string& id : s.added) {
+      const models::Member& m = r.start.model.MemberById(id);
+      if (models::DistanceToAxis(m.PointAt(0.5 * m.Length()),
+                                 truth.members[1]) < 0.005)
+        added = &m;
+    }
+  }
+  ASSERT_NE(added, nullptr) << "no added member on p1's axis";
+  EXPECT_LT(std::asin(std::abs(added->Direction().z())), 2 * M_PI / 180);
+  EXPECT_NEAR(added->radius, 0.025, 0.003);
+  EXPECT_EQ(r.outcome, "success") << r.reason;
+}
+
 }  // namespace
 }  // namespace climb::scenarios

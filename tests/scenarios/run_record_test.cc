@@ -38,7 +38,12 @@ RunRecord FullRecord() {
   r.failure_reason = "missed grasp at step 3 on member m4: 13 mm";
   r.failure =
       FailureRecord{"missed grasp", 3, std::string("m4"), r.failure_reason};
-  r.plan = PlanRecord{true, "", 8, 9, 0.51, 12, 140, 400, 3, "plan.json"};
+  r.plan = PlanRecord{true, "", 8, 9, 0.51, 12, 140, 400, 3, "plan.json", {}};
+  // the looks for a member the model lacked, before the plan
+  r.plan->searches.push_back(
+      {1, {0.25, -1.5, 2.0, 0.125, 3.0}, 3, 49204, {"m7"}, "", 0.375});
+  r.plan->searches.push_back(
+      {2, {0, 0, 0, 0, 0}, 0, 0, {"m7"}, "g2_finger_a touched m3", 0.5});
   ExecutionRecord e;
   e.success = false;
   e.steps_executed = 3;
@@ -107,6 +112,14 @@ TEST(RunRecord, RoundTripsThroughJson) {
   json old = json::parse(text);
   old["modelling"].erase("held");
   EXPECT_FALSE(ParseRunRecord(old.dump(), "old.json").modelling->held);
+  // the looks before the plan; a record without them reads with none
+  ASSERT_EQ(back.plan->searches.size(), 2u);
+  EXPECT_EQ(back.plan->searches[0].q[4], 3.0);
+  EXPECT_EQ(back.plan->searches[0].added, (std::vector<std::string>{"m7"}));
+  EXPECT_EQ(back.plan->searches[1].note, "g2_finger_a touched m3");
+  json plain = json::parse(text);
+  plain["plan"].erase("searches");
+  EXPECT_TRUE(ParseRunRecord(plain.dump(), "old.json").plan->searches.empty());
   // the look of a step, and none where there was none
   ASSERT_EQ(back.execution->steps.size(), 2u);
   EXPECT_FALSE(back.execution->steps[0].look);

@@ -98,6 +98,20 @@ struct LookRecord {
   double seconds{0};  // wall time: rendering, refitting and re-planning
 };
 
+/// One view the robot took from its start, when no climb could be planned
+/// on its model, to find the members the model lacked.
+struct SearchLookRecord {
+  int view{0};                                         // 1-based
+  models::JointVector q{models::JointVector::Zero()};  // looked from
+  int frames{0};
+  size_t points{0};  // back-projected (robot pixels out)
+  /// The members all looks so far show and the model lacked, modelled
+  /// after this look (a member seen again grows; its id stays).
+  std::vector<std::string> added;
+  std::string note;   // "" or why it did not look (no motion, a touch)
+  double seconds{0};  // wall time: moving, looking, modelling
+};
+
 struct ClimbOptions {
   planner::PlannerOptions planner;
   sim::ExecutionOptions execution;
@@ -164,6 +178,9 @@ struct ClimbResult {
   planner::PlanResult plan;
   std::optional<sim::ExecutionResult> execution;  // when there was a plan
   std::vector<LookRecord> looks;                  // one per look, in order
+  /// The looks for missing members before the plan (LookOptions: when the
+  /// first plan on the model failed), in order.
+  std::vector<SearchLookRecord> searches;
   double plan_seconds{0};
   double execute_seconds{0};  // wall clock, scene compilation included
 };

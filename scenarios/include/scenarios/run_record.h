@@ -72,6 +72,18 @@ struct ModellingRecord {
   std::string ground_from;         // where ground_height came from
 };
 
+/// A look for members the model lacked, before the plan
+/// (scenarios::SearchLookRecord).
+struct SearchLookStepRecord {
+  int view{0};
+  std::vector<double> q;  // the joints looked from (rad)
+  int frames{0};
+  int points{0};
+  std::vector<std::string> added;  // members the looks so far added
+  std::string note;                // "" or why it did not look
+  double seconds{0};
+};
+
 struct PlanRecord {
   bool found{false};
   std::string reason;  // why there is no plan ("" when found)
@@ -83,6 +95,8 @@ struct PlanRecord {
   int graph_edges{0};
   int edges_failed{0};
   std::string file;  // plan.json, relative to the run folder
+  /// The looks for missing members when the first plan failed (online).
+  std::vector<SearchLookStepRecord> searches;
 };
 
 /// What looking before a grasp did (scenarios::LookRecord).

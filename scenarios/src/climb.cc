@@ -29,6 +29,10 @@ constexpr double kLookBand = 0.04;
 // planned s (m): a grasp the correction moved may have come too close to
 // the other gripper or a linker; the planner's candidates are ~0.1 m apart
 const std::vector<double> kLookShifts{0.0, 0.03, -0.03, 0.06, -0.06};
+// How far from its target's modelled axis a planned motion may end and
+// still run when re-planning fails (m): the capture tolerance's radial
+// 10 mm, beyond which the gripper would miss
+constexpr double kMaxMismatch = 0.010;
 
 // The trajectory moved by whole turns of its I joints to start nearest q.
 void ShiftTurns(const models::ClimbotParams& params,
@@ -231,6 +235,7 @@ struct StepReplanner::Impl {
                      const std::string& from_member, std::uint32_t seed,
                      double max_change, const std::vector<double>& shifts,
                      planner::MotionPlanner* planner, sim::ExecutionStep* step);
+  double Mismatch(size_t index, const models::JointVector& q) const;
 };
 
 StepReplanner::StepReplanner(const models::Truss& model,
@@ -392,7 +397,27 @@ std::string StepReplanner::Impl::PlanTo(
         ds == 0 ? std::string() : fmt::format(" (at s {:+.0f} mm)", ds * 1e3),
         m.change);
   }
+  // the planned motion runs unchanged, unless it no longer ends on the
+  // target as the model now has it (a look moved it): then it would miss,
+  // or worse, and the climb stops here with the reason
+  const double off = Mismatch(index, step->trajectory.q.back());
+  if (off > kMaxMismatch) {
+    step->stop = fmt::format(
+        "no motion at step {}: re-planning failed ({}), and the planned "
+        "motion ends {:.1f} mm from {}'s modelled axis",
+        index + 1, first_failure, off * 1e3, p.target.member);
+  }
   return "kept: " + first_failure;
+}
+
+// the distance of the swing gripper's grasp centre at joints q, from the
+// holder's believed pose, to step `index`'s target axis on the model
+double StepReplanner::Impl::Mismatch(size_t index,
+                                     const models::JointVector& q) const {
+  const models::Member& target =
+      model.MemberById(plan.steps[index].target.member);
+  return models::DistanceToAxis(
+      planner::SwingPose(params, holder, X_WH, q).translation(), target);
 }
 
 namespace {

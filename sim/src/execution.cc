@@ -215,6 +215,11 @@ bool ClimbRun::RunStep(size_t k, ExecutionStep step) {
             .count();
   }
   record.swing = step.swing;
+  if (!step.stop.empty()) {
+    Fail("no motion", number, "", step.stop);
+    result_.steps.push_back(record);
+    return false;
+  }
   frame_.step = number;
   frame_.swing = step.swing;
   frame_.target = step.planned_target;
@@ -258,6 +263,12 @@ TrackingSummary ClimbRun::Follow(size_t k, ExecutionStep* step,
   result_.replan_seconds +=
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
           .count();
+  if (!rest.stop.empty()) {
+    Fail("no motion", number, "", rest.stop);
+    TrackingSummary stopped = to_look;
+    stopped.stopped = true;
+    return stopped;
+  }
   rest.trajectory.Validate();
   *step = rest;
   TrackingSummary summary =

@@ -327,23 +327,96 @@ TEST_F(Exp1Climb, LookingBeforeAGraspCorrectsAMemberModelled30mmOff) {
   EXPECT_NEAR(r.looks[first_transfer].offset_before, 0.03, 0.001);
 }
 
-TEST(LookForMissing, AMemberDeletedFromTheModelIsRefoundByLooking) {
-  // two level poles 0.4 m apart, one above the other, the robot on the
-  // lower, the goal on the upper, which the model lacks: no plan on the
-  // model. The robot turns its free gripper's camera toward the goal from
-  // its start, models the pole it sees, plans on that and climbs over
-  planner::SeedOmpl(1);
+// Two level poles 0.4 m apart, one above the other, the robot on the lower
+// (p0), straight out level rather than toward p1; the goal in the middle of
+// p1, one step away.
+struct TwoPoles {
   models::Truss truth;
-  truth.members.push_back({"p0", {-0.6, 0, 1.2}, {0.6, 0, 1.2}, 0.025});
-  truth.members.push_back({"p1", {-0.6, 0, 1.6}, {0.6, 0, 1.6}, 0.025});
+  models::RobotPlacement start;
+  Eigen::Vector3d goal{0, 0, 1.6};
+  TwoPoles() {
+    truth.members.push_back({"p0", {-0.6, 0, 1.2}, {0.6, 0, 1.2}, 0.025});
+    truth.members.push_back({"p1", {-0.6, 0, 1.6}, {0.6, 0, 1.6}, 0.025});
+    start.member = "p0";
+    start.s = 0.6;
+    start.angle = M_PI / 2;
+    start.gripper = 1;
+  }
+};
+
+TEST(StepReplanner, AStepThatNoLongerEndsOnItsTargetStopsWhenItCannotReplan) {
+  // the one step planned onto the true p1; the model the robot re-plans on
+  // has p1 moved off the plan's grasp, and a pole p2 across the way the
+  // robot would swing, which OMPL, with a single check, cannot go around:
+  // re-planning fails. 4 mm off, within the 10 mm capture tolerance, the
+  // planned motion still runs; 30 mm off it would miss: the step stops
+  // with the reason
+  planner::SeedOmpl(1);
+  const TwoPoles t;
+  const planner::PlanResult plan =
+      planner::PlanClimb(t.truth, t.start, t.goal, 0.15);
+  ASSERT_TRUE(plan.found) << plan.reason;
+  ASSERT_EQ(plan.steps.size(), 1u);
+  sim::World world(sim::BuildScene(t.truth, t.start, {}), "test");
+  planner::PlannerOptions budget;
+  budget.motion.max_checks = 1;
+  for (const double off : {0.004, 0.03}) {
+    models::Truss model = t.truth;
+    model.members[1].a.y() += off;
+    model.members[1].b.y() += off;
+    model.members.push_back({"p2", {0, -1.2, 1.4}, {0, -0.1, 1.4}, 0.02});
+    StepReplanner replanner(model, t.start, plan, {}, budget);
+    sim::ExecutionStep step = ExecutionSteps(plan)[0];
+    const std::string said = replanner(0, world, &step);
+    EXPECT_EQ(said.rfind("kept: ", 0), 0u) << said << " / " << step.stop;
+    if (off < 0.010) {
+      EXPECT_TRUE(step.stop.empty()) << step.stop;
+    } else {
+      EXPECT_NE(step.stop.find("ends 30.0 mm from p1's modelled axis"),
+                std::string::npos)
+          << step.stop;
+    }
+  }
+}
+
+TEST(ExecuteClimb, AStepAHookStopsEndsTheClimbBeforeItMoves) {
+  const TwoPoles t;
+  const planner::PlanResult plan =
+      planner::PlanClimb(t.truth, t.start, t.goal, 0.15);
+  ASSERT_TRUE(plan.found) << plan.reason;
+  sim::World world(sim::BuildScene(t.truth, t.start, {}), "test");
+  const models::JointVector q0 = world.JointPositions();
+  sim::ExecutionOptions options;
+  options.before_step = [](size_t, const sim::World&, sim::ExecutionStep* s) {
+    s->stop = "no motion at step 1: a test";
+    return std::string("kept: a test");
+  };
+  const sim::ExecutionResult r = sim::ExecuteClimb(
+      world, t.truth, ExecutionSteps(plan), t.goal, 0.15, {}, options);
+  EXPECT_FALSE(r.success);
+  EXPECT_EQ(r.failure_kind, "no motion");
+  EXPECT_EQ(r.failed_step, 1);
+  EXPECT_EQ(r.reason, "no motion at step 1: a test");
+  ASSERT_EQ(r.steps.size(), 1u);
+  EXPECT_EQ(r.steps[0].replan, "kept: a test");
+  // the swing gripper never left: the joints are where the start put them
+  // (1e-3 rad: the servos hold them against gravity)
+  EXPECT_LT((world.JointPositions() - q0).cwiseAbs().maxCoeff(), 1e-3);
+  EXPECT_TRUE(world.WeldActive(1));
+  EXPECT_FALSE(world.WeldActive(2));
+}
+
+TEST(LookForMissing, AMemberDeletedFromTheModelIsRefoundByLooking) {
+  // p1 missing from the model: no plan on it. The robot turns its free
+  // gripper's camera toward the goal from its start, models the pole it
+  // sees, plans on that and climbs over
+  planner::SeedOmpl(1);
+  const TwoPoles t;
+  const models::Truss& truth = t.truth;
   models::Truss model = truth;
   model.members.pop_back();
-  models::RobotPlacement start;
-  start.member = "p0";
-  start.s = 0.6;
-  start.angle = M_PI / 2;  // the straight robot out level, not toward p1
-  start.gripper = 1;
-  const Eigen::Vector3d goal(0, 0, 1.6);
+  const models::RobotPlacement& start = t.start;
+  const Eigen::Vector3d& goal = t.goal;
   ClimbOptions options;
   options.planner.motion.planning_time = 30;  // the check budgets end calls
   options.look.emplace().seed = 2;

@@ -105,6 +105,10 @@ struct ExecutionStep {
   /// Waypoint of `trajectory` where the final approach starts (see
   /// ExecutionOptions::before_approach); −1 for none.
   int approach_start{-1};
+  /// Set by a hook (before_step, before_approach) that finds the step can
+  /// no longer run as planned: the climb ends there, before the robot moves
+  /// on, as a "no motion" failure with this reason.
+  std::string stop;
 };
 
 struct StepRecord {
@@ -123,7 +127,8 @@ struct StepRecord {
 struct ExecutionResult {
   bool success{false};
   /// "" on success, else "missed grasp", "collision", "tracking error",
-  /// "joint limit" or "goal not reached".
+  /// "joint limit", "no motion" (ExecutionStep::stop) or "goal not
+  /// reached".
   std::string failure_kind;
   int failed_step{-1};            // 1-based step of the failure, −1 if none
   std::string failure_member;     // the member involved, if any

@@ -33,6 +33,10 @@ const std::vector<double> kLookShifts{0.0, 0.03, -0.03, 0.06, -0.06};
 // still run when re-planning fails (m): the capture tolerance's radial
 // 10 mm, beyond which the gripper would miss
 constexpr double kMaxMismatch = 0.010;
+// How far the measured joints may lie from a planned motion's start for it
+// to run (rad): sim::ExecutionOptions::max_tracking_error's default, which
+// a larger jump exceeds at once
+constexpr double kMaxStartJump = 0.1;
 
 // The trajectory moved by whole turns of its I joints to start nearest q.
 void ShiftTurns(const models::ClimbotParams& params,
@@ -397,11 +401,18 @@ std::string StepReplanner::Impl::PlanTo(
         ds == 0 ? std::string() : fmt::format(" (at s {:+.0f} mm)", ds * 1e3),
         m.change);
   }
-  // the planned motion runs unchanged, unless it no longer ends on the
-  // target as the model now has it (a look moved it): then it would miss,
-  // or worse, and the climb stops here with the reason
+  // the planned motion runs unchanged, unless it no longer starts where
+  // the robot is (the servos would jump) or no longer ends on the target as
+  // the model now has it (a look moved it: it would miss, or worse); then
+  // the climb stops here with the reason
+  const double jump = (step->trajectory.q.front() - q).cwiseAbs().maxCoeff();
   const double off = Mismatch(index, step->trajectory.q.back());
-  if (off > kMaxMismatch) {
+  if (jump > kMaxStartJump) {
+    step->stop = fmt::format(
+        "no motion at step {}: re-planning failed ({}), and the planned "
+        "motion starts {:.2f} rad from the measured joints",
+        index + 1, first_failure, jump);
+  } else if (off > kMaxMismatch) {
     step->stop = fmt::format(
         "no motion at step {}: re-planning failed ({}), and the planned "
         "motion ends {:.1f} mm from {}'s modelled axis",

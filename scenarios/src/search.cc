@@ -160,6 +160,8 @@ std::vector<SearchLookRecord> LookForMissing(
   motion_options.approach_distance = 0;
   motion_options.retreat_distance = 0;
   sensors::Renderer renderer(world);
+  // the servos carry the arm's weight, as they do when the climb runs
+  world.SetGravityCompensation(true);
   planner::StepRequest request;
   request.base = holder;
   request.X_WB = X_WH;

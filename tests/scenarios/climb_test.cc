@@ -344,13 +344,14 @@ struct TwoPoles {
   }
 };
 
-TEST(StepReplanner, AStepThatNoLongerEndsOnItsTargetStopsWhenItCannotReplan) {
+TEST(StepReplanner, AStepThatNoLongerFitsStopsWhenItCannotReplan) {
   // the one step planned onto the true p1; the model the robot re-plans on
   // has p1 moved off the plan's grasp, and a pole p2 across the way the
   // robot would swing, which OMPL, with a single check, cannot go around:
   // re-planning fails. 4 mm off, within the 10 mm capture tolerance, the
-  // planned motion still runs; 30 mm off it would miss: the step stops
-  // with the reason
+  // planned motion still runs; 30 mm off it would miss, and with the
+  // joints 0.2 rad from its start (beyond the 0.1 rad tracking limit) the
+  // servos would jump: then the step stops with the reason
   planner::SeedOmpl(1);
   const TwoPoles t;
   const planner::PlanResult plan =
@@ -360,21 +361,29 @@ TEST(StepReplanner, AStepThatNoLongerEndsOnItsTargetStopsWhenItCannotReplan) {
   sim::World world(sim::BuildScene(t.truth, t.start, {}), "test");
   planner::PlannerOptions budget;
   budget.motion.max_checks = 1;
-  for (const double off : {0.004, 0.03}) {
+  struct Case {
+    double off, jump;
+    std::string stop;
+  };
+  for (const Case& c :
+       {Case{0.004, 0, ""},
+        Case{0.03, 0, "ends 30.0 mm from p1's modelled axis"},
+        Case{0.004, 0.2, "starts 0.20 rad from the measured joints"}}) {
     models::Truss model = t.truth;
-    model.members[1].a.y() += off;
-    model.members[1].b.y() += off;
+    model.members[1].a.y() += c.off;
+    model.members[1].b.y() += c.off;
     model.members.push_back({"p2", {0, -1.2, 1.4}, {0, -0.1, 1.4}, 0.02});
+    models::JointVector q = plan.steps[0].q.front();
+    q[2] += c.jump;
+    world.SetJointPositions(q);
     StepReplanner replanner(model, t.start, plan, {}, budget);
     sim::ExecutionStep step = ExecutionSteps(plan)[0];
     const std::string said = replanner(0, world, &step);
     EXPECT_EQ(said.rfind("kept: ", 0), 0u) << said << " / " << step.stop;
-    if (off < 0.010) {
+    if (c.stop.empty()) {
       EXPECT_TRUE(step.stop.empty()) << step.stop;
     } else {
-      EXPECT_NE(step.stop.find("ends 30.0 mm from p1's modelled axis"),
-                std::string::npos)
-          << step.stop;
+      EXPECT_NE(step.stop.find(c.stop), std::string::npos) << step.stop;
     }
   }
 }

@@ -249,12 +249,8 @@ StepReplanner::StepReplanner(const models::Truss& model,
                              const planner::PlannerOptions& options)
     : impl_(std::make_unique<Impl>(model, plan, params, options)) {
   // the start as the planner saw it: the robot straight on its grasp
-  const Eigen::Isometry3d X_WG1 = sim::PlacementPose(model, start, params);
   impl_->holder = start.gripper;
-  impl_->X_WH =
-      start.gripper == 1
-          ? X_WG1
-          : planner::SwingPose(params, 1, X_WG1, models::JointVector::Zero());
+  impl_->X_WH = internal::BelievedStartPose(model, start, params);
   impl_->held = start.member;
 }
 
@@ -446,6 +442,45 @@ std::string SearchSummary(const std::vector<SearchLookRecord>& searches) {
                                    : fmt::format("{}", fmt::join(added, ", ")));
 }
 
+// executes result->plan in `world`, the true scene, closed loop (and
+// looking) as `options` say; the execution and outcome into *result
+void ExecuteOnTruth(sim::World& world, const models::Truss& truth,
+                    const Eigen::Vector3d& goal, double goal_tolerance,
+                    const models::ClimbotParams& params,
+                    const ClimbOptions& options, ClimbResult* result) {
+  sim::ExecutionOptions execution = options.execution;
+  // the model as the robot corrects it while it climbs (when it looks)
+  models::Truss corrected = result->start.model;
+  std::optional<StepReplanner> replanner;
+  std::optional<internal::Looker> looker;
+  if (options.closed_loop) {
+    replanner.emplace(corrected, result->start.placement, result->plan, params,
+                      options.planner);
+    execution.before_step = [&replanner](size_t index, const sim::World& w,
+                                         sim::ExecutionStep* step) {
+      return (*replanner)(index, w, step);
+    };
+    if (options.look) {
+      looker.emplace(world, truth, &corrected, result->plan, &*replanner,
+                     *options.look);
+      execution.before_approach = [&looker](size_t index, sim::World& w,
+                                            sim::ExecutionStep* rest) {
+        return (*looker)(index, w, rest);
+      };
+    }
+  }
+  result->execution =
+      sim::ExecuteClimb(world, truth, ExecutionSteps(result->plan), goal,
+                        goal_tolerance, params, execution);
+  if (looker) result->looks = looker->records();
+  const sim::ExecutionResult& e = *result->execution;
+  result->outcome = e.success ? "success" : "failure";
+  result->failure_kind = e.failure_kind;
+  result->failed_step = e.failed_step;
+  result->failure_member = e.failure_member;
+  result->reason = e.reason;
+}
+
 }  // namespace
 
 ClimbResult Climb(const models::Truss& truth, const models::Truss& model,
@@ -504,39 +539,9 @@ ClimbResult Climb(const models::Truss& truth, const models::Truss& model,
 
   // execute in the TRUE scene
   t = std::chrono::steady_clock::now();
-  sim::ExecutionOptions execution = options.execution;
-  // the model as the robot corrects it while it climbs (when it looks)
-  sim::World& world = true_world();
-  models::Truss corrected = result.start.model;
-  std::optional<StepReplanner> replanner;
-  std::optional<internal::Looker> looker;
-  if (options.closed_loop) {
-    replanner.emplace(corrected, result.start.placement, result.plan, params,
-                      options.planner);
-    execution.before_step = [&replanner](size_t index, const sim::World& w,
-                                         sim::ExecutionStep* step) {
-      return (*replanner)(index, w, step);
-    };
-    if (options.look) {
-      looker.emplace(world, truth, &corrected, result.plan, &*replanner,
-                     *options.look);
-      execution.before_approach = [&looker](size_t index, sim::World& w,
-                                            sim::ExecutionStep* rest) {
-        return (*looker)(index, w, rest);
-      };
-    }
-  }
-  result.execution =
-      sim::ExecuteClimb(world, truth, ExecutionSteps(result.plan), goal,
-                        goal_tolerance, params, execution);
-  if (looker) result.looks = looker->records();
+  ExecuteOnTruth(true_world(), truth, goal, goal_tolerance, params, options,
+                 &result);
   result.execute_seconds = Seconds(t);
-  const sim::ExecutionResult& e = *result.execution;
-  result.outcome = e.success ? "success" : "failure";
-  result.failure_kind = e.failure_kind;
-  result.failed_step = e.failed_step;
-  result.failure_member = e.failure_member;
-  result.reason = e.reason;
   return result;
 }
 

@@ -96,7 +96,38 @@ std::string Drive(sim::World& world, int holder,
   return touched;
 }
 
+// drives the robot along `there` in the true scene, takes the camera's
+// frames unless it touched something, and drives back the way it came
+// (which the robot has driven); the frames' points onto *seen
+void DriveAndLook(sim::World& world, sensors::Renderer& renderer,
+                  const models::Truss& truth, int holder,
+                  const sim::JointTrajectory& there,
+                  const sensors::HandCamera& camera, std::uint64_t seed,
+                  SearchLookRecord* r, std::vector<Eigen::Vector3f>* seen) {
+  r->note = Drive(world, holder, there);
+  if (r->note.empty()) {
+    const Eigen::Isometry3d X_WO =
+        world.GraspPose(3 - holder) * MountPose(camera.mount);
+    const tem::WeightedPoints look =
+        TakeFrames(world, renderer, truth, camera, X_WO, seed);
+    r->frames = camera.frames;
+    r->points = look.points.size();
+    seen->insert(seen->end(), look.points.begin(), look.points.end());
+  }
+  const std::string back = Drive(world, holder, Reversed(there));
+  if (!back.empty()) r->note += (r->note.empty() ? "" : "; ") + back;
+}
+
 }  // namespace
+
+Eigen::Isometry3d BelievedStartPose(const models::Truss& model,
+                                    const models::RobotPlacement& start,
+                                    const models::ClimbotParams& params) {
+  const Eigen::Isometry3d X_WG1 = sim::PlacementPose(model, start, params);
+  return start.gripper == 1 ? X_WG1
+                            : planner::SwingPose(params, 1, X_WG1,
+                                                 models::JointVector::Zero());
+}
 
 std::vector<SearchView> SearchViews(const models::ClimbotParams& params,
                                     int holder, const Eigen::Isometry3d& X_WH,
@@ -148,13 +179,7 @@ std::vector<SearchLookRecord> LookForMissing(
     const models::ClimbotParams& params, const planner::PlannerOptions& plan,
     const LookOptions& options, const std::function<bool()>& replan) {
   const int holder = start.gripper;
-  const int swing = 3 - holder;
-  // the holder as the planner believes it: the robot straight on its grasp
-  const Eigen::Isometry3d X_WG1 = sim::PlacementPose(*model, start, params);
-  const Eigen::Isometry3d X_WH =
-      holder == 1
-          ? X_WG1
-          : planner::SwingPose(params, 1, X_WG1, models::JointVector::Zero());
+  const Eigen::Isometry3d X_WH = BelievedStartPose(*model, start, params);
   // free motions: nothing held by the swing gripper, nothing to approach
   planner::MotionOptions motion_options = plan.motion;
   motion_options.approach_distance = 0;
@@ -189,21 +214,8 @@ std::vector<SearchLookRecord> LookForMissing(
     if (!m.found) {
       r.note = "no motion there on the model: " + m.failure;
     } else {
-      const sim::JointTrajectory there{m.t, m.q};
-      r.note = Drive(world, holder, there);
-      if (r.note.empty()) {
-        const Eigen::Isometry3d X_WO =
-            world.GraspPose(swing) * MountPose(options.camera.mount);
-        const tem::WeightedPoints look =
-            TakeFrames(world, renderer, truth, options.camera, X_WO,
-                       options.seed * 0x9E3779B97F4A7C15ull + 1000 + k);
-        r.frames = options.camera.frames;
-        r.points = look.points.size();
-        seen.insert(seen.end(), look.points.begin(), look.points.end());
-      }
-      // back to the start along the way it came, which the robot has driven
-      const std::string back = Drive(world, holder, Reversed(there));
-      if (!back.empty()) r.note += (r.note.empty() ? "" : "; ") + back;
+      DriveAndLook(world, renderer, truth, holder, {m.t, m.q}, options.camera,
+                   options.seed * 0x9E3779B97F4A7C15ull + 1000 + k, &r, &seen);
     }
     if (r.points > 0) {
       *model = before;

@@ -17,6 +17,12 @@
 
 namespace climb::scenarios::internal {
 
+/// The pose of the gripper holding at `start` as the planner believes it:
+/// the robot straight on that grasp of `model`.
+Eigen::Isometry3d BelievedStartPose(const models::Truss& model,
+                                    const models::RobotPlacement& start,
+                                    const models::ClimbotParams& params);
+
 /// A view to look from: the joints, and the point the camera looks at (its
 /// optical axis at mid-range).
 struct SearchView {

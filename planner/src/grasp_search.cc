@@ -52,6 +52,11 @@ BaseKey BaseKeyOf(const Hold& h, int base) {
                  std::llround(WrapAngle(h.angle) * 1e9)};
 }
 
+// a start grasp's slot in start_links_ and start_z_: its gripper − 1
+size_t StartSlot(const Hold& h) {
+  return static_cast<size_t>(-h.candidate - 1);
+}
+
 Grasp ToGrasp(const models::Truss& truss, const Hold& h, int gripper) {
   return {gripper, truss.members[h.member].id, h.s, WrapAngle(h.angle)};
 }
@@ -85,21 +90,58 @@ GraspSearch::GraspSearch(const models::Truss& truss,
                          const PlannerOptions& options)
     : t0_(Clock::now()),
       truss_(truss),
-      start_(start),
       goal_(goal),
       goal_tolerance_(goal_tolerance),
       params_(params),
       options_(options) {
-  options.Validate();
-  models::RequireField(goal_tolerance > 0 && std::isfinite(goal_tolerance),
-                       kScope, "goal_tolerance", goal_tolerance,
-                       "a positive number of metres");
+  CheckProblem();
   stats_.seed = options.seed;
   // the start: one gripper holds, the robot straight (throws on a bad start)
-  const Eigen::Isometry3d X_WG1_start =
-      sim::PlacementPose(truss, start, params);
-  start_member_ = *truss.FindMember(start.member);
-  root_.hold[start.gripper - 1] = StartHold(X_WG1_start);
+  root_base_ = start.gripper;
+  root_.hold[start.gripper - 1] = StartHold(start);
+  start_z_[start.gripper - 1] =
+      models::GraspFrame(truss.MemberById(start.member), start.s, start.angle)
+          .linear()
+          .col(2);
+}
+
+GraspSearch::GraspSearch(const models::Truss& truss, const HeldStart& start,
+                         const Eigen::Vector3d& goal, double goal_tolerance,
+                         const models::ClimbotParams& params,
+                         const PlannerOptions& options)
+    : t0_(Clock::now()),
+      truss_(truss),
+      goal_(goal),
+      goal_tolerance_(goal_tolerance),
+      params_(params),
+      options_(options) {
+  CheckProblem();
+  stats_.seed = options.seed;
+  models::RequireField(start.base == 1 || start.base == 2, kScope, "start.base",
+                       start.base, "gripper 1 or 2");
+  if (!start.q.allFinite() || !start.X_WB.matrix().allFinite())
+    throw std::invalid_argument(
+        "planner: the held start's joints or base pose are not finite");
+  // the I joints in (−π, π], where the search plans them
+  root_.q = start.q;
+  for (int j = 0; j < 5; ++j)
+    if (!params.limits[j].limited) root_.q[j] = WrapAngle(root_.q[j]);
+  root_base_ = start.base;
+  const int other = 3 - start.base;
+  root_.hold[start.base - 1] =
+      HeldHold(start.base, start.members[start.base - 1], start.X_WB);
+  root_.hold[other - 1] =
+      HeldHold(other, start.members[other - 1],
+               SwingPose(params, start.base, start.X_WB, root_.q));
+  for (int g = 0; g < 2; ++g) start_z_[g] = root_.hold[g].X_WG.linear().col(2);
+}
+
+// the options and the goal tolerance (throws std::invalid_argument)
+void GraspSearch::CheckProblem() const {
+  options_.Validate();
+  models::RequireField(goal_tolerance_ > 0 && std::isfinite(goal_tolerance_),
+                       kScope, "goal_tolerance", goal_tolerance_,
+                       "a positive number of metres");
 }
 
 PlanResult GraspSearch::Run() {
@@ -119,9 +161,10 @@ PlanResult GraspSearch::Run() {
   stats_.search_seconds = Seconds(t0_) - stats_.candidates_seconds;
   if (!solved) return Finish(reason);
 
-  // the plan: the start grasp, then each step's target
-  result_.grasps.push_back(
-      ToGrasp(truss_, root_.hold[start_.gripper - 1], start_.gripper));
+  // the plan: the first step's base grasp (the start grasp of a
+  // one-gripper start), then each step's target
+  const int first = path.empty() ? root_base_ : 3 - edges_[path.front()].swing;
+  result_.grasps.push_back(ToGrasp(truss_, root_.hold[first - 1], first));
   for (const int eid : path) {
     result_.steps.push_back(edges_[eid].step);
     result_.grasps.push_back(edges_[eid].step.target);
@@ -136,18 +179,55 @@ PlanResult GraspSearch::Finish(std::string reason) {
   return result_;
 }
 
-// the start grasp, gripper 1 at X_WG1_start and the robot straight
-Hold GraspSearch::StartHold(const Eigen::Isometry3d& X_WG1_start) const {
+// the start grasp of a one-gripper start, the robot straight (throws for a
+// start that does not fit the truss)
+Hold GraspSearch::StartHold(const models::RobotPlacement& start) const {
+  const Eigen::Isometry3d X_WG1 = sim::PlacementPose(truss_, start, params_);
   Hold h0;
   h0.holding = true;
-  h0.member = start_member_;
-  h0.s = start_.s;
-  h0.angle = start_.angle;
-  h0.p_WG = truss_.members[start_member_].PointAt(start_.s);
-  h0.X_WG = start_.gripper == 1
-                ? X_WG1_start
-                : X_WG1_start * models::ForwardKinematics(params_, root_.q);
+  h0.candidate = -start.gripper;
+  h0.member = *truss_.FindMember(start.member);
+  h0.s = start.s;
+  h0.angle = start.angle;
+  h0.p_WG = truss_.members[h0.member].PointAt(start.s);
+  h0.X_WG = start.gripper == 1
+                ? X_WG1
+                : X_WG1 * models::ForwardKinematics(params_, root_.q);
   return h0;
+}
+
+// a start grasp of a held start: gripper `gripper` at X_WG on `member`,
+// where along it and at which angle read from the pose (throws when the
+// truss has no such member or the grasp centre is off its axis)
+Hold GraspSearch::HeldHold(int gripper, const std::string& member,
+                           const Eigen::Isometry3d& X_WG) const {
+  const std::optional<size_t> index = truss_.FindMember(member);
+  if (!index) {
+    throw std::invalid_argument(fmt::format(
+        "planner: gripper {} holds '{}', which the truss does not have",
+        gripper, member));
+  }
+  const models::Member& m = truss_.members[*index];
+  Hold h;
+  h.holding = true;
+  h.candidate = -gripper;
+  h.member = *index;
+  const double offset = models::DistanceToAxis(X_WG.translation(), m, &h.s);
+  if (offset > kMaxHeldOffset) {
+    throw std::invalid_argument(fmt::format(
+        "planner: gripper {}'s grasp centre is {:.0f} mm from the axis of {}, "
+        "which it holds (at most {:.0f} mm)",
+        gripper, offset * 1e3, member, kMaxHeldOffset * 1e3));
+  }
+  // the angle of the jaws' approach axis z around the member
+  const Eigen::Vector3d axis = m.Direction();
+  const Eigen::Vector3d e0 = models::ReferencePerpendicular(axis);
+  const Eigen::Vector3d z = X_WG.linear().col(2);
+  h.angle = std::atan2(z.dot(axis.cross(e0)), z.dot(e0));
+  h.flipped = X_WG.linear().col(0).dot(axis) < 0;
+  h.p_WG = X_WG.translation();
+  h.X_WG = X_WG;
+  return h;
 }
 
 // ------------------------------------------------------------ heuristic --
@@ -165,27 +245,28 @@ bool GraspSearch::BuildHeuristic(std::string* reason) {
   }
   LinkCandidates();
   CountHops();
-  // the candidates one step may join from the start grasp, then the hops
+  // the candidates one step may join from each start grasp, then the hops
   // over orientations as well
-  const Hold& h0 = root_.hold[start_.gripper - 1];
-  const Eigen::Vector3d start_axis = truss_.members[start_member_].Direction();
-  for (size_t j = 0; j < cands.size(); ++j) {
-    if (MayReachEither(nullptr, h0.p_WG, start_axis, cands[j]))
-      start_links_.push_back(static_cast<int>(j));
+  std::vector<std::string> held;
+  for (const Hold& h : root_.hold) {
+    if (!h.holding) continue;
+    const models::Member& m = truss_.members[h.member];
+    held.push_back(m.id);
+    for (size_t j = 0; j < cands.size(); ++j) {
+      if (MayReachEither(nullptr, h.p_WG, m.Direction(), cands[j]))
+        start_links_[StartSlot(h)].push_back(static_cast<int>(j));
+    }
   }
   turns_.emplace(truss_, cands, links_, hops_, chain_);
   stats_.candidates_seconds = Seconds(t0_);
-  start_z_ =
-      models::GraspFrame(truss_.members[start_member_], start_.s, start_.angle)
-          .linear()
-          .col(2);
   if (Heuristic(root_.hold, 0) != kUnreachable) return true;
   *reason = fmt::format(
       "goal unreachable from any member: no chain of graspable positions, "
       "each within one step of the chain's reach (shoulder to wrist "
       "{:.3f}-{:.3f} m, at most {:.3f} m grasp to grasp) of the last, links "
       "the start on {} to the goal",
-      chain_.r_min, chain_.r_max, params_.StraightLength(), start_.member);
+      chain_.r_min, chain_.r_max, params_.StraightLength(),
+      fmt::join(held, " and "));
   return false;
 }
 
@@ -276,7 +357,7 @@ int GraspSearch::HopsFrom(const Hold& h) const {
   if (h.candidate >= 0) return hops_[h.candidate];
   if ((h.p_WG - goal_).norm() <= goal_tolerance_) return 0;
   int best = kUnreachable;
-  for (const int j : start_links_)
+  for (const int j : start_links_[StartSlot(h)])
     if (hops_[j] != kUnreachable) best = std::min(best, hops_[j] + 1);
   return best;
 }
@@ -288,7 +369,8 @@ int GraspSearch::TurnsFrom(const Hold& h) const {
   if (by_position == kUnreachable) return kUnreachable;
   const int by_turn = h.candidate >= 0
                           ? turns_->From(h.candidate, h.angle)
-                          : turns_->FromPose(h.p_WG, start_z_, start_links_);
+                          : turns_->FromPose(h.p_WG, start_z_[StartSlot(h)],
+                                             start_links_[StartSlot(h)]);
   // no route over the sampled orientations: the position's count, made
   // worse (the sampling may have missed one)
   if (by_turn == kUnreachable) return by_position + kNoTurnPenalty;
@@ -369,8 +451,9 @@ std::vector<GraspSearch::Target> GraspSearch::TargetsFor(
     const Hold& base_hold, int base, const Eigen::Isometry3d& X_WB) const {
   const std::vector<GraspCandidate>& cands = found_.candidates;
   std::vector<Target> out;
-  const std::vector<int>& near =
-      base_hold.candidate >= 0 ? links_[base_hold.candidate] : start_links_;
+  const std::vector<int>& near = base_hold.candidate >= 0
+                                     ? links_[base_hold.candidate]
+                                     : start_links_[StartSlot(base_hold)];
   for (const int c : near) {
     // a target from which the goal is out of reach cannot be on a plan
     if (hops_[c] == kUnreachable) continue;
@@ -520,14 +603,19 @@ void GraspSearch::AddEdge(int from, int to, int swing, double cost) {
 
 // ---------------------------------------------------------- lazy search --
 
-// the start must be free of contacts
+// the start must be free of contacts, but for each holding gripper's on
+// its own member
 bool GraspSearch::StartValid(std::string* reason) {
   std::string why;
+  const Hold& other = root_.hold[2 - root_base_];
   StepRequest r;
-  r.base = start_.gripper;
-  r.X_WB = root_.hold[start_.gripper - 1].X_WG;
-  r.base_member = start_.member;
-  r.target_member = start_.member;
+  r.base = root_base_;
+  r.X_WB = root_.hold[root_base_ - 1].X_WG;
+  r.base_member = truss_.members[root_.hold[root_base_ - 1].member].id;
+  r.from_member = other.holding ? truss_.members[other.member].id : "";
+  r.target_member = r.base_member;
+  r.q_start = root_.q;
+  r.q_goal = root_.q;
   if (motion_->Valid(r, root_.q, &why)) return true;
   *reason = "the start configuration is in collision: " + why;
   return false;

@@ -26,7 +26,7 @@ namespace climb::planner::internal {
 /// What one gripper does at a node of the search.
 struct Hold {
   bool holding{false};
-  int candidate{-1};  // −1 for the start grasp
+  int candidate{-1};  // −g for a start grasp of gripper g (StartSlot)
   size_t member{0};
   double s{0};
   double angle{0};
@@ -86,6 +86,12 @@ class GraspSearch {
               const Eigen::Vector3d& goal, double goal_tolerance,
               const models::ClimbotParams& params,
               const PlannerOptions& options);
+  /// The same from both grippers holding (PlanClimbFrom); throws for a
+  /// start that does not fit the truss. Keeps no reference to `start`.
+  GraspSearch(const models::Truss& truss, const HeldStart& start,
+              const Eigen::Vector3d& goal, double goal_tolerance,
+              const models::ClimbotParams& params,
+              const PlannerOptions& options);
   GraspSearch(const GraspSearch&) = delete;
   GraspSearch& operator=(const GraspSearch&) = delete;
 
@@ -111,7 +117,10 @@ class GraspSearch {
   enum class Round { kSolved, kChanged, kOutOfBudget };
 
   PlanResult Finish(std::string reason);
-  Hold StartHold(const Eigen::Isometry3d& X_WG1_start) const;
+  void CheckProblem() const;
+  Hold StartHold(const models::RobotPlacement& start) const;
+  Hold HeldHold(int gripper, const std::string& member,
+                const Eigen::Isometry3d& X_WG) const;
 
   // the heuristic (candidates, links between them, hop counts)
   bool BuildHeuristic(std::string* reason);
@@ -156,25 +165,29 @@ class GraspSearch {
   // the problem
   const Clock::time_point t0_;
   const models::Truss& truss_;
-  const models::RobotPlacement& start_;
   const Eigen::Vector3d goal_;
   const double goal_tolerance_;
   const models::ClimbotParams& params_;
   const PlannerOptions& options_;
   PlanResult result_;
   PlanStatistics& stats_{result_.statistics};
-  size_t start_member_{0};
+  // the start node; the gripper whose grasp the plan names first when it
+  // has no steps (the holding one of a one-gripper start), and whose pose
+  // the start's validity check takes as the base
   Node root_;
+  int root_base_{1};
 
   // grasp candidates and the heuristic over them
   GraspCandidates found_;
   ChainReach chain_;
   ChainReach chain_swapped_;
-  std::vector<int> hops_;                 // position-only hops to the goal
-  std::vector<std::vector<int>> links_;   // candidates one step may join
-  std::vector<int> start_links_;          // the same from the start grasp
+  std::vector<int> hops_;                // position-only hops to the goal
+  std::vector<std::vector<int>> links_;  // candidates one step may join
+  // the same from each start grasp (slot StartSlot), and its approach axis
+  std::array<std::vector<int>, 2> start_links_;
+  std::array<Eigen::Vector3d, 2> start_z_{Eigen::Vector3d::Zero(),
+                                          Eigen::Vector3d::Zero()};
   std::optional<OrientationHops> turns_;  // hops over orientations too
-  Eigen::Vector3d start_z_{Eigen::Vector3d::Zero()};  // its approach axis
 
   // the graph and what the search learned
   std::unique_ptr<MotionPlanner> motion_;

@@ -43,4 +43,13 @@ PlanResult PlanClimb(const models::Truss& truss,
   return search.Run();
 }
 
+PlanResult PlanClimbFrom(const models::Truss& truss, const HeldStart& start,
+                         const Eigen::Vector3d& goal, double goal_tolerance,
+                         const models::ClimbotParams& params,
+                         const PlannerOptions& options) {
+  internal::GraspSearch search(truss, start, goal, goal_tolerance, params,
+                               options);
+  return search.Run();
+}
+
 }  // namespace climb::planner

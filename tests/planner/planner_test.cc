@@ -51,18 +51,48 @@ PlanResult Plan(const scenarios::Scenario& sc,
 // any spacing, and at ten its re-checks took minutes of the CI's time.
 constexpr int kRecheckDivisor = kSanitized ? 3 : 10;
 
+// Where both grippers are and what they hold as a plan's steps go on.
+struct Holding {
+  std::array<Eigen::Isometry3d, 2> X_WG;  // X_WG1, X_WG2
+  std::array<std::string, 2> held;        // "" when open
+  JointVector q{JointVector::Zero()};
+};
+
+// The robot straight on the scenario's start grasp.
+Holding StartOf(const scenarios::Scenario& sc) {
+  const models::ClimbotParams params;
+  Holding h;
+  h.X_WG[0] = sim::PlacementPose(sc.truss, sc.start, params);
+  h.X_WG[1] =
+      h.X_WG[0] * models::ForwardKinematics(params, JointVector::Zero());
+  h.held[sc.start.gripper - 1] = sc.start.member;
+  return h;
+}
+
+void CheckSteps(const models::Truss& truss, const PlanResult& r, Holding* h,
+                bool recheck_paths = true);
+
 // Every grasp lies on its member's axis within the extent, clear of the
 // linkers, on a member the gripper can hold; every step starts where the
 // last ended and ends on its target grasp; every joint path is
 // collision-free when re-checked kRecheckDivisor times finer than the
 // planner's resolution against the same truss.
 void CheckPlan(const scenarios::Scenario& sc, const PlanResult& r) {
-  const models::ClimbotParams params;
-  const PlannerOptions o = TestOptions();
-  const models::Truss& truss = sc.truss;
   ASSERT_EQ(r.grasps.size(), r.steps.size() + 1);
   EXPECT_EQ(r.grasps.front().member, sc.start.member);
   EXPECT_EQ(r.grasps.front().gripper, sc.start.gripper);
+  Holding h = StartOf(sc);
+  CheckSteps(sc.truss, r, &h);
+}
+
+// CheckPlan's checks of the grasps after the first and of the steps, from
+// where the robot holds at *h (updated to where the steps leave it); the
+// paths' collision re-checks, the slow part, only if `recheck_paths`
+void CheckSteps(const models::Truss& truss, const PlanResult& r, Holding* h,
+                bool recheck_paths) {
+  const models::ClimbotParams params;
+  const PlannerOptions o = TestOptions();
+  ASSERT_EQ(r.grasps.size(), r.steps.size() + 1);
   for (size_t i = 1; i < r.grasps.size(); ++i) {
     const Grasp& g = r.grasps[i];
     const auto m = truss.FindMember(g.member);
@@ -82,13 +112,10 @@ void CheckPlan(const scenarios::Scenario& sc, const PlanResult& r) {
   }
 
   // replay the poses of both grippers through the steps
-  std::array<Eigen::Isometry3d, 2> X_WG;  // X_WG1, X_WG2
-  X_WG[0] = sim::PlacementPose(truss, sc.start, params);
-  X_WG[1] = X_WG[0] * models::ForwardKinematics(params, JointVector::Zero());
-  std::array<std::string, 2> held;
-  held[sc.start.gripper - 1] = sc.start.member;
+  std::array<Eigen::Isometry3d, 2>& X_WG = h->X_WG;
+  std::array<std::string, 2>& held = h->held;
   MotionPlanner checker(truss, params, o.motion);
-  JointVector q_prev = JointVector::Zero();
+  JointVector& q_prev = h->q;
   for (size_t k = 0; k < r.steps.size(); ++k) {
     const PlanStep& step = r.steps[k];
     const int base = 3 - step.swing;
@@ -108,6 +135,7 @@ void CheckPlan(const scenarios::Scenario& sc, const PlanResult& r) {
     req.q_goal = step.q.back();
     for (size_t i = 1; i < step.q.size(); ++i) {
       EXPECT_GT(step.t[i], step.t[i - 1]);
+      if (!recheck_paths) continue;
       const JointVector& a = step.q[i - 1];
       const JointVector& b = step.q[i];
       const int n = std::max(
@@ -129,14 +157,14 @@ void CheckPlan(const scenarios::Scenario& sc, const PlanResult& r) {
     const Eigen::Isometry3d X_WT =
         models::GraspFrame(target, step.target.s, step.target.angle);
     EXPECT_LT((X_WS.translation() - X_WT.translation()).norm(), 1e-6)
-        << sc.name << " step " << k;
+        << "step " << k;
     EXPECT_LT((X_WS.linear().col(2) - X_WT.linear().col(2)).norm(), 1e-6)
-        << sc.name << " step " << k;
+        << "step " << k;
     // the jaws' x axis lies along the member, either way round
     EXPECT_LT(
         std::abs(std::abs(X_WS.linear().col(0).dot(target.Direction())) - 1),
         1e-6)
-        << sc.name << " step " << k;
+        << "step " << k;
     // the gripper now holds its grasp: the planner takes the grasp frame
     // (jaws either way round) as the next step's base, not the forward
     // kinematics, so that IK residuals do not add up over the steps
@@ -162,6 +190,93 @@ TEST(PlanClimb, Exp1TrueTruss) {
   EXPECT_GT(r.statistics.ompl_calls, 0);
   EXPECT_EQ(static_cast<int>(r.statistics.ompl_seconds.size()),
             r.statistics.ompl_calls);
+}
+
+// The HeldStart of a robot at *h, its pose given by gripper `base`.
+HeldStart HeldAt(const Holding& h, int base) {
+  HeldStart start;
+  start.base = base;
+  start.X_WB = h.X_WG[base - 1];
+  start.q = h.q;
+  start.members = h.held;
+  return start;
+}
+
+// After the first step of exp1's plan both grippers hold; the climb planned
+// afresh from there is a plan as CheckPlan defines one from that state, and
+// it reaches the goal. From where the whole plan ends, the plan is no step.
+TEST(PlanClimbFrom, PlansTheRestFromWhereBothGrippersHold) {
+  const auto sc = Shipped("exp1");
+  const PlanResult whole = Plan(sc);
+  ASSERT_TRUE(whole.found) << whole.reason;
+  ASSERT_GE(whole.steps.size(), 2u);
+  PlanResult first = whole;
+  first.steps.resize(1);
+  first.grasps.resize(2);
+  Holding h = StartOf(sc);
+  CheckSteps(sc.truss, first, &h);
+  const Holding after_first = h;
+
+  // either gripper's pose as the start's base: the other follows from q
+  for (const int base : {1, 2}) {
+    const PlanResult rest =
+        PlanClimbFrom(sc.truss, HeldAt(after_first, base), sc.goal.point,
+                      sc.goal.tolerance, {}, TestOptions());
+    ASSERT_TRUE(rest.found) << "base " << base << ": " << rest.reason;
+    ASSERT_FALSE(rest.steps.empty());
+    const int first_base = 3 - rest.steps.front().swing;
+    EXPECT_EQ(rest.grasps.front().gripper, first_base);
+    EXPECT_EQ(rest.grasps.front().member, after_first.held[first_base - 1]);
+    // the paths re-checked for one of the two, in Release: they take
+    // seconds, and ASan finds nothing in them the other tests' do not run
+    Holding replay = after_first;
+    CheckSteps(sc.truss, rest, &replay, base == 1 && !kSanitized);
+    const Grasp& last = rest.grasps.back();
+    EXPECT_LE((sc.truss.MemberById(last.member).PointAt(last.s) - sc.goal.point)
+                  .norm(),
+              sc.goal.tolerance);
+  }
+
+  // at the goal already: a plan of no steps, its one grasp the start's
+  Holding end = StartOf(sc);
+  CheckSteps(sc.truss, whole, &end, false);
+  const PlanResult none = PlanClimbFrom(sc.truss, HeldAt(end, 1), sc.goal.point,
+                                        sc.goal.tolerance, {}, TestOptions());
+  ASSERT_TRUE(none.found) << none.reason;
+  EXPECT_TRUE(none.steps.empty());
+  ASSERT_EQ(none.grasps.size(), 1u);
+  EXPECT_EQ(none.grasps.front().member, end.held[0]);
+}
+
+// A held start that does not fit the truss is refused, naming what is wrong.
+TEST(PlanClimbFrom, AHeldStartThatDoesNotFitIsRefused) {
+  const auto sc = Shipped("exp1");
+  Holding h = StartOf(sc);
+  h.held[2 - sc.start.gripper] = sc.start.member;  // both on the start member
+  const auto refusal = [&](const HeldStart& start) {
+    try {
+      PlanClimbFrom(sc.truss, start, sc.goal.point, sc.goal.tolerance);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  HeldStart unknown = HeldAt(h, sc.start.gripper);
+  unknown.members[0] = "m99";
+  EXPECT_NE(refusal(unknown).find("'m99', which the truss does not have"),
+            std::string::npos)
+      << refusal(unknown);
+  // the straight robot's far gripper is ~1 m from the start member's axis
+  EXPECT_NE(refusal(HeldAt(h, sc.start.gripper)).find("mm from the axis of"),
+            std::string::npos)
+      << refusal(HeldAt(h, sc.start.gripper));
+  HeldStart nan = HeldAt(h, sc.start.gripper);
+  nan.q[2] = std::nan("");
+  EXPECT_NE(refusal(nan).find("not finite"), std::string::npos);
+  HeldStart bad_base = HeldAt(h, sc.start.gripper);
+  bad_base.base = 3;
+  EXPECT_NE(refusal(bad_base).find("start.base"), std::string::npos)
+      << refusal(bad_base);
 }
 
 TEST(PlanClimb, ShippedScenariosWithReachableGoals) {

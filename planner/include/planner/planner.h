@@ -1,6 +1,8 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <array>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -123,6 +125,35 @@ PlanResult PlanClimb(const models::Truss& truss,
                      const Eigen::Vector3d& goal, double goal_tolerance,
                      const models::ClimbotParams& params = {},
                      const PlannerOptions& options = {});
+
+/// Where the robot holds in the middle of a climb, both grippers closed on
+/// members of the truss: the believed pose of gripper `base`'s grasp frame
+/// and the measured joints, from which the other gripper's pose follows
+/// (SwingPose). What each gripper holds is given by member id; where along
+/// the member and at which angle follows from its pose.
+struct HeldStart {
+  int base{1};
+  Eigen::Isometry3d X_WB{Eigen::Isometry3d::Identity()};
+  models::JointVector q{models::JointVector::Zero()};
+  std::array<std::string, 2> members;  // held by gripper 1, gripper 2
+};
+
+/// How far a gripper of a HeldStart may lie from its member's axis (m): the
+/// jaws centre the pole they close on, so a larger offset means the pose or
+/// the member is not what the robot holds.
+inline constexpr double kMaxHeldOffset = 0.05;
+
+/// PlanClimb from a HeldStart: the search starts with both grippers holding,
+/// and the first step may swing either. The plan's grasps begin with the
+/// first step's base grasp (the gripper that stays), so that steps[k].base
+/// = grasps[k] as in any plan; a start already within the goal's tolerance
+/// is a plan of no steps. Throws std::invalid_argument for bad options, a
+/// member the truss does not have, a joint vector that is not finite, or a
+/// gripper more than kMaxHeldOffset from its member's axis.
+PlanResult PlanClimbFrom(const models::Truss& truss, const HeldStart& start,
+                         const Eigen::Vector3d& goal, double goal_tolerance,
+                         const models::ClimbotParams& params = {},
+                         const PlannerOptions& options = {});
 
 /// plan.json (see scenarios/README.md): {"found", "reason", "grasps":
 /// [{gripper, member, s, angle}], "steps": [{swing_gripper, base, target,

@@ -118,8 +118,9 @@ void CheckArgs(const RunArgs& a) {
 void PrintOutcome(const scenarios::RunRecord& r,
                   const scenarios::StagedOutputDir& out) {
   if (r.outcome == "success") {
+    // the steps executed: a rest planned afresh may differ from the plan
     fmt::print("outcome: success (the goal reached in {} steps)\n",
-               r.plan->steps);
+               r.execution ? r.execution->steps_executed : r.plan->steps);
   } else {
     fmt::print("outcome: failure: {}\n", r.failure_reason);
   }

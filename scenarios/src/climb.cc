@@ -187,7 +187,7 @@ struct StepReplanner::Impl {
   Impl(const models::Truss& m, const planner::PlanResult& p,
        const models::ClimbotParams& prm, const planner::PlannerOptions& o)
       : model(m),
-        plan(p),
+        steps(p.steps),
         params(prm),
         options(o),
         motion(std::make_unique<planner::MotionPlanner>(
@@ -200,7 +200,9 @@ struct StepReplanner::Impl {
   }
 
   const models::Truss& model;
-  const planner::PlanResult& plan;
+  // what each step means to do: the plan's steps, from where a rest plan
+  // replaced them that plan's
+  std::vector<planner::PlanStep> steps;
   models::ClimbotParams params;
   planner::PlannerOptions options;
   std::unique_ptr<planner::MotionPlanner> motion;  // on `model`
@@ -219,10 +221,26 @@ struct StepReplanner::Impl {
     }
     return *approach_motion;
   }
-  int holder{1};  // the gripper that holds
-  Eigen::Isometry3d X_WH{Eigen::Isometry3d::Identity()};  // its belief
-  std::string held;                                       // the modelled member
-  bool corrected{false};  // the model changed since the plan (ModelChanged)
+  // what the robot believes of each gripper's grasp pose, and the modelled
+  // member it holds ("" while open)
+  std::array<Eigen::Isometry3d, 2> X_W{Eigen::Isometry3d::Identity(),
+                                       Eigen::Isometry3d::Identity()};
+  std::array<std::string, 2> holds;
+  // the step under way: the gripper that holds, its belief, its member
+  int holder{1};
+  Eigen::Isometry3d X_WH{Eigen::Isometry3d::Identity()};
+  std::string held;
+  bool corrected{false};      // the model changed since the plan (ModelChanged)
+  bool members_added{false};  // a look added members since the last plan
+  // PlanRestTo's goal and tolerance, and what the rest plans did
+  std::optional<std::pair<Eigen::Vector3d, double>> rest_goal;
+  std::vector<RestPlanRecord> rest_plans;
+
+  void Track(size_t index, const models::JointVector& q);
+  bool HoldFor(size_t index);
+  bool PlanRest(size_t index, const models::JointVector& q,
+                const std::string& why, std::vector<sim::ExecutionStep>* out,
+                std::string* said);
 
   // a re-planned motion, how far its goal moved from the planned one and
   // how much its goal joints changed
@@ -249,48 +267,58 @@ StepReplanner::StepReplanner(const models::Truss& model,
                              const planner::PlannerOptions& options)
     : impl_(std::make_unique<Impl>(model, plan, params, options)) {
   // the start as the planner saw it: the robot straight on its grasp
-  impl_->holder = start.gripper;
-  impl_->X_WH = internal::BelievedStartPose(model, start, params);
-  impl_->held = start.member;
+  impl_->X_W[start.gripper - 1] =
+      internal::BelievedStartPose(model, start, params);
+  impl_->holds[start.gripper - 1] = start.member;
 }
 
 StepReplanner::~StepReplanner() = default;
 
+void StepReplanner::PlanRestTo(const Eigen::Vector3d& goal, double tolerance) {
+  impl_->rest_goal.emplace(goal, tolerance);
+}
+
 std::string StepReplanner::operator()(size_t index, const sim::World& world,
-                                      sim::ExecutionStep* step) {
+                                      std::vector<sim::ExecutionStep>* steps) {
   Impl& r = *impl_;
-  if (index >= r.plan.steps.size()) return "kept: not a step of the plan";
+  if (index >= r.steps.size() || steps->empty())
+    return "kept: not a step of the plan";
   const models::JointVector q = world.JointPositions();
-  if (index > 0) {
-    // the gripper that closed last: where the joints put it, on its axis
-    const planner::PlanStep& last = r.plan.steps[index - 1];
-    const Eigen::Isometry3d X_raw =
-        planner::SwingPose(r.params, r.holder, r.X_WH, q);
-    r.X_WH =
-        models::CentreOnAxis(r.model.MemberById(last.target.member), X_raw);
-    r.holder = last.swing;
-    r.held = last.target.member;
-  }
+  r.Track(index, q);
   // the planned step in the turns of the robot's I joints, for when it runs
   // unchanged
-  ShiftTurns(r.params, q, &step->trajectory);
-  const planner::PlanStep& p = r.plan.steps[index];
-  if (p.swing != 3 - r.holder) return "kept: the plan's grippers differ";
-  const std::string from = index > 0 ? r.plan.steps[index - 1].base.member : "";
+  ShiftTurns(r.params, q, &steps->front().trajectory);
+  const bool may_plan_rest = r.rest_goal && index > 0;
+  std::string said;
+  // a look found members the plan did not know: the rest planned on them
+  if (may_plan_rest && r.members_added &&
+      r.PlanRest(index, q, "a look added members", steps, &said))
+    return said;
+  if (!r.HoldFor(index)) return "kept: the plan's grippers differ";
+  const std::string from = r.holds[r.steps[index].swing - 1];
   // once a look has corrected the model, the robot may hold where the plan
   // never meant it to: re-planning allows what it allows after a look
-  if (r.corrected) {
-    return r.PlanTo(index, q, from, Seed(r.options.seed, 7919, index),
-                    kMaxLookChange, kLookShifts, r.motion.get(), step);
-  }
-  return r.PlanTo(index, q, from, Seed(r.options.seed, 7919, index),
-                  kMaxReplanChange, {0.0}, r.motion.get(), step);
+  sim::ExecutionStep* step = &steps->front();
+  const std::string kept =
+      r.corrected ? r.PlanTo(index, q, from, Seed(r.options.seed, 7919, index),
+                             kMaxLookChange, kLookShifts, r.motion.get(), step)
+                  : r.PlanTo(index, q, from, Seed(r.options.seed, 7919, index),
+                             kMaxReplanChange, {0.0}, r.motion.get(), step);
+  if (step->stop.empty() || !may_plan_rest) return kept;
+  // the step cannot run as planned: the rest of the climb from here
+  const std::string stop = step->stop;
+  if (r.PlanRest(index, q,
+                 "step " + std::to_string(index + 1) + " could not run", steps,
+                 &said))
+    return kept + "; " + said;
+  steps->front().stop = stop + "; " + said;
+  return kept;
 }
 
 std::string StepReplanner::ReplanApproach(size_t index, const sim::World& world,
                                           sim::ExecutionStep* rest) {
   Impl& r = *impl_;
-  if (index >= r.plan.steps.size()) return "kept: not a step of the plan";
+  if (index >= r.steps.size()) return "kept: not a step of the plan";
   const models::JointVector q = world.JointPositions();
   ShiftTurns(r.params, q, &rest->trajectory);
   // the swing gripper holds nothing: no retreat, a free motion (from the
@@ -299,12 +327,96 @@ std::string StepReplanner::ReplanApproach(size_t index, const sim::World& world,
                   kMaxLookChange, kLookShifts, &r.ApproachMotion(), rest);
 }
 
-void StepReplanner::ModelChanged() {
+void StepReplanner::ModelChanged(bool members_added) {
   Impl& r = *impl_;
   r.motion = std::make_unique<planner::MotionPlanner>(
       r.model, r.params, Impl::WithTurnMargin(r.options.motion));
   r.approach_motion.reset();
   r.corrected = true;
+  r.members_added = r.members_added || members_added;
+}
+
+const planner::PlanStep* StepReplanner::Planned(size_t index) const {
+  return index < impl_->steps.size() ? &impl_->steps[index] : nullptr;
+}
+
+const std::vector<RestPlanRecord>& StepReplanner::rest_plans() const {
+  return impl_->rest_plans;
+}
+
+// before step `index`: the gripper that closed at the end of the last step
+// believed where the joints put it, centred on the modelled axis of the
+// member it closed on (as the jaws centre the pole)
+void StepReplanner::Impl::Track(size_t index, const models::JointVector& q) {
+  if (index == 0) return;
+  const planner::PlanStep& last = steps[index - 1];
+  const int stayed = 3 - last.swing;
+  const Eigen::Isometry3d X_raw =
+      planner::SwingPose(params, stayed, X_W[stayed - 1], q);
+  X_W[last.swing - 1] =
+      models::CentreOnAxis(model.MemberById(last.target.member), X_raw);
+  holds[last.swing - 1] = last.target.member;
+}
+
+// the holder of step `index`, its belief and member; false when the
+// gripper that would hold holds nothing
+bool StepReplanner::Impl::HoldFor(size_t index) {
+  holder = 3 - steps[index].swing;
+  X_WH = X_W[holder - 1];
+  held = holds[holder - 1];
+  return !held.empty();
+}
+
+// plans the climb afresh on the model from where both grippers hold before
+// step `index` (> 0), the joints q; records it. When found, its steps
+// replace those from `index` on, here and in *out, and HoldFor holds for
+// the first. *said tells what it did.
+bool StepReplanner::Impl::PlanRest(size_t index, const models::JointVector& q,
+                                   const std::string& why,
+                                   std::vector<sim::ExecutionStep>* out,
+                                   std::string* said) {
+  const auto t0 = std::chrono::steady_clock::now();
+  planner::HeldStart start;
+  start.base = 3 - steps[index - 1].swing;  // the gripper that stayed
+  start.X_WB = X_W[start.base - 1];
+  start.q = q;
+  start.members = holds;
+  planner::PlannerOptions o = options;
+  o.seed = Seed(options.seed, 15485863, index);
+  planner::PlanResult plan;
+  try {
+    plan = planner::PlanClimbFrom(model, start, rest_goal->first,
+                                  rest_goal->second, params, o);
+  } catch (const std::invalid_argument& e) {
+    plan.reason = e.what();
+  }
+  members_added = false;
+  RestPlanRecord record;
+  record.step = static_cast<int>(index) + 1;
+  record.why = why;
+  record.found = plan.found;
+  record.reason = plan.reason;
+  for (const planner::Grasp& g : plan.grasps)
+    record.grasps.push_back(fmt::format("{}@{:.3f}", g.member, g.s));
+  record.steps = static_cast<int>(plan.steps.size());
+  record.ompl_calls = plan.statistics.ompl_calls;
+  record.validity_checks = plan.statistics.validity_checks;
+  record.seconds = Seconds(t0);
+  rest_plans.push_back(record);
+  if (!plan.found) {
+    *said = "planning the rest failed: " + plan.reason;
+    return false;
+  }
+  steps.resize(index);
+  steps.insert(steps.end(), plan.steps.begin(), plan.steps.end());
+  *out = ExecutionSteps(plan);
+  if (!out->empty()) {
+    ShiftTurns(params, q, &out->front().trajectory);
+    HoldFor(index);
+  }
+  *said = fmt::format("planned the rest afresh ({}): {} steps", why,
+                      plan.steps.size());
+  return true;
 }
 
 // IK from the holder's believed pose to step `index`'s planned target on
@@ -317,7 +429,7 @@ std::string StepReplanner::Impl::TryPlan(
     double s, std::uint32_t seed, double max_change,
     planner::MotionPlanner* planner, Motion* motion) {
   Impl& r = *this;
-  const planner::PlanStep& p = r.plan.steps[index];
+  const planner::PlanStep& p = r.steps[index];
   const models::Member& target = r.model.MemberById(p.target.member);
   const std::vector<planner::GraspIkSolution> sols =
       planner::GraspInverseKinematics(r.params, r.holder, r.X_WH, target, s,
@@ -376,7 +488,7 @@ std::string StepReplanner::Impl::PlanTo(
     size_t index, const models::JointVector& q, const std::string& from_member,
     std::uint32_t seed, double max_change, const std::vector<double>& shifts,
     planner::MotionPlanner* planner, sim::ExecutionStep* step) {
-  const planner::PlanStep& p = plan.steps[index];
+  const planner::PlanStep& p = steps[index];
   const double length = model.MemberById(p.target.member).Length();
   std::string first_failure;
   for (const double ds : shifts) {
@@ -421,8 +533,7 @@ std::string StepReplanner::Impl::PlanTo(
 // holder's believed pose, to step `index`'s target axis on the model
 double StepReplanner::Impl::Mismatch(size_t index,
                                      const models::JointVector& q) const {
-  const models::Member& target =
-      model.MemberById(plan.steps[index].target.member);
+  const models::Member& target = model.MemberById(steps[index].target.member);
   return models::DistanceToAxis(
       planner::SwingPose(params, holder, X_WH, q).translation(), target);
 }
@@ -456,13 +567,13 @@ void ExecuteOnTruth(sim::World& world, const models::Truss& truth,
   if (options.closed_loop) {
     replanner.emplace(corrected, result->start.placement, result->plan, params,
                       options.planner);
+    replanner->PlanRestTo(goal, goal_tolerance);
     execution.before_step = [&replanner](size_t index, const sim::World& w,
-                                         sim::ExecutionStep* step) {
-      return (*replanner)(index, w, step);
+                                         std::vector<sim::ExecutionStep>* s) {
+      return (*replanner)(index, w, s);
     };
     if (options.look) {
-      looker.emplace(world, truth, &corrected, result->plan, &*replanner,
-                     *options.look);
+      looker.emplace(world, truth, &corrected, &*replanner, *options.look);
       execution.before_approach = [&looker](size_t index, sim::World& w,
                                             sim::ExecutionStep* rest) {
         return (*looker)(index, w, rest);
@@ -473,6 +584,7 @@ void ExecuteOnTruth(sim::World& world, const models::Truss& truth,
       sim::ExecuteClimb(world, truth, ExecutionSteps(result->plan), goal,
                         goal_tolerance, params, execution);
   if (looker) result->looks = looker->records();
+  if (replanner) result->rest_plans = replanner->rest_plans();
   const sim::ExecutionResult& e = *result->execution;
   result->outcome = e.success ? "success" : "failure";
   result->failure_kind = e.failure_kind;

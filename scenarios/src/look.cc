@@ -95,11 +95,10 @@ tem::WeightedPoints TakeFrames(sim::World& world, sensors::Renderer& renderer,
 }
 
 Looker::Looker(sim::World& world, const models::Truss& truth,
-               models::Truss* model, const planner::PlanResult& plan,
-               StepReplanner* replanner, const LookOptions& options)
+               models::Truss* model, StepReplanner* replanner,
+               const LookOptions& options)
     : truth_(truth),
       model_(model),
-      plan_(plan),
       replanner_(replanner),
       options_(options),
       renderer_(world) {}
@@ -120,7 +119,9 @@ tem::WeightedPoints Looker::Look(size_t index, sim::World& world, int swing,
 std::string Looker::operator()(size_t index, sim::World& world,
                                sim::ExecutionStep* rest) {
   const auto t0 = std::chrono::steady_clock::now();
-  const planner::PlanStep& p = plan_.steps.at(index);
+  const planner::PlanStep* planned = replanner_->Planned(index);
+  if (!planned) return "not looked: not a step of the plan";
+  const planner::PlanStep& p = *planned;
   LookRecord record;
   record.step = static_cast<int>(index) + 1;
   record.member = p.target.member;
@@ -141,7 +142,8 @@ std::string Looker::operator()(size_t index, sim::World& world,
   }
   if (!record.added.empty())
     said += fmt::format(", added {}", fmt::join(record.added, ", "));
-  if (record.refitted || !record.added.empty()) replanner_->ModelChanged();
+  if (record.refitted || !record.added.empty())
+    replanner_->ModelChanged(!record.added.empty());
   said += "; " + replanner_->ReplanApproach(index, world, rest);
   record.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)

@@ -36,13 +36,13 @@ tem::WeightedPoints TakeFrames(sim::World& world, sensors::Renderer& renderer,
                                std::uint64_t seed);
 
 /// Renders the swing gripper's camera in the true scene, refits the target
-/// member of `model` (which `replanner` plans on) and re-plans the
-/// approach. `truth` is read only to record the offsets against it.
+/// member of `model` (which `replanner` plans on; it says what each step
+/// means to grasp) and re-plans the approach. `truth` is read only to record
+/// the offsets against it.
 class Looker {
  public:
   Looker(sim::World& world, const models::Truss& truth, models::Truss* model,
-         const planner::PlanResult& plan, StepReplanner* replanner,
-         const LookOptions& options);
+         StepReplanner* replanner, const LookOptions& options);
 
   /// The before_approach hook: "looked: ...; re-planned: ..." or why not.
   std::string operator()(size_t index, sim::World& world,
@@ -59,7 +59,6 @@ class Looker {
 
   const models::Truss& truth_;
   models::Truss* model_;
-  const planner::PlanResult& plan_;
   StepReplanner* replanner_;
   const LookOptions& options_;
   sensors::Renderer renderer_;

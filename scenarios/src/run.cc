@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "models/check.h"
@@ -251,7 +252,7 @@ ExecutionRecord ExecutionRecordOf(const sim::ExecutionResult& e) {
   for (const sim::StepRecord& s : e.steps) {
     r.steps.push_back({s.swing, s.member, s.radial_offset, s.angle_offset, s.s,
                        s.simulated_seconds, s.max_tracking_error, s.touches,
-                       s.replan, std::nullopt});
+                       s.replan, std::nullopt, std::nullopt});
   }
   return r;
 }
@@ -278,6 +279,21 @@ void RecordClimb(const ClimbResult& climb, RunRecord* record) {
                                  l.offset_after,
                                  l.seconds,
                                  climb.execution->steps[k].look};
+    }
+    // the rest plans, each with the step it was made before
+    for (const RestPlanRecord& p : climb.rest_plans) {
+      const size_t k = static_cast<size_t>(p.step - 1);
+      if (k >= record->execution->steps.size()) continue;
+      record->execution->steps[k].rest_plan = RestPlanStepRecord{
+          p.why,
+          p.found,
+          p.reason,
+          p.grasps,
+          p.steps,
+          p.ompl_calls,
+          static_cast<int>(std::min<long long>(
+              p.validity_checks, std::numeric_limits<int>::max())),
+          p.seconds};
     }
   }
   record->outcome = climb.outcome;
@@ -316,13 +332,18 @@ void ReportClimb(const ClimbResult& climb, RunObserver& observer) {
   }
   if (climb.execution) {
     const sim::ExecutionResult& e = *climb.execution;
+    // the steps meant to run: the plan's, or up to the last rest plan
+    size_t planned = climb.plan.steps.size();
+    for (const RestPlanRecord& p : climb.rest_plans) {
+      if (p.found) planned = static_cast<size_t>(p.step - 1 + p.steps);
+    }
     observer.OnStageEnd(
         "execute", climb.execute_seconds,
         fmt::format("  execute  {} of {} steps, {:.1f} s simulated in {:.2f} "
                     "s ({:.0f}x real time), grasps within {:.1f} mm of the "
                     "axis\n",
-                    e.steps.size(), climb.plan.steps.size(),
-                    e.simulated_seconds, e.wall_seconds,
+                    e.steps.size(), planned, e.simulated_seconds,
+                    e.wall_seconds,
                     e.simulated_seconds / std::max(e.wall_seconds, 1e-9),
                     e.max_radial_offset * 1e3));
   }
@@ -344,6 +365,19 @@ void ReportClimb(const ClimbResult& climb, RunObserver& observer) {
             "after (mean), {:.2f} s\n",
             climb.looks.size(), refitted, before / n * 1e3, after / n * 1e3,
             seconds));
+  }
+  if (!climb.rest_plans.empty()) {
+    int found = 0;
+    double seconds = 0;
+    for (const RestPlanRecord& p : climb.rest_plans) {
+      found += p.found;
+      seconds += p.seconds;
+    }
+    observer.OnStageEnd(
+        "rest plan", seconds,
+        fmt::format("  re-planned the rest of the climb {} times ({} found) "
+                    "in {:.2f} s\n",
+                    climb.rest_plans.size(), found, seconds));
   }
 }
 

@@ -58,6 +58,9 @@ void from_json(const json& j, PlanRecord& p);
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(LookStepRecord, member, frames, points,
                                    surface_points, refitted, why, offset_before,
                                    offset_after, seconds, replan)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(RestPlanStepRecord, why, found, reason,
+                                   grasps, steps, ompl_calls, validity_checks,
+                                   seconds)
 void to_json(json& j, const ExecutedStepRecord& s);
 void from_json(const json& j, ExecutedStepRecord& s);
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ExecutionRecord, success, steps_executed,
@@ -107,7 +110,7 @@ void from_json(const json& j, PlanRecord& p) {
   if (j.contains("searches")) j.at("searches").get_to(p.searches);
 }
 
-// a step, with its look when there was one
+// a step, with its look and its rest plan when there were any
 void to_json(json& j, const ExecutedStepRecord& s) {
   j = {{"swing_gripper", s.swing_gripper},
        {"member", s.member},
@@ -119,6 +122,7 @@ void to_json(json& j, const ExecutedStepRecord& s) {
        {"touches", s.touches},
        {"replan", s.replan}};
   if (s.look) j["look"] = *s.look;
+  if (s.rest_plan) j["rest_plan"] = *s.rest_plan;
 }
 void from_json(const json& j, ExecutedStepRecord& s) {
   j.at("swing_gripper").get_to(s.swing_gripper);
@@ -132,6 +136,7 @@ void from_json(const json& j, ExecutedStepRecord& s) {
   j.at("replan").get_to(s.replan);
   // absent from the records of climbsims before it, and without a look
   if (j.contains("look")) j.at("look").get_to(s.look.emplace());
+  if (j.contains("rest_plan")) j.at("rest_plan").get_to(s.rest_plan.emplace());
 }
 
 // the model's quality and its ground in one object
@@ -404,7 +409,9 @@ json EveryPartShape() {
   r.failure.emplace().step = 0;
   r.failure->member = "";
   r.plan.emplace();
-  r.execution.emplace().steps.emplace_back().look.emplace();
+  ExecutedStepRecord& step = r.execution.emplace().steps.emplace_back();
+  step.look.emplace();
+  step.rest_plan.emplace().grasps.emplace_back();
   r.modelling.emplace().held.emplace().offset_before = 0.0;
   r.stages.scan.emplace();
   r.stages.map.emplace().ate_rmse = 0.0;

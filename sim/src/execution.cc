@@ -102,13 +102,9 @@ CaptureCheck CheckCapture(const models::Truss& truss,
 
 namespace {
 
-// throws for what ExecuteClimb cannot run: bad options, a world without the
-// robot, a step with no swing gripper or a broken trajectory
-void ValidateClimb(const World& world, const std::vector<ExecutionStep>& steps,
-                   const ExecutionOptions& options) {
-  options.Validate();
-  if (!world.has_robot())
-    throw std::invalid_argument("ExecuteClimb: the world has no robot");
+// throws for a step ExecuteClimb cannot run: no swing gripper, a broken
+// trajectory or an approach beyond it
+void ValidateSteps(const std::vector<ExecutionStep>& steps) {
   for (const ExecutionStep& step : steps) {
     if (step.swing != 1 && step.swing != 2) {
       throw std::invalid_argument(fmt::format(
@@ -122,6 +118,16 @@ void ValidateClimb(const World& world, const std::vector<ExecutionStep>& steps,
           step.approach_start, step.trajectory.q.size()));
     }
   }
+}
+
+// throws for what ExecuteClimb cannot run: bad options, a world without the
+// robot, or a step ValidateSteps refuses
+void ValidateClimb(const World& world, const std::vector<ExecutionStep>& steps,
+                   const ExecutionOptions& options) {
+  options.Validate();
+  if (!world.has_robot())
+    throw std::invalid_argument("ExecuteClimb: the world has no robot");
+  ValidateSteps(steps);
 }
 
 // the part of `t` from waypoint `from` on (times from 0), or up to it
@@ -145,12 +151,14 @@ class ClimbRun {
       : world_(world), truth_(truth), params_(params), options_(options) {}
 
   // the start settle, the steps until the first failure, the goal check
-  ExecutionResult Run(const std::vector<ExecutionStep>& steps,
+  ExecutionResult Run(std::vector<ExecutionStep> steps,
                       const Eigen::Vector3d& goal, double goal_tolerance);
 
  private:
   void Start();
-  bool RunStep(size_t k, ExecutionStep step);
+  bool BeforeStep(size_t k, std::vector<ExecutionStep>* steps,
+                  StepRecord* record);
+  bool RunStep(size_t k, std::vector<ExecutionStep>* steps);
   TrackingSummary Follow(size_t k, ExecutionStep* step, StepRecord* record);
   bool Monitor(int number, int swing, const models::JointVector& q_ref,
                StepRecord* record);
@@ -176,14 +184,15 @@ class ClimbRun {
   Eigen::Vector3d p_WG_last_{Eigen::Vector3d::Zero()};
 };
 
-ExecutionResult ClimbRun::Run(const std::vector<ExecutionStep>& steps,
+ExecutionResult ClimbRun::Run(std::vector<ExecutionStep> steps,
                               const Eigen::Vector3d& goal,
                               double goal_tolerance) {
   frame_.steps = static_cast<int>(steps.size());
   Start();
   p_WG_last_ = world_.GraspPose(world_.WeldActive(1) ? 1 : 2).translation();
+  // the hook before a step may change the steps after it
   for (size_t k = 0; k < steps.size() && result_.failure_kind.empty(); ++k) {
-    if (!RunStep(k, steps[k])) break;
+    if (!RunStep(k, &steps)) break;
   }
   CheckGoal(goal, goal_tolerance);
   return std::move(result_);
@@ -200,20 +209,32 @@ void ClimbRun::Start() {
   Advance(options_.start_settle);
 }
 
-// one step (re-plan, release, follow, close), recorded; false when the climb
-// ends at this step
-bool ClimbRun::RunStep(size_t k, ExecutionStep step) {
+// closed loop: the before_step hook on the steps from k on, while the robot
+// rests where the last step left it; the steps it leaves replace them
+// (throws for one ValidateSteps refuses). False when it left none.
+bool ClimbRun::BeforeStep(size_t k, std::vector<ExecutionStep>* steps,
+                          StepRecord* record) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<ExecutionStep> rest(steps->begin() + static_cast<long>(k),
+                                  steps->end());
+  record->replan = options_.before_step(k, world_, &rest);
+  result_.replan_seconds +=
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+          .count();
+  ValidateSteps(rest);
+  steps->resize(k);
+  steps->insert(steps->end(), rest.begin(), rest.end());
+  frame_.steps = static_cast<int>(steps->size());
+  return !rest.empty();
+}
+
+// step k of *steps (re-plan, release, follow, close), recorded; false when
+// the climb ends at this step
+bool ClimbRun::RunStep(size_t k, std::vector<ExecutionStep>* steps) {
   const int number = static_cast<int>(k) + 1;
   StepRecord record;
-  // closed loop: the step re-planned from where the robot really is (both
-  // grippers still holding, at rest)
-  if (options_.before_step) {
-    const auto t0 = std::chrono::steady_clock::now();
-    record.replan = options_.before_step(k, world_, &step);
-    result_.replan_seconds +=
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
-            .count();
-  }
+  if (options_.before_step && !BeforeStep(k, steps, &record)) return false;
+  ExecutionStep step = (*steps)[k];
   record.swing = step.swing;
   if (!step.stop.empty()) {
     Fail("no motion", number, "", step.stop);

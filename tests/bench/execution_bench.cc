@@ -92,8 +92,8 @@ void ExecuteClimb(benchmark::State& state, const std::string& name,
       replanner.emplace(c.sc.truss, c.sc.start, c.plan, models::ClimbotParams{},
                         planner::PlannerOptions{});
       options.before_step = [&](size_t k, const sim::World& w,
-                                sim::ExecutionStep* step) {
-        return (*replanner)(k, w, step);
+                                std::vector<sim::ExecutionStep>* steps) {
+        return (*replanner)(k, w, steps);
       };
     }
     state.ResumeTiming();

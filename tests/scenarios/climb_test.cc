@@ -234,8 +234,8 @@ TEST_F(Exp1Climb, ReplanningFromTheMeasuredJointsCorrectsAMisplacedStart) {
   StepReplanner replanner(sc_.truss, sc_.start, plan, {}, options_.planner);
   sim::ExecutionOptions closed;
   closed.before_step = [&](size_t k, const sim::World& w,
-                           sim::ExecutionStep* step) {
-    return replanner(k, w, step);
+                           std::vector<sim::ExecutionStep>* steps) {
+    return replanner(k, w, steps);
   };
   const sim::ExecutionResult r = execute(closed);
   EXPECT_TRUE(r.success) << r.reason;
@@ -377,14 +377,88 @@ TEST(StepReplanner, AStepThatNoLongerFitsStopsWhenItCannotReplan) {
     q[2] += c.jump;
     world.SetJointPositions(q);
     StepReplanner replanner(model, t.start, plan, {}, budget);
-    sim::ExecutionStep step = ExecutionSteps(plan)[0];
-    const std::string said = replanner(0, world, &step);
+    std::vector<sim::ExecutionStep> steps = ExecutionSteps(plan);
+    const std::string said = replanner(0, world, &steps);
+    const sim::ExecutionStep& step = steps[0];
     EXPECT_EQ(said.rfind("kept: ", 0), 0u) << said << " / " << step.stop;
     if (c.stop.empty()) {
       EXPECT_TRUE(step.stop.empty()) << step.stop;
     } else {
       EXPECT_NE(step.stop.find(c.stop), std::string::npos) << step.stop;
     }
+  }
+}
+
+// Three level poles 0.55 m apart, one above the other (one step between
+// neighbours, none past one), the robot on the lowest; the goal on the
+// highest. The plan is made on `planned_on`; the climb runs on the truth,
+// which has p2 moved 0.12 m sideways, and the robot re-plans on the truth
+// (as if a look had found where p2 is). The step onto p2 then ends 120 mm
+// from its axis and cannot run; only a plan of the rest made afresh from
+// where both grippers hold reaches the goal.
+TEST(StepReplanner, AStepThatCannotRunIsReplacedByARestPlannedAfresh) {
+  planner::SeedOmpl(1);
+  models::Truss planned_on;
+  for (int i = 0; i < 3; ++i) {
+    const double z = 1.2 + 0.55 * i;
+    planned_on.members.push_back(
+        {"p" + std::to_string(i), {-0.6, 0, z}, {0.6, 0, z}, 0.025});
+  }
+  models::Truss truth = planned_on;
+  truth.members[2].a.y() += 0.12;
+  truth.members[2].b.y() += 0.12;
+  const Eigen::Vector3d goal(0, 0, 2.3);
+  models::RobotPlacement start;
+  start.member = "p0";
+  start.s = 0.6;
+  start.angle = M_PI / 2;
+  const planner::PlanResult plan =
+      planner::PlanClimb(planned_on, start, goal, 0.15);
+  ASSERT_TRUE(plan.found) << plan.reason;
+  size_t onto_p2 = 0;  // the first step onto p2
+  while (onto_p2 < plan.steps.size() &&
+         plan.steps[onto_p2].target.member != "p2")
+    ++onto_p2;
+  ASSERT_GT(onto_p2, 0u) << "p2 must lie beyond one step";
+  ASSERT_LT(onto_p2, plan.steps.size());
+  // the goal moved with p2, for the goal check on the truth
+  const Eigen::Vector3d true_goal(0, 0.12, 2.3);
+
+  for (const bool plan_rest : {false, true}) {
+    sim::World world(sim::BuildScene(truth, start, {}), "test");
+    StepReplanner replanner(truth, start, plan, {}, {});
+    if (plan_rest) replanner.PlanRestTo(true_goal, 0.15);
+    sim::ExecutionOptions options;
+    options.before_step = [&](size_t k, const sim::World& w,
+                              std::vector<sim::ExecutionStep>* steps) {
+      return replanner(k, w, steps);
+    };
+    const sim::ExecutionResult r = sim::ExecuteClimb(
+        world, truth, ExecutionSteps(plan), true_goal, 0.15, {}, options);
+    if (!plan_rest) {
+      EXPECT_EQ(r.failure_kind, "no motion") << r.reason;
+      EXPECT_EQ(r.failed_step, static_cast<int>(onto_p2) + 1);
+      EXPECT_NE(r.reason.find("mm from p2's modelled axis"), std::string::npos)
+          << r.reason;
+      EXPECT_TRUE(replanner.rest_plans().empty());
+      continue;
+    }
+    EXPECT_TRUE(r.success) << r.reason;
+    ASSERT_EQ(replanner.rest_plans().size(), 1u);
+    const RestPlanRecord& rest = replanner.rest_plans()[0];
+    EXPECT_EQ(rest.step, static_cast<int>(onto_p2) + 1);
+    EXPECT_EQ(rest.why,
+              "step " + std::to_string(onto_p2 + 1) + " could not run");
+    EXPECT_TRUE(rest.found) << rest.reason;
+    ASSERT_FALSE(r.steps.empty());
+    EXPECT_EQ(r.steps.back().member, "p2");
+    // the steps run are those before it and the new plan's
+    EXPECT_EQ(r.steps.size(), onto_p2 + static_cast<size_t>(rest.steps));
+    EXPECT_NE(r.steps[onto_p2].replan.find("planned the rest afresh"),
+              std::string::npos)
+        << r.steps[onto_p2].replan;
+    // as the jaws centre it, the last grasp lies on the true p2's axis
+    EXPECT_LT(r.steps.back().radial_offset, 0.005);
   }
 }
 
@@ -396,8 +470,9 @@ TEST(ExecuteClimb, AStepAHookStopsEndsTheClimbBeforeItMoves) {
   sim::World world(sim::BuildScene(t.truth, t.start, {}), "test");
   const models::JointVector q0 = world.JointPositions();
   sim::ExecutionOptions options;
-  options.before_step = [](size_t, const sim::World&, sim::ExecutionStep* s) {
-    s->stop = "no motion at step 1: a test";
+  options.before_step = [](size_t, const sim::World&,
+                           std::vector<sim::ExecutionStep>* s) {
+    s->front().stop = "no motion at step 1: a test";
     return std::string("kept: a test");
   };
   const sim::ExecutionResult r = sim::ExecuteClimb(

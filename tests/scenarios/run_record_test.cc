@@ -51,12 +51,21 @@ RunRecord FullRecord() {
   e.wall_seconds = 2.5;
   e.real_time_factor = 12.5;
   e.max_radial_offset = 0.013;
-  e.steps.push_back(
-      {2, "m4", 0.013, 0.02, 0.45, 10.5, 0.01, 2, "kept", std::nullopt});
-  // a step the robot looked before: the look's record
+  e.steps.push_back({2, "m4", 0.013, 0.02, 0.45, 10.5, 0.01, 2, "kept",
+                     std::nullopt, std::nullopt});
+  // a step the robot looked before: the look's record; and the rest of the
+  // climb planned afresh before it
   e.steps.push_back({1, "m5", 0.001, 0.002, 0.3, 9.5, 0.01, 1, "re-planned",
                      LookStepRecord{"m5", 3, 43477, 41738, true, "", 0.0301,
-                                    0.0001, 0.1, "re-planned: ..."}});
+                                    0.0001, 0.1, "re-planned: ..."},
+                     RestPlanStepRecord{"step 2 could not run",
+                                        true,
+                                        "",
+                                        {"m4@0.450", "m5@0.300", "m7@0.125"},
+                                        2,
+                                        7,
+                                        123456,
+                                        1.25}});
   r.execution = e;
   ModellingRecord m;
   m.quality.members = 7;
@@ -126,6 +135,11 @@ TEST(RunRecord, RoundTripsThroughJson) {
   ASSERT_TRUE(back.execution->steps[1].look);
   EXPECT_EQ(back.execution->steps[1].look->offset_before, 0.0301);
   EXPECT_EQ(back.execution->steps[1].look->surface_points, 41738);
+  // the rest plan before a step, and none where there was none
+  EXPECT_FALSE(back.execution->steps[0].rest_plan);
+  ASSERT_TRUE(back.execution->steps[1].rest_plan);
+  EXPECT_EQ(back.execution->steps[1].rest_plan->grasps.back(), "m7@0.125");
+  EXPECT_EQ(back.execution->steps[1].rest_plan->validity_checks, 123456);
   // the initial model's metrics are null in JSON, each with its reason
   ASSERT_TRUE(back.stages.model);
   const ModelQuality& initial = back.stages.model->initial;
@@ -250,7 +264,8 @@ TEST(RunRecord, ANullMetricNeedsAReasonAndOnlyANullOne) {
 TEST(RunRecord, ABadFieldIsNamedWithItsPath) {
   std::string text = RunRecordToJson(FullRecord());
   const std::string key = "\"found\": true";
-  text.replace(text.find(key), key.size(), "\"found\": \"yes\"");
+  text.replace(text.find(key, text.find("\"plan\": {")), key.size(),
+               "\"found\": \"yes\"");
   try {
     ParseRunRecord(text, "r.json");
     FAIL() << "a string plan.found was read";

@@ -112,6 +112,20 @@ struct SearchLookRecord {
   double seconds{0};  // wall time: moving, looking, modelling
 };
 
+/// A plan made afresh mid-climb, from where both grippers held before a
+/// step (StepReplanner::PlanRestTo).
+struct RestPlanRecord {
+  int step{0};                      // 1-based: the step it was made before
+  std::string why;                  // what made the robot re-plan
+  bool found{false};                // then it replaced the steps from `step` on
+  std::string reason;               // the planner's, when not found
+  std::vector<std::string> grasps;  // "m3@0.450", the first the base's
+  int steps{0};
+  int ompl_calls{0};
+  long long validity_checks{0};
+  double seconds{0};
+};
+
 struct ClimbOptions {
   planner::PlannerOptions planner;
   sim::ExecutionOptions execution;
@@ -135,7 +149,9 @@ struct ClimbOptions {
 /// joints. What this corrects is the drift of open-loop execution: each
 /// grasp lands a little off along the member and turned around it, and an
 /// open-loop plan carries that into every later step. When re-planning
-/// fails, the planned step runs unchanged.
+/// fails, the planned step runs unchanged, unless it no longer fits (then
+/// the step stops, or with PlanRestTo the rest of the climb is planned
+/// afresh).
 class StepReplanner {
  public:
   /// `model` and `start` as the plan was made on (StartMatch); keeps
@@ -148,9 +164,17 @@ class StepReplanner {
   StepReplanner(const StepReplanner&) = delete;
   StepReplanner& operator=(const StepReplanner&) = delete;
 
-  /// The before_step hook: returns "re-planned: ..." or "kept: <why>".
+  /// Also plan the rest of the climb afresh, from where both grippers hold
+  /// (planner::PlanClimbFrom on the model toward `goal`), before a step
+  /// after the first when that step cannot run as planned or a look added
+  /// members to the model (ModelChanged): the new plan replaces the steps
+  /// still to run. Off until called.
+  void PlanRestTo(const Eigen::Vector3d& goal, double tolerance);
+
+  /// The before_step hook: returns "re-planned: ..." or "kept: <why>", and
+  /// what planning the rest did. (*steps)[0] is step `index`.
   std::string operator()(size_t index, const sim::World& world,
-                         sim::ExecutionStep* step);
+                         std::vector<sim::ExecutionStep>* steps);
   /// Re-plans the rest of step `index` from the measured joints (the swing
   /// gripper free, at its approach's start) to its target on the model, as
   /// the model now is: "re-planned: ..." or "kept: <why>".
@@ -158,7 +182,16 @@ class StepReplanner {
                              sim::ExecutionStep* rest);
   /// To be called after the model (the one given to the constructor) was
   /// changed: the motion planner's scene of it is built again.
-  void ModelChanged();
+  /// `members_added`: the change added members, which may open other
+  /// routes (with PlanRestTo, the rest is planned afresh before the next
+  /// step).
+  void ModelChanged(bool members_added);
+
+  /// What step `index` means to do: the plan's step, or a re-planned
+  /// rest's; nullptr beyond the last.
+  const planner::PlanStep* Planned(size_t index) const;
+  /// The rest plans made so far, in order.
+  const std::vector<RestPlanRecord>& rest_plans() const;
 
  private:
   struct Impl;
@@ -181,6 +214,8 @@ struct ClimbResult {
   /// The looks for missing members before the plan (LookOptions: when the
   /// first plan on the model failed), in order.
   std::vector<SearchLookRecord> searches;
+  /// The plans of the rest made while climbing (closed loop), in order.
+  std::vector<RestPlanRecord> rest_plans;
   double plan_seconds{0};
   double execute_seconds{0};  // wall clock, scene compilation included
 };

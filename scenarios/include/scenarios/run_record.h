@@ -113,6 +113,19 @@ struct LookStepRecord {
   std::string replan;  // what re-planning the approach did
 };
 
+/// A plan of the rest of the climb made afresh before a step, from where
+/// both grippers held (scenarios::RestPlanRecord).
+struct RestPlanStepRecord {
+  std::string why;  // what made the robot re-plan
+  bool found{false};
+  std::string reason;               // the planner's, when not found
+  std::vector<std::string> grasps;  // "m3@0.450", the first the base's
+  int steps{0};
+  int ompl_calls{0};
+  int validity_checks{0};
+  double seconds{0};
+};
+
 /// One executed step (sim::StepRecord).
 struct ExecutedStepRecord {
   int swing_gripper{2};
@@ -127,6 +140,9 @@ struct ExecutedStepRecord {
   /// the look before the final approach (model `online`); none otherwise
   /// and in records written before it was
   std::optional<LookStepRecord> look;
+  /// the rest of the climb planned afresh before this step; none otherwise
+  /// and in records written before it was
+  std::optional<RestPlanStepRecord> rest_plan;
 };
 
 struct ExecutionRecord {

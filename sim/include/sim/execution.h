@@ -74,11 +74,14 @@ struct ExecutionOptions {
   double frame_period{0.04};
   /// Called before step `index` (0-based) while the robot rests as the
   /// previous step left it, both grippers holding (the start grasp alone
-  /// before the first): it may replace `step` (e.g. re-plan it from the
-  /// measured joints, World::JointPositions). Its return value is recorded
-  /// as StepRecord::replan. Off when empty.
+  /// before the first), with the steps still to run: (*steps)[0] is step
+  /// `index`. It may change that step (e.g. re-plan it from the measured
+  /// joints, World::JointPositions) or replace them all (e.g. by a plan
+  /// made afresh from where the robot holds); left empty, the climb ends
+  /// here and the goal check decides. Its return value is recorded as
+  /// StepRecord::replan. Off when empty.
   std::function<std::string(size_t index, const World& world,
-                            ExecutionStep* step)>
+                            std::vector<ExecutionStep>* steps)>
       before_step;
   /// Called in step `index` (0-based) when the swing gripper has followed
   /// its trajectory to ExecutionStep::approach_start and held there for

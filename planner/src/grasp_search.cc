@@ -84,7 +84,6 @@ struct OpenAfter {
 }  // namespace
 
 GraspSearch::GraspSearch(const models::Truss& truss,
-                         const models::RobotPlacement& start,
                          const Eigen::Vector3d& goal, double goal_tolerance,
                          const models::ClimbotParams& params,
                          const PlannerOptions& options)
@@ -94,8 +93,19 @@ GraspSearch::GraspSearch(const models::Truss& truss,
       goal_tolerance_(goal_tolerance),
       params_(params),
       options_(options) {
-  CheckProblem();
+  options.Validate();
+  models::RequireField(goal_tolerance > 0 && std::isfinite(goal_tolerance),
+                       kScope, "goal_tolerance", goal_tolerance,
+                       "a positive number of metres");
   stats_.seed = options.seed;
+}
+
+GraspSearch::GraspSearch(const models::Truss& truss,
+                         const models::RobotPlacement& start,
+                         const Eigen::Vector3d& goal, double goal_tolerance,
+                         const models::ClimbotParams& params,
+                         const PlannerOptions& options)
+    : GraspSearch(truss, goal, goal_tolerance, params, options) {
   // the start: one gripper holds, the robot straight (throws on a bad start)
   root_base_ = start.gripper;
   root_.hold[start.gripper - 1] = StartHold(start);
@@ -109,14 +119,7 @@ GraspSearch::GraspSearch(const models::Truss& truss, const HeldStart& start,
                          const Eigen::Vector3d& goal, double goal_tolerance,
                          const models::ClimbotParams& params,
                          const PlannerOptions& options)
-    : t0_(Clock::now()),
-      truss_(truss),
-      goal_(goal),
-      goal_tolerance_(goal_tolerance),
-      params_(params),
-      options_(options) {
-  CheckProblem();
-  stats_.seed = options.seed;
+    : GraspSearch(truss, goal, goal_tolerance, params, options) {
   models::RequireField(start.base == 1 || start.base == 2, kScope, "start.base",
                        start.base, "gripper 1 or 2");
   if (!start.q.allFinite() || !start.X_WB.matrix().allFinite())
@@ -134,14 +137,6 @@ GraspSearch::GraspSearch(const models::Truss& truss, const HeldStart& start,
       HeldHold(other, start.members[other - 1],
                SwingPose(params, start.base, start.X_WB, root_.q));
   for (int g = 0; g < 2; ++g) start_z_[g] = root_.hold[g].X_WG.linear().col(2);
-}
-
-// the options and the goal tolerance (throws std::invalid_argument)
-void GraspSearch::CheckProblem() const {
-  options_.Validate();
-  models::RequireField(goal_tolerance_ > 0 && std::isfinite(goal_tolerance_),
-                       kScope, "goal_tolerance", goal_tolerance_,
-                       "a positive number of metres");
 }
 
 PlanResult GraspSearch::Run() {

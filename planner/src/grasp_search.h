@@ -116,8 +116,11 @@ class GraspSearch {
   enum class PathSearch { kFound, kNone, kOutOfBudget };
   enum class Round { kSolved, kChanged, kOutOfBudget };
 
+  // the problem without its start (throws for bad options or tolerance)
+  GraspSearch(const models::Truss& truss, const Eigen::Vector3d& goal,
+              double goal_tolerance, const models::ClimbotParams& params,
+              const PlannerOptions& options);
   PlanResult Finish(std::string reason);
-  void CheckProblem() const;
   Hold StartHold(const models::RobotPlacement& start) const;
   Hold HeldHold(int gripper, const std::string& member,
                 const Eigen::Isometry3d& X_WG) const;

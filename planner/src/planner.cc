@@ -38,18 +38,18 @@ PlanResult PlanClimb(const models::Truss& truss,
                      const Eigen::Vector3d& goal, double goal_tolerance,
                      const models::ClimbotParams& params,
                      const PlannerOptions& options) {
-  internal::GraspSearch search(truss, start, goal, goal_tolerance, params,
-                               options);
-  return search.Run();
+  return internal::GraspSearch(truss, start, goal, goal_tolerance, params,
+                               options)
+      .Run();
 }
 
 PlanResult PlanClimbFrom(const models::Truss& truss, const HeldStart& start,
                          const Eigen::Vector3d& goal, double goal_tolerance,
                          const models::ClimbotParams& params,
                          const PlannerOptions& options) {
-  internal::GraspSearch search(truss, start, goal, goal_tolerance, params,
-                               options);
-  return search.Run();
+  return internal::GraspSearch(truss, start, goal, goal_tolerance, params,
+                               options)
+      .Run();
 }
 
 }  // namespace climb::planner

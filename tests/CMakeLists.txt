@@ -25,8 +25,16 @@ climb_test(climb_test
   LIBS climb_scenarios climb_planner climb_sim climb_models)
 
 # end-to-end tests of the CLI (bash, run against the built binary)
+# (told whether this is the sanitizer tree: it then leaves out the second
+# run of a seed, whose equality the Release tree checks)
+if(CLIMB_SANITIZE)
+  set(climb_build_kind sanitized)
+else()
+  set(climb_build_kind release)
+endif()
 add_test(NAME cli.end_to_end
   COMMAND bash ${PROJECT_SOURCE_DIR}/tests/cli/cli_test.sh $<TARGET_FILE:climbsim>
+    ${climb_build_kind}
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 climb_test(sensors_test
   SOURCES sensors/renderer_test.cc sensors/noise_test.cc sensors/dataset_test.cc

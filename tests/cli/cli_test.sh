@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # End-to-end tests of the climbsim CLI: exit codes, outputs, bad input.
-# usage: cli_test.sh PATH_TO_CLIMBSIM
+# usage: cli_test.sh PATH_TO_CLIMBSIM [release|sanitized]
 set -uo pipefail
 bin="$1"
+kind="${2:-release}"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
@@ -139,10 +140,14 @@ for k in ("scan", "map", "model", "plan", "execute", "total"):
     assert r["timings"][k] >= 0, k
 assert "ompl" in r["versions"] and "mujoco" in r["versions"]
 PY
-expect_exit 0 "run again" -- "$bin" run exp1 --out "$work/run_again" --model tem --frames 12 "${tl[@]}"
-[ "$(plan_part "$work/run/plan.json")" = "$(plan_part "$work/run_again/plan.json")" ] \
-  && cmp -s "$work/run/model_truss.json" "$work/run_again/model_truss.json" \
-  && pass "same seed, same model and plan" || fail "model or plan differs between two runs of one seed"
+# the same seed again (Release only: under the sanitizers the same code,
+# a minute and a half slower)
+if [ "$kind" = release ]; then
+  expect_exit 0 "run again" -- "$bin" run exp1 --out "$work/run_again" --model tem --frames 12 "${tl[@]}"
+  [ "$(plan_part "$work/run/plan.json")" = "$(plan_part "$work/run_again/plan.json")" ] \
+    && cmp -s "$work/run/model_truss.json" "$work/run_again/model_truss.json" \
+    && pass "same seed, same model and plan" || fail "model or plan differs between two runs of one seed"
+fi
 # online, filmed: the TEM model with the member the robot holds, put in
 # from its gripper (the true start grasp lies on that member's axis); the
 # execution as an MP4 with the model drawn over the truth (5 frames per

@@ -218,7 +218,9 @@ TEST(PlanClimbFrom, PlansTheRestFromWhereBothGrippersHold) {
   const Holding after_first = h;
 
   // either gripper's pose as the start's base: the other follows from q
-  for (const int base : {1, 2}) {
+  // (the first only under the sanitizers: the same code, 30x slower)
+  for (const int base :
+       kSanitized ? std::vector<int>{1} : std::vector<int>{1, 2}) {
     const PlanResult rest =
         PlanClimbFrom(sc.truss, HeldAt(after_first, base), sc.goal.point,
                       sc.goal.tolerance, {}, TestOptions());
@@ -280,7 +282,14 @@ TEST(PlanClimbFrom, AHeldStartThatDoesNotFitIsRefused) {
 }
 
 TEST(PlanClimb, ShippedScenariosWithReachableGoals) {
-  for (const char* name : {"ladder", "random", "exp2", "scaffold_bay"}) {
+  // under the sanitizers the ladder only (the quickest): the others run the
+  // same search 25-46x slower (4.8 of the sanitizer tree's 15 minutes),
+  // for memory errors the ladder's plan shows as well
+  const std::vector<const char*> names =
+      kSanitized ? std::vector<const char*>{"ladder"}
+                 : std::vector<const char*>{"ladder", "random", "exp2",
+                                            "scaffold_bay"};
+  for (const char* name : names) {
     const auto sc = Shipped(name);
     const PlanResult r = Plan(sc);
     ASSERT_TRUE(r.found) << name << ": " << r.reason;
@@ -291,7 +300,10 @@ TEST(PlanClimb, ShippedScenariosWithReachableGoals) {
 TEST(PlanClimb, AStepWhoseFirstCallRunsOutIsDeferredNotDropped) {
   // first OMPL calls of 50 checks are too small for most of exp1's steps
   // (they spend 800-7000): the steps are deferred, then planned with the
-  // full budget, and the plan is still found
+  // full budget, and the plan is still found. Release only: the paths it
+  // runs are those of Exp1TrueTruss, and under the sanitizers it took 3.5
+  // minutes of the CI
+  if (kSanitized) GTEST_SKIP() << "Release only (see the comment)";
   const auto sc = Shipped("exp1");
   PlannerOptions o = TestOptions();
   o.first_call_checks = 50;

@@ -170,6 +170,7 @@ PlanResult GraspSearch::Run() {
 
 PlanResult GraspSearch::Finish(std::string reason) {
   result_.reason = std::move(reason);
+  stats_.closest_to_goal = closest_d_;
   stats_.total_seconds = Seconds(t0_);
   return result_;
 }

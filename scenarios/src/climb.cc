@@ -627,9 +627,14 @@ ClimbResult Climb(const models::Truss& truth, const models::Truss& model,
     return result.plan.found;
   };
   plan();
-  // no plan on the model: the robot looks for what the model lacks
-  if (!result.plan.found && options.look && options.closed_loop &&
-      !result.plan.statistics.time_limit_reached) {
+  // no plan on the model: the robot looks for what the model lacks, unless
+  // the search reached the goal's member (then it lacks nothing there: the
+  // motions or the budget failed)
+  const planner::PlanStatistics& st = result.plan.statistics;
+  const bool search = !result.plan.found && options.look &&
+                      options.closed_loop && !st.time_limit_reached &&
+                      st.closest_to_goal > goal_tolerance;
+  if (search) {
     result.searches = internal::LookForMissing(
         true_world(), truth, &result.start.model, result.start.placement, goal,
         params, options.planner, *options.look, plan);
@@ -644,7 +649,7 @@ ClimbResult Climb(const models::Truss& truth, const models::Truss& model,
     result.reason = result.plan.reason.rfind("no plan", 0) == 0
                         ? result.plan.reason
                         : "no plan: " + result.plan.reason;
-    if (options.look && result.failure_kind == "no plan")
+    if (search && result.failure_kind == "no plan")
       result.reason += "; " + SearchSummary(result.searches);
     return result;
   }

@@ -390,30 +390,36 @@ TEST(StepReplanner, AStepThatNoLongerFitsStopsWhenItCannotReplan) {
 }
 
 // Three level poles 0.55 m apart, one above the other (one step between
-// neighbours, none past one), the robot on the lowest; the goal on the
-// highest. The plan is made on `planned_on`; the climb runs on the truth,
-// which has p2 moved 0.12 m sideways, and the robot re-plans on the truth
-// (as if a look had found where p2 is). The step onto p2 then ends 120 mm
-// from its axis and cannot run; only a plan of the rest made afresh from
-// where both grippers hold reaches the goal.
+// neighbours, none past one), the robot on the lowest as in TwoPoles; the
+// goal in the middle of the highest, two steps away.
+struct ThreePoles {
+  models::Truss truth;
+  models::RobotPlacement start = TwoPoles().start;
+  Eigen::Vector3d goal{0, 0, 2.3};
+  ThreePoles() {
+    for (int i = 0; i < 3; ++i) {
+      const double z = 1.2 + 0.55 * i;
+      truth.members.push_back(
+          {"p" + std::to_string(i), {-0.6, 0, z}, {0.6, 0, z}, 0.025});
+    }
+  }
+};
+
+// The plan is made on ThreePoles; the climb runs on a truth with p2 moved
+// 0.12 m sideways, and the robot re-plans on that truth (as if a look had
+// found where p2 is). The step onto p2 then ends 120 mm from its axis and
+// cannot run; only a plan of the rest made afresh from where both grippers
+// hold reaches the goal.
 TEST(StepReplanner, AStepThatCannotRunIsReplacedByARestPlannedAfresh) {
   planner::SeedOmpl(1);
-  models::Truss planned_on;
-  for (int i = 0; i < 3; ++i) {
-    const double z = 1.2 + 0.55 * i;
-    planned_on.members.push_back(
-        {"p" + std::to_string(i), {-0.6, 0, z}, {0.6, 0, z}, 0.025});
-  }
+  const ThreePoles poles;
+  const models::Truss& planned_on = poles.truth;
   models::Truss truth = planned_on;
   truth.members[2].a.y() += 0.12;
   truth.members[2].b.y() += 0.12;
-  const Eigen::Vector3d goal(0, 0, 2.3);
-  models::RobotPlacement start;
-  start.member = "p0";
-  start.s = 0.6;
-  start.angle = M_PI / 2;
+  const models::RobotPlacement& start = poles.start;
   const planner::PlanResult plan =
-      planner::PlanClimb(planned_on, start, goal, 0.15);
+      planner::PlanClimb(planned_on, start, poles.goal, 0.15);
   ASSERT_TRUE(plan.found) << plan.reason;
   size_t onto_p2 = 0;  // the first step onto p2
   while (onto_p2 < plan.steps.size() &&
@@ -523,6 +529,29 @@ TEST(LookForMissing, AMemberDeletedFromTheModelIsRefoundByLooking) {
   EXPECT_LT(std::asin(std::abs(added->Direction().z())), 2 * M_PI / 180);
   EXPECT_NEAR(added->radius, 0.025, 0.003);
   EXPECT_EQ(r.outcome, "success") << r.reason;
+}
+
+TEST(LookForMissing, NotWhenTheSearchReachedTheGoalsMember) {
+  // nothing missing from the model, but a budget of 100 validity checks:
+  // the lazy search reaches grasps on the goal's member p2 before it plans
+  // any motion (its expansions take a few dozen checks), and the first
+  // step's motion (hundreds) spends the budget before the second's, so
+  // there is no plan. Looking could not add what the model has: the robot
+  // does not look, and the failure says why there is no plan
+  const ThreePoles t;
+  ClimbOptions options;
+  options.planner.max_validity_checks = 100;
+  options.look.emplace().seed = 2;
+  const ClimbResult r =
+      Climb(t.truth, t.truth, t.start, t.goal, 0.15, {}, options);
+  ASSERT_FALSE(r.plan.found);
+  EXPECT_LE(r.plan.statistics.closest_to_goal, 0.15);
+  EXPECT_TRUE(r.searches.empty());
+  EXPECT_EQ(r.failure_kind, "no plan");
+  EXPECT_NE(r.reason.find("budget of 100 validity checks was spent"),
+            std::string::npos)
+      << r.reason;
+  EXPECT_EQ(r.reason.find("looked"), std::string::npos) << r.reason;
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -90,6 +91,11 @@ struct PlanStatistics {
   /// machine with the defaults; otherwise the result may differ on another.
   int wall_clock_stops{0};
   bool time_limit_reached{false};
+  /// How near the goal the grasps the search reached came (m): within the
+  /// goal's tolerance when a failed search found the goal's member and lost
+  /// its way there to motion planning or the budget (not written to
+  /// plan.json).
+  double closest_to_goal{std::numeric_limits<double>::infinity()};
   std::uint64_t seed{1};
 };
 

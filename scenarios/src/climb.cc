@@ -110,17 +110,8 @@ StartMatch MatchStart(const models::Truss& truth,
 
 namespace {
 
-// the robot–linker contacts of the robot straight at `placement` on `model`
-std::vector<sim::RobotContact> StartLinkerContacts(
-    const models::Truss& model, const models::RobotPlacement& placement,
-    const models::ClimbotParams& params) {
-  sim::SceneOptions options;
-  options.robot = params;
-  options.offscreen_width = 64;
-  options.offscreen_height = 64;
-  options.validate_truss = false;  // a model may overlap itself
-  sim::World world(sim::BuildScene(model, placement, options), "the model");
-  world.IgnoreContacts(placement.gripper, placement.member);
+// the robot–linker contacts in `world` (a scene of a model) as it is now
+std::vector<sim::RobotContact> LinkerContacts(sim::World& world) {
   world.UpdateCollisions();
   std::vector<sim::RobotContact> contacts;
   for (const sim::RobotContact& c : world.RobotTrussContacts()) {
@@ -130,23 +121,32 @@ std::vector<sim::RobotContact> StartLinkerContacts(
   return contacts;
 }
 
-}  // namespace
+// a scene of `model` for collision queries, the robot at `placement`
+sim::World ModelScene(const models::Truss& model,
+                      const models::RobotPlacement& placement,
+                      const models::ClimbotParams& params) {
+  sim::SceneOptions options;
+  options.robot = params;
+  options.offscreen_width = 64;
+  options.offscreen_height = 64;
+  options.validate_truss = false;  // a model may overlap itself
+  return sim::World(sim::BuildScene(model, placement, options), "the model");
+}
 
-std::vector<std::string> ClipLinkersAtStart(const models::Truss& truth,
-                                            const models::RobotPlacement& start,
-                                            const models::ClimbotParams& params,
-                                            models::Truss* model) {
-  // clear of the robot by 2 mm; a few rounds, as shrinking one linker may
-  // leave another's contact the deepest
+// Shrinks the linkers of *model that `contacts` (the robot's contacts with
+// the model's linkers) finds until it finds none, removing those below
+// 5 mm; appends their ids to *clipped. A few rounds, as shrinking one linker
+// may leave another's contact the deepest.
+void ShrinkLinkers(
+    const std::function<std::vector<sim::RobotContact>(const models::Truss&)>&
+        contacts,
+    models::Truss* model, std::vector<std::string>* clipped) {
+  // clear of the robot by 2 mm
   constexpr double kClearance = 0.002, kMinSize = 0.005;
-  std::vector<std::string> clipped;
   for (int round = 0; round < 8; ++round) {
-    const StartMatch match = MatchStart(truth, start, *model);
-    if (!match.found) break;
-    const std::vector<sim::RobotContact> contacts =
-        StartLinkerContacts(match.model, match.placement, params);
-    if (contacts.empty()) break;
-    for (const sim::RobotContact& c : contacts) {
+    const std::vector<sim::RobotContact> found = contacts(*model);
+    if (found.empty()) break;
+    for (const sim::RobotContact& c : found) {
       auto it = std::find_if(
           model->linkers.begin(), model->linkers.end(),
           [&](const models::Linker& l) { return l.id == c.truss_object; });
@@ -158,12 +158,49 @@ std::vector<std::string> ClipLinkersAtStart(const models::Truss& truth,
       } else {
         it->size.array() -= by;
       }
-      if (std::find(clipped.begin(), clipped.end(), it->id) == clipped.end())
-        clipped.push_back(it->id);
+      if (std::find(clipped->begin(), clipped->end(), it->id) == clipped->end())
+        clipped->push_back(it->id);
       if ((sphere ? it->size.x() : it->size.minCoeff()) < kMinSize)
         model->linkers.erase(it);
     }
   }
+}
+
+}  // namespace
+
+std::vector<std::string> ClipLinkersAtStart(const models::Truss& truth,
+                                            const models::RobotPlacement& start,
+                                            const models::ClimbotParams& params,
+                                            models::Truss* model) {
+  std::vector<std::string> clipped;
+  ShrinkLinkers(
+      [&](const models::Truss& m) -> std::vector<sim::RobotContact> {
+        const StartMatch match = MatchStart(truth, start, m);
+        if (!match.found) return {};
+        sim::World world = ModelScene(match.model, match.placement, params);
+        world.IgnoreContacts(match.placement.gripper, match.placement.member);
+        return LinkerContacts(world);
+      },
+      model, &clipped);
+  return clipped;
+}
+
+std::vector<std::string> ClipLinkersAt(const Eigen::Isometry3d& X_WG1,
+                                       const models::JointVector& q,
+                                       const models::ClimbotParams& params,
+                                       models::Truss* model) {
+  std::vector<std::string> clipped;
+  if (model->members.empty() || model->linkers.empty()) return clipped;
+  ShrinkLinkers(
+      [&](const models::Truss& m) {
+        // placed anywhere, then moved where the robot is
+        sim::World world =
+            ModelScene(m, {m.members.front().id, 0, 0, 1}, params);
+        world.SetRootPose(X_WG1);
+        world.SetJointPositions(q);
+        return LinkerContacts(world);
+      },
+      model, &clipped);
   return clipped;
 }
 
@@ -235,8 +272,10 @@ struct StepReplanner::Impl {
   // PlanRestTo's goal and tolerance, and what the rest plans did
   std::optional<std::pair<Eigen::Vector3d, double>> rest_goal;
   std::vector<RestPlanRecord> rest_plans;
+  WeldHook on_weld;  // OnWeld's, or empty
 
   void Track(size_t index, const models::JointVector& q);
+  void Rename(const std::vector<std::string>& merged, const std::string& into);
   bool HoldFor(size_t index);
   bool PlanRest(size_t index, const models::JointVector& q,
                 const std::string& why, std::vector<sim::ExecutionStep>* out,
@@ -327,6 +366,8 @@ std::string StepReplanner::ReplanApproach(size_t index, const sim::World& world,
                   kMaxLookChange, kLookShifts, &r.ApproachMotion(), rest);
 }
 
+void StepReplanner::OnWeld(WeldHook hook) { impl_->on_weld = std::move(hook); }
+
 void StepReplanner::ModelChanged(bool members_added) {
   Impl& r = *impl_;
   r.motion = std::make_unique<planner::MotionPlanner>(
@@ -334,6 +375,12 @@ void StepReplanner::ModelChanged(bool members_added) {
   r.approach_motion.reset();
   r.corrected = true;
   r.members_added = r.members_added || members_added;
+}
+
+Eigen::Isometry3d StepReplanner::BelievedGripper1(
+    const models::JointVector& q) const {
+  const Impl& r = *impl_;
+  return r.holder == 1 ? r.X_WH : planner::SwingPose(r.params, 2, r.X_WH, q);
 }
 
 const planner::PlanStep* StepReplanner::Planned(size_t index) const {
@@ -345,17 +392,43 @@ const std::vector<RestPlanRecord>& StepReplanner::rest_plans() const {
 }
 
 // before step `index`: the gripper that closed at the end of the last step
-// believed where the joints put it, centred on the modelled axis of the
-// member it closed on (as the jaws centre the pole)
+// believed where the joints put it, told to the weld hook, then centred on
+// the modelled axis of the member it closed on (as the jaws centre the pole)
 void StepReplanner::Impl::Track(size_t index, const models::JointVector& q) {
   if (index == 0) return;
   const planner::PlanStep& last = steps[index - 1];
   const int stayed = 3 - last.swing;
   const Eigen::Isometry3d X_raw =
       planner::SwingPose(params, stayed, X_W[stayed - 1], q);
-  X_W[last.swing - 1] =
-      models::CentreOnAxis(model.MemberById(last.target.member), X_raw);
-  holds[last.swing - 1] = last.target.member;
+  std::string member = last.target.member;
+  if (on_weld) {
+    ClosedGrasp grasp;
+    grasp.step = index - 1;
+    grasp.gripper = last.swing;
+    grasp.X_WG = X_raw;
+    grasp.planned = member;
+    grasp.X_WG1 = last.swing == 1 ? X_raw : X_W[0];
+    grasp.q = q;
+    const WeldFact fact = on_weld(grasp);
+    Rename(fact.merged, fact.member);
+    member = fact.member;
+  }
+  X_W[last.swing - 1] = models::CentreOnAxis(model.MemberById(member), X_raw);
+  holds[last.swing - 1] = member;
+}
+
+// members `merged` are now member `into`: in the steps and what is held
+void StepReplanner::Impl::Rename(const std::vector<std::string>& merged,
+                                 const std::string& into) {
+  auto rename = [&](std::string* id) {
+    if (std::find(merged.begin(), merged.end(), *id) != merged.end())
+      *id = into;
+  };
+  for (planner::PlanStep& p : steps) {
+    rename(&p.base.member);
+    rename(&p.target.member);
+  }
+  for (std::string& h : holds) rename(&h);
 }
 
 // the holder of step `index`, its belief and member; false when the
@@ -573,7 +646,12 @@ void ExecuteOnTruth(sim::World& world, const models::Truss& truth,
       return (*replanner)(index, w, s);
     };
     if (options.look) {
-      looker.emplace(world, truth, &corrected, &*replanner, *options.look);
+      looker.emplace(world, truth, &corrected, &*replanner, *options.look,
+                     params);
+      // what the robot holds is a fact at every grasp, as at its start
+      replanner->OnWeld([&looker, &world](const ClosedGrasp& grasp) {
+        return looker->Welded(world, grasp);
+      });
       execution.before_approach = [&looker](size_t index, sim::World& w,
                                             sim::ExecutionStep* rest) {
         return (*looker)(index, w, rest);
@@ -583,7 +661,10 @@ void ExecuteOnTruth(sim::World& world, const models::Truss& truth,
   result->execution =
       sim::ExecuteClimb(world, truth, ExecutionSteps(result->plan), goal,
                         goal_tolerance, params, execution);
-  if (looker) result->looks = looker->records();
+  if (looker) {
+    result->looks = looker->records();
+    result->welds = looker->welds();
+  }
   if (replanner) result->rest_plans = replanner->rest_plans();
   const sim::ExecutionResult& e = *result->execution;
   result->outcome = e.success ? "success" : "failure";

@@ -2,7 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <limits>
 
 #include "sensors/noise.h"
@@ -11,6 +13,15 @@
 
 namespace climb::scenarios::internal {
 namespace {
+
+// A modelled member whose axis passes this close to the jaws' centre (m),
+// and this parallel to them (rad), already runs through them: the robot's
+// belief of its closed gripper agrees with the truth to ~0.2 mm and 0.01°
+// (measured along exp2's climb), a look's refit with the truth to ~0.1 mm;
+// a member 2 mm off is what neither leaves, yet it moves no planned grasp
+// out of the capture tolerance.
+constexpr double kWeldAgrees = 0.002;
+constexpr double kWeldAgreesAngle = 0.5 * M_PI / 180;
 
 // the distance of p from the nearest true axis (m)
 double OffsetFromTruth(const models::Truss& truth, const Eigen::Vector3d& p) {
@@ -56,6 +67,17 @@ void AddTargetPoints(const std::vector<Eigen::Vector3f>& in,
 
 }  // namespace
 
+tem::HeldGrasp JawsGrasp(const Eigen::Isometry3d& X_WG, double radius,
+                         const models::ClimbotParams& params) {
+  tem::HeldGrasp held;
+  held.centre = X_WG.translation();
+  held.direction = X_WG.linear().col(0);
+  held.radius = radius;
+  held.half_width = params.gripper_diameter / 2;
+  held.hidden = 2 * params.gripper_diameter;
+  return held;
+}
+
 Eigen::Isometry3d MountPose(const Eigen::Vector3d& mount) {
   Eigen::Isometry3d X_GO = Eigen::Isometry3d::Identity();
   X_GO.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal();
@@ -96,11 +118,12 @@ tem::WeightedPoints TakeFrames(sim::World& world, sensors::Renderer& renderer,
 
 Looker::Looker(sim::World& world, const models::Truss& truth,
                models::Truss* model, StepReplanner* replanner,
-               const LookOptions& options)
+               const LookOptions& options, const models::ClimbotParams& params)
     : truth_(truth),
       model_(model),
       replanner_(replanner),
       options_(options),
+      params_(params),
       renderer_(world) {}
 
 tem::WeightedPoints Looker::Look(size_t index, sim::World& world, int swing,
@@ -142,6 +165,17 @@ std::string Looker::operator()(size_t index, sim::World& world,
   }
   if (!record.added.empty())
     said += fmt::format(", added {}", fmt::join(record.added, ", "));
+  std::vector<size_t> changed;
+  if (record.refitted) changed.push_back(*found);
+  for (size_t i = model_->members.size() - record.added.size();
+       i < model_->members.size(); ++i)
+    changed.push_back(i);
+  if (!changed.empty())
+    UpdateLinkers(changed, seen, world.JointPositions(), &record);
+  if (!record.linkers_added.empty() || !record.linkers_grown.empty())
+    said +=
+        fmt::format(", linkers added {}, grown {}", record.linkers_added.size(),
+                    record.linkers_grown.size());
   if (record.refitted || !record.added.empty())
     replanner_->ModelChanged(!record.added.empty());
   said += "; " + replanner_->ReplanApproach(index, world, rest);
@@ -150,6 +184,59 @@ std::string Looker::operator()(size_t index, sim::World& world,
           .count();
   records_.push_back(record);
   return said;
+}
+
+WeldFact Looker::Welded(const sim::World& world, const ClosedGrasp& grasp) {
+  const auto t0 = std::chrono::steady_clock::now();
+  // the jaws measure the radius of what they hold
+  const std::optional<std::string> held = world.HeldMember(grasp.gripper);
+  const double radius = truth_.MemberById(held ? *held : grasp.planned).radius;
+  WeldFact fact;
+  WeldRecord record = ModelClosedGrasp(grasp, radius, options_.cloud,
+                                       options_.tem, params_, model_, &fact);
+  if (record.added || !record.replaced.empty() ||
+      !record.linkers_clipped.empty())
+    replanner_->ModelChanged(record.added || !fact.merged.empty());
+  record.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+          .count();
+  welds_.push_back(record);
+  return fact;
+}
+
+void Looker::UpdateLinkers(const std::vector<size_t>& changed,
+                           const tem::WeightedPoints& seen,
+                           const models::JointVector& q, LookRecord* record) {
+  const tem::LinkerOptions options;  // as the model's were measured
+  std::vector<Eigen::Vector3f> ends;
+  for (const size_t i : changed) {
+    ends.push_back(model_->members[i].a.cast<float>());
+    ends.push_back(model_->members[i].b.cast<float>());
+  }
+  // what ModelLinkers reads at those ends' nodes: points within its search
+  // radius of a node's centre, itself within that radius of its ends
+  const float reach = static_cast<float>(2 * options.search_radius);
+  tem::PointCloud near;
+  auto take = [&](const std::vector<Eigen::Vector3f>& points) {
+    for (const Eigen::Vector3f& p : points) {
+      for (const Eigen::Vector3f& e : ends) {
+        if ((p - e).squaredNorm() <= reach * reach) {
+          near.points.push_back(p);
+          break;
+        }
+      }
+    }
+  };
+  take(seen.points);
+  take(options_.cloud.points);
+  const tem::LinkerUpdate u = tem::UpdateLinkers(near, model_->members, changed,
+                                                 options, &model_->linkers);
+  record->linkers_added = u.added;
+  record->linkers_grown = u.grown;
+  if (u.added.empty() && u.grown.empty()) return;
+  // where the robot is, no linker can be
+  record->linkers_clipped =
+      ClipLinkersAt(replanner_->BelievedGripper1(q), q, params_, model_);
 }
 
 // refits the target (model member `target`) on the look's points and the
@@ -181,3 +268,50 @@ std::string Looker::Refit(size_t target, double s,
 }
 
 }  // namespace climb::scenarios::internal
+
+namespace climb::scenarios {
+
+WeldRecord ModelClosedGrasp(const ClosedGrasp& grasp, double radius,
+                            const tem::PointCloud& cloud,
+                            const tem::TemOptions& tem,
+                            const models::ClimbotParams& params,
+                            models::Truss* model, WeldFact* fact) {
+  WeldRecord record;
+  record.step = static_cast<int>(grasp.step) + 1;
+  record.member = grasp.planned;
+  record.offset_before = std::numeric_limits<double>::infinity();
+  *fact = {grasp.planned, {}};
+  const Eigen::Vector3d x = grasp.X_WG.linear().col(0);
+  bool agrees = false;
+  if (const auto found = model->FindMember(grasp.planned)) {
+    const models::Member& m = model->members[*found];
+    record.offset_before = models::DistanceToAxis(grasp.X_WG.translation(), m);
+    const double angle =
+        std::acos(std::min(1.0, std::abs(x.dot(m.Direction()))));
+    agrees = record.offset_before <= internal::kWeldAgrees &&
+             angle <= internal::kWeldAgreesAngle;
+    record.length = m.Length();
+  }
+  if (!agrees) {
+    const tem::HeldMemberResult put = tem::AddHeldMember(
+        cloud, model->members, internal::JawsGrasp(grasp.X_WG, radius, params),
+        tem);
+    model->members = put.members;
+    models::Member& m = model->members[put.held];
+    // it keeps the planned id where it took that member's place
+    const auto& r = put.replaced;
+    if (std::find(r.begin(), r.end(), grasp.planned) != r.end())
+      m.id = grasp.planned;
+    fact->member = m.id;
+    for (const std::string& id : r)
+      if (id != m.id) fact->merged.push_back(id);
+    record.member = m.id;
+    record.added = put.added;
+    record.replaced = put.replaced;
+    record.length = m.Length();
+  }
+  record.linkers_clipped = ClipLinkersAt(grasp.X_WG1, grasp.q, params, model);
+  return record;
+}
+
+}  // namespace climb::scenarios

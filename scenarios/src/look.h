@@ -27,6 +27,14 @@ constexpr double kOtherMargin = 0.01;
 /// along −z_G with the image's x along x_G.
 Eigen::Isometry3d MountPose(const Eigen::Vector3d& mount);
 
+/// What closed jaws with their grasp frame at X_WG measure (tem::HeldGrasp):
+/// the member's axis through the grasp centre along x_G, the radius the jaw
+/// opening gives. The jaws cover half the gripper's diameter each side; the
+/// gripper and the I module next to it (masked out of a scan) hide up to two
+/// diameters more.
+tem::HeldGrasp JawsGrasp(const Eigen::Isometry3d& X_WG, double radius,
+                         const models::ClimbotParams& params);
+
 /// `camera.frames` frames of the hand camera at X_WO in the true scene
 /// (robot pixels dropped), back-projected, each point with its axial σ.
 tem::WeightedPoints TakeFrames(sim::World& world, sensors::Renderer& renderer,
@@ -42,13 +50,20 @@ tem::WeightedPoints TakeFrames(sim::World& world, sensors::Renderer& renderer,
 class Looker {
  public:
   Looker(sim::World& world, const models::Truss& truth, models::Truss* model,
-         StepReplanner* replanner, const LookOptions& options);
+         StepReplanner* replanner, const LookOptions& options,
+         const models::ClimbotParams& params);
 
   /// The before_approach hook: "looked: ...; re-planned: ..." or why not.
   std::string operator()(size_t index, sim::World& world,
                          sim::ExecutionStep* rest);
 
+  /// The weld hook (StepReplanner::OnWeld): ModelClosedGrasp on the model
+  /// with LookOptions::cloud, the radius that of the true member the
+  /// gripper holds in `world`.
+  WeldFact Welded(const sim::World& world, const ClosedGrasp& grasp);
+
   const std::vector<LookRecord>& records() const { return records_; }
+  const std::vector<WeldRecord>& welds() const { return welds_; }
 
  private:
   // the frames' points, each with its axial σ
@@ -56,13 +71,20 @@ class Looker {
                            LookRecord* record);
   std::string Refit(size_t target, double s, const tem::WeightedPoints& seen,
                     LookRecord* record);
+  // the linkers at the ends of members `changed`, from the look's and the
+  // scan's points; clipped clear of the robot at joints q
+  void UpdateLinkers(const std::vector<size_t>& changed,
+                     const tem::WeightedPoints& seen,
+                     const models::JointVector& q, LookRecord* record);
 
   const models::Truss& truth_;
   models::Truss* model_;
   StepReplanner* replanner_;
   const LookOptions& options_;
+  models::ClimbotParams params_;
   sensors::Renderer renderer_;
   std::vector<LookRecord> records_;
+  std::vector<WeldRecord> welds_;
 };
 
 }  // namespace climb::scenarios::internal

@@ -5,9 +5,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <numeric>
 
+#include "look.h"
 #include "models/check.h"
 #include "models/files.h"
 #include "planner/motion.h"
@@ -114,22 +117,14 @@ tem::PointCloud Map(const Scenario& sc, const fs::path& dir,
   return std::move(map.cloud);
 }
 
-// What the start grasp's closed jaws measure (tem::HeldGrasp): the true
-// member's axis through the grasp centre, its radius from the jaw opening.
-// The jaws cover half the gripper's diameter each side; the gripper and the
-// I module next to it (masked out of the scan) hide up to two diameters more.
+// What the start grasp's closed jaws measure: the true member's axis
+// through the grasp centre, its radius from the jaw opening
 tem::HeldGrasp HeldGraspOf(const models::Truss& truth,
                            const models::RobotPlacement& start,
                            const models::ClimbotParams& params) {
   const models::Member& m = truth.MemberById(start.member);
-  const Eigen::Isometry3d X_WG = models::GraspFrame(m, start.s, start.angle);
-  tem::HeldGrasp held;
-  held.centre = X_WG.translation();
-  held.direction = X_WG.linear().col(0);
-  held.radius = m.radius;
-  held.half_width = params.gripper_diameter / 2;
-  held.hidden = 2 * params.gripper_diameter;
-  return held;
+  return internal::JawsGrasp(models::GraspFrame(m, start.s, start.angle),
+                             m.radius, params);
 }
 
 HeldRecord HeldRecordOf(const tem::HeldMemberResult& held) {
@@ -217,6 +212,29 @@ models::Truss Model(const Scenario& sc, const tem::PointCloud& cloud,
   return model;
 }
 
+// the summary line of what the grasps that closed told the model
+std::string WeldSummary(const ClimbResult& climb) {
+  std::vector<std::string> put, clipped;
+  for (const WeldRecord& w : climb.welds) {
+    if (w.added || !w.replaced.empty())
+      put.push_back(fmt::format("{} at step {} ({:.1f} mm off)", w.member,
+                                w.step, w.offset_before * 1e3));
+    clipped.insert(clipped.end(), w.linkers_clipped.begin(),
+                   w.linkers_clipped.end());
+  }
+  return fmt::format(
+      "  held     {} grasps closed: {} already through the jaws, put on "
+      "them: {}; linkers clipped: {}; {:.2f} s\n",
+      climb.welds.size(), climb.welds.size() - put.size(),
+      put.empty() ? std::string("none")
+                  : fmt::format("{}", fmt::join(put, ", ")),
+      clipped.empty() ? std::string("none")
+                      : fmt::format("{}", fmt::join(clipped, ", ")),
+      std::accumulate(
+          climb.welds.begin(), climb.welds.end(), 0.0,
+          [](double t, const WeldRecord& w) { return t + w.seconds; }));
+}
+
 PlanRecord PlanRecordOf(const ClimbResult& climb) {
   const planner::PlanStatistics& st = climb.plan.statistics;
   PlanRecord p;
@@ -252,7 +270,8 @@ ExecutionRecord ExecutionRecordOf(const sim::ExecutionResult& e) {
   for (const sim::StepRecord& s : e.steps) {
     r.steps.push_back({s.swing, s.member, s.radial_offset, s.angle_offset, s.s,
                        s.simulated_seconds, s.max_tracking_error, s.touches,
-                       s.replan, std::nullopt, std::nullopt});
+                       s.replan, std::nullopt, std::nullopt, std::nullopt,
+                       std::nullopt});
   }
   return r;
 }
@@ -279,6 +298,21 @@ void RecordClimb(const ClimbResult& climb, RunRecord* record) {
                                  l.offset_after,
                                  l.seconds,
                                  climb.execution->steps[k].look};
+      if (!l.linkers_added.empty() || !l.linkers_grown.empty())
+        step.linkers = LinkerChangeRecord{l.linkers_added, l.linkers_grown,
+                                          l.linkers_clipped};
+    }
+    // what each grasp that closed told the model, with its step
+    for (const WeldRecord& w : climb.welds) {
+      const size_t k = static_cast<size_t>(w.step - 1);
+      if (k >= record->execution->steps.size()) continue;
+      HeldRecord& held = record->execution->steps[k].held.emplace();
+      held.member = w.member;
+      held.added = w.added;
+      held.replaced = w.replaced;
+      held.length = w.length;
+      if (std::isfinite(w.offset_before)) held.offset_before = w.offset_before;
+      held.linkers_clipped = w.linkers_clipped;
     }
     // the rest plans, each with the step it was made before
     for (const RestPlanRecord& p : climb.rest_plans) {
@@ -365,6 +399,11 @@ void ReportClimb(const ClimbResult& climb, RunObserver& observer) {
             "after (mean), {:.2f} s\n",
             climb.looks.size(), refitted, before / n * 1e3, after / n * 1e3,
             seconds));
+  }
+  if (!climb.welds.empty()) {
+    double seconds = 0;
+    for (const WeldRecord& w : climb.welds) seconds += w.seconds;
+    observer.OnStageEnd("held", seconds, WeldSummary(climb));
   }
   if (!climb.rest_plans.empty()) {
     int found = 0;

@@ -58,6 +58,7 @@ void from_json(const json& j, PlanRecord& p);
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(LookStepRecord, member, frames, points,
                                    surface_points, refitted, why, offset_before,
                                    offset_after, seconds, replan)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(LinkerChangeRecord, added, grown, clipped)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(RestPlanStepRecord, why, found, reason,
                                    grasps, steps, ompl_calls, validity_checks,
                                    seconds)
@@ -110,7 +111,8 @@ void from_json(const json& j, PlanRecord& p) {
   if (j.contains("searches")) j.at("searches").get_to(p.searches);
 }
 
-// a step, with its look and its rest plan when there were any
+// a step, with its look, its rest plan and what its grasp told the model
+// when there were any
 void to_json(json& j, const ExecutedStepRecord& s) {
   j = {{"swing_gripper", s.swing_gripper},
        {"member", s.member},
@@ -123,6 +125,8 @@ void to_json(json& j, const ExecutedStepRecord& s) {
        {"replan", s.replan}};
   if (s.look) j["look"] = *s.look;
   if (s.rest_plan) j["rest_plan"] = *s.rest_plan;
+  if (s.held) j["held"] = *s.held;
+  if (s.linkers) j["linkers"] = *s.linkers;
 }
 void from_json(const json& j, ExecutedStepRecord& s) {
   j.at("swing_gripper").get_to(s.swing_gripper);
@@ -137,6 +141,8 @@ void from_json(const json& j, ExecutedStepRecord& s) {
   // absent from the records of climbsims before it, and without a look
   if (j.contains("look")) j.at("look").get_to(s.look.emplace());
   if (j.contains("rest_plan")) j.at("rest_plan").get_to(s.rest_plan.emplace());
+  if (j.contains("held")) j.at("held").get_to(s.held.emplace());
+  if (j.contains("linkers")) j.at("linkers").get_to(s.linkers.emplace());
 }
 
 // the model's quality and its ground in one object
@@ -412,6 +418,8 @@ json EveryPartShape() {
   ExecutedStepRecord& step = r.execution.emplace().steps.emplace_back();
   step.look.emplace();
   step.rest_plan.emplace().grasps.emplace_back();
+  step.held.emplace().offset_before = 0.0;
+  step.linkers.emplace();
   r.modelling.emplace().held.emplace().offset_before = 0.0;
   r.stages.scan.emplace();
   r.stages.map.emplace().ate_rmse = 0.0;

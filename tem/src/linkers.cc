@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numeric>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -206,6 +207,76 @@ std::vector<models::Linker> ModelLinkers(
     linkers.push_back(*l);
   }
   return linkers;
+}
+
+namespace {
+
+// the radius of a sphere about the linker's position that holds it
+double BoundingRadius(const models::Linker& l) {
+  return l.shape == models::LinkerShape::kSphere ? l.size.x() : l.size.norm();
+}
+
+// the first "n<k>" no linker of `linkers` has
+std::string FreeLinkerId(const std::vector<models::Linker>& linkers) {
+  for (int k = 0;; ++k) {
+    const std::string id = "n" + std::to_string(k);
+    if (std::none_of(linkers.begin(), linkers.end(),
+                     [&](const models::Linker& l) { return l.id == id; }))
+      return id;
+  }
+}
+
+}  // namespace
+
+LinkerUpdate UpdateLinkers(const PointCloud& points,
+                           const std::vector<models::Member>& members,
+                           const std::vector<size_t>& changed,
+                           const LinkerOptions& options,
+                           std::vector<models::Linker>* linkers) {
+  std::vector<Eigen::Vector3d> ends;
+  for (const size_t i : changed) {
+    if (i >= members.size())
+      throw std::invalid_argument("UpdateLinkers: changed member index " +
+                                  std::to_string(i) +
+                                  " is out of range; the model has " +
+                                  std::to_string(members.size()) + " members");
+    ends.push_back(members[i].a);
+    ends.push_back(members[i].b);
+  }
+  LinkerUpdate update;
+  for (models::Linker& measured : ModelLinkers(points, members, options)) {
+    // only the nodes of the changed members' ends (a node's centre lies
+    // within the search radius of its ends)
+    const bool at_changed =
+        std::any_of(ends.begin(), ends.end(), [&](const Eigen::Vector3d& e) {
+          return (e - measured.position).norm() <= options.search_radius;
+        });
+    if (!at_changed) continue;
+    const double r = BoundingRadius(measured);
+    std::vector<size_t> overlapping;
+    bool holds_them = true;
+    for (size_t k = 0; k < linkers->size(); ++k) {
+      const models::Linker& l = (*linkers)[k];
+      const double d = (l.position - measured.position).norm();
+      if (d >= r + BoundingRadius(l)) continue;
+      overlapping.push_back(k);
+      holds_them = holds_them && d + BoundingRadius(l) <= r;
+    }
+    if (overlapping.empty()) {
+      measured.id = FreeLinkerId(*linkers);
+      update.added.push_back(measured.id);
+      linkers->push_back(measured);
+    } else if (holds_them) {
+      measured.id = (*linkers)[overlapping.front()].id;
+      update.grown.push_back(measured.id);
+      for (auto k = overlapping.rbegin(); k != overlapping.rend(); ++k)
+        linkers->erase(linkers->begin() + static_cast<std::ptrdiff_t>(*k));
+      linkers->insert(
+          linkers->begin() + static_cast<std::ptrdiff_t>(overlapping.front()),
+          measured);
+    }
+  }
+  return update;
 }
 
 }  // namespace climb::tem

@@ -7,6 +7,7 @@
 
 #include <cmath>
 
+#include "planner/kinematics.h"
 #include "planner/motion.h"
 #include "scenarios/scenario.h"
 #include "sim/world.h"
@@ -294,9 +295,9 @@ TEST_F(Exp1Climb, LookingBeforeAGraspCorrectsAMemberModelled30mmOff) {
   // the first transfer misses (MembersShiftedAcrossTheirAxesMissTheFirst-
   // Transfer). Looking with the hand camera at each approach's start refits
   // the target (no scan points here: the look's alone), and the first
-  // transfer lands. (Later steps of the old plan may then no longer fit the
-  // robot, which holds 30 mm from where the plan meant: re-planning the
-  // rest of the climb is not built, so the climb's outcome is not asserted.)
+  // transfer lands, and each grasp that closed tells the model that its
+  // member runs through the jaws. (The climb's outcome is not asserted:
+  // later steps rest on planning the rest afresh, tested apart.)
   const models::Truss model = ShiftedOffTheStart(sc_, 0.03);
   options_.look.emplace().seed = 3;
   const ClimbResult r = Climb(sc_.truss, model, sc_.start, sc_.goal.point,
@@ -325,6 +326,16 @@ TEST_F(Exp1Climb, LookingBeforeAGraspCorrectsAMemberModelled30mmOff) {
         << "step " << l.step << ": " << r.reason;
   }
   EXPECT_NEAR(r.looks[first_transfer].offset_before, 0.03, 0.001);
+  // the refit member already ran through the closed jaws: the look left it
+  // within 3 mm of the truth, and the robot's belief of its jaws is good to
+  // a fraction of a millimetre; it stays the planned member
+  ASSERT_GT(r.welds.size(), first_transfer);
+  for (size_t k = 0; k <= first_transfer; ++k) {
+    const WeldRecord& w = r.welds[k];
+    EXPECT_EQ(w.step, static_cast<int>(k) + 1);
+    EXPECT_EQ(w.member, r.plan.steps[k].target.member) << "step " << w.step;
+    EXPECT_LT(w.offset_before, 0.003) << "step " << w.step;
+  }
 }
 
 // Two level poles 0.4 m apart, one above the other, the robot on the lower
@@ -465,6 +476,174 @@ TEST(StepReplanner, AStepThatCannotRunIsReplacedByARestPlannedAfresh) {
         << r.steps[onto_p2].replan;
     // as the jaws centre it, the last grasp lies on the true p2's axis
     EXPECT_LT(r.steps.back().radial_offset, 0.005);
+  }
+}
+
+// The jaws closed on the true p1 of ThreePoles at its middle; the model's
+// p1 as each case has it. Members are 0.55 m apart, so only p1 is ever
+// on the jaws' axis.
+TEST(ModelClosedGrasp, TheHeldMemberRunsThroughTheJaws) {
+  const ThreePoles poles;
+  const models::Member& p1 = poles.truth.members[1];
+  ClosedGrasp grasp;
+  grasp.gripper = 2;
+  grasp.X_WG = models::GraspFrame(p1, 0.6, M_PI / 2);
+  grasp.planned = "p1";
+  grasp.X_WG1 = models::GraspFrame(poles.truth.members[0], 0.6, M_PI / 2);
+  const Eigen::Vector3d centre = grasp.X_WG.translation();
+  const tem::TemOptions tem;
+  const models::ClimbotParams params;
+  auto with_p1 = [&](double off, std::vector<models::Member> pieces) {
+    models::Truss model = poles.truth;
+    model.members.erase(model.members.begin() + 1);
+    for (models::Member& m : pieces) {
+      m.a.y() += off;
+      m.b.y() += off;
+      model.members.push_back(m);
+    }
+    return model;
+  };
+  // no cloud: the held member spans the jaws and the pieces it replaced
+  const tem::PointCloud no_cloud;
+  WeldFact fact;
+
+  // 8 mm off: put on the jaws' axis, its id kept, its length the piece's
+  models::Truss model = with_p1(0.008, {p1});
+  WeldRecord r =
+      ModelClosedGrasp(grasp, 0.025, no_cloud, tem, params, &model, &fact);
+  EXPECT_NEAR(r.offset_before, 0.008, 1e-9);
+  EXPECT_FALSE(r.added);
+  EXPECT_EQ(r.replaced, std::vector<std::string>{"p1"});
+  EXPECT_EQ(fact.member, "p1");
+  EXPECT_TRUE(fact.merged.empty());
+  const models::Member& put = model.MemberById("p1");
+  EXPECT_LT(models::DistanceToAxis(centre, put), 1e-9);
+  EXPECT_NEAR(std::abs(put.Direction().x()), 1.0, 1e-12);
+  EXPECT_NEAR(put.Length(), 1.2, 1e-9);
+  EXPECT_EQ(model.members.size(), 3u);
+
+  // 1 mm off: it already runs through the jaws and stays as it was
+  model = with_p1(0.001, {p1});
+  const models::Member before = model.MemberById("p1");
+  r = ModelClosedGrasp(grasp, 0.025, no_cloud, tem, params, &model, &fact);
+  EXPECT_NEAR(r.offset_before, 0.001, 1e-9);
+  EXPECT_FALSE(r.added);
+  EXPECT_TRUE(r.replaced.empty());
+  EXPECT_EQ(model.MemberById("p1").a, before.a);
+  EXPECT_EQ(model.MemberById("p1").b, before.b);
+
+  // in two pieces cut 0.1 m each side of the jaws (as by a linker): both
+  // merged into one member under the planned id; the other id is gone
+  models::Member left = p1, right = p1;
+  left.b.x() = -0.1;
+  right.id = "p1b";
+  right.a.x() = 0.1;
+  model = with_p1(0.0, {left, right});
+  r = ModelClosedGrasp(grasp, 0.025, no_cloud, tem, params, &model, &fact);
+  EXPECT_NEAR(r.offset_before, 0.1, 1e-9);  // to the end of piece p1
+  EXPECT_EQ(fact.member, "p1");
+  EXPECT_EQ(fact.merged, std::vector<std::string>{"p1b"});
+  EXPECT_FALSE(model.FindMember("p1b").has_value());
+  EXPECT_NEAR(model.MemberById("p1").Length(), 1.2, 1e-9);
+
+  // missing: added under a free id, on the jaws' axis
+  model = with_p1(0.0, {});
+  r = ModelClosedGrasp(grasp, 0.025, no_cloud, tem, params, &model, &fact);
+  EXPECT_TRUE(r.added);
+  EXPECT_FALSE(std::isfinite(r.offset_before));
+  ASSERT_TRUE(model.FindMember(fact.member).has_value()) << fact.member;
+  EXPECT_NE(fact.member, "p1");
+  EXPECT_LT(models::DistanceToAxis(centre, model.MemberById(fact.member)),
+            1e-9);
+  EXPECT_EQ(model.MemberById(fact.member).radius, 0.025);
+}
+
+// ClipLinkersAt with the robot straight up from m0 at s = 1 (as in
+// ClipLinkersAtStart's test) and a sphere beside its upper arm, 0.8 m up,
+// its surface 30 mm from the arm's axis: 12.5 mm into the 85 mm T modules;
+// bent 90° at t1 (~0.34 m up), the arm lies level below
+// the sphere
+TEST(ClipLinkersAt, ShrinksALinkerTheMeasuredBodyOccupies) {
+  models::Truss model = OneMember();
+  models::Linker over;
+  over.id = "n0";
+  over.shape = models::LinkerShape::kSphere;
+  over.position = {1.0, 0.15, 1.8};
+  over.size.x() = 0.12;
+  model.linkers = {over};
+  const models::ClimbotParams params;
+  const Eigen::Isometry3d X_WG1 =
+      models::GraspFrame(model.members[0], 1.0, 0.0);
+  const models::JointVector q = models::JointVector::Zero();
+  EXPECT_EQ(ClipLinkersAt(X_WG1, q, params, &model),
+            std::vector<std::string>{"n0"});
+  ASSERT_EQ(model.linkers.size(), 1u);
+  // shrunk by that depth and the 2 mm clearance, 14.5 mm (MuJoCo's
+  // depth, within a millimetre of the geometry's)
+  EXPECT_NEAR(model.linkers[0].size.x(), 0.12 - 0.0145, 0.001);
+  // the robot there touches no linker of the clipped model
+  sim::SceneOptions options;
+  options.validate_truss = false;
+  sim::World world(sim::BuildScene(model, {"m0", 0.5, 0, 1}, options));
+  world.SetRootPose(X_WG1);
+  world.SetJointPositions(q);
+  world.UpdateCollisions();
+  for (const sim::RobotContact& c : world.RobotTrussContacts())
+    EXPECT_TRUE(c.is_member) << c.robot_geom << " ~ " << c.truss_object;
+  // bent at t1 by 90°, the body leaves the sphere's side: nothing clipped
+  model.linkers[0].size.x() = 0.12;
+  models::JointVector q_bent = q;
+  q_bent[1] = -M_PI / 2;
+  const Eigen::Vector3d before = model.linkers[0].size;
+  const std::vector<std::string> clipped =
+      ClipLinkersAt(X_WG1, q_bent, params, &model);
+  EXPECT_TRUE(clipped.empty());
+  EXPECT_EQ(model.linkers[0].size, before);
+}
+
+// The weld hook is told each grasp that closed, before the next step, with
+// the jaws where the robot's joints put them: on the true member's axis
+// when the model is the truth.
+TEST(StepReplanner, TellsTheWeldHookOfEachClosedGrasp) {
+  planner::SeedOmpl(1);
+  const ThreePoles poles;
+  const planner::PlanResult plan =
+      planner::PlanClimb(poles.truth, poles.start, poles.goal, 0.15);
+  ASSERT_TRUE(plan.found) << plan.reason;
+  ASSERT_GE(plan.steps.size(), 2u);
+  sim::World world(sim::BuildScene(poles.truth, poles.start, {}), "test");
+  StepReplanner replanner(poles.truth, poles.start, plan, {}, {});
+  std::vector<ClosedGrasp> told;
+  replanner.OnWeld([&](const ClosedGrasp& g) {
+    told.push_back(g);
+    return WeldFact{g.planned, {}};
+  });
+  sim::ExecutionOptions options;
+  options.before_step = [&](size_t k, const sim::World& w,
+                            std::vector<sim::ExecutionStep>* steps) {
+    return replanner(k, w, steps);
+  };
+  const sim::ExecutionResult r = sim::ExecuteClimb(
+      world, poles.truth, ExecutionSteps(plan), poles.goal, 0.15, {}, options);
+  ASSERT_TRUE(r.success) << r.reason;
+  // every grasp but the last is followed by a step
+  ASSERT_EQ(told.size(), plan.steps.size() - 1);
+  const models::ClimbotParams params;
+  for (size_t k = 0; k < told.size(); ++k) {
+    const ClosedGrasp& g = told[k];
+    const planner::PlanStep& p = plan.steps[k];
+    EXPECT_EQ(g.step, k);
+    EXPECT_EQ(g.gripper, p.swing);
+    EXPECT_EQ(g.planned, p.target.member);
+    // the robot's belief of its jaws: the planner's tolerances are mm, the
+    // servos track to ~0.01 rad, the jaws centre the pole: within 5 mm
+    const models::Member& m = poles.truth.MemberById(p.target.member);
+    EXPECT_LT(models::DistanceToAxis(g.X_WG.translation(), m), 0.005)
+        << "step " << k + 1;
+    // and gripper 1's belief places the whole robot consistently
+    const Eigen::Isometry3d X_WG =
+        g.gripper == 1 ? g.X_WG1 : planner::SwingPose(params, 1, g.X_WG1, g.q);
+    EXPECT_LT((X_WG.translation() - g.X_WG.translation()).norm(), 1e-9);
   }
 }
 

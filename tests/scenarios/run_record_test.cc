@@ -51,10 +51,13 @@ RunRecord FullRecord() {
   e.wall_seconds = 2.5;
   e.real_time_factor = 12.5;
   e.max_radial_offset = 0.013;
+  // a step whose grasp told the model the member through its jaws
   e.steps.push_back({2, "m4", 0.013, 0.02, 0.45, 10.5, 0.01, 2, "kept",
-                     std::nullopt, std::nullopt});
-  // a step the robot looked before: the look's record; and the rest of the
-  // climb planned afresh before it
+                     std::nullopt, std::nullopt,
+                     HeldRecord{"m4", false, {"m4", "m8"}, 1.5, 0.006, {}},
+                     std::nullopt});
+  // a step the robot looked before: the look's record and the linkers it
+  // changed; and the rest of the climb planned afresh before it
   e.steps.push_back({1, "m5", 0.001, 0.002, 0.3, 9.5, 0.01, 1, "re-planned",
                      LookStepRecord{"m5", 3, 43477, 41738, true, "", 0.0301,
                                     0.0001, 0.1, "re-planned: ..."},
@@ -65,7 +68,8 @@ RunRecord FullRecord() {
                                         2,
                                         7,
                                         123456,
-                                        1.25}});
+                                        1.25},
+                     std::nullopt, LinkerChangeRecord{{"n9"}, {"n2"}, {"n9"}}});
   r.execution = e;
   ModellingRecord m;
   m.quality.members = 7;
@@ -140,6 +144,17 @@ TEST(RunRecord, RoundTripsThroughJson) {
   ASSERT_TRUE(back.execution->steps[1].rest_plan);
   EXPECT_EQ(back.execution->steps[1].rest_plan->grasps.back(), "m7@0.125");
   EXPECT_EQ(back.execution->steps[1].rest_plan->validity_checks, 123456);
+  // what a step's grasp told the model, and none where it told nothing
+  ASSERT_TRUE(back.execution->steps[0].held);
+  EXPECT_EQ(back.execution->steps[0].held->replaced,
+            (std::vector<std::string>{"m4", "m8"}));
+  EXPECT_EQ(back.execution->steps[0].held->offset_before, 0.006);
+  EXPECT_FALSE(back.execution->steps[1].held);
+  // the linkers a look changed, and none where it changed none
+  EXPECT_FALSE(back.execution->steps[0].linkers);
+  ASSERT_TRUE(back.execution->steps[1].linkers);
+  EXPECT_EQ(back.execution->steps[1].linkers->grown,
+            std::vector<std::string>{"n2"});
   // the initial model's metrics are null in JSON, each with its reason
   ASSERT_TRUE(back.stages.model);
   const ModelQuality& initial = back.stages.model->initial;

@@ -348,6 +348,69 @@ TEST(ModelLinkers, SphereAboutTheLinkerSeenInTheCloud) {
   }
 }
 
+TEST(UpdateLinkers, AddsAndGrowsButNeverShrinks) {
+  // ModelLinkers's cube at (1, 1, 1) with m0, m1 and m2 ending on it, and
+  // the pointless junction of m2 and m3 at (3, 1, 1); a look refitted m1
+  const Eigen::Vector3d c(1, 1, 1);
+  const std::vector<models::Member> members = {
+      {"m0", {0, 1, 1}, {0.95, 1, 1}, 0.02},
+      {"m1", {1, 1, 1.05}, {1, 1, 2}, 0.02},
+      {"m2", {1.05, 1, 1}, {2.94, 1, 1}, 0.02},
+      {"m3", {3, 1.07, 1}, {3, 2, 1}, 0.02}};
+  PointCloud cube;
+  AddCubeSurface(c, 0.05, 0.005, &cube);
+  const LinkerOptions options;
+  auto sphere = [](const std::string& id, const Eigen::Vector3d& at, double r) {
+    models::Linker l;
+    l.id = id;
+    l.shape = models::LinkerShape::kSphere;
+    l.position = at;
+    l.size = Eigen::Vector3d::Constant(r);
+    return l;
+  };
+
+  // none modelled there: the measured sphere is added, under a free id;
+  // nothing at the unchanged junction, nor at m1's lone far end
+  std::vector<models::Linker> linkers = {sphere("n0", {5, 5, 5}, 0.05)};
+  LinkerUpdate u = UpdateLinkers(cube, members, {1}, options, &linkers);
+  EXPECT_EQ(u.added, std::vector<std::string>{"n1"});
+  EXPECT_TRUE(u.grown.empty());
+  ASSERT_EQ(linkers.size(), 2u);
+  EXPECT_LT((linkers[1].position - c).norm(), 0.005);  // as ModelLinkers's
+  EXPECT_GE(linkers[1].size.x(), std::sqrt(3.0) * 0.05);
+  const models::Linker measured = linkers[1];
+
+  // a smaller modelled sphere inside it is grown to it, its id kept
+  linkers = {sphere("n7", c, 0.05)};
+  u = UpdateLinkers(cube, members, {1}, options, &linkers);
+  EXPECT_EQ(u.grown, std::vector<std::string>{"n7"});
+  ASSERT_EQ(linkers.size(), 1u);
+  EXPECT_EQ(linkers[0].id, "n7");
+  EXPECT_EQ(linkers[0].size, measured.size);
+
+  // a larger one stays as it was
+  linkers = {sphere("n2", c, 0.15)};
+  u = UpdateLinkers(cube, members, {1}, options, &linkers);
+  EXPECT_TRUE(u.added.empty() && u.grown.empty());
+  EXPECT_EQ(linkers[0].size.x(), 0.15);
+
+  // the cube seen from one side only (its +y face, as from a hand camera):
+  // the sphere about those points lies off-centre and does not hold the
+  // scan's sphere of the whole cube, which stays
+  PointCloud one_side;
+  for (const Eigen::Vector3f& p : cube.points)
+    if (p.y() > 1.04f) one_side.points.push_back(p);
+  linkers = {measured};
+  u = UpdateLinkers(one_side, members, {1}, options, &linkers);
+  EXPECT_TRUE(u.added.empty() && u.grown.empty());
+  EXPECT_EQ(linkers[0].position, measured.position);
+  EXPECT_EQ(linkers[0].size, measured.size);
+
+  // a member index beyond the model is refused
+  EXPECT_THROW(UpdateLinkers(cube, members, {4}, options, &linkers),
+               std::invalid_argument);
+}
+
 TEST(InferLinkers, OneNodePerJunctionReachingEveryEnd) {
   // three members ending 6–8 cm from a node at (1, 1, 1), plus a free end
   // at the far side of m2 and a separate pair meeting at (3, 1, 1)

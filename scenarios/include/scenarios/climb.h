@@ -4,6 +4,7 @@
 // `climbsim run`, as a library for the CLI and the tests.
 
 #include <Eigen/Geometry>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -52,6 +53,14 @@ std::vector<std::string> ClipLinkersAtStart(const models::Truss& truth,
                                             const models::ClimbotParams& params,
                                             models::Truss* model);
 
+/// The same at any measured configuration: the linkers of `model` that the
+/// robot occupies with gripper 1's grasp frame at X_WG1 and joints q,
+/// shrunk clear of it (removed below 5 mm). Returns the ids clipped.
+std::vector<std::string> ClipLinkersAt(const Eigen::Isometry3d& X_WG1,
+                                       const models::JointVector& q,
+                                       const models::ClimbotParams& params,
+                                       models::Truss* model);
+
 /// A plan's steps as joint trajectories for sim::ExecuteClimb.
 std::vector<sim::ExecutionStep> ExecutionSteps(const planner::PlanResult& plan);
 
@@ -95,6 +104,10 @@ struct LookRecord {
   /// nearest true axis, before and after the refit (m).
   double offset_before{0};
   double offset_after{0};
+  /// The modelled linkers at the ends of the members refitted or added,
+  /// measured in the look's and the scan's points (tem::UpdateLinkers):
+  /// added, grown, then clipped clear of the robot's measured body.
+  std::vector<std::string> linkers_added, linkers_grown, linkers_clipped;
   double seconds{0};  // wall time: rendering, refitting and re-planning
 };
 
@@ -125,6 +138,60 @@ struct RestPlanRecord {
   long long validity_checks{0};
   double seconds{0};
 };
+
+/// What a grasp that closed told the model (`online`): the member passes
+/// through the jaws (tem::AddHeldMember), as the robot knows them from the
+/// other gripper's believed pose and its measured joints.
+struct WeldRecord {
+  int step{0};         // 1-based: the step whose grasp closed
+  std::string member;  // the modelled member the gripper holds now
+  /// Put on the jaws' axis: added (no modelled member lay on it) or in place
+  /// of `replaced`. Neither: the modelled member already ran through the
+  /// jaws (within 2 mm and 0.5°) and was kept.
+  bool added{false};
+  std::vector<std::string> replaced;
+  double offset_before{0};  // the jaws' centre to the planned member's axis (m)
+  double length{0};         // m, as modelled after
+  /// modelled linkers the robot's measured body occupied, shrunk clear of it
+  std::vector<std::string> linkers_clipped;
+  double seconds{0};  // wall time: modelling the member, clipping linkers
+};
+
+/// What a weld hook (StepReplanner::OnWeld) did to the model: the modelled
+/// member the gripper holds, and the members merged into it (their ids are
+/// gone from the model).
+struct WeldFact {
+  std::string member;
+  std::vector<std::string> merged;
+};
+
+/// A grasp that closed, as the robot knows it.
+struct ClosedGrasp {
+  size_t step{0};  // index of the step whose grasp closed
+  int gripper{2};
+  /// its jaws' grasp frame as believed: from the other gripper's believed
+  /// pose and the measured joints
+  Eigen::Isometry3d X_WG{Eigen::Isometry3d::Identity()};
+  std::string planned;  // the modelled member the plan meant it to grasp
+  /// gripper 1's believed grasp frame and the measured joints: the robot
+  Eigen::Isometry3d X_WG1{Eigen::Isometry3d::Identity()};
+  models::JointVector q{models::JointVector::Zero()};
+};
+using WeldHook = std::function<WeldFact(const ClosedGrasp&)>;
+
+/// What a grasp that closed tells `model`: a member of `radius` (what the
+/// jaws measure) runs along the jaws' axis. Unless the modelled member
+/// `grasp.planned` already does (its axis within 2 mm of the jaws' centre
+/// and 0.5° of their direction), it is put there by tem::AddHeldMember on
+/// `cloud` (the scan's, planes removed; may be empty), keeping the id
+/// `planned` where it takes that member's place. Then the linkers the robot
+/// occupies are clipped (ClipLinkersAt). *fact gets the held member and the
+/// merged ones.
+WeldRecord ModelClosedGrasp(const ClosedGrasp& grasp, double radius,
+                            const tem::PointCloud& cloud,
+                            const tem::TemOptions& tem,
+                            const models::ClimbotParams& params,
+                            models::Truss* model, WeldFact* fact);
 
 struct ClimbOptions {
   planner::PlannerOptions planner;
@@ -186,6 +253,15 @@ class StepReplanner {
   /// routes (with PlanRestTo, the rest is planned afresh before the next
   /// step).
   void ModelChanged(bool members_added);
+  /// Before each step after the first, tell `hook` of the grasp that closed
+  /// at the end of the last (it may change the model: then it calls
+  /// ModelChanged), and take the member it returns as held, renaming the
+  /// merged members in the steps still to run.
+  void OnWeld(WeldHook hook);
+
+  /// Gripper 1's believed grasp frame at joints q during the step under way
+  /// (from the holding gripper's believed pose).
+  Eigen::Isometry3d BelievedGripper1(const models::JointVector& q) const;
 
   /// What step `index` means to do: the plan's step, or a re-planned
   /// rest's; nullptr beyond the last.
@@ -216,6 +292,8 @@ struct ClimbResult {
   std::vector<SearchLookRecord> searches;
   /// The plans of the rest made while climbing (closed loop), in order.
   std::vector<RestPlanRecord> rest_plans;
+  /// What each grasp that closed told the model (`online`), in order.
+  std::vector<WeldRecord> welds;
   double plan_seconds{0};
   double execute_seconds{0};  // wall clock, scene compilation included
 };

@@ -54,8 +54,8 @@ class RunObserver {
   virtual ~RunObserver() = default;
   /// A stage starts: "scene", "scan", "map", "model" or "plan" (planning
   /// and the execution that follows it; OnStageEnd reports them apart, as
-  /// "plan", "execute" and, when the robot looked before its grasps,
-  /// "look").
+  /// "plan", "execute" and, when they happened, "look" (before grasps),
+  /// "held" (what the closed grasps told the model) and "rest plan").
   virtual void OnStageStart(std::string_view stage) { (void)stage; }
   /// Frames done within "scan" or "map". Called on a worker thread during
   /// the scan (one call at a time, in frame order).

@@ -49,8 +49,10 @@ struct ModelQuality {
 using QualityMetric = std::optional<double> ModelQuality::*;
 const std::vector<std::pair<std::string, QualityMetric>>& QualityMetrics();
 
-/// The member the robot holds at its start, put into the model from its
-/// gripper (tem::AddHeldMember).
+/// The member a gripper holds, put into the model from its jaws
+/// (tem::AddHeldMember): at the start, and at every grasp that closed
+/// (`online`; scenarios::WeldRecord: then neither added nor replaced says
+/// the modelled member already ran through the jaws and was kept).
 struct HeldRecord {
   std::string member;                 // its id in the model
   bool added{false};                  // no modelled member lay on its axis
@@ -113,6 +115,13 @@ struct LookStepRecord {
   std::string replan;  // what re-planning the approach did
 };
 
+/// What a look did to the modelled linkers (scenarios::LookRecord).
+struct LinkerChangeRecord {
+  std::vector<std::string> added;
+  std::vector<std::string> grown;
+  std::vector<std::string> clipped;  // clear of the robot's measured body
+};
+
 /// A plan of the rest of the climb made afresh before a step, from where
 /// both grippers held (scenarios::RestPlanRecord).
 struct RestPlanStepRecord {
@@ -143,6 +152,12 @@ struct ExecutedStepRecord {
   /// the rest of the climb planned afresh before this step; none otherwise
   /// and in records written before it was
   std::optional<RestPlanStepRecord> rest_plan;
+  /// what this step's closed grasp told the model (`online`); none
+  /// otherwise and in records written before it was
+  std::optional<HeldRecord> held;
+  /// what the look changed of the modelled linkers, when it changed any;
+  /// none otherwise and in records written before it was
+  std::optional<LinkerChangeRecord> linkers;
 };
 
 struct ExecutionRecord {

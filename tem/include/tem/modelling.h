@@ -391,6 +391,28 @@ std::vector<models::Linker> ModelLinkers(
     const PointCloud& cloud, const std::vector<models::Member>& members,
     const LinkerOptions& options = {});
 
+/// What UpdateLinkers did to the modelled linkers.
+struct LinkerUpdate {
+  std::vector<std::string> added;  // measured where no modelled linker was
+  std::vector<std::string> grown;  // a measured sphere holding the modelled
+};
+
+/// The linkers at the ends of members `changed` (indices into `members`, as
+/// a look refitted or added them) measured in `points` (ModelLinkers; the
+/// points near those ends suffice) and merged into `*linkers` without ever
+/// shrinking one: a measured sphere that overlaps no modelled linker is
+/// added under the first free id "n<k>"; one that holds every modelled
+/// linker it overlaps (their bounding spheres) replaces them under the
+/// first one's id; otherwise the modelled linkers stay. A close look sees a
+/// linker from one side, and a sphere about those points may lie inside
+/// the real linker; a scan's larger one is the safer obstacle. Throws
+/// std::invalid_argument for an index out of range.
+LinkerUpdate UpdateLinkers(const PointCloud& points,
+                           const std::vector<models::Member>& members,
+                           const std::vector<size_t>& changed,
+                           const LinkerOptions& options,
+                           std::vector<models::Linker>* linkers);
+
 /// Points of unequal precision: the scan's cloud (metres from the camera)
 /// and a close look from the hand (centimetres), each with its axial σ (m).
 struct WeightedPoints {

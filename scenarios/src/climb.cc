@@ -267,8 +267,9 @@ struct StepReplanner::Impl {
   int holder{1};
   Eigen::Isometry3d X_WH{Eigen::Isometry3d::Identity()};
   std::string held;
-  bool corrected{false};      // the model changed since the plan (ModelChanged)
-  bool members_added{false};  // a look added members since the last plan
+  bool corrected{false};  // the model changed since the plan (ModelChanged)
+  // why the rest may now go another way (ModelChanged), "" for no reason
+  std::string plan_rest_why;
   // PlanRestTo's goal and tolerance, and what the rest plans did
   std::optional<std::pair<Eigen::Vector3d, double>> rest_goal;
   std::vector<RestPlanRecord> rest_plans;
@@ -329,9 +330,9 @@ std::string StepReplanner::operator()(size_t index, const sim::World& world,
   ShiftTurns(r.params, q, &steps->front().trajectory);
   const bool may_plan_rest = r.rest_goal && index > 0;
   std::string said;
-  // a look found members the plan did not know: the rest planned on them
-  if (may_plan_rest && r.members_added &&
-      r.PlanRest(index, q, "a look added members", steps, &said))
+  // the model changed so that the rest may go another way: planned afresh
+  const std::string why = r.plan_rest_why;  // PlanRest clears it
+  if (may_plan_rest && !why.empty() && r.PlanRest(index, q, why, steps, &said))
     return said;
   if (!r.HoldFor(index)) return "kept: the plan's grippers differ";
   const std::string from = r.holds[r.steps[index].swing - 1];
@@ -368,13 +369,13 @@ std::string StepReplanner::ReplanApproach(size_t index, const sim::World& world,
 
 void StepReplanner::OnWeld(WeldHook hook) { impl_->on_weld = std::move(hook); }
 
-void StepReplanner::ModelChanged(bool members_added) {
+void StepReplanner::ModelChanged(const std::string& plan_rest) {
   Impl& r = *impl_;
   r.motion = std::make_unique<planner::MotionPlanner>(
       r.model, r.params, Impl::WithTurnMargin(r.options.motion));
   r.approach_motion.reset();
   r.corrected = true;
-  r.members_added = r.members_added || members_added;
+  if (r.plan_rest_why.empty()) r.plan_rest_why = plan_rest;
 }
 
 Eigen::Isometry3d StepReplanner::BelievedGripper1(
@@ -463,7 +464,7 @@ bool StepReplanner::Impl::PlanRest(size_t index, const models::JointVector& q,
   } catch (const std::invalid_argument& e) {
     plan.reason = e.what();
   }
-  members_added = false;
+  plan_rest_why.clear();
   RestPlanRecord record;
   record.step = static_cast<int>(index) + 1;
   record.why = why;

@@ -22,6 +22,9 @@ namespace {
 // out of the capture tolerance.
 constexpr double kWeldAgrees = 0.002;
 constexpr double kWeldAgreesAngle = 0.5 * M_PI / 180;
+// A look's refit that moves the target's axis at the planned grasp further
+// than the capture tolerance (m) has the rest of the climb planned afresh
+constexpr double kMovedGrasp = 0.010;
 
 // the distance of p from the nearest true axis (m)
 double OffsetFromTruth(const models::Truss& truth, const Eigen::Vector3d& p) {
@@ -151,11 +154,12 @@ std::string Looker::operator()(size_t index, sim::World& world,
   const tem::WeightedPoints seen = Look(index, world, rest->swing, &record);
   std::string said = "looked: " + std::to_string(record.points) + " points";
   const auto found = model_->FindMember(p.target.member);
+  double moved = 0;  // how far the refit moved the axis at the grasp (m)
   if (!found) {
     record.why = "the target is not in the model";
     said += ", " + record.why;
   } else {
-    said += Refit(*found, p.target.s, seen, &record);
+    said += Refit(*found, p.target.s, seen, &record, &moved);
   }
   // what the look shows that the model lacks
   for (const models::Member& m : tem::FindUnmodelledMembers(
@@ -176,8 +180,19 @@ std::string Looker::operator()(size_t index, sim::World& world,
     said +=
         fmt::format(", linkers added {}, grown {}", record.linkers_added.size(),
                     record.linkers_grown.size());
-  if (record.refitted || !record.added.empty())
-    replanner_->ModelChanged(!record.added.empty());
+  if (record.refitted || !record.added.empty()) {
+    // new members may open another way; so may a grasp moved further than
+    // the capture tolerance, as the plan's later grasps on that member and
+    // the steps from it rest on where the model had it
+    std::string plan_rest;
+    if (!record.added.empty()) {
+      plan_rest = "a look added members";
+    } else if (moved > kMovedGrasp) {
+      plan_rest = fmt::format("a look moved the grasp on {} {:.0f} mm",
+                              record.member, moved * 1e3);
+    }
+    replanner_->ModelChanged(plan_rest);
+  }
   said += "; " + replanner_->ReplanApproach(index, world, rest);
   record.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
@@ -196,7 +211,10 @@ WeldFact Looker::Welded(const sim::World& world, const ClosedGrasp& grasp) {
                                        options_.tem, params_, model_, &fact);
   if (record.added || !record.replaced.empty() ||
       !record.linkers_clipped.empty())
-    replanner_->ModelChanged(record.added || !fact.merged.empty());
+    replanner_->ModelChanged(
+        record.added           ? "a grasp added " + record.member
+        : !fact.merged.empty() ? "a grasp merged members into " + record.member
+                               : "");
   record.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
           .count();
@@ -242,7 +260,8 @@ void Looker::UpdateLinkers(const std::vector<size_t>& changed,
 // refits the target (model member `target`) on the look's points and the
 // scan's near it; records the planned grasp's offsets before and after
 std::string Looker::Refit(size_t target, double s,
-                          const tem::WeightedPoints& seen, LookRecord* record) {
+                          const tem::WeightedPoints& seen, LookRecord* record,
+                          double* moved) {
   models::Member& m = model_->members[target];
   const Eigen::Vector3d at = m.PointAt(s);
   record->offset_before = OffsetFromTruth(truth_, at);
@@ -260,7 +279,10 @@ std::string Looker::Refit(size_t target, double s,
   record->surface_points = refit.points;
   record->refitted = refit.accepted;
   record->why = refit.why;
-  if (refit.accepted) m = refit.member;
+  if (refit.accepted) {
+    m = refit.member;
+    *moved = refit.axis_shift;
+  }
   record->offset_after = OffsetFromTruth(truth_, m.PointAt(s));
   return refit.accepted ? fmt::format(", refit {} moved {:.1f} mm", m.id,
                                       refit.axis_shift * 1e3)

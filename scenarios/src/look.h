@@ -69,8 +69,9 @@ class Looker {
   // the frames' points, each with its axial σ
   tem::WeightedPoints Look(size_t index, sim::World& world, int swing,
                            LookRecord* record);
+  // *moved: how far it moved the axis at s (m), 0 when not refitted
   std::string Refit(size_t target, double s, const tem::WeightedPoints& seen,
-                    LookRecord* record);
+                    LookRecord* record, double* moved);
   // the linkers at the ends of members `changed`, from the look's and the
   // scan's points; clipped clear of the robot at joints q
   void UpdateLinkers(const std::vector<size_t>& changed,

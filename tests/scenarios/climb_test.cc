@@ -336,6 +336,16 @@ TEST_F(Exp1Climb, LookingBeforeAGraspCorrectsAMemberModelled30mmOff) {
     EXPECT_EQ(w.member, r.plan.steps[k].target.member) << "step " << w.step;
     EXPECT_LT(w.offset_before, 0.003) << "step " << w.step;
   }
+  // the first transfer's look moved its grasp 30 mm, beyond the 10 mm
+  // capture tolerance: the rest was planned afresh before the next step
+  ASSERT_FALSE(r.rest_plans.empty());
+  const RestPlanRecord& rest = r.rest_plans.front();
+  EXPECT_EQ(rest.step, static_cast<int>(first_transfer) + 2);
+  EXPECT_EQ(rest.why.rfind("a look moved the grasp on " +
+                               r.plan.steps[first_transfer].target.member,
+                           0),
+            0u)
+      << rest.why;
 }
 
 // Two level poles 0.4 m apart, one above the other, the robot on the lower

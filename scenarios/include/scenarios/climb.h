@@ -233,8 +233,8 @@ class StepReplanner {
 
   /// Also plan the rest of the climb afresh, from where both grippers hold
   /// (planner::PlanClimbFrom on the model toward `goal`), before a step
-  /// after the first when that step cannot run as planned or a look added
-  /// members to the model (ModelChanged): the new plan replaces the steps
+  /// after the first when that step cannot run as planned or a change of
+  /// the model asked for it (ModelChanged): the new plan replaces the steps
   /// still to run. Off until called.
   void PlanRestTo(const Eigen::Vector3d& goal, double tolerance);
 
@@ -248,11 +248,12 @@ class StepReplanner {
   std::string ReplanApproach(size_t index, const sim::World& world,
                              sim::ExecutionStep* rest);
   /// To be called after the model (the one given to the constructor) was
-  /// changed: the motion planner's scene of it is built again.
-  /// `members_added`: the change added members, which may open other
-  /// routes (with PlanRestTo, the rest is planned afresh before the next
-  /// step).
-  void ModelChanged(bool members_added);
+  /// changed: the motion planner's scene of it is built again. A non-empty
+  /// `plan_rest` says why the rest of the climb may now go another way
+  /// (members added or merged, a grasp moved): with PlanRestTo, it is
+  /// planned afresh before the next step, and the plan is kept if that
+  /// finds none.
+  void ModelChanged(const std::string& plan_rest = "");
   /// Before each step after the first, tell `hook` of the grasp that closed
   /// at the end of the last (it may change the model: then it calls
   /// ModelChanged), and take the member it returns as held, renaming the

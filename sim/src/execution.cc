@@ -320,11 +320,18 @@ bool ClimbRun::CheckTracking(int number, const models::JointVector& q,
   if (err > options_.max_tracking_error) {
     int j = 0;
     (q - q_ref).cwiseAbs().maxCoeff(&j);
+    // what the joint's servo and the gravity compensation gave: a servo at
+    // its force limit cannot follow (the motion asks for more torque)
+    const bool t_joint = j >= 1 && j <= 3;
+    const double limit =
+        t_joint ? params_.t_force_limit : params_.i_force_limit;
     Fail("tracking error", number, "",
          fmt::format("tracking error at step {}: {} is {:.3f} rad from its "
-                     "reference (limit {:.3f})",
+                     "reference (limit {:.3f}); its servo gives {:.1f} N·m "
+                     "(limit {:.0f}), gravity compensation {:.1f} N·m",
                      number, params_.joint_names[j], err,
-                     options_.max_tracking_error));
+                     options_.max_tracking_error, world_.ServoTorques()[j],
+                     limit, world_.compensation_torques()[j]));
     return false;
   }
   return true;

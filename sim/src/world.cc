@@ -537,6 +537,13 @@ models::JointVector World::JointTargets() const {
   return q;
 }
 
+models::JointVector World::ServoTorques() const {
+  models::JointVector tau;
+  for (int j = 0; j < 5; ++j)
+    tau[j] = data_->actuator_force[robot_.actuator[j]];
+  return tau;
+}
+
 Eigen::Isometry3d World::GraspPose(int gripper) const {
   if (gripper != 1 && gripper != 2) {
     throw std::invalid_argument(

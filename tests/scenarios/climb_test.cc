@@ -657,6 +657,33 @@ TEST(StepReplanner, TellsTheWeldHookOfEachClosedGrasp) {
   }
 }
 
+// A step that asks t1 to jump 0.5 rad in 10 ms: its servo saturates at its
+// force limit and falls behind; the failure names the joint, the servo's
+// torque at the limit and the gravity compensation beside it.
+TEST(ExecuteClimb, ATrackingErrorSaysWhatTheServoGave) {
+  const TwoPoles t;
+  sim::World world(sim::BuildScene(t.truth, t.start, {}), "test");
+  const models::JointVector q0 = world.JointPositions();
+  sim::ExecutionStep step;
+  step.swing = 2;
+  step.trajectory.t = {0.0, 0.01, 1.0};
+  models::JointVector q1 = q0;
+  q1[1] += 0.5;
+  step.trajectory.q = {q0, q1, q1};
+  const models::ClimbotParams params;
+  const sim::ExecutionResult r =
+      sim::ExecuteClimb(world, t.truth, {step}, t.goal, 0.15, params, {});
+  EXPECT_EQ(r.failure_kind, "tracking error") << r.reason;
+  EXPECT_EQ(r.reason.rfind("tracking error at step 1: t1 is ", 0), 0u)
+      << r.reason;
+  // the servo pushes toward the target at its full 150 N·m
+  EXPECT_NE(r.reason.find("its servo gives 150.0 N·m (limit 150)"),
+            std::string::npos)
+      << r.reason;
+  EXPECT_NE(r.reason.find("gravity compensation"), std::string::npos)
+      << r.reason;
+}
+
 TEST(ExecuteClimb, AStepAHookStopsEndsTheClimbBeforeItMoves) {
   const TwoPoles t;
   const planner::PlanResult plan =

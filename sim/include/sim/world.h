@@ -94,6 +94,9 @@ class World {
   /// Position-actuator targets of the five joints.
   void SetJointTargets(const models::JointVector& q);
   models::JointVector JointTargets() const;
+  /// The five position servos' torques after the last step (N·m, within
+  /// their force ranges; gravity compensation is not included).
+  models::JointVector ServoTorques() const;
 
   /// X_WG: pose of gripper g's grasp site (g = 1 or 2) in W.
   Eigen::Isometry3d GraspPose(int gripper) const;

@@ -77,8 +77,12 @@ exec $<TARGET_FILE:${name}> -max_len=${F_MAX_LEN} -timeout=${F_TIMEOUT} \\
     COST ${CLIMB_FUZZ_SECONDS})
 endfunction()
 
+# a valid `random` generator of up to its 500 members is generated and
+# validated in ~0.3 s in Release but took 3.7 s here under the sanitizers and
+# over 10 s with four processes on two cores: 30 s tells such an input from
+# a hang
 climb_fuzz_target(scenario_fuzz SOURCES scenario_fuzz.cc
-  LIBS climb_scenarios MAX_LEN 4096)
+  LIBS climb_scenarios MAX_LEN 4096 TIMEOUT 30)
 climb_fuzz_target(truss_fuzz SOURCES truss_fuzz.cc
   LIBS climb_models MAX_LEN 4096)
 climb_fuzz_target(pcd_fuzz SOURCES cloud_fuzz.cc

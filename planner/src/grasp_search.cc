@@ -171,6 +171,7 @@ PlanResult GraspSearch::Run() {
 PlanResult GraspSearch::Finish(std::string reason) {
   result_.reason = std::move(reason);
   stats_.closest_to_goal = closest_d_;
+  if (std::isfinite(closest_d_)) stats_.closest_grasp = closest_.p_WG;
   stats_.total_seconds = Seconds(t0_);
   return result_;
 }
@@ -279,13 +280,17 @@ bool GraspSearch::SeedGoal(std::string* reason) {
     if (d < nearest_goal) {
       nearest_goal = d;
       nearest_goal_member = cands[i].member_id;
+      stats_.nearest_candidate = cands[i].p_W;
     }
     if (d <= goal_tolerance_) {
       hops_[i] = 0;
       any = true;
     }
   }
-  if (any) return true;
+  if (any) {
+    stats_.nearest_candidate.reset();
+    return true;
+  }
   *reason = fmt::format(
       "goal unreachable from any member: no graspable position within "
       "{:.3f} m of the goal ({:.3f} {:.3f} {:.3f}); the nearest candidate is "

@@ -33,6 +33,13 @@ const std::vector<double> kLookShifts{0.0, 0.03, -0.03, 0.06, -0.06};
 // still run when re-planning fails (m): the capture tolerance's radial
 // 10 mm, beyond which the gripper would miss
 constexpr double kMaxMismatch = 0.010;
+// Look steps toward the goal after a climb that went only as far as the
+// model reached (StepReplanner::LookFurther): as many as the looks from the
+// start
+constexpr int kMaxFurtherLooks = 4;
+// Such a climb goes only where it gets this much nearer the goal than the
+// start grasp (m): less is no way forward, about one step
+constexpr double kMinAdvance = 0.3;
 // How far the measured joints may lie from a planned motion's start for it
 // to run (rad): sim::ExecutionOptions::max_tracking_error's default, which
 // a larger jump exceeds at once
@@ -274,8 +281,28 @@ struct StepReplanner::Impl {
   std::optional<std::pair<Eigen::Vector3d, double>> rest_goal;
   std::vector<RestPlanRecord> rest_plans;
   WeldHook on_weld;  // OnWeld's, or empty
+  // LookFurther's camera and the look steps left; which steps are look steps
+  std::optional<sensors::HandCamera> further_camera;
+  int looks_left{0};
+  std::vector<char> look_step;
+  std::vector<Eigen::Vector3d> looked_at;  // the look steps' foci
+  std::string further_said;                // what the last Further did
+  // free motions to a view: leaving the held member, approaching none
+  std::unique_ptr<planner::MotionPlanner> view_motion;
+  planner::MotionPlanner& ViewMotion() {
+    if (!view_motion) {
+      planner::MotionOptions o = WithTurnMargin(options.motion);
+      o.approach_distance = 0;
+      view_motion = std::make_unique<planner::MotionPlanner>(model, params, o);
+    }
+    return *view_motion;
+  }
 
   void Track(size_t index, const models::JointVector& q);
+  std::string Further(size_t index, const models::JointVector& q,
+                      std::vector<sim::ExecutionStep>* out);
+  std::string LookStep(size_t index, const models::JointVector& q,
+                       sim::ExecutionStep* out);
   void Rename(const std::vector<std::string>& merged, const std::string& into);
   bool HoldFor(size_t index);
   bool PlanRest(size_t index, const models::JointVector& q,
@@ -321,9 +348,15 @@ void StepReplanner::PlanRestTo(const Eigen::Vector3d& goal, double tolerance) {
 std::string StepReplanner::operator()(size_t index, const sim::World& world,
                                       std::vector<sim::ExecutionStep>* steps) {
   Impl& r = *impl_;
+  const models::JointVector q = world.JointPositions();
+  // after the last step: what the last grasp told, and maybe further looks
+  if (index == r.steps.size() && steps->empty()) {
+    r.Track(index, q);
+    r.further_said = r.Further(index, q, steps);
+    return r.further_said;
+  }
   if (index >= r.steps.size() || steps->empty())
     return "kept: not a step of the plan";
-  const models::JointVector q = world.JointPositions();
   r.Track(index, q);
   // the planned step in the turns of the robot's I joints, for when it runs
   // unchanged
@@ -369,11 +402,27 @@ std::string StepReplanner::ReplanApproach(size_t index, const sim::World& world,
 
 void StepReplanner::OnWeld(WeldHook hook) { impl_->on_weld = std::move(hook); }
 
+void StepReplanner::LookFurther(const sensors::HandCamera& camera,
+                                int max_looks) {
+  impl_->further_camera = camera;
+  impl_->looks_left = max_looks;
+}
+
+const std::string& StepReplanner::after_last() const {
+  return impl_->further_said;
+}
+
+bool StepReplanner::IsLookStep(size_t index) const {
+  const std::vector<char>& l = impl_->look_step;
+  return index < l.size() && l[index];
+}
+
 void StepReplanner::ModelChanged(const std::string& plan_rest) {
   Impl& r = *impl_;
   r.motion = std::make_unique<planner::MotionPlanner>(
       r.model, r.params, Impl::WithTurnMargin(r.options.motion));
   r.approach_motion.reset();
+  r.view_motion.reset();
   r.corrected = true;
   if (r.plan_rest_why.empty()) r.plan_rest_why = plan_rest;
 }
@@ -416,6 +465,95 @@ void StepReplanner::Impl::Track(size_t index, const models::JointVector& q) {
   }
   X_W[last.swing - 1] = models::CentreOnAxis(model.MemberById(member), X_raw);
   holds[last.swing - 1] = member;
+}
+
+// after the last step (`index`, > 0): unless the gripper that closed last
+// is at the goal, the rest planned afresh when a look asked for it, else a
+// look step into *out while any are left
+std::string StepReplanner::Impl::Further(size_t index,
+                                         const models::JointVector& q,
+                                         std::vector<sim::ExecutionStep>* out) {
+  if (!rest_goal || !further_camera || index == 0) return "kept: done";
+  const int closed = steps[index - 1].swing;
+  const double d = (X_W[closed - 1].translation() - rest_goal->first).norm();
+  if (d <= rest_goal->second) return "kept: at the goal";
+  std::string said;
+  const std::string why = plan_rest_why;  // PlanRest clears it
+  if (!why.empty() && PlanRest(index, q, why, out, &said)) return said;
+  if (!said.empty()) said += "; ";
+  if (looks_left <= 0)
+    return said + fmt::format("{:.2f} m from the goal, no look left", d);
+  --looks_left;
+  sim::ExecutionStep step;
+  const std::string failed = LookStep(index, q, &step);
+  if (!failed.empty()) return said + failed;
+  out->push_back(std::move(step));
+  return said + fmt::format("{:.2f} m from the goal: a look toward it", d);
+}
+
+// a look step after step `index` - 1: the gripper that closed then swings
+// out to a view toward the goal and back the way it went; "" with *out, or
+// why there is none
+std::string StepReplanner::Impl::LookStep(size_t index,
+                                          const models::JointVector& q,
+                                          sim::ExecutionStep* out) {
+  const int swing = steps[index - 1].swing, holder = 3 - swing;
+  planner::StepRequest request;
+  request.base = holder;
+  request.X_WB = X_W[holder - 1];
+  request.base_member = holds[holder - 1];
+  request.from_member = holds[swing - 1];
+  request.q_start = q;
+  planner::MotionPlanner& motion = ViewMotion();
+  const std::vector<internal::SearchView> views = internal::SearchViews(
+      params, holder, request.X_WB, model, *further_camera, rest_goal->first, 4,
+      Seed(options.seed, 6700417, index),
+      [&](const models::JointVector& v) { return motion.Valid(request, v); });
+  std::string first_failure;
+  for (size_t k = 0; k < views.size(); ++k) {
+    const internal::SearchView& view = views[k];
+    // another view than the looks before (SearchViews's spacing)
+    if (std::any_of(looked_at.begin(), looked_at.end(),
+                    [&](const Eigen::Vector3d& f) {
+                      return (f - view.focus).norm() < 0.15;
+                    }))
+      continue;
+    request.q_goal = view.q;
+    const planner::StepMotion there =
+        motion.Plan(request, Seed(options.seed, 1299709, index) + k);
+    if (!there.found) {
+      if (first_failure.empty()) first_failure = there.failure;
+      continue;
+    }
+    const sim::JointTrajectory back = internal::Reversed({there.t, there.q});
+    planner::PlanStep p;
+    p.swing = swing;
+    p.base = {holder, holds[holder - 1], 0, 0};
+    p.target = {swing, holds[swing - 1], 0, 0};
+    p.t = there.t;
+    p.q = there.q;
+    for (size_t k = 1; k < back.q.size(); ++k) {
+      p.t.push_back(there.t.back() + back.t[k]);
+      p.q.push_back(back.q[k]);
+    }
+    p.approach_start = static_cast<int>(there.q.size()) - 1;
+    looked_at.push_back(view.focus);
+    steps.push_back(p);
+    look_step.resize(steps.size(), 0);
+    look_step.back() = 1;
+    out->swing = swing;
+    out->trajectory = {p.t, p.q};
+    out->approach_start = p.approach_start;
+    out->planned_target =
+        "a look toward the goal, back onto " + p.target.member;
+    return "";
+  }
+  if (views.empty()) return "no view toward the goal is free on the model";
+  return fmt::format(
+      "no motion to any of {} views toward the goal on the model{}",
+      views.size(),
+      first_failure.empty() ? std::string(" (all looked at before)")
+                            : " (first: " + first_failure + ")");
 }
 
 // members `merged` are now member `into`: in the steps and what is held
@@ -483,6 +621,7 @@ bool StepReplanner::Impl::PlanRest(size_t index, const models::JointVector& q,
   }
   steps.resize(index);
   steps.insert(steps.end(), plan.steps.begin(), plan.steps.end());
+  look_step.resize(std::min(look_step.size(), index));
   *out = ExecutionSteps(plan);
   if (!out->empty()) {
     ShiftTurns(params, q, &out->front().trajectory);
@@ -614,15 +753,18 @@ double StepReplanner::Impl::Mismatch(size_t index,
 
 namespace {
 
-// what the looks for missing members did, for a failure's reason
-std::string SearchSummary(const std::vector<SearchLookRecord>& searches) {
+// what looks for missing members did, looking `from` somewhere, for a
+// failure's reason: how many and the members they added (each once)
+std::string LooksSummary(const std::vector<SearchLookRecord>& looks,
+                         const std::string& from) {
   std::vector<std::string> added;
-  for (const SearchLookRecord& r : searches)
-    added.insert(added.end(), r.added.begin(), r.added.end());
-  if (searches.empty())
-    return "no view toward the goal could be reached on the model";
-  return fmt::format("looked toward the goal from the start {} times, added {}",
-                     searches.size(),
+  for (const SearchLookRecord& r : looks) {
+    for (const std::string& id : r.added)
+      if (std::find(added.begin(), added.end(), id) == added.end())
+        added.push_back(id);
+  }
+  return fmt::format("looked toward the goal {} {} times, added {}", from,
+                     looks.size(),
                      added.empty() ? std::string("nothing")
                                    : fmt::format("{}", fmt::join(added, ", ")));
 }
@@ -649,6 +791,10 @@ void ExecuteOnTruth(sim::World& world, const models::Truss& truth,
     if (options.look) {
       looker.emplace(world, truth, &corrected, &*replanner, *options.look,
                      params);
+      // a climb that goes only as far toward the goal as the model reaches
+      // looks further from there
+      if (result->toward)
+        replanner->LookFurther(options.look->camera, kMaxFurtherLooks);
       // what the robot holds is a fact at every grasp, as at its start
       replanner->OnWeld([&looker, &world](const ClosedGrasp& grasp) {
         return looker->Welded(world, grasp);
@@ -665,6 +811,7 @@ void ExecuteOnTruth(sim::World& world, const models::Truss& truth,
   if (looker) {
     result->looks = looker->records();
     result->welds = looker->welds();
+    result->further = looker->further();
   }
   if (replanner) result->rest_plans = replanner->rest_plans();
   const sim::ExecutionResult& e = *result->execution;
@@ -673,6 +820,45 @@ void ExecuteOnTruth(sim::World& world, const models::Truss& truth,
   result->failed_step = e.failed_step;
   result->failure_member = e.failure_member;
   result->reason = e.reason;
+  // a climb that went only toward the goal says why it ended short of it
+  if (!e.success && result->toward && replanner) {
+    result->reason += "; after the last step: " + replanner->after_last();
+    if (!result->further.empty())
+      result->reason +=
+          "; " + LooksSummary(result->further, "from where the climb got");
+  }
+}
+
+// after a failed plan, one as far toward the goal as the search got on the
+// model, when that is kMinAdvance nearer than the start; it replaces
+// result->plan when found (its reason says what it is)
+void PlanToward(const Eigen::Vector3d& goal, double goal_tolerance,
+                const models::ClimbotParams& params,
+                const ClimbOptions& options, ClimbResult* result) {
+  // the grasp the search came nearest the goal with, or, with no graspable
+  // position at the goal (no search), the nearest graspable position
+  const planner::PlanStatistics& st = result->plan.statistics;
+  const std::optional<Eigen::Vector3d>& near =
+      st.closest_grasp ? st.closest_grasp : st.nearest_candidate;
+  if (!near) return;
+  const Eigen::Vector3d toward = *near;
+  const double d = (toward - goal).norm();
+  if (d <= goal_tolerance) return;
+  const Eigen::Vector3d start =
+      internal::BelievedStartPose(result->start.model, result->start.placement,
+                                  params)
+          .translation();
+  if ((start - goal).norm() - d < kMinAdvance) return;
+  planner::PlanResult plan =
+      planner::PlanClimb(result->start.model, result->start.placement, toward,
+                         0.01, params, options.planner);
+  if (!plan.found) return;
+  plan.reason = fmt::format(
+      "a plan only as far toward the goal as the model reaches, {:.2f} m "
+      "from it; the robot looks further from there",
+      d);
+  result->plan = std::move(plan);
+  result->toward = true;
 }
 
 }  // namespace
@@ -721,6 +907,10 @@ ClimbResult Climb(const models::Truss& truth, const models::Truss& model,
         true_world(), truth, &result.start.model, result.start.placement, goal,
         params, options.planner, *options.look, plan);
   }
+  // still none: climb as far toward the goal as the model reaches, and
+  // look further from there (StepReplanner::LookFurther)
+  if (search && !result.plan.found)
+    PlanToward(goal, goal_tolerance, params, options, &result);
   result.plan_seconds = Seconds(t);
   if (!result.plan.found) {
     result.outcome = "failure";
@@ -732,7 +922,10 @@ ClimbResult Climb(const models::Truss& truth, const models::Truss& model,
                         ? result.plan.reason
                         : "no plan: " + result.plan.reason;
     if (search && result.failure_kind == "no plan")
-      result.reason += "; " + SearchSummary(result.searches);
+      result.reason +=
+          "; " + (result.searches.empty()
+                      ? "no view toward the goal could be reached on the model"
+                      : LooksSummary(result.searches, "from the start"));
     return result;
   }
 

@@ -144,6 +144,8 @@ tem::WeightedPoints Looker::Look(size_t index, sim::World& world, int swing,
 
 std::string Looker::operator()(size_t index, sim::World& world,
                                sim::ExecutionStep* rest) {
+  if (replanner_->IsLookStep(index))
+    return LookFurther(index, world, rest->swing);
   const auto t0 = std::chrono::steady_clock::now();
   const planner::PlanStep* planned = replanner_->Planned(index);
   if (!planned) return "not looked: not a step of the plan";
@@ -220,6 +222,35 @@ WeldFact Looker::Welded(const sim::World& world, const ClosedGrasp& grasp) {
           .count();
   welds_.push_back(record);
   return fact;
+}
+
+std::string Looker::LookFurther(size_t index, sim::World& world, int swing) {
+  const auto t0 = std::chrono::steady_clock::now();
+  SearchLookRecord r;
+  r.step = static_cast<int>(index) + 1;
+  r.view = static_cast<int>(further_.size()) + 1;
+  r.q = world.JointPositions();
+  LookRecord look;
+  const tem::WeightedPoints seen = Look(index, world, swing, &look);
+  r.frames = look.frames;
+  r.points = look.points;
+  for (const models::Member& m : tem::FindUnmodelledMembers(
+           seen.points, *model_, kOtherMargin, options_.view, options_.tem)) {
+    model_->members.push_back(m);
+    r.added.push_back(m.id);
+  }
+  if (!r.added.empty()) {
+    replanner_->ModelChanged(fmt::format("a look toward the goal added {}",
+                                         fmt::join(r.added, ", ")));
+  }
+  r.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+          .count();
+  further_.push_back(r);
+  return fmt::format("looked toward the goal: {} points, added {}", r.points,
+                     r.added.empty()
+                         ? std::string("nothing")
+                         : fmt::format("{}", fmt::join(r.added, ", ")));
 }
 
 void Looker::UpdateLinkers(const std::vector<size_t>& changed,

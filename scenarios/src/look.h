@@ -63,12 +63,17 @@ class Looker {
   WeldFact Welded(const sim::World& world, const ClosedGrasp& grasp);
 
   const std::vector<LookRecord>& records() const { return records_; }
+  /// The looks of the replanner's look steps (StepReplanner::LookFurther).
+  const std::vector<SearchLookRecord>& further() const { return further_; }
   const std::vector<WeldRecord>& welds() const { return welds_; }
 
  private:
   // the frames' points, each with its axial σ
   tem::WeightedPoints Look(size_t index, sim::World& world, int swing,
                            LookRecord* record);
+  // a look step's look toward the goal: the members it shows and the
+  // model lacks are added
+  std::string LookFurther(size_t index, sim::World& world, int swing);
   // *moved: how far it moved the axis at s (m), 0 when not refitted
   std::string Refit(size_t target, double s, const tem::WeightedPoints& seen,
                     LookRecord* record, double* moved);
@@ -86,6 +91,7 @@ class Looker {
   sensors::Renderer renderer_;
   std::vector<LookRecord> records_;
   std::vector<WeldRecord> welds_;
+  std::vector<SearchLookRecord> further_;
 };
 
 }  // namespace climb::scenarios::internal

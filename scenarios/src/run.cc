@@ -235,6 +235,13 @@ std::string WeldSummary(const ClimbResult& climb) {
           [](double t, const WeldRecord& w) { return t + w.seconds; }));
 }
 
+SearchLookStepRecord SearchLookStepRecordOf(const SearchLookRecord& r) {
+  return {r.view,   std::vector<double>(r.q.data(), r.q.data() + 5),
+          r.frames, static_cast<int>(r.points),
+          r.added,  r.note,
+          r.seconds};
+}
+
 PlanRecord PlanRecordOf(const ClimbResult& climb) {
   const planner::PlanStatistics& st = climb.plan.statistics;
   PlanRecord p;
@@ -248,11 +255,8 @@ PlanRecord PlanRecordOf(const ClimbResult& climb) {
   p.graph_edges = st.graph_edges;
   p.edges_failed = st.edges_failed;
   p.file = "plan.json";
-  for (const SearchLookRecord& r : climb.searches) {
-    p.searches.push_back(
-        {r.view, std::vector<double>(r.q.data(), r.q.data() + 5), r.frames,
-         static_cast<int>(r.points), r.added, r.note, r.seconds});
-  }
+  for (const SearchLookRecord& r : climb.searches)
+    p.searches.push_back(SearchLookStepRecordOf(r));
   return p;
 }
 
@@ -271,7 +275,7 @@ ExecutionRecord ExecutionRecordOf(const sim::ExecutionResult& e) {
     r.steps.push_back({s.swing, s.member, s.radial_offset, s.angle_offset, s.s,
                        s.simulated_seconds, s.max_tracking_error, s.touches,
                        s.replan, std::nullopt, std::nullopt, std::nullopt,
-                       std::nullopt});
+                       std::nullopt, std::nullopt});
   }
   return r;
 }
@@ -314,6 +318,12 @@ void RecordClimb(const ClimbResult& climb, RunRecord* record) {
       if (std::isfinite(w.offset_before)) held.offset_before = w.offset_before;
       held.linkers_clipped = w.linkers_clipped;
     }
+    // the look steps' looks toward the goal, each with its step
+    for (const SearchLookRecord& f : climb.further) {
+      const size_t k = static_cast<size_t>(f.step - 1);
+      if (k < record->execution->steps.size())
+        record->execution->steps[k].search = SearchLookStepRecordOf(f);
+    }
     // the rest plans, each with the step it was made before
     for (const RestPlanRecord& p : climb.rest_plans) {
       const size_t k = static_cast<size_t>(p.step - 1);
@@ -342,19 +352,22 @@ void RecordClimb(const ClimbResult& climb, RunRecord* record) {
 }
 
 // the one-line summaries of planning and execution
+// the ids, or "nothing"
+std::string IdsOrNothing(const std::vector<std::string>& ids) {
+  return ids.empty() ? std::string("nothing")
+                     : fmt::format("{}", fmt::join(ids, ", "));
+}
+
 void ReportClimb(const ClimbResult& climb, RunObserver& observer) {
   if (!climb.searches.empty()) {
     double seconds = 0;
     for (const SearchLookRecord& r : climb.searches) seconds += r.seconds;
-    const std::vector<std::string>& added = climb.searches.back().added;
     observer.OnStageEnd(
         "search", seconds,
         fmt::format("  searched {} views toward the goal (no plan on the "
                     "model), added {} in {:.2f} s\n",
                     climb.searches.size(),
-                    added.empty() ? std::string("nothing")
-                                  : fmt::format("{}", fmt::join(added, ", ")),
-                    seconds));
+                    IdsOrNothing(climb.searches.back().added), seconds));
   }
   if (climb.plan.found) {
     observer.OnStageEnd(
@@ -399,6 +412,19 @@ void ReportClimb(const ClimbResult& climb, RunObserver& observer) {
             "after (mean), {:.2f} s\n",
             climb.looks.size(), refitted, before / n * 1e3, after / n * 1e3,
             seconds));
+  }
+  if (!climb.further.empty()) {
+    double seconds = 0;
+    std::vector<std::string> added;
+    for (const SearchLookRecord& f : climb.further) {
+      seconds += f.seconds;
+      added.insert(added.end(), f.added.begin(), f.added.end());
+    }
+    observer.OnStageEnd(
+        "look further", seconds,
+        fmt::format("  looked   toward the goal {} times from where the "
+                    "climb got, added {} in {:.2f} s\n",
+                    climb.further.size(), IdsOrNothing(added), seconds));
   }
   if (!climb.welds.empty()) {
     double seconds = 0;

@@ -127,6 +127,7 @@ void to_json(json& j, const ExecutedStepRecord& s) {
   if (s.rest_plan) j["rest_plan"] = *s.rest_plan;
   if (s.held) j["held"] = *s.held;
   if (s.linkers) j["linkers"] = *s.linkers;
+  if (s.search) j["search"] = *s.search;
 }
 void from_json(const json& j, ExecutedStepRecord& s) {
   j.at("swing_gripper").get_to(s.swing_gripper);
@@ -143,6 +144,7 @@ void from_json(const json& j, ExecutedStepRecord& s) {
   if (j.contains("rest_plan")) j.at("rest_plan").get_to(s.rest_plan.emplace());
   if (j.contains("held")) j.at("held").get_to(s.held.emplace());
   if (j.contains("linkers")) j.at("linkers").get_to(s.linkers.emplace());
+  if (j.contains("search")) j.at("search").get_to(s.search.emplace());
 }
 
 // the model's quality and its ground in one object
@@ -420,6 +422,8 @@ json EveryPartShape() {
   step.rest_plan.emplace().grasps.emplace_back();
   step.held.emplace().offset_before = 0.0;
   step.linkers.emplace();
+  step.search.emplace().q.push_back(0.0);
+  step.search->added.emplace_back();
   r.modelling.emplace().held.emplace().offset_before = 0.0;
   r.stages.scan.emplace();
   r.stages.map.emplace().ate_rmse = 0.0;

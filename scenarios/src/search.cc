@@ -66,17 +66,6 @@ double UnknownFraction(const models::Truss& model,
   return free / 25.0;
 }
 
-// a trajectory's waypoints driven backwards, timed as they were forwards
-sim::JointTrajectory Reversed(const sim::JointTrajectory& forward) {
-  sim::JointTrajectory back;
-  const double end = forward.t.back();
-  for (size_t k = forward.t.size(); k-- > 0;) {
-    back.t.push_back(end - forward.t[k]);
-    back.q.push_back(forward.q[k]);
-  }
-  return back;
-}
-
 // drives the robot along `path` in the true scene until a truss contact
 // other than the holder's own grasp: "" or what it touched
 std::string Drive(sim::World& world, int holder,
@@ -119,6 +108,16 @@ void DriveAndLook(sim::World& world, sensors::Renderer& renderer,
 }
 
 }  // namespace
+
+sim::JointTrajectory Reversed(const sim::JointTrajectory& forward) {
+  sim::JointTrajectory back;
+  const double end = forward.t.back();
+  for (size_t k = forward.t.size(); k-- > 0;) {
+    back.t.push_back(end - forward.t[k]);
+    back.q.push_back(forward.q[k]);
+  }
+  return back;
+}
 
 Eigen::Isometry3d BelievedStartPose(const models::Truss& model,
                                     const models::RobotPlacement& start,

@@ -30,6 +30,9 @@ struct SearchView {
   Eigen::Vector3d focus{Eigen::Vector3d::Zero()};
 };
 
+/// A trajectory's waypoints driven backwards, timed as they were forwards.
+sim::JointTrajectory Reversed(const sim::JointTrajectory& forward);
+
 /// Whether the robot may be at joints q (on the model).
 using ViewValid = std::function<bool(const models::JointVector& q)>;
 

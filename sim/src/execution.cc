@@ -158,7 +158,8 @@ class ClimbRun {
   void Start();
   bool BeforeStep(size_t k, std::vector<ExecutionStep>* steps,
                   StepRecord* record);
-  bool RunStep(size_t k, std::vector<ExecutionStep>* steps);
+  bool RunStep(size_t k, std::vector<ExecutionStep>* steps,
+               const StepRecord* hooked = nullptr);
   TrackingSummary Follow(size_t k, ExecutionStep* step, StepRecord* record);
   bool Monitor(int number, int swing, const models::JointVector& q_ref,
                StepRecord* record);
@@ -190,9 +191,15 @@ ExecutionResult ClimbRun::Run(std::vector<ExecutionStep> steps,
   frame_.steps = static_cast<int>(steps.size());
   Start();
   p_WG_last_ = world_.GraspPose(world_.WeldActive(1) ? 1 : 2).translation();
-  // the hook before a step may change the steps after it
-  for (size_t k = 0; k < steps.size() && result_.failure_kind.empty(); ++k) {
-    if (!RunStep(k, &steps)) break;
+  // the hook before a step may change the steps after it, and after the
+  // last it may add more
+  for (size_t k = 0; result_.failure_kind.empty(); ++k) {
+    StepRecord hooked;
+    const bool after_last = k == steps.size();
+    if (after_last &&
+        (!options_.before_step || !BeforeStep(k, &steps, &hooked)))
+      break;
+    if (!RunStep(k, &steps, after_last ? &hooked : nullptr)) break;
   }
   CheckGoal(goal, goal_tolerance);
   return std::move(result_);
@@ -229,11 +236,14 @@ bool ClimbRun::BeforeStep(size_t k, std::vector<ExecutionStep>* steps,
 }
 
 // step k of *steps (re-plan, release, follow, close), recorded; false when
-// the climb ends at this step
-bool ClimbRun::RunStep(size_t k, std::vector<ExecutionStep>* steps) {
+// the climb ends at this step. `hooked`: the record of a before_step call
+// already made for it
+bool ClimbRun::RunStep(size_t k, std::vector<ExecutionStep>* steps,
+                       const StepRecord* hooked) {
   const int number = static_cast<int>(k) + 1;
-  StepRecord record;
-  if (options_.before_step && !BeforeStep(k, steps, &record)) return false;
+  StepRecord record = hooked ? *hooked : StepRecord{};
+  if (!hooked && options_.before_step && !BeforeStep(k, steps, &record))
+    return false;
   ExecutionStep step = (*steps)[k];
   record.swing = step.swing;
   if (!step.stop.empty()) {

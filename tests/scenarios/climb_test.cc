@@ -489,6 +489,45 @@ TEST(StepReplanner, AStepThatCannotRunIsReplacedByARestPlannedAfresh) {
   }
 }
 
+// Five level poles 0.55 m apart, the robot on the lowest, the goal on the
+// highest, p4, which its model lacks: from the start the hand camera cannot
+// see p4 (the free gripper reaches 1.27 m up, the camera 0.5 m beyond, to
+// z 3.1; p4 is at 3.4), from p3 and p2 it can.
+TEST(LookFurther, ClimbsAsFarAsTheModelReachesAndLooksFromThere) {
+  planner::SeedOmpl(1);
+  models::Truss truth;
+  for (int i = 0; i < 5; ++i) {
+    const double z = 1.2 + 0.55 * i;
+    truth.members.push_back(
+        {"p" + std::to_string(i), {-0.6, 0, z}, {0.6, 0, z}, 0.025});
+  }
+  models::Truss model = truth;
+  model.members.pop_back();
+  const Eigen::Vector3d goal(0, 0, 3.4);
+  ClimbOptions options;
+  options.look.emplace().seed = 5;
+  const ClimbResult r =
+      Climb(truth, model, TwoPoles().start, goal, 0.15, {}, options);
+  // no plan on the model: the looks from the start found nothing, so the
+  // robot climbed as far as the model reaches
+  ASSERT_TRUE(r.plan.found) << r.plan.reason;
+  EXPECT_EQ(r.plan.reason.rfind("a plan only as far toward the goal", 0), 0u)
+      << r.plan.reason;
+  for (const SearchLookRecord& s : r.searches) EXPECT_TRUE(s.added.empty());
+  // and looked further from there, found p4 and planned the rest onto it
+  ASSERT_FALSE(r.further.empty());
+  EXPECT_GT(r.further.front().step, static_cast<int>(r.plan.steps.size()));
+  EXPECT_FALSE(r.further.back().added.empty());
+  ASSERT_FALSE(r.rest_plans.empty());
+  EXPECT_EQ(r.rest_plans.back().why.rfind("a look toward the goal added", 0),
+            0u)
+      << r.rest_plans.back().why;
+  EXPECT_TRUE(r.rest_plans.back().found) << r.rest_plans.back().reason;
+  EXPECT_EQ(r.outcome, "success") << r.reason;
+  ASSERT_TRUE(r.execution.has_value());
+  EXPECT_EQ(r.execution->steps.back().member, "p4");
+}
+
 // The jaws closed on the true p1 of ThreePoles at its middle; the model's
 // p1 as each case has it. Members are 0.55 m apart, so only p1 is ever
 // on the jaws' axis.
@@ -611,9 +650,9 @@ TEST(ClipLinkersAt, ShrinksALinkerTheMeasuredBodyOccupies) {
   EXPECT_EQ(model.linkers[0].size, before);
 }
 
-// The weld hook is told each grasp that closed, before the next step, with
-// the jaws where the robot's joints put them: on the true member's axis
-// when the model is the truth.
+// The weld hook is told each grasp that closed, before the next step (and
+// after the last), with the jaws where the robot's joints put them: on the
+// true member's axis when the model is the truth.
 TEST(StepReplanner, TellsTheWeldHookOfEachClosedGrasp) {
   planner::SeedOmpl(1);
   const ThreePoles poles;
@@ -636,8 +675,8 @@ TEST(StepReplanner, TellsTheWeldHookOfEachClosedGrasp) {
   const sim::ExecutionResult r = sim::ExecuteClimb(
       world, poles.truth, ExecutionSteps(plan), poles.goal, 0.15, {}, options);
   ASSERT_TRUE(r.success) << r.reason;
-  // every grasp but the last is followed by a step
-  ASSERT_EQ(told.size(), plan.steps.size() - 1);
+  // every grasp, the last one's after the last step
+  ASSERT_EQ(told.size(), plan.steps.size());
   const models::ClimbotParams params;
   for (size_t k = 0; k < told.size(); ++k) {
     const ClosedGrasp& g = told[k];

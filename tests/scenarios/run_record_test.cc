@@ -55,7 +55,7 @@ RunRecord FullRecord() {
   e.steps.push_back({2, "m4", 0.013, 0.02, 0.45, 10.5, 0.01, 2, "kept",
                      std::nullopt, std::nullopt,
                      HeldRecord{"m4", false, {"m4", "m8"}, 1.5, 0.006, {}},
-                     std::nullopt});
+                     std::nullopt, std::nullopt});
   // a step the robot looked before: the look's record and the linkers it
   // changed; and the rest of the climb planned afresh before it
   e.steps.push_back({1, "m5", 0.001, 0.002, 0.3, 9.5, 0.01, 1, "re-planned",
@@ -69,7 +69,9 @@ RunRecord FullRecord() {
                                         7,
                                         123456,
                                         1.25},
-                     std::nullopt, LinkerChangeRecord{{"n9"}, {"n2"}, {"n9"}}});
+                     std::nullopt, LinkerChangeRecord{{"n9"}, {"n2"}, {"n9"}},
+                     SearchLookStepRecord{
+                         1, {0, 0.5, 1, 0.5, 0}, 3, 9000, {"m12"}, "", 0.4}});
   r.execution = e;
   ModellingRecord m;
   m.quality.members = 7;
@@ -150,6 +152,11 @@ TEST(RunRecord, RoundTripsThroughJson) {
             (std::vector<std::string>{"m4", "m8"}));
   EXPECT_EQ(back.execution->steps[0].held->offset_before, 0.006);
   EXPECT_FALSE(back.execution->steps[1].held);
+  // a look step's look toward the goal, and none elsewhere
+  EXPECT_FALSE(back.execution->steps[0].search);
+  ASSERT_TRUE(back.execution->steps[1].search);
+  EXPECT_EQ(back.execution->steps[1].search->added,
+            std::vector<std::string>{"m12"});
   // the linkers a look changed, and none where it changed none
   EXPECT_FALSE(back.execution->steps[0].linkers);
   ASSERT_TRUE(back.execution->steps[1].linkers);

@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -96,6 +97,11 @@ struct PlanStatistics {
   /// its way there to motion planning or the budget (not written to
   /// plan.json).
   double closest_to_goal{std::numeric_limits<double>::infinity()};
+  /// That grasp's centre (W), when the search reached any grasp.
+  std::optional<Eigen::Vector3d> closest_grasp;
+  /// When no graspable position lies within the goal's tolerance (there is
+  /// no search then), the one nearest the goal (W).
+  std::optional<Eigen::Vector3d> nearest_candidate;
   std::uint64_t seed{1};
 };
 

@@ -111,9 +111,13 @@ struct LookRecord {
   double seconds{0};  // wall time: rendering, refitting and re-planning
 };
 
-/// One view the robot took from its start, when no climb could be planned
-/// on its model, to find the members the model lacked.
+/// One view the robot took to find the members its model lacked: from its
+/// start, when no climb could be planned on the model, or from where a climb
+/// that went as far toward the goal as the model reached got.
 struct SearchLookRecord {
+  /// 0: from the start, before the plan; else the look step it was taken in
+  /// (1-based; StepReplanner::LookFurther)
+  int step{0};
   int view{0};                                         // 1-based
   models::JointVector q{models::JointVector::Zero()};  // looked from
   int frames{0};
@@ -237,6 +241,19 @@ class StepReplanner {
   /// the model asked for it (ModelChanged): the new plan replaces the steps
   /// still to run. Off until called.
   void PlanRestTo(const Eigen::Vector3d& goal, double tolerance);
+  /// After the last step, when the gripper that closed last is not within
+  /// PlanRestTo's tolerance of its goal (a plan that went only as far toward
+  /// it as the model reached), look further: a look step swings that
+  /// gripper out to a view toward the goal (SearchViews, from the other
+  /// gripper's hold) and back onto its grasp, and the before_approach hook
+  /// looks at the view (IsLookStep). After a look that added members the
+  /// rest is planned afresh; at most `max_looks` look steps. Off until
+  /// called; needs PlanRestTo.
+  void LookFurther(const sensors::HandCamera& camera, int max_looks);
+  /// Whether step `index` is a look step of LookFurther's.
+  bool IsLookStep(size_t index) const;
+  /// What the call after the last step said (where LookFurther stopped).
+  const std::string& after_last() const;
 
   /// The before_step hook: returns "re-planned: ..." or "kept: <why>", and
   /// what planning the rest did. (*steps)[0] is step `index`.
@@ -286,11 +303,18 @@ struct ClimbResult {
   std::string reason;
   StartMatch start;
   planner::PlanResult plan;
+  /// The plan goes only as far toward the goal as the model reaches (no
+  /// plan reached it, even after the looks from the start); the robot then
+  /// looks further from where it gets (StepReplanner::LookFurther).
+  bool toward{false};
   std::optional<sim::ExecutionResult> execution;  // when there was a plan
   std::vector<LookRecord> looks;                  // one per look, in order
   /// The looks for missing members before the plan (LookOptions: when the
   /// first plan on the model failed), in order.
   std::vector<SearchLookRecord> searches;
+  /// The looks toward the goal from where the climb got (look steps,
+  /// StepReplanner::LookFurther), in order.
+  std::vector<SearchLookRecord> further;
   /// The plans of the rest made while climbing (closed loop), in order.
   std::vector<RestPlanRecord> rest_plans;
   /// What each grasp that closed told the model (`online`), in order.

@@ -88,7 +88,9 @@ struct SearchLookStepRecord {
 
 struct PlanRecord {
   bool found{false};
-  std::string reason;  // why there is no plan ("" when found)
+  /// why there is no plan ("" when found), or what a found plan is when it
+  /// goes only as far toward the goal as the model reaches
+  std::string reason;
   int steps{0};
   int grasps{0};
   double seconds{0};
@@ -158,6 +160,10 @@ struct ExecutedStepRecord {
   /// what the look changed of the modelled linkers, when it changed any;
   /// none otherwise and in records written before it was
   std::optional<LinkerChangeRecord> linkers;
+  /// a look step's look toward the goal (the climb went as far as the model
+  /// reached, then looked further); none otherwise and in records written
+  /// before it was
+  std::optional<SearchLookStepRecord> search;
 };
 
 struct ExecutionRecord {

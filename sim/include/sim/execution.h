@@ -78,8 +78,10 @@ struct ExecutionOptions {
   /// `index`. It may change that step (e.g. re-plan it from the measured
   /// joints, World::JointPositions) or replace them all (e.g. by a plan
   /// made afresh from where the robot holds); left empty, the climb ends
-  /// here and the goal check decides. Its return value is recorded as
-  /// StepRecord::replan. Off when empty.
+  /// here and the goal check decides. It is called once more after the
+  /// last step, with `index` the number of steps and no steps left: steps
+  /// it adds then run on (e.g. to look further from where the robot got).
+  /// Its return value is recorded as StepRecord::replan. Off when empty.
   std::function<std::string(size_t index, const World& world,
                             std::vector<ExecutionStep>* steps)>
       before_step;

@@ -8,7 +8,6 @@
 #include <cmath>
 #include <limits>
 #include <nlohmann/json.hpp>
-#include <numeric>
 
 #include "look.h"
 #include "models/check.h"
@@ -213,7 +212,7 @@ models::Truss Model(const Scenario& sc, const tem::PointCloud& cloud,
 }
 
 // the summary line of what the grasps that closed told the model
-std::string WeldSummary(const ClimbResult& climb) {
+std::string WeldSummary(const ClimbResult& climb, double seconds) {
   std::vector<std::string> put, clipped;
   for (const WeldRecord& w : climb.welds) {
     if (w.added || !w.replaced.empty())
@@ -230,9 +229,7 @@ std::string WeldSummary(const ClimbResult& climb) {
                   : fmt::format("{}", fmt::join(put, ", ")),
       clipped.empty() ? std::string("none")
                       : fmt::format("{}", fmt::join(clipped, ", ")),
-      std::accumulate(
-          climb.welds.begin(), climb.welds.end(), 0.0,
-          [](double t, const WeldRecord& w) { return t + w.seconds; }));
+      seconds);
 }
 
 SearchLookStepRecord SearchLookStepRecordOf(const SearchLookRecord& r) {
@@ -358,6 +355,9 @@ std::string IdsOrNothing(const std::vector<std::string>& ids) {
                      : fmt::format("{}", fmt::join(ids, ", "));
 }
 
+void ReportCorrections(const ClimbResult& climb, RunObserver& observer);
+
+// the summary lines of the climb: searches, plan, execution, corrections
 void ReportClimb(const ClimbResult& climb, RunObserver& observer) {
   if (!climb.searches.empty()) {
     double seconds = 0;
@@ -394,6 +394,12 @@ void ReportClimb(const ClimbResult& climb, RunObserver& observer) {
                     e.simulated_seconds / std::max(e.wall_seconds, 1e-9),
                     e.max_radial_offset * 1e3));
   }
+  ReportCorrections(climb, observer);
+}
+
+// the summary lines of what the robot corrected while it climbed: looks,
+// grasps that closed, rest plans
+void ReportCorrections(const ClimbResult& climb, RunObserver& observer) {
   if (!climb.looks.empty()) {
     int refitted = 0;
     double before = 0, after = 0, seconds = 0;
@@ -429,7 +435,7 @@ void ReportClimb(const ClimbResult& climb, RunObserver& observer) {
   if (!climb.welds.empty()) {
     double seconds = 0;
     for (const WeldRecord& w : climb.welds) seconds += w.seconds;
-    observer.OnStageEnd("held", seconds, WeldSummary(climb));
+    observer.OnStageEnd("held", seconds, WeldSummary(climb, seconds));
   }
   if (!climb.rest_plans.empty()) {
     int found = 0;

@@ -1,4 +1,5 @@
 add_library(climb_planner
+  src/collision_model.cc
   src/grasp_search.cc
   src/grasps.cc
   src/kinematics.cc

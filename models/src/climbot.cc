@@ -129,6 +129,21 @@ Eigen::Isometry3d DhFrame(const ClimbotParams& params, const JointVector& q,
 
 Eigen::Isometry3d ToolTransform() { return Rx(M_PI); }
 
+std::array<Eigen::Isometry3d, 7> BodyFrames(const ClimbotParams& params,
+                                            const JointVector& q) {
+  // B_{k+1} = F_k Rz(θ_k), F_{k+1} = B_{k+1} Tz(d_k) Tx(a_k) Rx(α_k): the
+  // body tree Worldbody() writes
+  std::array<Eigen::Isometry3d, 7> X;
+  X[0] = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d F = Eigen::Isometry3d::Identity();
+  for (int k = 0; k < 5; ++k) {
+    X[k + 1] = F * Rz(q[k] + params.dh[k].theta_offset);
+    F = X[k + 1] * DhLink(params.dh[k]);
+  }
+  X[6] = F * ToolTransform();
+  return X;
+}
+
 Eigen::Isometry3d ForwardKinematics(const ClimbotParams& params,
                                     const JointVector& q) {
   return DhFrame(params, q, 5) * ToolTransform();

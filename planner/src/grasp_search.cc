@@ -634,7 +634,7 @@ bool GraspSearch::OverBudget() {
         fmt::format("the search's budget of {} expansions was spent",
                     options_.max_expansions);
   } else if (Seconds(t0_) > options_.time_limit) {
-    budget_spent_ = fmt::format("the time limit of {:.1f} s was reached",
+    budget_spent_ = fmt::format("the time limit of {:g} s was reached",
                                 options_.time_limit);
     stats_.time_limit_reached = true;
   } else {

@@ -29,7 +29,9 @@
 #include <functional>
 #include <mutex>
 #include <optional>
+#include <unordered_map>
 
+#include "collision_model.h"
 #include "models/check.h"
 #include "planner/kinematics.h"
 #include "sim/scene.h"
@@ -233,13 +235,19 @@ struct MotionPlanner::Impl {
   // moves when gripper `base` holds
   std::array<std::array<double, 5>, 2> lever{};
   long long checks{0};
+  MotionPlanner::CheckCounts counts;
   std::uint32_t sampler_seed{1};
+  // the primitive collision model (when MotionOptions::primitive_collisions)
+  // and the member indices it speaks
+  std::optional<PrimitiveModel> primitive;
+  std::unordered_map<std::string, int> member_index;
 
   // the step being planned, for the validity checker
   struct Context {
     const StepRequest* request{nullptr};
     Eigen::Vector3d p_target{Eigen::Vector3d::Zero()};
     Eigen::Vector3d p_from{Eigen::Vector3d::Zero()};
+    AllowedContacts allowed;  // swing_target and swing_from: their members
     int step_checks{0};
   } ctx;
 
@@ -250,6 +258,12 @@ struct MotionPlanner::Impl {
     // per step by Valid()
     world.Release(1);
     world.Release(2);
+    if (o.primitive_collisions) {
+      world.UpdateCollisions();  // the geoms' poses at the reference pose
+      primitive.emplace(world.RobotGeomShapes(), world.RobotSelfPairs(), truss);
+    }
+    for (int i = 0; i < static_cast<int>(truss.members.size()); ++i)
+      member_index.emplace(truss.members[i].id, i);
     space = std::make_shared<ob::RealVectorStateSpace>(5);
     ob::RealVectorBounds bounds(5);
     for (int j = 0; j < 5; ++j) {
@@ -312,17 +326,66 @@ struct MotionPlanner::Impl {
     world.IgnoreContacts(3 - r.base, "");
     ctx.p_target = SwingPose(params, r.base, r.X_WB, r.q_goal).translation();
     ctx.p_from = SwingPose(params, r.base, r.X_WB, r.q_start).translation();
+    auto index = [&](const std::string& id) {
+      const auto it = member_index.find(id);
+      return it == member_index.end() ? -1 : it->second;
+    };
+    ctx.allowed.base_gripper = r.base;
+    ctx.allowed.base_member = index(r.base_member);
+    ctx.allowed.swing_target = index(r.target_member);
+    ctx.allowed.swing_from = r.from_member.empty() ? -1 : index(r.from_member);
   }
 
+  // the primitive model's verdict on the robot with its bodies at X_G1B in
+  // G1's frame (X_WG1: gripper 1's pose; p_S: the swing gripper's centre),
+  // with the contact zones of the step's context
+  Verdict Primitive(const std::array<Eigen::Isometry3d, 7>& X_G1B,
+                    const Eigen::Isometry3d& X_WG1,
+                    const Eigen::Vector3d& p_S) {
+    std::array<Eigen::Isometry3d, 7> X_WB;
+    for (int k = 0; k < 7; ++k) X_WB[k] = X_WG1 * X_G1B[k];
+    AllowedContacts allowed = ctx.allowed;
+    const double zone = options.contact_zone;
+    if ((p_S - ctx.p_target).norm() > zone) allowed.swing_target = -1;
+    if ((p_S - ctx.p_from).norm() > zone) allowed.swing_from = -1;
+    return primitive->Classify(X_WB, allowed);
+  }
+
+  // the validity rule (MotionPlanner's comment) for q, counted as a check:
+  // the primitive model answers what it is sure of; MuJoCo the rest, and
+  // the reason for a contact the model found when one is asked for
   bool Check(const StepRequest& r, const JointVector& q,
              std::string* why = nullptr) {
     ++checks;
     ++ctx.step_checks;
-    const Eigen::Isometry3d X_G1G2 = models::ForwardKinematics(params, q);
+    std::array<Eigen::Isometry3d, 7> X_G1B;
+    if (primitive) X_G1B = models::BodyFrames(params, q);
+    const Eigen::Isometry3d X_G1G2 =
+        primitive ? X_G1B[6] : models::ForwardKinematics(params, q);
     const Eigen::Isometry3d X_WG1 =
         r.base == 1 ? r.X_WB : r.X_WB * X_G1G2.inverse();
     const Eigen::Vector3d p_S =
         (r.base == 1 ? X_WG1 * X_G1G2 : X_WG1).translation();
+    if (primitive) {
+      const Verdict v = Primitive(X_G1B, X_WG1, p_S);
+      if (v == Verdict::kFree) {
+        ++counts.primitive_free;
+        return true;
+      }
+      if (v == Verdict::kContact) {
+        ++counts.primitive_contact;
+        if (why && MujocoCheck(r, q, X_WG1, p_S, why))
+          *why = "the primitive model's contact, which MuJoCo does not find";
+        return false;
+      }
+    }
+    ++counts.mujoco;
+    return MujocoCheck(r, q, X_WG1, p_S, why);
+  }
+
+  bool MujocoCheck(const StepRequest& r, const JointVector& q,
+                   const Eigen::Isometry3d& X_WG1, const Eigen::Vector3d& p_S,
+                   std::string* why) {
     world.SetRootPose(X_WG1);
     world.SetJointPositions(q);
     world.UpdateCollisions();
@@ -591,10 +654,23 @@ double MotionPlanner::Resolution() const { return impl_->resolution; }
 const MotionOptions& MotionPlanner::options() const { return impl_->options; }
 long long MotionPlanner::validity_checks() const { return impl_->checks; }
 
+MotionPlanner::CheckCounts MotionPlanner::check_counts() const {
+  return impl_->counts;
+}
+
 bool MotionPlanner::Valid(const StepRequest& request,
                           const models::JointVector& q, std::string* why) {
   impl_->SetContext(request);
   const bool ok = impl_->Check(request, q, why);
+  impl_->ctx.request = nullptr;
+  return ok;
+}
+
+std::vector<bool> MotionPlanner::Valid(
+    const StepRequest& request, const std::vector<models::JointVector>& qs) {
+  impl_->SetContext(request);
+  std::vector<bool> ok(qs.size());
+  for (size_t i = 0; i < qs.size(); ++i) ok[i] = impl_->Check(request, qs[i]);
   impl_->ctx.request = nullptr;
   return ok;
 }

@@ -136,22 +136,28 @@ bool BoundingCapsulesApart(const mjModel* m, const mjData* d, int g1, int g2) {
   return models::SegmentDistance(a1, b1, a2, b2) > reach;
 }
 
-}  // namespace
-
-int ContactFilterTrampoline(const mjModel* m, mjData* d, int g1, int g2) {
-  // MuJoCo's default rules: contype/conaffinity, same body, parent-child
+// MuJoCo's default rules for a geom pair: contype/conaffinity, same body,
+// parent-child
+bool DefaultRulesReject(const mjModel* m, int g1, int g2) {
   if (!((m->geom_contype[g1] & m->geom_conaffinity[g2]) ||
         (m->geom_contype[g2] & m->geom_conaffinity[g1]))) {
-    return 1;
+    return true;
   }
   const int w1 = m->body_weldid[m->geom_bodyid[g1]];
   const int w2 = m->body_weldid[m->geom_bodyid[g2]];
-  if (w1 == w2) return 1;
+  if (w1 == w2) return true;
   if (!(m->opt.disableflags & mjDSBL_FILTERPARENT)) {
     const int p1 = m->body_weldid[m->body_parentid[w1]];
     const int p2 = m->body_weldid[m->body_parentid[w2]];
-    if ((w2 != 0 && p1 == w2) || (w1 != 0 && p2 == w1)) return 1;
+    if ((w2 != 0 && p1 == w2) || (w1 != 0 && p2 == w1)) return true;
   }
+  return false;
+}
+
+}  // namespace
+
+int ContactFilterTrampoline(const mjModel* m, mjData* d, int g1, int g2) {
+  if (DefaultRulesReject(m, g1, g2)) return 1;
   if (BoundingSpheresApart(m, d, g1, g2)) return 1;
   thread_local const mjData* last_data = nullptr;
   thread_local const World* last_world = nullptr;
@@ -287,6 +293,7 @@ void World::Classify() {
     robot_.qpos[j] = m->jnt_qposadr[id];
     robot_.dof[j] = m->jnt_dofadr[id];
     robot_.actuator[j] = act;
+    robot_.chain_body[j + 1] = m->jnt_bodyid[id];
   }
   for (int g = 1; robot_.present && g <= 2; ++g) {
     robot_.gripper_body[g - 1] =
@@ -304,6 +311,8 @@ void World::Classify() {
       robot_.present = false;
     }
   }
+  robot_.chain_body[0] = robot_.gripper_body[0];
+  robot_.chain_body[6] = robot_.gripper_body[1];
   robot_.finger_stroke = params.finger_stroke;
   robot_.root_qpos = -1;
   if (robot_.present) {
@@ -690,6 +699,53 @@ std::vector<std::pair<std::string, std::string>> World::SelfContacts() const {
                        Name(model_.get(), mjOBJ_GEOM, c.geom2));
     }
   }
+  return out;
+}
+
+int World::ChainBody(int geom) const {
+  // the geom's body or the nearest ancestor in the chain g1 … g2
+  const mjModel* m = model_.get();
+  for (int b = m->geom_bodyid[geom]; b > 0; b = m->body_parentid[b]) {
+    for (int k = 0; k < 7; ++k)
+      if (robot_.chain_body[k] == b) return k;
+  }
+  return -1;
+}
+
+std::vector<RobotGeomShape> World::RobotGeomShapes() const {
+  const mjModel* m = model_.get();
+  std::vector<RobotGeomShape> out;
+  for (int g = 0; robot_.present && g < m->ngeom; ++g) {
+    if (!IsRobotKind(geom_kind_[g])) continue;
+    const int chain = ChainBody(g);
+    if (chain < 0) continue;
+    RobotGeomShape shape;
+    shape.name = Name(m, mjOBJ_GEOM, g);
+    shape.body = chain;
+    if (geom_kind_[g] == GeomKind::kGripper1) shape.gripper = 1;
+    if (geom_kind_[g] == GeomKind::kGripper2) shape.gripper = 2;
+    shape.type = m->geom_type[g] == mjGEOM_CYLINDER
+                     ? RobotGeomShape::Type::kCylinder
+                 : m->geom_type[g] == mjGEOM_BOX ? RobotGeomShape::Type::kBox
+                                                 : RobotGeomShape::Type::kOther;
+    shape.size = Eigen::Vector3d(m->geom_size + 3 * g);
+    const int b = robot_.chain_body[chain];
+    shape.X_BG = PoseFrom(data_->xpos + 3 * b, data_->xmat + 9 * b).inverse() *
+                 PoseFrom(data_->geom_xpos + 3 * g, data_->geom_xmat + 9 * g);
+    out.push_back(shape);
+  }
+  return out;
+}
+
+std::vector<std::pair<int, int>> World::RobotSelfPairs() const {
+  const mjModel* m = model_.get();
+  std::vector<int> geoms;  // the robot geoms RobotGeomShapes() lists
+  for (int g = 0; robot_.present && g < m->ngeom; ++g)
+    if (IsRobotKind(geom_kind_[g]) && ChainBody(g) >= 0) geoms.push_back(g);
+  std::vector<std::pair<int, int>> out;
+  for (int i = 0; i < static_cast<int>(geoms.size()); ++i)
+    for (int j = i + 1; j < static_cast<int>(geoms.size()); ++j)
+      if (!DefaultRulesReject(m, geoms[i], geoms[j])) out.emplace_back(i, j);
   return out;
 }
 

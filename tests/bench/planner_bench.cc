@@ -1,5 +1,8 @@
 // Climbing-planner benchmarks (issue 5):
-//   BM_PlanShipped/<scenario>  whole plans on the true truss of the shipped
+//   BM_ValidityCheck/<truss>/<collisions>
+//                              one validity check at random configurations
+//   BM_PlanShipped/<scenario>/<collisions>
+//                              whole plans on the true truss of the shipped
 //                              scenarios, one seed per repetition
 //   BM_PlanRandom/<members>    plans on random trusses (scenario generator,
 //                              one truss seed per repetition) from a clear
@@ -10,6 +13,8 @@
 //   BM_OmplComparison          OMPL's benchmark (RRTConnect, RRT, KPIECE1,
 //                              BKPIECE1) on exp1's steps, written as OMPL
 //                              benchmark logs for ompl_benchmark_statistics
+// <collisions> is mujoco (every check in MuJoCo: the baseline) or primitive
+// (MotionOptions::primitive_collisions), measured in the same run.
 // Repetitions report mean, median, p90 (and stddev); counters give step
 // counts, members visited, OMPL calls and the per-call OMPL median.
 //
@@ -28,6 +33,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <random>
 #include <set>
 
 #include "planner/kinematics.h"
@@ -74,13 +80,21 @@ void Report(benchmark::State& state, const planner::PlanResult& r) {
 
 // ------------------------------------------------------------- shipped --
 
-void BM_PlanShipped(benchmark::State& state, const std::string& name) {
+// the planner as it was, every validity check in MuJoCo (the baseline), or
+// with the primitive collision model in front
+bool Primitive(const std::string& collisions) {
+  return collisions == "primitive";
+}
+
+void BM_PlanShipped(benchmark::State& state, const std::string& name,
+                    const std::string& collisions) {
   const scenarios::Scenario sc = Shipped(name);
   static std::map<std::string, std::uint64_t> seeds;
   for (auto _ : state) {
     planner::PlannerOptions o;
-    o.seed = ++seeds[name];
+    o.seed = ++seeds[name + collisions];
     o.time_limit = 30;
+    o.motion.primitive_collisions = Primitive(collisions);
     const planner::PlanResult r = planner::PlanClimb(
         sc.truss, sc.start, sc.goal.point, sc.goal.tolerance, {}, o);
     Report(state, r);
@@ -127,19 +141,21 @@ RandomCase MakeRandom(int members, std::uint64_t seed) {
   return c;
 }
 
-void BM_PlanRandom(benchmark::State& state) {
+void BM_PlanRandom(benchmark::State& state, const std::string& collisions) {
   const int members = static_cast<int>(state.range(0));
-  static std::map<int, std::uint64_t> seeds;
+  static std::map<std::string, std::uint64_t> seeds;
+  const std::string key = fmt::format("{}{}", members, collisions);
   for (auto _ : state) {
     state.PauseTiming();
-    const RandomCase c = MakeRandom(members, ++seeds[members]);
+    const RandomCase c = MakeRandom(members, ++seeds[key]);
     state.ResumeTiming();
     if (!c.ok) {
       state.SkipWithError("no clear start on this random truss");
       break;
     }
     planner::PlannerOptions o;
-    o.seed = seeds[members];
+    o.seed = seeds[key];
+    o.motion.primitive_collisions = Primitive(collisions);
     const planner::PlanResult r = planner::PlanClimb(
         c.sc.truss, c.sc.start, c.sc.goal.point, c.sc.goal.tolerance, {}, o);
     Report(state, r);
@@ -183,9 +199,11 @@ Exp1Steps& Steps() {
   return s;
 }
 
-void BM_StepMotion(benchmark::State& state) {
+void BM_StepMotion(benchmark::State& state, const std::string& collisions) {
   Exp1Steps& steps = Steps();
-  planner::MotionPlanner motion(steps.sc.truss, {});
+  planner::MotionOptions options;
+  options.primitive_collisions = Primitive(collisions);
+  planner::MotionPlanner motion(steps.sc.truss, {}, options);
   std::vector<double> ompl, total;
   std::uint32_t seed = 0;
   int failed = 0;
@@ -202,6 +220,55 @@ void BM_StepMotion(benchmark::State& state) {
   state.counters["ompl_p90_ms"] = 1e3 * Quantile(ompl, 0.9);
   state.counters["step_median_ms"] = 1e3 * Quantile(total, 0.5);
   state.counters["step_p90_ms"] = 1e3 * Quantile(total, 0.9);
+}
+
+// one validity check at random configurations of random steps on a truss:
+// a random gripper holds a random member, the other leaves and targets
+// random ones; 1000 configurations per request, checked as one batch as
+// Plan() checks a step's (the time is per configuration)
+void BM_ValidityCheck(benchmark::State& state, const scenarios::Scenario& sc,
+                      const std::string& collisions) {
+  planner::MotionOptions options;
+  options.primitive_collisions = Primitive(collisions);
+  const models::ClimbotParams params;
+  planner::MotionPlanner motion(sc.truss, params, options);
+  std::mt19937 rng(5);
+  auto uniform = [&](double lo, double hi) {
+    return std::uniform_real_distribution<double>(lo, hi)(rng);
+  };
+  auto member = [&]() -> const models::Member& {
+    return sc.truss.members[std::uniform_int_distribution<size_t>(
+        0, sc.truss.members.size() - 1)(rng)];
+  };
+  std::vector<models::JointVector> qs(1000);
+  for (auto& q : qs)
+    for (int j = 0; j < 5; ++j)
+      q[j] = uniform(params.limits[j].lower, params.limits[j].upper);
+  long long valid = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    planner::StepRequest r;
+    const models::Member& base = member();
+    r.base = uniform(0, 1) < 0.5 ? 1 : 2;
+    r.base_member = base.id;
+    r.X_WB = models::GraspFrame(base, uniform(0, base.Length()),
+                                uniform(-M_PI, M_PI));
+    r.target_member = member().id;
+    r.from_member = member().id;
+    state.ResumeTiming();
+    const std::vector<bool> ok = motion.Valid(r, qs);
+    valid += std::count(ok.begin(), ok.end(), true);
+  }
+  state.SetItemsProcessed(state.iterations() * qs.size());
+  const auto c = motion.check_counts();
+  const double n =
+      static_cast<double>(c.primitive_free + c.primitive_contact + c.mujoco);
+  // seconds per configuration checked
+  state.counters["per_check"] = benchmark::Counter(
+      static_cast<double>(state.iterations() * qs.size()),
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["valid_share"] = valid / std::max(1.0, n);
+  state.counters["mujoco_share"] = c.mujoco / std::max(1.0, n);
 }
 
 void BM_OmplComparison(benchmark::State& state) {
@@ -229,28 +296,55 @@ int main(int argc, char** argv) {
   using namespace climb;
   planner::SeedOmpl(1);
   const int reps = Repetitions();
-  for (const char* name : {"exp1", "exp2", "ladder", "random"}) {
+  // each benchmark with MuJoCo alone (the baseline) and with the primitive
+  // model in front, in the same run
+  const std::vector<std::string> kinds = {"mujoco", "primitive"};
+  static const scenarios::Scenario exp1 = Shipped("exp1");
+  static const scenarios::Scenario random30 = MakeRandom(30, 1).sc;
+  for (const std::string& kind : kinds) {
+    for (const auto& [name, sc] :
+         {std::pair{"exp1", &exp1}, std::pair{"random30", &random30}}) {
+      benchmark::RegisterBenchmark(
+          fmt::format("BM_ValidityCheck/{}/{}", name, kind).c_str(),
+          [sc = sc, kind](benchmark::State& s) {
+            BM_ValidityCheck(s, *sc, kind);
+          })
+          ->Unit(benchmark::kMicrosecond);
+    }
+  }
+  for (const char* name :
+       {"exp1", "exp2", "ladder", "scaffold_bay", "random"}) {
+    for (const std::string& kind : kinds) {
+      benchmark::RegisterBenchmark(
+          fmt::format("BM_PlanShipped/{}/{}", name, kind).c_str(),
+          [name, kind](benchmark::State& s) { BM_PlanShipped(s, name, kind); })
+          ->Iterations(1)
+          ->Repetitions(reps)
+          ->ComputeStatistics("p90", P90)
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime();
+    }
+  }
+  for (const std::string& kind : kinds) {
     benchmark::RegisterBenchmark(
-        (std::string("BM_PlanShipped/") + name).c_str(),
-        [name](benchmark::State& s) { BM_PlanShipped(s, name); })
+        fmt::format("BM_PlanRandom/{}", kind).c_str(),
+        [kind](benchmark::State& s) { BM_PlanRandom(s, kind); })
+        ->Arg(10)
+        ->Arg(30)
         ->Iterations(1)
         ->Repetitions(reps)
         ->ComputeStatistics("p90", P90)
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();
   }
-  benchmark::RegisterBenchmark("BM_PlanRandom", BM_PlanRandom)
-      ->Arg(10)
-      ->Arg(30)
-      ->Iterations(1)
-      ->Repetitions(reps)
-      ->ComputeStatistics("p90", P90)
-      ->Unit(benchmark::kMillisecond)
-      ->UseRealTime();
-  benchmark::RegisterBenchmark("BM_StepMotion", BM_StepMotion)
-      ->Iterations(8 * 10)
-      ->Unit(benchmark::kMillisecond)
-      ->UseRealTime();
+  for (const std::string& kind : kinds) {
+    benchmark::RegisterBenchmark(
+        fmt::format("BM_StepMotion/{}", kind).c_str(),
+        [kind](benchmark::State& s) { BM_StepMotion(s, kind); })
+        ->Iterations(8 * 10)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+  }
   benchmark::RegisterBenchmark("BM_OmplComparison", BM_OmplComparison)
       ->Iterations(1)
       ->Unit(benchmark::kMillisecond)

@@ -114,7 +114,10 @@ void CheckSteps(const models::Truss& truss, const PlanResult& r, Holding* h,
   // replay the poses of both grippers through the steps
   std::array<Eigen::Isometry3d, 2>& X_WG = h->X_WG;
   std::array<std::string, 2>& held = h->held;
-  MotionPlanner checker(truss, params, o.motion);
+  // the re-check asks MuJoCo alone, not the planner's primitive model
+  MotionOptions exact = o.motion;
+  exact.primitive_collisions = false;
+  MotionPlanner checker(truss, params, exact);
   JointVector& q_prev = h->q;
   for (size_t k = 0; k < r.steps.size(); ++k) {
     const PlanStep& step = r.steps[k];
@@ -355,7 +358,8 @@ TEST(PlanClimb, GoalOnAMemberOutOfReachIsNoPlanWithAReason) {
 TEST(PlanClimb, TimeLimitEndsTheSearchWithAReason) {
   const auto sc = Shipped("exp1");
   PlannerOptions o;
-  o.time_limit = 0.3;
+  // a tenth of what exp1's plan takes in Release (~0.15 s)
+  o.time_limit = 0.015;
   o.motion.planning_time = 0.5;
   const auto t0 = std::chrono::steady_clock::now();
   const PlanResult r = Plan(sc, o);
@@ -363,7 +367,7 @@ TEST(PlanClimb, TimeLimitEndsTheSearchWithAReason) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
           .count();
   EXPECT_FALSE(r.found);
-  EXPECT_NE(r.reason.find("time limit of 0.3 s"), std::string::npos)
+  EXPECT_NE(r.reason.find("time limit of 0.015 s"), std::string::npos)
       << r.reason;
   EXPECT_TRUE(r.statistics.time_limit_reached);
   // a climb whose search the clock ended is a failure of its own kind
@@ -374,7 +378,7 @@ TEST(PlanClimb, TimeLimitEndsTheSearchWithAReason) {
                        sc.goal.tolerance, {}, climb_options);
   EXPECT_EQ(climb.failure_kind, "time limit") << climb.reason;
   // the limit is checked between expansions and before each OMPL call
-  // (each at most planning_time = 0.5 s): 0.3 + 0.5 s plus slack for a
+  // (each at most planning_time = 0.5 s): 0.015 + 0.5 s plus slack for a
   // loaded machine
   EXPECT_LT(seconds, 2.0);
 }

@@ -1,6 +1,7 @@
 #include "sim/world.h"
 
 #include <gtest/gtest.h>
+#include <mujoco/mujoco.h>
 
 #include <algorithm>
 #include <cmath>
@@ -238,6 +239,72 @@ TEST(World, CapsulePrefilterChangesNoContact) {
   for (const char* id : {"m0", "m1", "h", "d", "v", "lb", "ls"})
     EXPECT_GE(hits[id], 30) << id;
   EXPECT_GE(with_self, 300);
+}
+
+TEST(World, RobotGeomShapesMoveWithTheBodyFrames) {
+  // at random configurations, every robot geom MuJoCo places lies where
+  // models::BodyFrames and the shape's fixed pose in its chain body put it
+  World w = TwoPostWorld();
+  w.Release(1);
+  w.Forward();
+  const std::vector<RobotGeomShape> shapes = w.RobotGeomShapes();
+  // palm, housing and two fingers per gripper, the I bodies, three T
+  // housings and the links of T1 and T2 (T3 has a = 0)
+  ASSERT_EQ(shapes.size(), 15u);
+  std::map<std::string, RobotGeomShape> by_name;
+  for (const auto& s : shapes) by_name[s.name] = s;
+  EXPECT_EQ(by_name.at("g2_finger_a").body, 6);
+  EXPECT_EQ(by_name.at("g2_finger_a").gripper, 2);
+  EXPECT_EQ(by_name.at("g1_palm").type, RobotGeomShape::Type::kBox);
+  EXPECT_EQ(by_name.at("t2_link").body, 3);
+  EXPECT_EQ(by_name.at("t2_link").gripper, 0);
+  EXPECT_EQ(by_name.at("t2_link").type, RobotGeomShape::Type::kCylinder);
+  const models::ClimbotParams p;
+  std::mt19937 rng(3);
+  const Eigen::Isometry3d X_WG1 = w.GraspPose(1);
+  for (int i = 0; i < 50; ++i) {
+    JointVector q;
+    for (int j = 0; j < 5; ++j)
+      q[j] = std::uniform_real_distribution<double>(p.limits[j].lower,
+                                                    p.limits[j].upper)(rng);
+    w.SetRootPose(X_WG1);
+    w.SetJointPositions(q);
+    w.UpdateCollisions();
+    const auto X_G1B = models::BodyFrames(p, q);
+    const std::vector<RobotGeomShape> now = w.RobotGeomShapes();
+    ASSERT_EQ(now.size(), shapes.size());
+    for (size_t k = 0; k < shapes.size(); ++k) {
+      // the geom's pose in W from MuJoCo (through the shape at q, whose
+      // X_BG is measured against MuJoCo's body) and from ours (1e-9: the
+      // rounding of two chains of five products)
+      const RobotGeomShape& s = shapes[k];
+      const int b =
+          mj_name2id(w.model(), mjOBJ_BODY,
+                     std::array<const char*, 7>{"g1", "i1", "t1", "t2", "t3",
+                                                "i2", "g2"}[s.body]);
+      const mjtNum* xpos = w.data()->xpos + 3 * b;
+      const mjtNum* xmat = w.data()->xmat + 9 * b;
+      const Eigen::Isometry3d X_WB = X_WG1 * X_G1B[s.body];
+      EXPECT_LT(
+          (X_WB.translation() - Eigen::Vector3d(xpos[0], xpos[1], xpos[2]))
+              .norm(),
+          1e-9)
+          << s.name;
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c)
+          EXPECT_NEAR(X_WB.linear()(r, c), xmat[3 * r + c], 1e-9) << s.name;
+      EXPECT_TRUE(now[k].X_BG.isApprox(s.X_BG, 1e-9)) << s.name;
+    }
+  }
+  // the pairs MuJoCo may collide: not parent and child, not one body
+  std::set<std::pair<std::string, std::string>> pairs;
+  for (const auto& [a, b] : w.RobotSelfPairs())
+    pairs.emplace(shapes[a].name, shapes[b].name);
+  EXPECT_TRUE(pairs.count({"g1_palm", "g2_palm"}));
+  EXPECT_TRUE(pairs.count({"g1_finger_a", "i1_body"}));   // siblings
+  EXPECT_FALSE(pairs.count({"g1_housing", "i1_body"}));   // parent, child
+  EXPECT_FALSE(pairs.count({"g1_palm", "g1_housing"}));   // one body
+  EXPECT_FALSE(pairs.count({"g1_palm", "g1_finger_a"}));  // finger's parent
 }
 
 TEST(World, GraspAndReleaseRejectBadArguments) {

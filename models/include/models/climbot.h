@@ -91,6 +91,13 @@ Eigen::Isometry3d DhFrame(const ClimbotParams& params, const JointVector& q,
 /// the pole into the robot. X_5G2 = Rx(π).
 Eigen::Isometry3d ToolTransform();
 
+/// The frames of the MJCF bodies g1, i1, t1, t2, t3, i2, g2 (index 0..6) in
+/// G1's grasp frame for joint vector q: g1 is G1's grasp frame, body k
+/// (1..5) is DH frame k−1 turned by joint k−1's DH angle, g2 is G2's grasp
+/// frame. The planner places its collision primitives with them.
+std::array<Eigen::Isometry3d, 7> BodyFrames(const ClimbotParams& params,
+                                            const JointVector& q);
+
 /// X_G1G2: pose of gripper 2's grasp frame in gripper 1's (DH frames 0..5
 /// followed by ToolTransform()).
 Eigen::Isometry3d ForwardKinematics(const ClimbotParams& params,

@@ -70,6 +70,12 @@ struct MotionOptions {
   /// RRTConnect down on every step; re-planning one step from the measured
   /// joints, which may lie just beyond ±π, uses π/2.
   double turn_margin{0};
+  /// Validity checks first ask the planner's primitive collision model
+  /// (capsules, boxes and spheres around and inside MuJoCo's geoms), which
+  /// answers most of them in a fraction of MuJoCo's time and hands the rest
+  /// to MuJoCo; the answers are MuJoCo's either way. Off: every check goes
+  /// to MuJoCo (the baseline the benchmarks compare with).
+  bool primitive_collisions{true};
   /// Shortcut and vertex reduction of the planned path.
   bool simplify{true};
   /// Waypoint timing: joints move at most this fraction of their speed
@@ -148,6 +154,10 @@ class MotionPlanner {
   /// when invalid, `why` (if given) names the contact.
   bool Valid(const StepRequest& request, const models::JointVector& q,
              std::string* why = nullptr);
+  /// The same rule for many configurations of one step (the step's context
+  /// is set up once, as Plan() does).
+  std::vector<bool> Valid(const StepRequest& request,
+                          const std::vector<models::JointVector>& qs);
 
   /// Cheap parts of Plan() that the grasp search runs before an edge enters
   /// its graph: the straight retreat of `request` with its collision checks
@@ -166,6 +176,14 @@ class MotionPlanner {
   const MotionOptions& options() const;
   /// Configurations checked since construction.
   long long validity_checks() const;
+  /// How those checks were answered: by the primitive model (free, or a
+  /// certain contact) or by MuJoCo.
+  struct CheckCounts {
+    long long primitive_free{0};
+    long long primitive_contact{0};
+    long long mujoco{0};
+  };
+  CheckCounts check_counts() const;
 
   /// Runs OMPL's benchmark on the joint-space part of `request`'s step
   /// (between the end of the retreat and the start of the approach) with

@@ -36,6 +36,23 @@ struct RobotContact {
   int gripper{0};
 };
 
+/// A robot collision geom as MuJoCo compiled it, in the frame of the chain
+/// body it moves with, for a collision model of the robot's own.
+struct RobotGeomShape {
+  enum class Type { kCylinder, kBox, kOther };
+  std::string name;  // e.g. "t2_link"
+  /// 0 = g1, 1..5 = i1, t1, t2, t3, i2, 6 = g2 (models::BodyFrames); a
+  /// finger's geoms belong to its gripper's body, at the fingers' opening
+  /// when RobotGeomShapes() was called.
+  int body{0};
+  int gripper{0};  // 1 or 2 for a gripper's geoms (fingers included), else 0
+  Type type{Type::kOther};
+  /// MuJoCo's geom size: (radius, half-length, −) for a cylinder (its axis
+  /// is the geom's z), half extents for a box.
+  Eigen::Vector3d size{Eigen::Vector3d::Zero()};
+  Eigen::Isometry3d X_BG{Eigen::Isometry3d::Identity()};
+};
+
 /// Owns a compiled scene (mjModel) and its state (mjData). Built from MJCF
 /// text of BuildScene (or any MJCF with the same names). MuJoCo's error and
 /// warning handlers are replaced process-wide: errors throw MujocoError.
@@ -137,6 +154,14 @@ class World {
   /// Robot–robot contacts (pairs of geom names).
   std::vector<std::pair<std::string, std::string>> SelfContacts() const;
 
+  /// The robot's collision geoms at the present state (after Forward() or
+  /// UpdateCollisions()), in geom order; empty without a robot.
+  std::vector<RobotGeomShape> RobotGeomShapes() const;
+  /// The pairs of them (indices into RobotGeomShapes()) that MuJoCo's
+  /// contact filter lets collide: contype/conaffinity, not one body, not
+  /// parent and child.
+  std::vector<std::pair<int, int>> RobotSelfPairs() const;
+
   /// Whether the last collision update filled MuJoCo's contact buffer
   /// (then contacts may be missing).
   bool ContactBufferFull() const;
@@ -176,6 +201,8 @@ class World {
   void DetectHeldMembers();
   void ApplyGravityCompensation();
   int Joint(const std::string& name) const;
+  /// Index 0..6 of the chain body that moves geom `geom`, −1 for none.
+  int ChainBody(int geom) const;
 
   struct ModelDeleter {
     void operator()(mjModel_* m) const;
@@ -197,6 +224,8 @@ class World {
     std::array<int, 2> weld{};
     int root_qpos{-1};  // qpos address of the free joint of g1, if any
     int root_dof{-1};   // its dof address
+    /// MuJoCo body ids of g1, i1, t1, t2, t3, i2, g2
+    std::array<int, 7> chain_body{};
     double finger_stroke{0.04};
   } robot_;
   std::vector<GeomKind> geom_kind_;

@@ -118,11 +118,35 @@ double ClimbotParams::TotalMass() const {
   return 2 * gripper_mass + 2 * i_module_mass + 3 * t_module_mass;
 }
 
+namespace {
+
+// X · Rz(θ): the first two columns turn, the third and the origin stay
+void TurnZ(double theta, Eigen::Isometry3d* X) {
+  const double c = std::cos(theta), s = std::sin(theta);
+  auto R = X->linear();
+  const Eigen::Vector3d x = R.col(0), y = R.col(1);
+  R.col(0) = c * x + s * y;
+  R.col(1) = c * y - s * x;
+}
+
+// X · Tz(d) Tx(a) Rx(α), the constant part of a DH link (DhLink)
+void Link(const DhRow& row, Eigen::Isometry3d* X) {
+  auto R = X->linear();
+  X->translation() += row.a * R.col(0) + row.d * R.col(2);
+  const double c = std::cos(row.alpha), s = std::sin(row.alpha);
+  const Eigen::Vector3d y = R.col(1), z = R.col(2);
+  R.col(1) = c * y + s * z;
+  R.col(2) = c * z - s * y;
+}
+
+}  // namespace
+
 Eigen::Isometry3d DhFrame(const ClimbotParams& params, const JointVector& q,
                           int i) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   for (int k = 0; k < i; ++k) {
-    X = X * Rz(q[k] + params.dh[k].theta_offset) * DhLink(params.dh[k]);
+    TurnZ(q[k] + params.dh[k].theta_offset, &X);
+    Link(params.dh[k], &X);
   }
   return X;
 }
@@ -137,8 +161,9 @@ std::array<Eigen::Isometry3d, 7> BodyFrames(const ClimbotParams& params,
   X[0] = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d F = Eigen::Isometry3d::Identity();
   for (int k = 0; k < 5; ++k) {
-    X[k + 1] = F * Rz(q[k] + params.dh[k].theta_offset);
-    F = X[k + 1] * DhLink(params.dh[k]);
+    TurnZ(q[k] + params.dh[k].theta_offset, &F);
+    X[k + 1] = F;
+    Link(params.dh[k], &F);
   }
   X[6] = F * ToolTransform();
   return X;

@@ -236,19 +236,20 @@ void PrimitiveModel::Place(const std::array<Eigen::Isometry3d, 7>& X_WB) {
   for (size_t i = 0; i < parts_.size(); ++i) {
     const RobotPart& part = parts_[i];
     Placed& p = placed_[i];
-    const Eigen::Isometry3d X_WG = X_WB[part.body] * part.X_BG;
+    const Eigen::Isometry3d& X = X_WB[part.body];
+    const Vector3d c = X.linear() * part.X_BG.translation() + X.translation();
     Shape& outer = p.bounds.outer;
     if (part.box) {
       outer.box = true;
-      outer.p0 = X_WG.translation();
-      outer.R = X_WG.linear();
+      outer.p0 = c;
+      outer.R = X.linear() * part.X_BG.linear();
       outer.h = part.half;
       p.bounds.inner = outer;
       const Vector3d ext = outer.R.cwiseAbs() * part.half;
       p.lo = outer.p0 - ext;
       p.hi = outer.p0 + ext;
     } else {
-      CylinderShapes(X_WG.translation(), X_WG.linear(), part.radius,
+      CylinderShapes(c, X.linear() * part.X_BG.linear(), part.radius,
                      part.half_length, &p.bounds);
       p.lo = outer.p0.cwiseMin(outer.p1).array() - part.radius;
       p.hi = outer.p0.cwiseMax(outer.p1).array() + part.radius;

@@ -153,6 +153,7 @@ PlanResult GraspSearch::Run() {
   const bool solved = Search(&path, &reason);
   stats_.graph_nodes = static_cast<int>(nodes_.size());
   stats_.validity_checks = motion_->validity_checks();
+  stats_.mujoco_checks = motion_->check_counts().mujoco;
   stats_.search_seconds = Seconds(t0_) - stats_.candidates_seconds;
   if (!solved) return Finish(reason);
 

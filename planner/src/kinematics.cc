@@ -51,6 +51,9 @@ double RotationError(const Eigen::Matrix3d& A, const Eigen::Matrix3d& B) {
 }  // namespace
 
 double WrapAngle(double a) {
+  // remainder() returns an angle already in (−π, π] unchanged (its quotient
+  // rounds to 0, ties to even at π): skip the call, the search's hot path
+  if (a > -M_PI && a <= M_PI) return a;
   a = std::remainder(a, 2 * M_PI);  // [−π, π]
   return a <= -M_PI ? a + 2 * M_PI : a;
 }

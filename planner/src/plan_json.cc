@@ -63,6 +63,7 @@ std::string PlanToJson(const PlanResult& r) {
                      {"ompl_seconds", st.ompl_seconds},
                      {"ompl_seconds_total", ompl_total},
                      {"validity_checks", st.validity_checks},
+                     {"mujoco_checks", st.mujoco_checks},
                      {"candidates_seconds", st.candidates_seconds},
                      {"search_seconds", st.search_seconds},
                      {"total_seconds", st.total_seconds},

@@ -1,6 +1,7 @@
 #include "reach.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <deque>
 
@@ -32,6 +33,23 @@ ChainReach ChainReachOf(const models::ClimbotParams& p) {
 // the chord d_base·step/2, so that the test never rejects a pair that IK
 // could join.
 constexpr double kReachAngleStep = M_PI / 36;
+constexpr int kReachSamples = 72;  // 2π / kReachAngleStep
+
+// cos and sin of the sample angles −π + i·kReachAngleStep, computed once
+struct SampleAngles {
+  std::array<double, kReachSamples> a, cos, sin;
+  SampleAngles() {
+    for (int i = 0; i < kReachSamples; ++i) {
+      a[i] = -M_PI + i * kReachAngleStep;
+      cos[i] = std::cos(a[i]);
+      sin[i] = std::sin(a[i]);
+    }
+  }
+};
+const SampleAngles& Samples() {
+  static const SampleAngles s;
+  return s;
+}
 
 bool MayReach(const models::Truss& truss, const ChainReach& c,
               const GraspCandidate* from_cand, const Eigen::Vector3d& p_from,
@@ -42,10 +60,10 @@ bool MayReach(const models::Truss& truss, const ChainReach& c,
   const Eigen::Vector3d e0 = models::ReferencePerpendicular(axis_from);
   const Eigen::Vector3d e1 = axis_from.cross(e0);
   const double margin = c.d_base * kReachAngleStep / 2 + 1e-9;
-  const int k = static_cast<int>(std::lround(2 * M_PI / kReachAngleStep));
+  const SampleAngles& samples = Samples();
   double lo = std::numeric_limits<double>::infinity(), hi = 0;
-  for (int i = 0; i < k; ++i) {
-    const double a = -M_PI + i * kReachAngleStep;
+  for (int i = 0; i < kReachSamples; ++i) {
+    const double a = samples.a[i];
     // orientations whose nearest bin is open, or next to one (the samples
     // then lie within half a step of every open orientation)
     if (from_cand && !from_cand->AngleOpen(a) &&
@@ -54,7 +72,7 @@ bool MayReach(const models::Truss& truss, const ChainReach& c,
       continue;
     // the shoulder, relative to the swing grasp centre
     const Eigen::Vector3d v =
-        -d + c.d_base * (std::cos(a) * e0 + std::sin(a) * e1);
+        -d + c.d_base * (samples.cos[i] * e0 + samples.sin[i] * e1);
     const double h = v.dot(n);
     const double rho = (v - h * n).norm();
     lo = std::min(lo, std::hypot(h, rho - c.d_swing));
@@ -77,10 +95,6 @@ int OrientationHops::State(size_t c, int k) {
   return static_cast<int>(c) * kBins + k;
 }
 
-Eigen::Vector3d OrientationHops::Axis(size_t member, double angle) const {
-  return models::GraspFrame(truss_.members[member], 0, angle).linear().col(2);
-}
-
 bool OrientationHops::InReach(const Eigen::Vector3d& p,
                               const Eigen::Vector3d& z,
                               const Eigen::Vector3d& q,
@@ -100,16 +114,15 @@ void OrientationHops::ForEachStep(const Eigen::Vector3d& p,
                                   const std::vector<int>& near, F&& f) const {
   for (const int j : near) {
     const GraspCandidate& to = cands_[j];
-    const Eigen::Vector3d axis = truss_.members[to.member].Direction();
-    const Eigen::Vector3d e0 = models::ReferencePerpendicular(axis);
-    const Eigen::Vector3d e1 = axis.cross(e0);
+    const Eigen::Vector3d& e0 = e0_[to.member];
+    const Eigen::Vector3d& e1 = e1_[to.member];
     const Eigen::Vector3d nrm = z.cross(to.p_W - p);
     const double n0 = e0.dot(nrm), n1 = e1.dot(nrm);
     if (std::hypot(n0, n1) <= 1e-9) {
       // the target lies on the base's approach axis: every angle
       for (int k = 0; k < kBins; ++k) {
         const double b = BinAngle(k);
-        const Eigen::Vector3d zq = std::cos(b) * e0 + std::sin(b) * e1;
+        const Eigen::Vector3d zq = cos_[k] * e0 + sin_[k] * e1;
         if (to.AngleOpen(b) && InReach(p, z, to.p_W, zq)) f(State(j, k));
       }
       continue;
@@ -128,6 +141,15 @@ OrientationHops::OrientationHops(const models::Truss& truss,
                                  const std::vector<int>& hops,
                                  const ChainReach& chain)
     : truss_(truss), cands_(cands), chain_(chain) {
+  for (const models::Member& m : truss.members) {
+    const Eigen::Vector3d axis = m.Direction();
+    e0_.push_back(models::ReferencePerpendicular(axis));
+    e1_.push_back(axis.cross(e0_.back()));
+  }
+  for (int k = 0; k < kBins; ++k) {
+    cos_[k] = std::cos(BinAngle(k));
+    sin_[k] = std::sin(BinAngle(k));
+  }
   const size_t n = cands.size();
   hops_.assign(n * kBins, kUnreachable);
   std::deque<int> queue;
@@ -146,7 +168,9 @@ OrientationHops::OrientationHops(const models::Truss& truss,
     const int s = queue.front();
     queue.pop_front();
     const size_t c = static_cast<size_t>(s / kBins);
-    const Eigen::Vector3d z = Axis(cands[c].member, BinAngle(s % kBins));
+    const size_t m = cands[c].member;
+    const Eigen::Vector3d z =
+        cos_[s % kBins] * e0_[m] + sin_[s % kBins] * e1_[m];
     ForEachStep(cands[c].p_W, z, links[c], [&](int next) {
       if (hops_[next] == kUnreachable) {
         hops_[next] = hops_[s] + 1;

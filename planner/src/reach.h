@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <limits>
 #include <vector>
 
@@ -69,7 +70,6 @@ class OrientationHops {
   static double BinAngle(int k);
   static int Bin(double angle);
   static int State(size_t c, int k);
-  Eigen::Vector3d Axis(size_t member, double angle) const;
   bool InReach(const Eigen::Vector3d& p, const Eigen::Vector3d& z,
                const Eigen::Vector3d& q, const Eigen::Vector3d& zq) const;
   template <typename F>
@@ -80,6 +80,10 @@ class OrientationHops {
   const std::vector<GraspCandidate>& cands_;
   ChainReach chain_;
   std::vector<int> hops_;
+  // per member: GraspFrame's reference perpendicular e0 and axis × e0; per
+  // bin: cos and sin of its angle (the loops' repeated terms, computed once)
+  std::vector<Eigen::Vector3d> e0_, e1_;
+  std::array<double, kBins> cos_{}, sin_{};
 };
 
 }  // namespace climb::planner::internal

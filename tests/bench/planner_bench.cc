@@ -76,6 +76,9 @@ void Report(benchmark::State& state, const planner::PlanResult& r) {
   state.counters["ompl_median_ms"] =
       1e3 * Quantile(r.statistics.ompl_seconds, 0.5);
   state.counters["plan_s"] = r.statistics.total_seconds;
+  state.counters["checks"] = static_cast<double>(r.statistics.validity_checks);
+  state.counters["mujoco_checks"] =
+      static_cast<double>(r.statistics.mujoco_checks);
 }
 
 // ------------------------------------------------------------- shipped --

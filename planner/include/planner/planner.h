@@ -83,6 +83,9 @@ struct PlanStatistics {
   int ompl_calls{0};
   std::vector<double> ompl_seconds;  // per call, in call order
   long long validity_checks{0};
+  /// Of those, the checks MuJoCo answered: the primitive collision model
+  /// was unsure of them (MotionOptions::primitive_collisions).
+  long long mujoco_checks{0};
   double candidates_seconds{0};
   double search_seconds{0};
   double total_seconds{0};

@@ -22,6 +22,10 @@ constexpr int kUnreachable = std::numeric_limits<int>::max();
 struct ChainReach {
   double d_base{0}, d_swing{0};
   double r_min{0}, r_max{0};
+  /// The links between the T axes and the T joints' limits (t1, t2, t3;
+  /// q = 0 straight).
+  double a2{0}, a3{0};
+  std::array<models::JointLimit, 3> t_limits{};
 };
 
 ChainReach ChainReachOf(const models::ClimbotParams& p);
@@ -44,10 +48,12 @@ bool MayReach(const models::Truss& truss, const ChainReach& c,
 /// the swing approach axis normal to z × (q − p): two angles (opposite) per
 /// target position, generically. A state is (candidate, angle bin); a step
 /// joins two states when the swing angle is one of those two, open there,
-/// and the shoulder-to-wrist distance within the elbow's reach (the T joint
-/// limits are left out: a relaxation). Sampled at bin centres, so it is an
-/// estimate, not a bound; the search uses it only as its heuristic. Keeps
-/// references to `truss` and `cands`.
+/// and the T-plane's two-link chain from shoulder to wrist has an elbow
+/// solution whose three T angles lie within their limits, widened by one
+/// bin (a corner between perpendicular members is often out of T1's or
+/// T3's range at most orientations of the base). Sampled at bin centres, so
+/// it is an estimate, not a bound; the search uses it only as its
+/// heuristic. Keeps references to `truss` and `cands`.
 class OrientationHops {
  public:
   static constexpr int kBins = 72;  // 5°
@@ -72,6 +78,9 @@ class OrientationHops {
   static int State(size_t c, int k);
   bool InReach(const Eigen::Vector3d& p, const Eigen::Vector3d& z,
                const Eigen::Vector3d& q, const Eigen::Vector3d& zq) const;
+  bool PlanarReach(const Eigen::Vector3d& pb, const Eigen::Vector3d& zb,
+                   double d_b, const Eigen::Vector3d& ps,
+                   const Eigen::Vector3d& zs, double d_s) const;
   template <typename F>
   void ForEachStep(const Eigen::Vector3d& p, const Eigen::Vector3d& z,
                    const std::vector<int>& near, F&& f) const;

@@ -54,9 +54,9 @@ climb_test(tem_test
   LIBS climb_tem climb_models)
 climb_test(planner_test
   SOURCES planner/kinematics_test.cc planner/grasps_test.cc planner/planner_test.cc
-    planner/plan_json_test.cc planner/collision_model_test.cc
+    planner/plan_json_test.cc planner/collision_model_test.cc planner/reach_test.cc
   LIBS climb_planner climb_scenarios climb_sim climb_models)
-# the collision model's test reaches its private header
+# the collision model's and the reach tests reach their private headers
 target_include_directories(planner_test PRIVATE ${PROJECT_SOURCE_DIR}/planner/src)
 add_test(NAME cli.plan
   COMMAND bash ${PROJECT_SOURCE_DIR}/tests/cli/plan_cli_test.sh $<TARGET_FILE:climbsim>

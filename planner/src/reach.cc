@@ -32,6 +32,45 @@ ChainReach ChainReachOf(const models::ClimbotParams& p) {
   return c;
 }
 
+// The chain in its T-plane: the shoulder lies d_base along zb, the wrist
+// d_swing along zs. In plane coordinates with zb at 90°, as InverseKinematics
+// measures them: t1 is link 1's angle less 90°, t2 the elbow, t3 the last I
+// axis (−zs) less link 2's angle. Either sign of all three (I1 turned by π
+// mirrors the plane).
+bool PlanarChainReach(const ChainReach& c, const Eigen::Vector3d& pb,
+                      const Eigen::Vector3d& zb, const Eigen::Vector3d& ps,
+                      const Eigen::Vector3d& zs, double slack) {
+  const Eigen::Vector3d v = (ps + c.d_swing * zs) - (pb + c.d_base * zb);
+  const double r = v.norm();
+  if (r < c.r_min - 1e-9 || r > c.r_max + 1e-9) return false;
+  // the plane's x: what of v, or else of zs, lies across zb
+  Eigen::Vector3d x = v - v.dot(zb) * zb;
+  if (x.norm() < 1e-9) x = zs - zs.dot(zb) * zb;
+  if (x.norm() < 1e-9) return true;  // all on one line: any plane
+  x.normalize();
+  const double a2 = c.a2, a3 = c.a3;
+  const double c3 =
+      std::clamp((r * r - a2 * a2 - a3 * a3) / (2 * a2 * a3), -1.0, 1.0);
+  const double to_w = std::atan2(v.dot(zb), v.dot(x));
+  const double psi = std::atan2(-zs.dot(zb), -zs.dot(x));
+  auto within = [&](int j, double a) {
+    const models::JointLimit& l = c.t_limits[j];
+    return !l.limited || (a >= l.lower - slack && a <= l.upper + slack);
+  };
+  for (const double sign : {1.0, -1.0}) {
+    const double e = sign * std::acos(c3);
+    const double link1 =
+        to_w - std::atan2(a3 * std::sin(e), a2 + a3 * std::cos(e));
+    const double t1 = WrapAngle(link1 - M_PI / 2);
+    const double t3 = WrapAngle(psi - link1 - e);
+    for (const double m : {1.0, -1.0}) {
+      if (within(0, m * t1) && within(1, m * e) && within(2, m * t3))
+        return true;
+    }
+  }
+  return false;
+}
+
 // The base angle is sampled every kReachAngleStep and the bound widened by
 // the chord d_base·step/2, so that the test never rejects a pair that IK
 // could join.
@@ -102,52 +141,11 @@ bool OrientationHops::InReach(const Eigen::Vector3d& p,
                               const Eigen::Vector3d& z,
                               const Eigen::Vector3d& q,
                               const Eigen::Vector3d& zq) const {
-  // either gripper may be the base: the chain from it
-  return PlanarReach(p, z, chain_.d_base, q, zq, chain_.d_swing) ||
-         PlanarReach(q, zq, chain_.d_base, p, z, chain_.d_swing);
-}
-
-// The chain in its T-plane, base grasp at pb (approach axis zb), swing grasp
-// at ps (zs), all coplanar: the shoulder S lies d_b along zb, the wrist W
-// d_s along zs. In plane coordinates with zb at 90°, as InverseKinematics
-// measures them: t1 is link 1's angle less 90°, t2 the elbow, t3 the last I
-// axis (−zs) less link 2's angle. Either sign of all three (I1 turned by π
-// mirrors the plane).
-bool OrientationHops::PlanarReach(const Eigen::Vector3d& pb,
-                                  const Eigen::Vector3d& zb, double d_b,
-                                  const Eigen::Vector3d& ps,
-                                  const Eigen::Vector3d& zs, double d_s) const {
-  const Eigen::Vector3d v = (ps + d_s * zs) - (pb + d_b * zb);
-  const double r = v.norm();
-  if (r < chain_.r_min - 1e-9 || r > chain_.r_max + 1e-9) return false;
-  // the plane's x: what of v, or else of zs, lies across zb
-  Eigen::Vector3d x = v - v.dot(zb) * zb;
-  if (x.norm() < 1e-9) x = zs - zs.dot(zb) * zb;
-  if (x.norm() < 1e-9) return true;  // all on one line: any plane
-  x.normalize();
-  const double a2 = chain_.a2, a3 = chain_.a3;
-  const double c3 =
-      std::clamp((r * r - a2 * a2 - a3 * a3) / (2 * a2 * a3), -1.0, 1.0);
-  const double to_w = std::atan2(v.dot(zb), v.dot(x));
-  const double psi = std::atan2(-zs.dot(zb), -zs.dot(x));
-  // the bin's width of slack: the state's axis is its bin's centre
+  // either gripper may be the base; a bin's width of slack, for the state's
+  // axis is its bin's centre
   const double slack = 2 * M_PI / kBins;
-  auto within = [&](int j, double a) {
-    const models::JointLimit& l = chain_.t_limits[j];
-    return !l.limited || (a >= l.lower - slack && a <= l.upper + slack);
-  };
-  for (const double sign : {1.0, -1.0}) {
-    const double e = sign * std::acos(c3);
-    const double link1 =
-        to_w - std::atan2(a3 * std::sin(e), a2 + a3 * std::cos(e));
-    const double t1 = WrapAngle(link1 - M_PI / 2);
-    const double t3 = WrapAngle(psi - link1 - e);
-    for (const double m : {1.0, -1.0}) {
-      if (within(0, m * t1) && within(1, m * e) && within(2, m * t3))
-        return true;
-    }
-  }
-  return false;
+  return PlanarChainReach(chain_, p, z, q, zq, slack) ||
+         PlanarChainReach(chain_, q, zq, p, z, slack);
 }
 
 template <typename F>

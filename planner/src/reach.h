@@ -42,6 +42,16 @@ bool MayReach(const models::Truss& truss, const ChainReach& c,
               const GraspCandidate* from_cand, const Eigen::Vector3d& p_from,
               const Eigen::Vector3d& axis_from, const GraspCandidate& to);
 
+/// Whether the chain can hold a base grasp at pb with approach axis zb and a
+/// swing grasp at ps with axis zs, all in one plane (the T-plane), with its
+/// T joints within their limits widened by `slack` (rad): the two-link
+/// chain from the shoulder (d_base along zb) to the wrist (d_swing along zs)
+/// has an elbow solution whose t1, t2 and t3 all lie there. The I joints
+/// turn freely, so this is the chain's inverse kinematics less the I angles.
+bool PlanarChainReach(const ChainReach& c, const Eigen::Vector3d& pb,
+                      const Eigen::Vector3d& zb, const Eigen::Vector3d& ps,
+                      const Eigen::Vector3d& zs, double slack);
+
 /// Hop counts over grasp orientations as well as positions. For the
 /// I-T-T-T-I chain both approach axes lie in the T-plane, so a base grasp at
 /// p with approach axis z reaches a grasp at q on another member only with
@@ -78,9 +88,6 @@ class OrientationHops {
   static int State(size_t c, int k);
   bool InReach(const Eigen::Vector3d& p, const Eigen::Vector3d& z,
                const Eigen::Vector3d& q, const Eigen::Vector3d& zq) const;
-  bool PlanarReach(const Eigen::Vector3d& pb, const Eigen::Vector3d& zb,
-                   double d_b, const Eigen::Vector3d& ps,
-                   const Eigen::Vector3d& zs, double d_s) const;
   template <typename F>
   void ForEachStep(const Eigen::Vector3d& p, const Eigen::Vector3d& z,
                    const std::vector<int>& near, F&& f) const;

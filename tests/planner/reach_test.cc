@@ -1,0 +1,67 @@
+#include "reach.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "planner/kinematics.h"
+
+namespace climb::planner::internal {
+namespace {
+
+// The planar test is the chain's inverse kinematics without the I angles:
+// for configurations anywhere (the T joints over a whole turn, so that many
+// lie beyond their ±2.07 rad), the pose of G2 it reaches in G1's frame is
+// held by the planar test exactly when InverseKinematics finds a solution
+// within the joint limits (zero slack). Both sides use the same 1e-9 rad
+// rounding allowance; a configuration that close to a limit is not drawn.
+TEST(PlanarChainReach, AgreesWithInverseKinematics) {
+  const models::ClimbotParams params;
+  const ChainReach chain = ChainReachOf(params);
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> turn(-M_PI, M_PI);
+  int reachable = 0, unreachable = 0;
+  for (int i = 0; i < 20000; ++i) {
+    models::JointVector q;
+    for (int j = 0; j < 5; ++j) q[j] = turn(rng);
+    const Eigen::Isometry3d X_G1G2 = models::ForwardKinematics(params, q);
+    const bool ik = !InverseKinematics(params, X_G1G2).empty();
+    const bool planar = PlanarChainReach(
+        chain, Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitZ(),
+        X_G1G2.translation(), X_G1G2.linear().col(2), 0.0);
+    ASSERT_EQ(planar, ik) << "q = " << q.transpose();
+    (ik ? reachable : unreachable) += 1;
+  }
+  // both answers are common, so the agreement means something
+  EXPECT_GT(reachable, 2000);
+  EXPECT_GT(unreachable, 2000);
+}
+
+// A corner: the base on a horizontal member, approach axis up, and the
+// swing grasp on a vertical member beside it, approach axis horizontal. At
+// a height the chain reaches only by bending T1 past its limit, the planar
+// test refuses the pair that the shoulder-to-wrist distance alone allows.
+TEST(PlanarChainReach, ACornerBeyondT1IsRefused) {
+  const models::ClimbotParams params;
+  const ChainReach chain = ChainReachOf(params);
+  const Eigen::Vector3d pb(0, 0, 0), zb(0, 0, 1);
+  // the wrist 0.45 m below the shoulder and 0.1 m out: 167° from zb, and
+  // the elbow (76° at this distance) lets the first link lie 38° either
+  // side of that, so t1 would be at least 129° (2.25 rad > 2.07)
+  const Eigen::Vector3d zs(1, 0, 0);
+  const Eigen::Vector3d wrist =
+      pb + chain.d_base * zb + Eigen::Vector3d(-0.1, 0, -0.45);
+  const Eigen::Vector3d ps = wrist - chain.d_swing * zs;
+  const double r = (wrist - (pb + chain.d_base * zb)).norm();
+  ASSERT_GE(r, chain.r_min);  // the distance alone allows it
+  ASSERT_LE(r, chain.r_max);
+  EXPECT_FALSE(PlanarChainReach(chain, pb, zb, ps, zs, 0.0));
+  // the same wrist above the shoulder is held
+  const Eigen::Vector3d up =
+      pb + chain.d_base * zb + Eigen::Vector3d(-0.1, 0, 0.45);
+  EXPECT_TRUE(
+      PlanarChainReach(chain, pb, zb, up - chain.d_swing * zs, zs, 0.0));
+}
+
+}  // namespace
+}  // namespace climb::planner::internal

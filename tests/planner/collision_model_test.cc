@@ -168,9 +168,11 @@ TEST(PrimitiveModel, EveryVerdictIsMuJoCos) {
       if (i % 20 == 2) r.q_start = q;
       const auto before = fast.check_counts();
       const bool v = fast.Valid(r, q);
-      ASSERT_EQ(v, exact.Valid(r, q))
+      std::string why;
+      ASSERT_EQ(v, exact.Valid(r, q, &why))
           << name << " configuration " << i << ": the primitive model said "
-          << (v ? "free" : "contact") << " at q = " << q.transpose();
+          << (v ? "free" : "contact") << " at q = " << q.transpose()
+          << "; MuJoCo: " << why;
       valid += v;
       stricter += v && fast.check_counts().mujoco > before.mujoco;
     }

@@ -323,8 +323,13 @@ void World::Classify() {
       robot_.root_dof = m->jnt_dofadr[m->body_jntadr[body]];
     }
   }
+  ClassifyGeoms();
+  held_ = {-1, -1};
+}
 
-  // which geoms are truss, which are each gripper, which the rest of the robot
+// which geoms are truss, which are each gripper, which the rest of the robot
+void World::ClassifyGeoms() {
+  const mjModel* m = model_.get();
   geom_kind_.assign(m->ngeom, GeomKind::kOther);
   geom_member_.assign(m->ngeom, -1);
   geom_linker_.assign(m->ngeom, -1);
@@ -356,7 +361,6 @@ void World::Classify() {
       }
     }
   }
-  held_ = {-1, -1};
 }
 
 void World::DetectHeldMembers() {

@@ -315,30 +315,30 @@ int main(int argc, char** argv) {
           ->Unit(benchmark::kMicrosecond);
     }
   }
-  for (const char* name :
-       {"exp1", "exp2", "ladder", "scaffold_bay", "random"}) {
-    for (const std::string& kind : kinds) {
-      benchmark::RegisterBenchmark(
-          fmt::format("BM_PlanShipped/{}/{}", name, kind).c_str(),
-          [name, kind](benchmark::State& s) { BM_PlanShipped(s, name, kind); })
-          ->Iterations(1)
-          ->Repetitions(reps)
-          ->ComputeStatistics("p90", P90)
-          ->Unit(benchmark::kMillisecond)
-          ->UseRealTime();
-    }
-  }
-  for (const std::string& kind : kinds) {
-    benchmark::RegisterBenchmark(
-        fmt::format("BM_PlanRandom/{}", kind).c_str(),
-        [kind](benchmark::State& s) { BM_PlanRandom(s, kind); })
-        ->Arg(10)
-        ->Arg(30)
-        ->Iterations(1)
+  // a whole plan per repetition, one seed each
+  auto per_seed = [reps](benchmark::internal::Benchmark* b) {
+    b->Iterations(1)
         ->Repetitions(reps)
         ->ComputeStatistics("p90", P90)
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();
+  };
+  for (const char* name :
+       {"exp1", "exp2", "ladder", "scaffold_bay", "random"}) {
+    for (const std::string& kind : kinds) {
+      per_seed(benchmark::RegisterBenchmark(
+          fmt::format("BM_PlanShipped/{}/{}", name, kind).c_str(),
+          [name, kind](benchmark::State& s) {
+            BM_PlanShipped(s, name, kind);
+          }));
+    }
+  }
+  for (const std::string& kind : kinds) {
+    per_seed(benchmark::RegisterBenchmark(
+                 fmt::format("BM_PlanRandom/{}", kind).c_str(),
+                 [kind](benchmark::State& s) { BM_PlanRandom(s, kind); })
+                 ->Arg(10)
+                 ->Arg(30));
   }
   for (const std::string& kind : kinds) {
     benchmark::RegisterBenchmark(

@@ -7,6 +7,7 @@
 
 #include "planner/motion.h"
 #include "planner/planner.h"
+#include "sanitized.h"
 #include "scenarios/scenario.h"
 
 namespace climb::planner {
@@ -15,18 +16,6 @@ namespace {
 using Eigen::Vector3d;
 using models::JointVector;
 using Shape = PrimitiveModel::Shape;
-
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool kSanitized = true;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-constexpr bool kSanitized = true;
-#else
-constexpr bool kSanitized = false;
-#endif
-#else
-constexpr bool kSanitized = false;
-#endif
 
 Shape Capsule(const Vector3d& a, const Vector3d& b, double r) {
   Shape s;

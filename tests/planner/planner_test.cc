@@ -5,6 +5,7 @@
 #include <chrono>
 
 #include "planner/kinematics.h"
+#include "sanitized.h"
 #include "scenarios/climb.h"
 #include "scenarios/scenario.h"
 
@@ -17,20 +18,6 @@ scenarios::Scenario Shipped(const std::string& name) {
   return scenarios::LoadScenario(std::string(CLIMB_SOURCE_DIR) + "/scenarios/" +
                                  name + ".yaml");
 }
-
-// Whether this is the sanitizer build: GCC says so with
-// __SANITIZE_ADDRESS__, clang only through __has_feature.
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool kSanitized = true;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-constexpr bool kSanitized = true;
-#else
-constexpr bool kSanitized = false;
-#endif
-#else
-constexpr bool kSanitized = false;
-#endif
 
 PlannerOptions TestOptions() {
   PlannerOptions o;

@@ -198,6 +198,7 @@ class World {
   friend int ContactFilterTrampoline(const mjModel_*, mjData_*, int, int);
   bool RejectPair(int geom1, int geom2) const;
   void Classify();
+  void ClassifyGeoms();
   void DetectHeldMembers();
   void ApplyGravityCompensation();
   int Joint(const std::string& name) const;

@@ -137,6 +137,20 @@ int OrientationHops::State(size_t c, int k) {
   return static_cast<int>(c) * kBins + k;
 }
 
+// InReach's distance test for any swing axis: the wrist lies d_swing from
+// its grasp centre q, so its distance from the shoulder is within d_swing of
+// the centre's; likewise with q's gripper as the base. False only when no
+// axis at q could pass (the trigonometry is skipped then)
+bool OrientationHops::MayJoin(const Eigen::Vector3d& p,
+                              const Eigen::Vector3d& z,
+                              const Eigen::Vector3d& q) const {
+  auto overlaps = [&](double d, double slack) {
+    return d - slack <= chain_.r_max + 1e-9 && d + slack >= chain_.r_min - 1e-9;
+  };
+  return overlaps((p + chain_.d_base * z - q).norm(), chain_.d_swing) ||
+         overlaps((p + chain_.d_swing * z - q).norm(), chain_.d_base);
+}
+
 bool OrientationHops::InReach(const Eigen::Vector3d& p,
                               const Eigen::Vector3d& z,
                               const Eigen::Vector3d& q,
@@ -154,6 +168,7 @@ void OrientationHops::ForEachStep(const Eigen::Vector3d& p,
                                   const std::vector<int>& near, F&& f) const {
   for (const int j : near) {
     const GraspCandidate& to = cands_[j];
+    if (!MayJoin(p, z, to.p_W)) continue;
     const Eigen::Vector3d& e0 = e0_[to.member];
     const Eigen::Vector3d& e1 = e1_[to.member];
     const Eigen::Vector3d nrm = z.cross(to.p_W - p);

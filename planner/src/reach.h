@@ -86,6 +86,8 @@ class OrientationHops {
   static double BinAngle(int k);
   static int Bin(double angle);
   static int State(size_t c, int k);
+  bool MayJoin(const Eigen::Vector3d& p, const Eigen::Vector3d& z,
+               const Eigen::Vector3d& q) const;
   bool InReach(const Eigen::Vector3d& p, const Eigen::Vector3d& z,
                const Eigen::Vector3d& q, const Eigen::Vector3d& zq) const;
   template <typename F>

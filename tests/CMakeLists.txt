@@ -51,6 +51,7 @@ endif()
 climb_test(tem_test
   SOURCES tem/gaps_test.cc tem/modelling_test.cc tem/mapping_test.cc
     tem/evaluation_test.cc tem/cloud_io_test.cc tem/held_member_test.cc tem/refit_test.cc
+    tem/trajectory_test.cc
   LIBS climb_tem climb_models)
 climb_test(planner_test
   SOURCES planner/kinematics_test.cc planner/grasps_test.cc planner/planner_test.cc

@@ -8,7 +8,9 @@
 
 #include "command.h"
 #include "common.h"
+#include "models/files.h"
 #include "scenarios/stages.h"
+#include "sensors/dataset.h"
 
 namespace climb::cli {
 namespace {
@@ -18,7 +20,9 @@ namespace fs = std::filesystem;
 struct MapArgs {
   std::string dataset;
   std::string out;
-  std::string poses;  // default: the config's (truth)
+  std::string poses;       // default: the config's (truth)
+  std::string fusion;      // default: the config's (tsdf)
+  std::string trajectory;  // default: trajectory.txt beside --out
   bool icp{false};
   double leaf{-1};     // default: the config's (5 mm)
   long long seed{-1};  // default: the config's
@@ -37,10 +41,17 @@ void AddOptions(CLI::App* app, MapArgs* a) {
                   "frame poses: truth (groundtruth.txt) or odometry (truth "
                   "with seeded drift)")
       ->check(CLI::IsMember({"truth", "odometry"}));
+  app->add_option("--fusion", a->fusion,
+                  "tsdf (Open3D's TSDF volume, default) or voxel (every "
+                  "point into a PCL voxel grid)")
+      ->check(CLI::IsMember({"tsdf", "voxel"}));
+  app->add_option("--trajectory", a->trajectory,
+                  "where the estimated poses go (TUM format; default "
+                  "trajectory.txt in --out's folder)");
   app->add_flag("--icp", a->icp,
-                "register each frame to the map so far (PCL ICP)");
-  app->add_option("--leaf", a->leaf,
-                  "voxel-grid leaf in metres (default 0.005)");
+                "register each frame to the map so far (PCL ICP; needs "
+                "--fusion voxel)");
+  app->add_option("--leaf", a->leaf, "voxel size in metres (default 0.005)");
   app->add_option("--seed", a->seed, "seed of the odometry drift")
       ->check(IntegerIn(0, std::numeric_limits<long long>::max(),
                         "a non-negative integer"));
@@ -67,12 +78,19 @@ void CheckOutput(const MapArgs& a) {
   }
 }
 
+// --trajectory, or trajectory.txt beside --out
+fs::path TrajectoryPath(const MapArgs& a) {
+  if (!a.trajectory.empty()) return a.trajectory;
+  return fs::path(a.out).parent_path() / "trajectory.txt";
+}
+
 // the mapping options: the config's, then the command line's
 tem::MappingOptions Options(const MapArgs& a) {
   scenarios::ModellingConfig config;
   if (!a.config.empty()) config = scenarios::LoadModellingConfig(a.config);
   tem::MappingOptions o = config.mapping;
   if (!a.poses.empty()) o.poses = tem::PoseSourceFromString(a.poses);
+  if (!a.fusion.empty()) o.fusion = tem::FusionFromString(a.fusion);
   if (a.icp) o.icp = true;
   if (a.leaf >= 0 || a.leaf < -1) o.leaf = a.leaf;
   if (a.seed >= 0) o.seed = static_cast<std::uint64_t>(a.seed);
@@ -80,21 +98,44 @@ tem::MappingOptions Options(const MapArgs& a) {
   return o;
 }
 
+// "12.3 mm" or why there is no figure
+std::string Millimetres(const std::optional<double>& v,
+                        const std::string& missing) {
+  return v ? fmt::format("{:.2f} mm", *v * 1e3) : "none (" + missing + ")";
+}
+
 void PrintMap(const MapArgs& a, const tem::MappingOptions& o,
-              const tem::MappingSummary& s, double seconds) {
+              const tem::MapResult& map, double seconds) {
+  const tem::MappingSummary& s = map.summary;
   fmt::print(
-      "map of {}: {} frames, {} points back-projected, {} after the {:g} mm "
-      "voxel grid, {} after outlier removal, in {:.2f} s\n",
+      "map of {}: {} frames, {} points back-projected, {} after {} fusion "
+      "({:g} mm voxels), {} after outlier removal, in {:.2f} s\n",
       a.dataset, s.frames, s.points_back_projected, s.points_fused,
-      o.leaf * 1e3, s.points_kept, seconds);
-  fmt::print("  poses {}{}; trajectory error (ATE RMSE) {}\n",
-             tem::ToString(o.poses), o.icp ? " + ICP" : "",
-             s.ate_rmse ? fmt::format("{:.1f} mm (max {:.1f} mm)",
-                                      *s.ate_rmse * 1e3, *s.ate_max * 1e3)
-                        : std::string("unknown"));
+      tem::ToString(o.fusion), o.leaf * 1e3, s.points_kept, seconds);
+  const tem::TrajectoryErrors& e = s.trajectory;
+  fmt::print(
+      "  poses {}{}: ATE RMSE {:.2f} mm (max {:.2f} mm) after Horn's rigid "
+      "alignment, as TUM's evaluate_ate\n",
+      tem::ToString(o.poses), o.icp ? " + ICP" : "", e.ate_rmse * 1e3,
+      e.ate_max * 1e3);
+  fmt::print("  RPE per second {} ({} pairs 1 s apart); per metre {}\n",
+             Millimetres(e.rpe_per_second, e.rpe_per_second_missing),
+             e.rpe_second_pairs,
+             e.rpe_per_metre
+                 ? fmt::format("{:.2f}% of the path ({} pairs 1 m apart)",
+                               *e.rpe_per_metre * 100, e.rpe_metre_pairs)
+                 : "none (" + e.rpe_per_metre_missing + ")");
   if (o.icp) {
     fmt::print("  ICP converged on {} of {} frames\n", s.icp_converged,
                s.frames > 0 ? s.frames - 1 : 0);
+  }
+  if (map.surface) {
+    const tem::SurfaceDistances& d = *map.surface;
+    fmt::print(
+        "  distance to the true surfaces: median {:.2f} mm, p90 {:.2f} mm; "
+        "of the {} points nearest the truss: median {}, p90 {}\n",
+        d.median * 1e3, d.p90 * 1e3, d.truss_points,
+        Millimetres(d.truss_median, "none"), Millimetres(d.truss_p90, "none"));
   }
 }
 
@@ -114,10 +155,20 @@ int RunMap(const MapArgs& a) {
       dataset, o, !a.keep_robot,
       [&](int done, int total) { progress.Update(done, total); });
   tem::WriteCloud(map.cloud, a.out);
-  PrintMap(a, o, map.summary,
+  const fs::path trajectory = TrajectoryPath(a);
+  std::vector<sensors::TimedPose> poses;
+  for (size_t i = 0; i < map.summary.poses.size(); ++i)
+    poses.push_back({map.summary.timestamps[i], map.summary.poses[i]});
+  models::WriteFileAtomically(
+      trajectory,
+      sensors::TumTrajectoryText(
+          poses, fmt::format("estimated pose X_WO of the optical frame "
+                             "(climbsim map, poses {})",
+                             tem::ToString(o.poses))));
+  PrintMap(a, o, map,
            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
                .count());
-  fmt::print("wrote {}\n", a.out);
+  fmt::print("wrote {} and {}\n", a.out, trajectory.string());
   return 0;
 }
 
@@ -128,8 +179,9 @@ Command AddMap(CLI::App& app) {
   CLI::App* map = app.add_subcommand(
       "map",
       "fuse a TUM RGB-D dataset (ours or a real one with intrinsics.json) "
-      "into one point cloud: back-projection, voxel grid, outlier removal, "
-      "optional drifting odometry + ICP");
+      "into one point cloud (TSDF or voxel fusion, outlier removal) and "
+      "trajectory.txt, with true or drifting poses; with the dataset's "
+      "truss.json, the cloud's distance to the true surfaces");
   AddOptions(map, args.get());
   return {map, [args] { return RunMap(*args); }};
 }

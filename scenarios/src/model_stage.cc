@@ -31,17 +31,22 @@ tem::MapResult MapDataset(const sensors::Dataset& dataset,
     // simulated Climbot knows where it is; the masks say which pixels)
     if (remove_robot && !dataset.frames[i].mask_file.empty())
       sensors::DropRobotPixels(dataset.LoadMask(i), &depth);
-    mapper.Add(depth, *dataset.frames[i].X_WO);
+    mapper.Add(depth, *dataset.frames[i].X_WO, dataset.frames[i].timestamp);
     if (progress) progress(i + 1, total);
   }
-  return mapper.Finish();
+  tem::MapResult map = mapper.Finish();
+  if (dataset.truth && !map.cloud.empty())
+    map.surface = tem::CloudSurfaceDistances(*dataset.truth, map.cloud);
+  return map;
 }
 
-MapStageRecord MapRecordOf(const tem::MappingSummary& s,
-                           const tem::MappingOptions& options) {
+MapStageRecord MapRecordOf(
+    const tem::MappingSummary& s, const tem::MappingOptions& options,
+    const std::optional<tem::SurfaceDistances>& surface) {
   MapStageRecord r;
   r.frames = static_cast<int>(s.frames);
   r.poses = tem::ToString(options.poses);
+  r.fusion = tem::ToString(options.fusion);
   r.icp = options.icp;
   r.leaf = options.leaf;
   r.points_back_projected = s.points_back_projected;
@@ -52,8 +57,18 @@ MapStageRecord MapRecordOf(const tem::MappingSummary& s,
   r.seconds_fusion = s.seconds_fusion;
   r.seconds_icp = s.seconds_icp;
   r.seconds_outliers = s.seconds_outliers;
-  r.ate_rmse = s.ate_rmse;
-  r.ate_max = s.ate_max;
+  if (s.frames > 0) {
+    r.ate_rmse = s.trajectory.ate_rmse;
+    r.ate_max = s.trajectory.ate_max;
+    r.rpe_per_second = s.trajectory.rpe_per_second;
+    r.rpe_per_metre = s.trajectory.rpe_per_metre;
+  }
+  if (surface) {
+    r.surface_median = surface->median;
+    r.surface_p90 = surface->p90;
+    r.truss_surface_median = surface->truss_median;
+    r.truss_surface_p90 = surface->truss_p90;
+  }
   return r;
 }
 

@@ -108,7 +108,7 @@ tem::PointCloud Map(const Scenario& sc, const fs::path& dir,
   const double seconds = laps.Lap();
   record->timings.map = seconds;
   MapStageRecord& r = record->stages.map.emplace(
-      MapRecordOf(map.summary, sc.modelling.mapping));
+      MapRecordOf(map.summary, sc.modelling.mapping, map.surface));
   r.cloud = "cloud.pcd";
   observer.OnStageEnd("map", seconds,
                       fmt::format("  map      {} points in {:.2f} s\n",

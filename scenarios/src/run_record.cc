@@ -162,10 +162,30 @@ void from_json(const json& j, ModellingRecord& m) {
   if (j.contains("held")) j.at("held").get_to(m.held);
 }
 
+namespace {
+
+// an optional value: written when present, read when present and not null
+template <typename T>
+void Put(json& j, const char* key, const std::optional<T>& v) {
+  if (v) j[key] = *v;
+}
+template <typename T>
+void Get(const json& j, const char* key, std::optional<T>* v) {
+  const auto it = j.find(key);
+  if (it == j.end() || it->is_null()) {
+    v->reset();
+  } else {
+    *v = it->template get<T>();
+  }
+}
+
+}  // namespace
+
 // the mapping's timings grouped under "seconds"
 void to_json(json& j, const MapStageRecord& m) {
   j = {{"frames", m.frames},
        {"poses", m.poses},
+       {"fusion", m.fusion},
        {"icp", m.icp},
        {"leaf", m.leaf},
        {"points_back_projected", m.points_back_projected},
@@ -179,6 +199,12 @@ void to_json(json& j, const MapStageRecord& m) {
          {"outliers", m.seconds_outliers}}},
        {"ate_rmse", m.ate_rmse},
        {"ate_max", m.ate_max},
+       {"rpe_per_second", m.rpe_per_second},
+       {"rpe_per_metre", m.rpe_per_metre},
+       {"surface_median", m.surface_median},
+       {"surface_p90", m.surface_p90},
+       {"truss_surface_median", m.truss_surface_median},
+       {"truss_surface_p90", m.truss_surface_p90},
        {"cloud", m.cloud}};
 }
 void from_json(const json& j, MapStageRecord& m) {
@@ -198,24 +224,17 @@ void from_json(const json& j, MapStageRecord& m) {
   j.at("ate_rmse").get_to(m.ate_rmse);
   j.at("ate_max").get_to(m.ate_max);
   j.at("cloud").get_to(m.cloud);
+  // absent from the records of climbsims before them
+  m.fusion = j.value("fusion", std::string("voxel"));
+  Get(j, "rpe_per_second", &m.rpe_per_second);
+  Get(j, "rpe_per_metre", &m.rpe_per_metre);
+  Get(j, "surface_median", &m.surface_median);
+  Get(j, "surface_p90", &m.surface_p90);
+  Get(j, "truss_surface_median", &m.truss_surface_median);
+  Get(j, "truss_surface_p90", &m.truss_surface_p90);
 }
 
 namespace {
-
-// an optional value: written when present, read when present and not null
-template <typename T>
-void Put(json& j, const char* key, const std::optional<T>& v) {
-  if (v) j[key] = *v;
-}
-template <typename T>
-void Get(const json& j, const char* key, std::optional<T>* v) {
-  const auto it = j.find(key);
-  if (it == j.end() || it->is_null()) {
-    v->reset();
-  } else {
-    *v = it->template get<T>();
-  }
-}
 
 json TimingsJson(const RunTimings& t) {
   json j = json::object();

@@ -1117,14 +1117,15 @@ tem::MappingOptions ReadMapping(const Reader& r, const Item& m) {
               {"max_range", &o.max_range, "m"},
               {"outlier_stddev", &o.outlier_stddev, ""},
               {"icp_max_distance", &o.icp_max_distance, "m"},
-              {"icp_leaf", &o.icp_leaf, "m"}},
+              {"icp_leaf", &o.icp_leaf, "m"},
+              {"tsdf_truncation", &o.tsdf_truncation, "m"}},
              {{"outlier_neighbours", &o.outlier_neighbours},
               {"icp_iterations", &o.icp_iterations}},
-             {{"icp", &o.icp}}, {"drift", "poses", "seed"});
-  o.poses = r.Choice(r.Child(m, "poses"), {"truth", "odometry"},
-                     tem::ToString(o.poses)) == "truth"
-                ? tem::PoseSource::kTruth
-                : tem::PoseSource::kOdometry;
+             {{"icp", &o.icp}}, {"drift", "poses", "fusion", "seed"});
+  o.poses = tem::PoseSourceFromString(r.Choice(
+      r.Child(m, "poses"), {"truth", "odometry"}, tem::ToString(o.poses)));
+  o.fusion = tem::FusionFromString(r.Choice(
+      r.Child(m, "fusion"), {"tsdf", "voxel"}, tem::ToString(o.fusion)));
   o.seed = r.Seed(r.Child(m, "seed"), o.seed);
   ReadFields(r, r.Child(m, "drift"),
              {{"translation_per_metre", &o.drift.translation_per_metre, "m/m"},

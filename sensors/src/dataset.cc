@@ -249,7 +249,7 @@ void DatasetWriter::Add(double timestamp, const Eigen::Isometry3d& X_WO,
     Write(f, EncodeLabelPng(*mask));
     mask_lines_.push_back(stamp + " " + f);
   }
-  pose_lines_.push_back(PoseLine(timestamp, X_WO));
+  poses_.push_back({timestamp, X_WO});
 }
 
 void DatasetWriter::Finish(const std::optional<models::Truss>& truth,
@@ -273,10 +273,9 @@ void DatasetWriter::Finish(const std::optional<models::Truss>& truth,
           "20000 ground, 30000 + robot body\n# timestamp filename\n",
           mask_lines_);
   }
-  index("groundtruth.txt",
-        "# ground truth pose X_WO of the optical frame\n# timestamp tx ty tz "
-        "qx qy qz qw\n",
-        pose_lines_);
+  Write("groundtruth.txt",
+        Bytes(TumTrajectoryText(
+            poses_, "ground truth pose X_WO of the optical frame")));
   const json intrinsics = {{"fx", K_.fx},
                            {"fy", K_.fy},
                            {"cx", K_.cx},
@@ -400,10 +399,44 @@ std::vector<DatasetFrame> ReadDepthIndex(const fs::path& dpath) {
   return frames;
 }
 
-using TimedPose = std::pair<double, Eigen::Isometry3d>;
+// gives each frame the pose nearest to it in time, when that is within
+// max_pose_gap (poses sorted by time; the later one on a tie)
+void AssociatePoses(const std::vector<TimedPose>& poses, double max_pose_gap,
+                    std::vector<DatasetFrame>* frames) {
+  for (DatasetFrame& frame : *frames) {
+    auto it = std::lower_bound(
+        poses.begin(), poses.end(), frame.timestamp,
+        [](const TimedPose& p, double t) { return p.timestamp < t; });
+    const TimedPose* best = nullptr;
+    if (it != poses.end()) best = &*it;
+    if (it != poses.begin() &&
+        (!best || frame.timestamp - (it - 1)->timestamp <
+                      best->timestamp - frame.timestamp)) {
+      best = &*(it - 1);
+    }
+    if (best && std::abs(best->timestamp - frame.timestamp) <= max_pose_gap)
+      frame.X_WO = best->X_WO;
+  }
+}
 
-// groundtruth.txt: timestamp tx ty tz qx qy qz qw, sorted by time
-std::vector<TimedPose> ReadPoses(const fs::path& gpath) {
+// mask.txt (ours): same timestamps as depth, so row i is frame i's mask
+void ReadMaskIndex(const fs::path& mpath, std::vector<DatasetFrame>* frames) {
+  const auto rows = ReadIndex(mpath);
+  for (size_t i = 0; i < rows.size() && i < frames->size(); ++i) {
+    if (rows[i].second.size() >= 2) (*frames)[i].mask_file = rows[i].second[1];
+  }
+}
+
+}  // namespace
+
+std::string TumTrajectoryText(const std::vector<TimedPose>& poses,
+                              const std::string& comment) {
+  std::string text = "# " + comment + "\n# timestamp tx ty tz qx qy qz qw\n";
+  for (const TimedPose& p : poses) text += PoseLine(p.timestamp, p.X_WO) + "\n";
+  return text;
+}
+
+std::vector<TimedPose> ReadTumTrajectory(const fs::path& gpath) {
   std::vector<TimedPose> poses;
   for (const auto& [line, f] : ReadIndex(gpath)) {
     if (f.size() != 8) {
@@ -422,41 +455,14 @@ std::vector<TimedPose> ReadPoses(const fs::path& gpath) {
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
     X.linear() = q.normalized().toRotationMatrix();
     X.translation() = Eigen::Vector3d(v[1], v[2], v[3]);
-    poses.emplace_back(v[0], X);
+    poses.push_back({v[0], X});
   }
   std::sort(poses.begin(), poses.end(),
-            [](const auto& a, const auto& b) { return a.first < b.first; });
+            [](const TimedPose& a, const TimedPose& b) {
+              return a.timestamp < b.timestamp;
+            });
   return poses;
 }
-
-// gives each frame the pose nearest to it in time, when that is within
-// max_pose_gap (poses sorted by time; the later one on a tie)
-void AssociatePoses(const std::vector<TimedPose>& poses, double max_pose_gap,
-                    std::vector<DatasetFrame>* frames) {
-  for (DatasetFrame& frame : *frames) {
-    auto it =
-        std::lower_bound(poses.begin(), poses.end(), frame.timestamp,
-                         [](const auto& p, double t) { return p.first < t; });
-    const TimedPose* best = nullptr;
-    if (it != poses.end()) best = &*it;
-    if (it != poses.begin() && (!best || frame.timestamp - (it - 1)->first <
-                                             best->first - frame.timestamp)) {
-      best = &*(it - 1);
-    }
-    if (best && std::abs(best->first - frame.timestamp) <= max_pose_gap)
-      frame.X_WO = best->second;
-  }
-}
-
-// mask.txt (ours): same timestamps as depth, so row i is frame i's mask
-void ReadMaskIndex(const fs::path& mpath, std::vector<DatasetFrame>* frames) {
-  const auto rows = ReadIndex(mpath);
-  for (size_t i = 0; i < rows.size() && i < frames->size(); ++i) {
-    if (rows[i].second.size() >= 2) (*frames)[i].mask_file = rows[i].second[1];
-  }
-}
-
-}  // namespace
 
 Dataset ReadDataset(const fs::path& dir, double max_pose_gap) {
   Dataset ds;
@@ -468,7 +474,7 @@ Dataset ReadDataset(const fs::path& dir, double max_pose_gap) {
   // the optional files: poses, masks and the true truss
   const fs::path gpath = dir / "groundtruth.txt";
   if (fs::exists(gpath))
-    AssociatePoses(ReadPoses(gpath), max_pose_gap, &ds.frames);
+    AssociatePoses(ReadTumTrajectory(gpath), max_pose_gap, &ds.frames);
   const fs::path mpath = dir / "mask.txt";
   if (fs::exists(mpath)) ReadMaskIndex(mpath, &ds.frames);
   if (fs::exists(dir / "truss.json"))

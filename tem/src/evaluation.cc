@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <stdexcept>
 #include <vector>
 
 namespace climb::tem {
@@ -223,6 +225,66 @@ Evaluation Evaluate(const models::Truss& truth,
   }
   SetRatios(truth, cloud, options, &ev);
   return ev;
+}
+
+double CylinderSurfaceDistance(const Eigen::Vector3d& p,
+                               const models::Member& member) {
+  const double length = member.Length();
+  const Eigen::Vector3d u = member.Direction();
+  const double s = (p - member.a).dot(u);
+  const double rho = (p - member.a - s * u).norm();
+  // > 0 past an end disc; inside, minus the distance to the nearer disc
+  const double beyond = std::max(-s, s - length);
+  const double radial = rho - member.radius;  // > 0 outside the side
+  if (beyond <= 0 && radial <= 0) return std::min(-radial, -beyond);
+  if (beyond <= 0) return radial;
+  if (radial <= 0) return beyond;
+  return std::hypot(beyond, radial);
+}
+
+double LinkerSurfaceDistance(const Eigen::Vector3d& p,
+                             const models::Linker& linker) {
+  const Eigen::Vector3d d = p - linker.position;
+  if (linker.shape == models::LinkerShape::kSphere)
+    return std::abs(d.norm() - linker.size.x());
+  const Eigen::Vector3d q = d.cwiseAbs() - linker.size;  // > 0 outside a face
+  const double outside = q.cwiseMax(0.0).norm();
+  return outside > 0 ? outside : -q.maxCoeff();
+}
+
+SurfaceDistances CloudSurfaceDistances(const models::Truss& truth,
+                                       const PointCloud& cloud) {
+  if (cloud.empty())
+    throw std::invalid_argument("CloudSurfaceDistances: the cloud is empty");
+  std::vector<double> all, truss;
+  all.reserve(cloud.size());
+  for (const Eigen::Vector3f& q : cloud.points) {
+    const Eigen::Vector3d p = q.cast<double>();
+    double nearest = std::numeric_limits<double>::infinity();
+    for (const models::Member& m : truth.members)
+      nearest = std::min(nearest, CylinderSurfaceDistance(p, m));
+    for (const models::Linker& l : truth.linkers)
+      nearest = std::min(nearest, LinkerSurfaceDistance(p, l));
+    const double ground = std::abs(p.z() - truth.ground_height);
+    if (nearest < ground) truss.push_back(nearest);
+    all.push_back(std::min(nearest, ground));
+  }
+  // the value below which a share of the sorted values lies
+  const auto quantile = [](std::vector<double>& v, double share) {
+    const size_t k = std::min(v.size() - 1, size_t(share * double(v.size())));
+    std::nth_element(v.begin(), v.begin() + long(k), v.end());
+    return v[k];
+  };
+  SurfaceDistances r;
+  r.points = all.size();
+  r.median = quantile(all, 0.5);
+  r.p90 = quantile(all, 0.9);
+  r.truss_points = truss.size();
+  if (!truss.empty()) {
+    r.truss_median = quantile(truss, 0.5);
+    r.truss_p90 = quantile(truss, 0.9);
+  }
+  return r;
 }
 
 }  // namespace climb::tem

@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "pcl_conversions.h"
+#include "tsdf.h"
 #include "voxel.h"
 
 namespace climb::tem {
@@ -78,6 +79,13 @@ double Seconds(Clock::time_point since) {
   return std::chrono::duration<double>(Clock::now() - since).count();
 }
 
+// the pixels of `depth` within [lo, hi] (m)
+size_t InRange(const models::DepthImage& depth, double lo, double hi) {
+  size_t n = 0;
+  for (float z : depth.depth) n += z >= lo && z <= hi ? 1 : 0;
+  return n;
+}
+
 // the accumulated map is re-fused when it grows past this many points
 constexpr size_t kRefuseAt = 4'000'000;
 
@@ -112,10 +120,13 @@ struct Mapper::Impl {
   std::mt19937_64 rng;
   PclCloud::Ptr map = pcl::make_shared<PclCloud>();      // fused at leaf
   PclCloud::Ptr icp_map = pcl::make_shared<PclCloud>();  // at icp_leaf
+  std::unique_ptr<internal::TsdfVolume> tsdf;            // TSDF fusion
   std::vector<Eigen::Isometry3d> truth, estimate;
   Eigen::Isometry3d odometry_step = Eigen::Isometry3d::Identity();
   MappingSummary summary;
   bool finished{false};
+
+  void FuseVoxels(const models::DepthImage& depth, Eigen::Isometry3d* X_WO);
 
   // one frame-to-frame motion with the drift's random error applied
   Eigen::Isometry3d DriftingStep(const Eigen::Isometry3d& delta) {
@@ -144,36 +155,31 @@ Mapper::Mapper(const models::CameraIntrinsics& K, const MappingOptions& options)
   impl_->K = K;
   impl_->options = options;
   impl_->rng.seed(options.seed);
+  if (options.fusion == Fusion::kTsdf) {
+    internal::TsdfOptions t;
+    t.voxel = options.leaf;
+    t.truncation = options.tsdf_truncation;
+    t.min_range = options.min_range;
+    t.max_range = options.max_range;
+    impl_->tsdf = std::make_unique<internal::TsdfVolume>(K, t);
+  }
 }
 
 Mapper::~Mapper() = default;
 
-void Mapper::Add(const models::DepthImage& depth,
-                 const Eigen::Isometry3d& X_WO_true) {
-  Impl& s = *impl_;
-  if (s.finished) throw std::logic_error("Mapper::Add after Finish");
-  if (depth.width != s.K.width || depth.height != s.K.height) {
-    throw std::invalid_argument(fmt::format(
-        "depth frame {} is {}x{} but the intrinsics are {}x{}",
-        s.summary.frames, depth.width, depth.height, s.K.width, s.K.height));
-  }
-  const MappingOptions& o = s.options;
-  // the pose estimate: the truth, or odometry (from the previous estimate,
-  // the true motion with drift)
-  Eigen::Isometry3d X_WO = X_WO_true;
-  if (o.poses == PoseSource::kOdometry && !s.truth.empty()) {
-    const Eigen::Isometry3d delta = s.truth.back().inverse() * X_WO_true;
-    X_WO = s.estimate.back() * s.DriftingStep(delta);
-  }
+// the voxel fusion of one frame: back-projection, the optional ICP against
+// the map so far (which corrects *X_WO), the frame's voxel grid
+void Mapper::Impl::FuseVoxels(const models::DepthImage& depth,
+                              Eigen::Isometry3d* X_WO) {
+  const MappingOptions& o = options;
   auto t0 = Clock::now();
   std::vector<Eigen::Vector3f> points =
-      BackProject(depth, s.K, X_WO, o.min_range, o.max_range);
-  s.summary.points_back_projected += points.size();
-  s.summary.seconds_back_projection += Seconds(t0);
+      BackProject(depth, K, *X_WO, o.min_range, o.max_range);
+  summary.points_back_projected += points.size();
+  summary.seconds_back_projection += Seconds(t0);
 
   PclCloud::Ptr frame = internal::ToPcl(points);
-  // registration of the frame against the map built so far
-  if (o.icp && !s.icp_map->empty() && !frame->empty()) {
+  if (o.icp && !icp_map->empty() && !frame->empty()) {
     t0 = Clock::now();
     PclCloud::Ptr source = internal::VoxelDownsample(*frame, o.icp_leaf);
     // generalized ICP: the ground dominates every frame and constrains only
@@ -183,41 +189,65 @@ void Mapper::Add(const models::DepthImage& depth,
     icp.setMaximumIterations(o.icp_iterations);
     icp.setTransformationEpsilon(1e-10);
     icp.setInputSource(source);
-    icp.setInputTarget(s.icp_map);
+    icp.setInputTarget(icp_map);
     PclCloud aligned;
     icp.align(aligned);
     if (icp.hasConverged()) {
-      const Eigen::Matrix4d T = icp.getFinalTransformation().cast<double>();
-      Eigen::Isometry3d correction(T);
+      Eigen::Isometry3d correction(icp.getFinalTransformation().cast<double>());
       // re-orthonormalise the float rotation
       correction.linear() =
           Eigen::Quaterniond(correction.linear()).normalized().matrix();
-      X_WO = correction * X_WO;
+      *X_WO = correction * *X_WO;
       const Eigen::Matrix3f R = correction.linear().cast<float>();
       const Eigen::Vector3f t = correction.translation().cast<float>();
       for (auto& p : frame->points) {
         p.getVector3fMap() = R * p.getVector3fMap() + t;
       }
-      ++s.summary.icp_converged;
+      ++summary.icp_converged;
     }
-    s.summary.seconds_icp += Seconds(t0);
+    summary.seconds_icp += Seconds(t0);
+  }
+  t0 = Clock::now();
+  PclCloud::Ptr fused = internal::VoxelDownsample(*frame, o.leaf);
+  *map += *fused;
+  if (map->size() > kRefuseAt) map = internal::VoxelDownsample(*map, o.leaf);
+  summary.seconds_fusion += Seconds(t0);
+  if (o.icp) {
+    t0 = Clock::now();
+    *icp_map += *internal::VoxelDownsample(*fused, o.icp_leaf);
+    icp_map = internal::VoxelDownsample(*icp_map, o.icp_leaf);
+    summary.seconds_icp += Seconds(t0);
+  }
+}
+
+void Mapper::Add(const models::DepthImage& depth,
+                 const Eigen::Isometry3d& X_WO_true, double timestamp) {
+  Impl& s = *impl_;
+  if (s.finished) throw std::logic_error("Mapper::Add after Finish");
+  if (depth.width != s.K.width || depth.height != s.K.height) {
+    throw std::invalid_argument(fmt::format(
+        "depth frame {} is {}x{} but the intrinsics are {}x{}",
+        s.summary.frames, depth.width, depth.height, s.K.width, s.K.height));
+  }
+  const MappingOptions& o = s.options;
+  // the pose: the truth, or odometry (from the previous estimate, the true
+  // motion with drift)
+  Eigen::Isometry3d X_WO = X_WO_true;
+  if (o.poses == PoseSource::kOdometry && !s.truth.empty()) {
+    const Eigen::Isometry3d delta = s.truth.back().inverse() * X_WO_true;
+    X_WO = s.estimate.back() * s.DriftingStep(delta);
+  }
+  if (o.fusion == Fusion::kVoxel) {
+    s.FuseVoxels(depth, &X_WO);
+  } else {
+    s.summary.points_back_projected += InRange(depth, o.min_range, o.max_range);
+    const auto t0 = Clock::now();
+    s.tsdf->Integrate(depth, X_WO);
+    s.summary.seconds_fusion += Seconds(t0);
   }
   s.truth.push_back(X_WO_true);
   s.estimate.push_back(X_WO);
-
-  // fusion: the frame's voxel grid joins the map
-  t0 = Clock::now();
-  PclCloud::Ptr fused = internal::VoxelDownsample(*frame, o.leaf);
-  *s.map += *fused;
-  if (s.map->size() > kRefuseAt)
-    s.map = internal::VoxelDownsample(*s.map, o.leaf);
-  s.summary.seconds_fusion += Seconds(t0);
-  if (o.icp) {
-    t0 = Clock::now();
-    *s.icp_map += *internal::VoxelDownsample(*fused, o.icp_leaf);
-    s.icp_map = internal::VoxelDownsample(*s.icp_map, o.icp_leaf);
-    s.summary.seconds_icp += Seconds(t0);
-  }
+  s.summary.timestamps.push_back(timestamp);
   ++s.summary.frames;
 }
 
@@ -231,7 +261,12 @@ MapResult Mapper::Finish() {
   MappingSummary& summary = result.summary;
 
   auto t0 = Clock::now();
-  PclCloud::Ptr map = internal::VoxelDownsample(*s.map, o.leaf);
+  PclCloud::Ptr map;
+  if (o.fusion == Fusion::kTsdf) {
+    map = internal::ToPcl(s.tsdf->ExtractPoints());
+  } else {
+    map = internal::VoxelDownsample(*s.map, o.leaf);
+  }
   summary.points_fused = map->size();
   summary.seconds_fusion += Seconds(t0);
 
@@ -250,18 +285,10 @@ MapResult Mapper::Finish() {
   summary.seconds_outliers = Seconds(t0);
   result.cloud.points = internal::FromPcl(*map);
 
-  // absolute trajectory error, no alignment (frame 0 starts at the truth)
   summary.poses = s.estimate;
   if (!s.truth.empty()) {
-    double sum = 0, worst = 0;
-    for (size_t i = 0; i < s.truth.size(); ++i) {
-      const double e =
-          (s.estimate[i].translation() - s.truth[i].translation()).norm();
-      sum += e * e;
-      worst = std::max(worst, e);
-    }
-    summary.ate_rmse = std::sqrt(sum / static_cast<double>(s.truth.size()));
-    summary.ate_max = worst;
+    summary.trajectory =
+        CompareTrajectories(summary.timestamps, s.estimate, s.truth);
   }
   return result;
 }

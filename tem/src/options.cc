@@ -30,6 +30,17 @@ PoseSource PoseSourceFromString(const std::string& name) {
                               "' is not allowed; expected truth or odometry");
 }
 
+std::string ToString(Fusion fusion) {
+  return fusion == Fusion::kVoxel ? "voxel" : "tsdf";
+}
+
+Fusion FusionFromString(const std::string& name) {
+  if (name == "voxel") return Fusion::kVoxel;
+  if (name == "tsdf") return Fusion::kTsdf;
+  throw std::invalid_argument("fusion = '" + name +
+                              "' is not allowed; expected voxel or tsdf");
+}
+
 void MappingOptions::Validate() const {
   const std::string s = "mapping";
   RequireField(Finite(leaf) && leaf >= 0.0005 && leaf <= 0.5, s, "leaf", leaf,
@@ -67,6 +78,15 @@ void MappingOptions::Validate() const {
   RequireField(Finite(icp_leaf) && icp_leaf >= leaf && icp_leaf <= 0.5, s,
                "icp_leaf", icp_leaf,
                fmt::format("leaf = {} <= icp_leaf <= 0.5 (m)", leaf));
+  RequireField(
+      Finite(tsdf_truncation) &&
+          (fusion != Fusion::kTsdf || tsdf_truncation >= 2 * leaf) &&
+          tsdf_truncation <= 0.5,
+      s, "tsdf_truncation", tsdf_truncation,
+      fmt::format("2 leaf = {} <= tsdf_truncation <= 0.5 (m)", 2 * leaf));
+  RequireField(!(icp && fusion == Fusion::kTsdf), s, "icp", "true",
+               "false with fusion: tsdf (ICP registers each frame to the "
+               "voxel map; set fusion: voxel)");
 }
 
 InitialOptions InitialOptions::CloseView() {

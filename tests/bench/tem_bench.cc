@@ -6,7 +6,10 @@
 // merging) on the same cloud; the counters give every stage's seconds and
 // the cost of TEM relative to the initial modelling measured in the same
 // run. The second argument turns the MLS smoothing off (0), the baseline of
-// its cost.
+// its cost. BM_Mapping fuses the scan's 30 frames (512x424) into a cloud,
+// by the voxel grid (fusion 0, the baseline) or the TSDF volume (1), with
+// the outlier removal of a run; its counters are the cloud's median and
+// p90 distance to the true member surfaces (mm).
 //
 //   build/tests/bench/tem_bench --benchmark_out=tem.json
 //   --benchmark_out_format=json
@@ -14,20 +17,32 @@
 #include <benchmark/benchmark.h>
 
 #include <memory>
+#include <vector>
 
 #include "scenarios/scenario.h"
 #include "sensors/renderer.h"
 #include "sensors/scan.h"
 #include "sim/scene.h"
+#include "tem/evaluation.h"
 #include "tem/mapping.h"
 #include "tem/modelling.h"
 
 namespace climb {
 namespace {
 
+struct Frame {
+  models::DepthImage depth;  // robot pixels removed
+  Eigen::Isometry3d X_WO;
+  double timestamp;
+};
+
 struct Maps {
   tem::PointCloud full, cropped;
   double map_seconds{0};
+  std::vector<Frame> frames;
+  models::CameraIntrinsics K;
+  models::Truss truth;
+  tem::MappingOptions mapping;
 
   Maps() {
     const scenarios::Scenario sc = scenarios::LoadScenario(
@@ -38,8 +53,10 @@ struct Maps {
     scan.sensor = sc.sensor;
     scan.seed = sc.seed;
     scan.masks = true;
-    tem::Mapper mapper(sensors::Intrinsics(sc.sensor.camera),
-                       sc.modelling.mapping);
+    K = sensors::Intrinsics(sc.sensor.camera);
+    truth = sc.truss;
+    mapping = sc.modelling.mapping;
+    tem::Mapper mapper(K, mapping);
     sensors::Scan(world, renderer, sc.truss, scan,
                   [&](const sensors::ScanFrame& f) {
                     models::DepthImage depth = f.depth;
@@ -48,7 +65,8 @@ struct Maps {
                           f.mask->label[p] < sensors::kLabelRobotBase + 10000)
                         depth.depth[p] = 0;
                     }
-                    mapper.Add(depth, f.X_WO);
+                    mapper.Add(depth, f.X_WO, f.timestamp);
+                    frames.push_back({depth, f.X_WO, f.timestamp});
                   });
     tem::MapResult map = mapper.Finish();
     full = std::move(map.cloud);
@@ -113,6 +131,33 @@ BENCHMARK(BM_Modelling)
     ->ArgNames({"map", "smoothing"})  // map 0: cropped (~200k), 1: full (~1.2M)
     ->Unit(benchmark::kSecond)
     ->Iterations(3);
+
+void BM_Mapping(benchmark::State& state) {
+  const Maps& maps = GetMaps();
+  tem::MappingOptions options = maps.mapping;
+  options.fusion =
+      state.range(0) == 0 ? tem::Fusion::kVoxel : tem::Fusion::kTsdf;
+  tem::MapResult map;
+  for (auto _ : state) {
+    tem::Mapper mapper(maps.K, options);
+    for (const Frame& f : maps.frames) mapper.Add(f.depth, f.X_WO, f.timestamp);
+    map = mapper.Finish();
+    benchmark::DoNotOptimize(map.cloud.points.data());
+  }
+  const tem::SurfaceDistances d =
+      tem::CloudSurfaceDistances(maps.truth, map.cloud);
+  state.counters["points"] = static_cast<double>(map.cloud.size());
+  state.counters["fusion_s"] = map.summary.seconds_fusion;
+  state.counters["outliers_s"] = map.summary.seconds_outliers;
+  state.counters["truss_median_mm"] = d.truss_median.value_or(-1) * 1e3;
+  state.counters["truss_p90_mm"] = d.truss_p90.value_or(-1) * 1e3;
+}
+BENCHMARK(BM_Mapping)
+    ->Arg(0)
+    ->Arg(1)
+    ->ArgName("fusion")  // 0: voxel grid (the baseline), 1: TSDF
+    ->Unit(benchmark::kSecond)
+    ->Iterations(2);
 
 }  // namespace
 }  // namespace climb

@@ -211,8 +211,17 @@ expect_text "map summary" "3 frames"
 [ -s "$work/c.pcd" ] && pass "map writes the PCD" || fail "map wrote no c.pcd"
 expect_exit 0 "map again" -- "$bin" map "$work/ds" --out "$work/c2.pcd"
 cmp -s "$work/c.pcd" "$work/c2.pcd" && pass "map is deterministic" || fail "map output differs between runs"
-expect_exit 0 "map with drifting odometry and ICP" -- "$bin" map "$work/ds" --out "$work/c3.ply" --poses odometry --icp
-expect_text "map reports the trajectory error" "ATE RMSE"
+[ "$(grep -vc '^#' "$work/trajectory.txt")" = 3 ] && pass "map writes trajectory.txt beside the cloud" || fail "no 3-pose trajectory.txt beside c.pcd"
+expect_exit 0 "map with drifting odometry and ICP" -- "$bin" map "$work/ds" --out "$work/c3.ply" --poses odometry --icp --fusion voxel --trajectory "$work/odo.txt"
+expect_text "map reports the aligned trajectory error" "after Horn's rigid alignment"
+expect_text "map says why there is no RPE per second" "RPE per second none (the trajectory lasts"
+expect_text "map measures the cloud against truss.json" "distance to the true surfaces: median"
+# the estimate differs from the truth (drift), so the two trajectories differ
+cmp -s "$work/odo.txt" "$work/trajectory.txt" && fail "odometry trajectory equals the true one" || pass "map --trajectory writes the estimated poses"
+expect_exit 0 "map with TSDF fusion" -- "$bin" map "$work/ds" --out "$work/c6.pcd" --fusion tsdf
+expect_text "map names the fusion" "after tsdf fusion"
+expect_exit 2 "ICP with TSDF fusion is refused" -- "$bin" map "$work/ds" --out "$work/c7.pcd" --fusion tsdf --icp
+expect_text "the ICP refusal says what to do" "set fusion: voxel"
 expect_exit 2 "map --out must be .pcd or .ply" -- "$bin" map "$work/ds" --out "$work/c.txt"
 expect_text "map --out explained" "ending in .pcd or .ply"
 expect_exit 2 "map of a missing folder" -- "$bin" map "$work/nope" --out "$work/c4.pcd"

@@ -92,7 +92,10 @@ RunRecord FullRecord() {
   MapStageRecord map;
   map.frames = 16;
   map.poses = "truth";
+  map.fusion = "tsdf";
   map.ate_rmse = 0.028;
+  map.rpe_per_metre = 0.015;
+  map.truss_surface_median = 0.0012;
   map.cloud = "cloud.pcd";
   r.stages.map = map;
   r.stages.model =
@@ -174,6 +177,11 @@ TEST(RunRecord, RoundTripsThroughJson) {
   ASSERT_TRUE(back.stages.map && back.stages.map->ate_rmse);
   EXPECT_EQ(*back.stages.map->ate_rmse, 0.028);
   EXPECT_FALSE(back.stages.map->ate_max);
+  EXPECT_EQ(back.stages.map->fusion, "tsdf");
+  EXPECT_EQ(back.stages.map->rpe_per_metre, 0.015);
+  EXPECT_FALSE(back.stages.map->rpe_per_second);
+  EXPECT_EQ(back.stages.map->truss_surface_median, 0.0012);
+  EXPECT_FALSE(back.stages.map->surface_median);
   EXPECT_EQ(back.stages.scan->bytes, 123456789012ull);
   EXPECT_FALSE(back.timings.scan);
   ASSERT_TRUE(back.eval);

@@ -806,7 +806,7 @@ namespace {
 
 TEST(ParseModelling, ReadsTheScenarioSectionAndChecksIt) {
   const Scenario sc = ParseScenario(std::string(kMinimal) + R"(modelling:
-  mapping: {leaf: 0.01, poses: odometry, drift: {translation_per_metre: 0.05}, icp: true}
+  mapping: {leaf: 0.01, poses: odometry, drift: {translation_per_metre: 0.05}, icp: true, fusion: voxel}
   initial: {radius_min: 0.02, normal_neighbours: 25}
   tem: {lambda: 3.0, epsilon: 0.4, repeat_gap_rule: false}
   evaluation: {max_distance: 0.08}
@@ -831,6 +831,20 @@ TEST(ParseModelling, ReadsTheScenarioSectionAndChecksIt) {
                 "modelling.tem.lambda");
   ExpectErrorAt(std::string(kMinimal) + "modelling:\n  mapping: {poses: gps}\n",
                 9, "modelling.mapping.poses");
+  ExpectErrorAt(
+      std::string(kMinimal) + "modelling:\n  mapping: {fusion: mesh}\n", 9,
+      "modelling.mapping.fusion");
+  // a truncation of less than two voxels leaves no zero crossing to find
+  ExpectErrorAt(std::string(kMinimal) +
+                    "modelling:\n  mapping: {fusion: tsdf, tsdf_truncation: "
+                    "0.005}\n",
+                9, "modelling.mapping.tsdf_truncation");
+  const Scenario tsdf = ParseScenario(
+      std::string(kMinimal) +
+          "modelling:\n  mapping: {fusion: tsdf, tsdf_truncation: 0.03}\n",
+      "t.yaml");
+  EXPECT_EQ(tsdf.modelling.mapping.fusion, tem::Fusion::kTsdf);
+  EXPECT_DOUBLE_EQ(tsdf.modelling.mapping.tsdf_truncation, 0.03);
   ExpectErrorAt(
       std::string(kMinimal) + "modelling:\n  initial:\n    radius_min: 0.05\n",
       10, "modelling.initial.radius_max");

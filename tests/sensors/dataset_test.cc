@@ -208,5 +208,36 @@ TEST(Dataset, PosesAssociateByNearestTimestamp) {
   fs::remove_all(dir);
 }
 
+TEST(TumTrajectory, TextRoundTripsAndBadLinesNameFileAndLine) {
+  const fs::path dir = TempDir("trajectory");
+  std::vector<TimedPose> poses(2);
+  poses[0].timestamp = 0.5;
+  poses[0].X_WO.translation() = Eigen::Vector3d(1, -2, 0.25);
+  poses[1].timestamp = 0.25;  // out of order: the reader sorts by time
+  poses[1].X_WO.linear() =
+      Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()).matrix();
+  const std::string text = TumTrajectoryText(poses, "what these poses are");
+  EXPECT_EQ(text.substr(0, 59),
+            "# what these poses are\n# timestamp tx ty tz qx qy qz qw\n0.5");
+  std::ofstream(dir / "t.txt") << text;
+  const std::vector<TimedPose> back = ReadTumTrajectory(dir / "t.txt");
+  ASSERT_EQ(back.size(), 2u);
+  EXPECT_EQ(back[0].timestamp, 0.25);
+  // 9 decimals of position and quaternion
+  EXPECT_TRUE(back[0].X_WO.isApprox(poses[1].X_WO, 1e-8));
+  EXPECT_TRUE(back[1].X_WO.isApprox(poses[0].X_WO, 1e-8));
+  std::ofstream(dir / "bad.txt") << "# c\n0.1 0 0 0 0 0 0 1\n0.2 0 0 0 0 0 0\n";
+  try {
+    ReadTumTrajectory(dir / "bad.txt");
+    FAIL();
+  } catch (const DatasetError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.txt:3: expected 'timestamp tx "
+                                         "ty tz qx qy qz qw' (8 numbers), "
+                                         "got 7"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace climb::sensors

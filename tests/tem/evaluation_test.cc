@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <stdexcept>
 
 namespace climb::tem {
 namespace {
@@ -173,6 +174,54 @@ TEST(Evaluate, NothingMatchedMeansNoErrorsNotZeroErrors) {
   EXPECT_EQ(none.recall_null_reason, "the truth has no members");
   EXPECT_EQ(none.means_null_reason,
             "no true member was matched: the truth has no members");
+}
+
+TEST(SurfaceDistance, KnownGeometry) {
+  models::Member m;
+  m.a = Eigen::Vector3d(0, 0, 1);
+  m.b = Eigen::Vector3d(2, 0, 1);
+  m.radius = 0.1;
+  // outside the side, inside near the side, inside near an end disc, past
+  // an end beside the axis, past an end beyond the radius (to the rim)
+  EXPECT_NEAR(CylinderSurfaceDistance({1, 0.3, 1}, m), 0.2, 1e-12);
+  EXPECT_NEAR(CylinderSurfaceDistance({1, 0, 1.07}, m), 0.03, 1e-12);
+  EXPECT_NEAR(CylinderSurfaceDistance({0.02, 0.05, 1}, m), 0.02, 1e-12);
+  EXPECT_NEAR(CylinderSurfaceDistance({2.5, 0.05, 1}, m), 0.5, 1e-12);
+  EXPECT_NEAR(CylinderSurfaceDistance({-0.3, 0, 1.5}, m), 0.5, 1e-12);
+  models::Linker box;
+  box.position = Eigen::Vector3d(1, 1, 1);
+  box.size = Eigen::Vector3d(0.1, 0.2, 0.3);
+  EXPECT_NEAR(LinkerSurfaceDistance({1.05, 1, 1}, box), 0.05, 1e-12);
+  EXPECT_NEAR(LinkerSurfaceDistance({1.4, 1, 1}, box), 0.3, 1e-12);
+  EXPECT_NEAR(LinkerSurfaceDistance({1.4, 1.6, 1}, box), 0.5, 1e-12);
+  models::Linker ball = box;
+  ball.shape = models::LinkerShape::kSphere;
+  EXPECT_NEAR(LinkerSurfaceDistance({1, 1, 1.02}, ball), 0.08, 1e-12);
+}
+
+TEST(SurfaceDistance, CloudFiguresSplitTheGroundFromTheTruss) {
+  models::Truss t;
+  models::Member m;
+  m.a = Eigen::Vector3d(0, 0, 1);
+  m.b = Eigen::Vector3d(2, 0, 1);
+  m.radius = 0.1;
+  t.members.push_back(m);
+  PointCloud cloud;
+  // ten points 1..10 mm above the ground, ten 1..10 mm outside the member
+  for (int i = 1; i <= 10; ++i) {
+    cloud.points.emplace_back(5.0f, 5.0f, 0.001f * i);
+    cloud.points.emplace_back(1.0f, 0.0f, 1.1f + 0.001f * i);
+  }
+  const SurfaceDistances d = CloudSurfaceDistances(t, cloud);
+  EXPECT_EQ(d.points, 20u);
+  EXPECT_EQ(d.truss_points, 10u);
+  // the value at rank ⌊share · n⌋ of the sorted distances (float points)
+  EXPECT_NEAR(d.median, 0.006, 1e-6);
+  EXPECT_NEAR(d.p90, 0.010, 1e-6);
+  ASSERT_TRUE(d.truss_median && d.truss_p90);
+  EXPECT_NEAR(*d.truss_median, 0.006, 1e-6);
+  EXPECT_NEAR(*d.truss_p90, 0.010, 1e-6);
+  EXPECT_THROW(CloudSurfaceDistances(t, PointCloud{}), std::invalid_argument);
 }
 
 }  // namespace

@@ -2,8 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <random>
+#include <utility>
 
 namespace climb::tem {
 namespace {
@@ -88,13 +91,23 @@ TEST(BackProject, PlaneAtKnownDistance) {
   EXPECT_NEAR(first.y(), 0.2 - (0 - K.cy) / K.fy * 1.5, 1e-5);
 }
 
+// the distance from q to the nearest surface of the scene
+double SceneDistance(const Scene& scene, const Eigen::Vector3d& q) {
+  return std::min({std::abs(q.z()), std::abs(q.x() - 2.0),
+                   std::abs(q.y() - 2.0),
+                   std::abs((q - scene.ball).norm() - scene.ball_radius)});
+}
+
 TEST(Mapper, FusesFramesOntoTheSurfacesAtTheLeaf) {
   const models::CameraIntrinsics K = SmallCamera();
   const Scene scene;
   MappingOptions o;
+  o.fusion = Fusion::kVoxel;
   o.leaf = 0.02;
   Mapper mapper(K, o);
-  for (const auto& X_WO : Arc(5)) mapper.Add(scene.Render(K, X_WO), X_WO);
+  const auto arc = Arc(5);
+  for (size_t i = 0; i < arc.size(); ++i)
+    mapper.Add(scene.Render(K, arc[i]), arc[i], i / 30.0);
   const MapResult map = mapper.Finish();
   ASSERT_GT(map.cloud.size(), 1000u);
   EXPECT_EQ(map.summary.frames, 5u);
@@ -103,15 +116,71 @@ TEST(Mapper, FusesFramesOntoTheSurfacesAtTheLeaf) {
   // every fused point is a voxel centroid of surface points: within the
   // leaf's half-diagonal of a surface (exact depth, no noise)
   for (const auto& p : map.cloud.points) {
-    const Eigen::Vector3d q = p.cast<double>();
-    const double d =
-        std::min({std::abs(q.z()), std::abs(q.x() - 2.0), std::abs(q.y() - 2.0),
-                  std::abs((q - scene.ball).norm() - scene.ball_radius)});
-    ASSERT_LT(d, 0.5 * std::sqrt(3.0) * o.leaf);
+    ASSERT_LT(SceneDistance(scene, p.cast<double>()),
+              0.5 * std::sqrt(3.0) * o.leaf);
   }
-  // no two points share a voxel
-  ASSERT_TRUE(map.summary.ate_rmse.has_value());
-  EXPECT_DOUBLE_EQ(*map.summary.ate_rmse, 0.0);
+  EXPECT_DOUBLE_EQ(map.summary.trajectory.ate_rmse, 0.0);
+  EXPECT_EQ(map.summary.timestamps.size(), 5u);
+}
+
+// the median and 90th percentile of the cloud's distances to the scene
+std::pair<double, double> SceneErrors(const Scene& scene,
+                                      const PointCloud& cloud) {
+  std::vector<double> d;
+  for (const auto& p : cloud.points)
+    d.push_back(SceneDistance(scene, p.cast<double>()));
+  std::sort(d.begin(), d.end());
+  return {d[d.size() / 2], d[size_t(0.9 * double(d.size()))]};
+}
+
+// the scene's map from 5 frames of `K` along the arc, depth with Gaussian
+// noise of σ = `sigma` (m, seeded)
+MapResult MapScene(const models::CameraIntrinsics& K, Fusion fusion,
+                   double sigma) {
+  const Scene scene;
+  MappingOptions o;
+  o.fusion = fusion;
+  o.leaf = 0.01;
+  o.tsdf_truncation = 0.03;
+  o.outlier_neighbours = 0;
+  Mapper mapper(K, o);
+  std::mt19937 rng(7);
+  std::normal_distribution<float> noise(0.0f, float(sigma));
+  const auto arc = Arc(5);
+  for (size_t i = 0; i < arc.size(); ++i) {
+    models::DepthImage depth = scene.Render(K, arc[i]);
+    for (float& z : depth.depth) {
+      if (z > 0 && sigma > 0) z += noise(rng);
+    }
+    mapper.Add(depth, arc[i], i / 30.0);
+  }
+  return mapper.Finish();
+}
+
+TEST(Mapper, TsdfFusionLiesOnTheSurfacesAndAveragesNoise) {
+  // 320 px over 60°: a pixel is 8.7 mm wide at the arc's 2.2 m
+  const models::CameraIntrinsics K =
+      models::CameraIntrinsics::FromFovy(320, 265, 1.0472);
+  const Scene scene;
+  const MapResult exact = MapScene(K, Fusion::kTsdf, 0.0);
+  ASSERT_GT(exact.cloud.size(), 10000u);
+  // exact depth: the zero crossing, interpolated along a voxel edge, lies
+  // on a plane; what is left comes from each voxel reading the depth of
+  // the nearest pixel (up to half a pixel, 4 mm, along the surface, which
+  // on the ground seen at 50-70° from its normal moves the crossing by a
+  // few mm) and from the truncated ends at the walls' corner
+  const auto [median, p90] = SceneErrors(scene, exact.cloud);
+  EXPECT_LT(median, 0.1 * 0.01);
+  EXPECT_LT(p90, 0.3 * 0.01);
+  // 5 mm of depth noise: the TSDF averages each surface along the rays of
+  // every frame; the voxel grid averages only the points that fall in one
+  // voxel, and noise scatters points into the voxels in front and behind
+  const auto tsdf = SceneErrors(scene, MapScene(K, Fusion::kTsdf, 0.005).cloud);
+  const auto voxel =
+      SceneErrors(scene, MapScene(K, Fusion::kVoxel, 0.005).cloud);
+  // (measured: medians 1.8 and 2.9 mm, p90 5.0 and 6.7 mm)
+  EXPECT_LT(tsdf.first, 0.75 * voxel.first);
+  EXPECT_LT(tsdf.second, 0.85 * voxel.second);
 }
 
 TEST(Mapper, OdometryDriftsDeterministicallyAndIcpCorrectsIt) {
@@ -128,18 +197,21 @@ TEST(Mapper, OdometryDriftsDeterministicallyAndIcpCorrectsIt) {
     o.drift.rotation_per_metre = 0.02;
     o.seed = seed;
     o.icp = icp;
+    o.fusion = Fusion::kVoxel;
     Mapper mapper(K, o);
-    for (size_t i = 0; i < poses.size(); ++i) mapper.Add(frames[i], poses[i]);
+    for (size_t i = 0; i < poses.size(); ++i)
+      mapper.Add(frames[i], poses[i], i / 30.0);
     return mapper.Finish();
   };
   const MapResult drift = run(false, 3), again = run(false, 3);
   const MapResult corrected = run(true, 3);
-  ASSERT_TRUE(drift.summary.ate_rmse && corrected.summary.ate_rmse);
-  EXPECT_EQ(*drift.summary.ate_rmse, *again.summary.ate_rmse);
+  const double drift_ate = drift.summary.trajectory.ate_rmse;
+  EXPECT_EQ(drift_ate, again.summary.trajectory.ate_rmse);
   EXPECT_EQ(drift.cloud.points, again.cloud.points);
-  // 8 steps of ~0.25 m with 5 %/m drift: centimetres of error
-  EXPECT_GT(*drift.summary.ate_rmse, 0.005);
-  EXPECT_LT(*corrected.summary.ate_rmse, 0.5 * *drift.summary.ate_rmse);
+  // 8 steps of ~0.25 m with 5 %/m drift: millimetres of error after the
+  // rigid alignment
+  EXPECT_GT(drift_ate, 0.002);
+  EXPECT_LT(corrected.summary.trajectory.ate_rmse, 0.5 * drift_ate);
   EXPECT_GE(corrected.summary.icp_converged, 6u);
 }
 
@@ -154,8 +226,9 @@ TEST(Mapper, RejectsBadOptionsAndMismatchedFrames) {
         << e.what();
   }
   Mapper m(SmallCamera(), MappingOptions{});
-  EXPECT_THROW(m.Add(models::DepthImage(10, 10), Eigen::Isometry3d::Identity()),
-               std::invalid_argument);
+  EXPECT_THROW(
+      m.Add(models::DepthImage(10, 10), Eigen::Isometry3d::Identity(), 0.0),
+      std::invalid_argument);
   // no frames: an empty map
   EXPECT_TRUE(m.Finish().cloud.empty());
 }

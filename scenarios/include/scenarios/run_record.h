@@ -198,7 +198,8 @@ struct ScanStageRecord {
 /// What mapping did (tem::MappingSummary and the options it ran with).
 struct MapStageRecord {
   int frames{0};
-  std::string poses;  // truth | odometry
+  std::string poses;   // truth | odometry
+  std::string fusion;  // tsdf | voxel ("voxel" in records before it)
   bool icp{false};
   double leaf{0};  // m
   std::uint64_t points_back_projected{0};
@@ -209,9 +210,21 @@ struct MapStageRecord {
   double seconds_fusion{0};
   double seconds_icp{0};
   double seconds_outliers{0};
-  std::optional<double> ate_rmse;  // m, against the true poses
+  /// The estimated poses against the true ones, as tem::TrajectoryErrors
+  /// defines them: the ATE after Horn's rigid alignment (TUM's
+  /// evaluate_ate; records before it hold the unaligned error), the RPE
+  /// per second (m) and per metre (m/m), each absent when the trajectory is
+  /// too short for it.
+  std::optional<double> ate_rmse;  // m
   std::optional<double> ate_max;   // m
-  std::string cloud;               // file, relative to the run folder
+  std::optional<double> rpe_per_second;
+  std::optional<double> rpe_per_metre;
+  /// The cloud's distance to the true surfaces (tem::SurfaceDistances): the
+  /// median and 90th percentile over every point (m), and over the points
+  /// nearest the truss; absent without a truth.
+  std::optional<double> surface_median, surface_p90;
+  std::optional<double> truss_surface_median, truss_surface_p90;
+  std::string cloud;  // file, relative to the run folder
 };
 
 /// Stage timings of the modelling (s).

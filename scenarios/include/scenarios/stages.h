@@ -49,15 +49,17 @@ ScanOutcome ScanToDataset(const Scenario& scenario,
 
 /// Fuses every frame of `dataset` (which needs a pose for each frame);
 /// with `remove_robot`, the pixels that a frame's mask labels as robot are
-/// dropped first. Throws std::invalid_argument naming the frame when one
-/// has no pose.
+/// dropped first. When the dataset has its truss.json, the result's
+/// `surface` measures the cloud against it. Throws std::invalid_argument
+/// naming the frame when one has no pose.
 tem::MapResult MapDataset(const sensors::Dataset& dataset,
                           const tem::MappingOptions& options, bool remove_robot,
                           const ProgressFn& progress);
 
 /// The record of a mapping run.
 MapStageRecord MapRecordOf(const tem::MappingSummary& summary,
-                           const tem::MappingOptions& options);
+                           const tem::MappingOptions& options,
+                           const std::optional<tem::SurfaceDistances>& surface);
 
 /// Initial modelling and TEM of one cloud, evaluated against the truth
 /// when one was given.

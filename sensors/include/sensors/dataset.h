@@ -32,6 +32,21 @@ std::vector<std::uint8_t> EncodeLabelPng(const models::LabelImage& labels);
 models::LabelImage DecodeLabelPng(const std::vector<std::uint8_t>& png,
                                   const std::string& source);
 
+/// One pose of a TUM trajectory file: groundtruth.txt, or the trajectory.txt
+/// that `map` writes. A line is "timestamp tx ty tz qx qy qz qw": the pose
+/// X_WO of the optical frame at `timestamp` seconds.
+struct TimedPose {
+  double timestamp{0};
+  Eigen::Isometry3d X_WO{Eigen::Isometry3d::Identity()};
+};
+/// The text of a TUM trajectory file: `comment` (one "# " line), the
+/// format line, one line per pose.
+std::string TumTrajectoryText(const std::vector<TimedPose>& poses,
+                              const std::string& comment);
+/// Reads a TUM trajectory file, sorted by time. Throws DatasetError naming
+/// the file and line of a malformed line or a quaternion whose norm is not 1.
+std::vector<TimedPose> ReadTumTrajectory(const std::filesystem::path& file);
+
 /// Writes a TUM RGB-D dataset into `dir` (which must exist): depth/, rgb/,
 /// mask/, depth.txt, rgb.txt, groundtruth.txt (X_WO), intrinsics.json,
 /// truss.json, meta.json. Each file goes to a temporary name first.
@@ -54,7 +69,8 @@ class DatasetWriter {
              const std::vector<std::uint8_t>& bytes);
   std::filesystem::path dir_;
   models::CameraIntrinsics K_;
-  std::vector<std::string> depth_lines_, rgb_lines_, mask_lines_, pose_lines_;
+  std::vector<std::string> depth_lines_, rgb_lines_, mask_lines_;
+  std::vector<TimedPose> poses_;
   std::uint64_t bytes_{0};
 };
 

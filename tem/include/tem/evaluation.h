@@ -92,4 +92,27 @@ Evaluation Evaluate(const models::Truss& truth,
                     const std::vector<models::Member>& model,
                     const PointCloud* cloud, const EvaluationOptions& options);
 
+/// How far a cloud lies from the true surfaces: each point's distance to
+/// the nearest of the members' cylinders (side and end discs), the linkers
+/// (box or sphere) and the ground plane.
+struct SurfaceDistances {
+  size_t points{0};
+  double median{0};  // m, over every point
+  double p90{0};
+  /// The same over the points whose nearest surface is a member or a
+  /// linker (the truss, without the ground); empty when there is none.
+  size_t truss_points{0};
+  std::optional<double> truss_median, truss_p90;
+};
+
+/// The unsigned distance from p to the surface of `member`, a solid cylinder.
+double CylinderSurfaceDistance(const Eigen::Vector3d& p,
+                               const models::Member& member);
+/// The unsigned distance from p to the surface of `linker`.
+double LinkerSurfaceDistance(const Eigen::Vector3d& p,
+                             const models::Linker& linker);
+/// Throws std::invalid_argument for an empty cloud.
+SurfaceDistances CloudSurfaceDistances(const models::Truss& truth,
+                                       const PointCloud& cloud);
+
 }  // namespace climb::tem

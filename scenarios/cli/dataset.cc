@@ -19,7 +19,7 @@ struct DatasetArgs {
   std::string out;
   int frames = -1;  // default: the scenario's
   bool rgb = false;
-  bool masks = false;
+  bool masks = true;
   std::string noise;  // default: the scenario's
   long long seed = -1;
 };
@@ -36,9 +36,10 @@ void AddOptions(CLI::App* dataset, DatasetArgs* args) {
       ->check(IntegerIn(1, 100000, "1..100000 frames"));
   dataset->add_flag("--rgb", args->rgb,
                     "also write RGB images (rgb/, rgb.txt)");
-  dataset->add_flag("--masks", args->masks,
-                    "also write 16-bit instance masks (mask/, mask.txt; legend "
-                    "in meta.json)");
+  dataset->add_flag("--masks,!--no-masks", args->masks,
+                    "write 16-bit instance masks (mask/, mask.txt; legend in "
+                    "meta.json; the default): `map` drops the robot's pixels "
+                    "by them. --no-masks leaves them out");
   dataset
       ->add_option("--noise", args->noise,
                    "depth noise: none (exact depth) or kinect2 (default: the "
@@ -107,7 +108,7 @@ Command AddDataset(CLI::App& app) {
       "dataset",
       "render the scenario's sensor trajectory into a TUM RGB-D dataset "
       "(depth/, depth.txt, groundtruth.txt, intrinsics.json, truss.json, "
-      "meta.json; rgb/ and mask/ on request)");
+      "meta.json, mask/ unless --no-masks; rgb/ on request)");
   AddOptions(dataset, args.get());
   return {dataset, [args] { return RunDataset(*args); }};
 }

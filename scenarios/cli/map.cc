@@ -139,6 +139,21 @@ void PrintMap(const MapArgs& a, const tem::MappingOptions& o,
   }
 }
 
+// a dataset of ours whose robot is in the scene but has no masks: the
+// robot's pixels will be fused as if they were truss
+void WarnOfTheRobot(const MapArgs& a, const sensors::Dataset& dataset) {
+  if (!dataset.robot_in_scene || a.keep_robot) return;
+  size_t without = 0;
+  for (const auto& f : dataset.frames) without += f.mask_file.empty() ? 1 : 0;
+  if (without == 0) return;
+  fmt::print(stderr,
+             "warning: {}: {} of {} frames have no mask, and meta.json says "
+             "the robot is in the scene: its pixels in them are fused as "
+             "truss (write the dataset with masks, `climbsim dataset`'s "
+             "default)\n",
+             a.dataset, without, dataset.frames.size());
+}
+
 int RunMap(const MapArgs& a) {
   CheckOutput(a);
   const tem::MappingOptions o = Options(a);
@@ -149,6 +164,7 @@ int RunMap(const MapArgs& a) {
   if (dataset.frames.empty()) {
     throw UsageError(fmt::format("{}: depth.txt lists no frames", a.dataset));
   }
+  WarnOfTheRobot(a, dataset);
   const auto t0 = std::chrono::steady_clock::now();
   Progress progress("map:");
   const tem::MapResult map = scenarios::MapDataset(

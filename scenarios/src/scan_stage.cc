@@ -71,6 +71,10 @@ std::string MetaJson(const Scenario& sc, const sensors::ScanOptions& scan,
                          {"20000", "ground"},
                          {"30000+b", "robot body b (MuJoCo body id)"}};
   meta["warnings"] = summary.warnings;
+  // the scene has Climbot at its start: its pixels are labelled in the
+  // masks, and a dataset without masks cannot drop them
+  meta["robot_in_scene"] = true;
+  meta["masks"] = scan.masks;
   json versions = Versions();
   versions["gl_renderer"] = gl_renderer;
   meta["versions"] = versions;

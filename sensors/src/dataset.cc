@@ -419,6 +419,19 @@ void AssociatePoses(const std::vector<TimedPose>& poses, double max_pose_gap,
   }
 }
 
+// meta.json's robot_in_scene (false when it is not there: another tool's
+// meta.json, or ours before the key)
+bool RobotInScene(const fs::path& dir) {
+  const fs::path mpath = dir / "meta.json";
+  const std::vector<std::uint8_t> bytes = ReadBytes(mpath);
+  const json j = json::parse(bytes.begin(), bytes.end(), nullptr, false);
+  if (j.is_discarded()) {
+    throw DatasetError(fmt::format("{}: not valid JSON", mpath.string()));
+  }
+  const auto it = j.is_object() ? j.find("robot_in_scene") : j.end();
+  return it != j.end() && it->is_boolean() && it->get<bool>();
+}
+
 // mask.txt (ours): same timestamps as depth, so row i is frame i's mask
 void ReadMaskIndex(const fs::path& mpath, std::vector<DatasetFrame>* frames) {
   const auto rows = ReadIndex(mpath);
@@ -479,6 +492,7 @@ Dataset ReadDataset(const fs::path& dir, double max_pose_gap) {
   if (fs::exists(mpath)) ReadMaskIndex(mpath, &ds.frames);
   if (fs::exists(dir / "truss.json"))
     ds.truth = models::ReadTrussFile((dir / "truss.json").string());
+  if (fs::exists(dir / "meta.json")) ds.robot_in_scene = RobotInScene(dir);
   return ds;
 }
 

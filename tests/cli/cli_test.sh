@@ -44,7 +44,7 @@ expect_text "refusal says why" "climbsim did not write"
 [ -f "$work/mine/notes.txt" ] && pass "foreign folder untouched" || fail "foreign folder changed"
 
 # dataset: a TUM RGB-D folder, deterministic for a seed
-expect_exit 0 "dataset exp1" -- "$bin" dataset exp1 --out "$work/ds" --frames 3 --masks
+expect_exit 0 "dataset exp1" -- "$bin" dataset exp1 --out "$work/ds" --frames 3
 expect_text "dataset summary" "3 frames"
 for f in depth.txt groundtruth.txt intrinsics.json truss.json meta.json mask.txt; do
   [ -s "$work/ds/$f" ] && pass "dataset has $f" || fail "dataset lacks $f"
@@ -55,7 +55,8 @@ done
 expect_exit 0 "dataset exp1 again" -- "$bin" dataset exp1 --out "$work/ds2" --frames 3 --masks
 diff -r "$work/ds/depth" "$work/ds2/depth" > /dev/null && pass "same seed, same PNG bytes" \
   || fail "depth PNGs differ between identical runs"
-expect_exit 0 "dataset other seed" -- "$bin" dataset exp1 --out "$work/ds3" --frames 3 --seed 99
+expect_exit 0 "dataset other seed, no masks" -- "$bin" dataset exp1 --out "$work/ds3" --frames 3 --seed 99 --no-masks
+[ -e "$work/ds3/mask.txt" ] && fail "--no-masks wrote masks" || pass "--no-masks leaves the masks out"
 diff -r "$work/ds/depth" "$work/ds3/depth" > /dev/null && fail "another seed gave the same PNGs" \
   || pass "another seed, other noise"
 expect_exit 2 "dataset --frames 0 is refused" -- "$bin" dataset exp1 --out "$work/ds4" --frames 0
@@ -222,6 +223,10 @@ expect_exit 0 "map with TSDF fusion" -- "$bin" map "$work/ds" --out "$work/c6.pc
 expect_text "map names the fusion" "after tsdf fusion"
 expect_exit 2 "ICP with TSDF fusion is refused" -- "$bin" map "$work/ds" --out "$work/c7.pcd" --fusion tsdf --icp
 expect_text "the ICP refusal says what to do" "set fusion: voxel"
+expect_exit 0 "map of a dataset without masks" -- "$bin" map "$work/ds3" --out "$work/c8.pcd"
+expect_text "map warns that the robot's pixels stay" "3 of 3 frames have no mask, and meta.json says the robot is in the scene"
+expect_exit 0 "map of it keeping the robot" -- "$bin" map "$work/ds3" --out "$work/c8.pcd" --keep-robot
+grep -qF "have no mask" "$work/out.txt" && fail "--keep-robot still warned" || pass "--keep-robot asked for the robot: no warning"
 expect_exit 2 "map --out must be .pcd or .ply" -- "$bin" map "$work/ds" --out "$work/c.txt"
 expect_text "map --out explained" "ending in .pcd or .ply"
 expect_exit 2 "map of a missing folder" -- "$bin" map "$work/nope" --out "$work/c4.pcd"

@@ -73,6 +73,19 @@ TEST(Dataset, WriterAndReaderRoundTrip) {
     EXPECT_NEAR(ds.LoadDepth(i).at(5, 5), 1.0f + i, 1e-4);
     EXPECT_FALSE(ds.frames[i].mask_file.empty());
   }
+  // meta.json "{}": nothing says the robot was there
+  EXPECT_FALSE(ds.robot_in_scene);
+  std::ofstream(dir / "meta.json") << R"({"robot_in_scene": true})";
+  EXPECT_TRUE(ReadDataset(dir).robot_in_scene);
+  std::ofstream(dir / "meta.json") << "{\"robot_in_scene\": tru";
+  try {
+    ReadDataset(dir);
+    FAIL();
+  } catch (const DatasetError& e) {
+    EXPECT_NE(std::string(e.what()).find("meta.json: not valid JSON"),
+              std::string::npos)
+        << e.what();
+  }
   fs::remove_all(dir);
 }
 

@@ -88,6 +88,9 @@ struct Dataset {
   models::CameraIntrinsics K;
   std::vector<DatasetFrame> frames;
   std::optional<models::Truss> truth;  // truss.json, when present
+  /// meta.json (ours) says the scene had the robot in it: without masks
+  /// its pixels cannot be told from the truss's
+  bool robot_in_scene{false};
 
   models::DepthImage LoadDepth(size_t i) const;
   /// The instance mask of frame i; throws DatasetError when it has none.
@@ -97,7 +100,8 @@ struct Dataset {
 /// Reads `dir`: intrinsics.json (fx, fy, cx, cy, width, height), depth.txt,
 /// and when present groundtruth.txt (each depth frame takes the pose with the
 /// nearest timestamp within `max_pose_gap` seconds, as TUM's associate.py),
-/// mask.txt and truss.json. Throws DatasetError naming file and line.
+/// mask.txt, truss.json and meta.json's robot_in_scene. Throws DatasetError
+/// naming file and line.
 Dataset ReadDataset(const std::filesystem::path& dir,
                     double max_pose_gap = 0.02);
 

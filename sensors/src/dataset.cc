@@ -107,9 +107,12 @@ std::pair<unsigned, unsigned> PngSize(const std::vector<std::uint8_t>& png,
   return {w, h};
 }
 
-std::vector<std::uint16_t> DecodeGrey16(const std::vector<std::uint8_t>& png,
-                                        const std::string& source, int* w,
-                                        int* h) {
+// the PNG's pixels as `type` with `bits` per channel, after its header
+// says that it is not larger than the reader decodes
+std::vector<std::uint8_t> DecodeChecked(const std::vector<std::uint8_t>& png,
+                                        const std::string& source,
+                                        LodePNGColorType type, unsigned bits,
+                                        unsigned* uw, unsigned* uh) {
   const auto [header_w, header_h] = PngSize(png, source);
   if (header_w > kMaxPngSide || header_h > kMaxPngSide) {
     throw DatasetError(
@@ -117,12 +120,20 @@ std::vector<std::uint16_t> DecodeGrey16(const std::vector<std::uint8_t>& png,
                     source, header_w, header_h, kMaxPngSide, kMaxPngSide));
   }
   std::vector<std::uint8_t> raw;
-  unsigned uw = 0, uh = 0;
-  const unsigned error = lodepng::decode(raw, uw, uh, png, LCT_GREY, 16);
+  const unsigned error = lodepng::decode(raw, *uw, *uh, png, type, bits);
   if (error) {
     throw DatasetError(fmt::format("{}: not a readable PNG: {}", source,
                                    lodepng_error_text(error)));
   }
+  return raw;
+}
+
+std::vector<std::uint16_t> DecodeGrey16(const std::vector<std::uint8_t>& png,
+                                        const std::string& source, int* w,
+                                        int* h) {
+  unsigned uw = 0, uh = 0;
+  const std::vector<std::uint8_t> raw =
+      DecodeChecked(png, source, LCT_GREY, 16, &uw, &uh);
   *w = static_cast<int>(uw);
   *h = static_cast<int>(uh);
   std::vector<std::uint16_t> values(size_t(uw) * uh);
@@ -200,6 +211,16 @@ std::vector<std::uint8_t> EncodeRgbPng(const models::RgbImage& rgb) {
 
 std::vector<std::uint8_t> EncodeLabelPng(const models::LabelImage& labels) {
   return EncodeGrey16(labels.label, labels.width, labels.height);
+}
+
+models::RgbImage DecodeRgbPng(const std::vector<std::uint8_t>& png,
+                              const std::string& source) {
+  unsigned uw = 0, uh = 0;
+  models::RgbImage out;
+  out.rgb = DecodeChecked(png, source, LCT_RGB, 8, &uw, &uh);
+  out.width = static_cast<int>(uw);
+  out.height = static_cast<int>(uh);
+  return out;
 }
 
 models::LabelImage DecodeLabelPng(const std::vector<std::uint8_t>& png,
@@ -316,6 +337,17 @@ models::DepthImage Dataset::LoadDepth(size_t i) const {
   return DecodeDepthPng(ReadImageOfSize(path, K, "image"), path.string());
 }
 
+models::RgbImage Dataset::LoadRgb(size_t i) const {
+  if (frames.at(i).rgb_file.empty()) {
+    throw DatasetError(fmt::format(
+        "{}: depth frame {} has no colour image within the association's "
+        "time gap in rgb.txt",
+        dir.string(), i));
+  }
+  const fs::path path = dir / frames[i].rgb_file;
+  return DecodeRgbPng(ReadImageOfSize(path, K, "colour image"), path.string());
+}
+
 models::LabelImage Dataset::LoadMask(size_t i) const {
   if (frames.at(i).mask_file.empty()) {
     throw DatasetError(
@@ -401,21 +433,45 @@ std::vector<DatasetFrame> ReadDepthIndex(const fs::path& dpath) {
 
 // gives each frame the pose nearest to it in time, when that is within
 // max_pose_gap (poses sorted by time; the later one on a tie)
+// the index of the time in `times` (sorted) nearest to t, when that is
+// within max_gap (the later one on a tie)
+std::optional<size_t> Nearest(const std::vector<double>& times, double t,
+                              double max_gap) {
+  auto it = std::lower_bound(times.begin(), times.end(), t);
+  if (it != times.begin() && (it == times.end() || t - *(it - 1) < *it - t))
+    --it;
+  if (it == times.end() || !(std::abs(*it - t) <= max_gap)) return std::nullopt;
+  return static_cast<size_t>(it - times.begin());
+}
+
 void AssociatePoses(const std::vector<TimedPose>& poses, double max_pose_gap,
                     std::vector<DatasetFrame>* frames) {
+  std::vector<double> times;
+  for (const TimedPose& p : poses) times.push_back(p.timestamp);
   for (DatasetFrame& frame : *frames) {
-    auto it = std::lower_bound(
-        poses.begin(), poses.end(), frame.timestamp,
-        [](const TimedPose& p, double t) { return p.timestamp < t; });
-    const TimedPose* best = nullptr;
-    if (it != poses.end()) best = &*it;
-    if (it != poses.begin() &&
-        (!best || frame.timestamp - (it - 1)->timestamp <
-                      best->timestamp - frame.timestamp)) {
-      best = &*(it - 1);
+    const auto k = Nearest(times, frame.timestamp, max_pose_gap);
+    if (k) frame.X_WO = poses[*k].X_WO;
+  }
+}
+
+// rgb.txt: each depth frame takes the colour image nearest in time, within
+// max_gap (TUM's sensors stamp colour and depth apart; ours alike)
+void AssociateRgb(const fs::path& rpath, double max_gap,
+                  std::vector<DatasetFrame>* frames) {
+  std::vector<std::pair<double, std::string>> rows;
+  for (const auto& [line, f] : ReadIndex(rpath)) {
+    if (f.size() < 2) {
+      throw DatasetError(fmt::format("{}:{}: expected 'timestamp filename'",
+                                     rpath.string(), line));
     }
-    if (best && std::abs(best->timestamp - frame.timestamp) <= max_pose_gap)
-      frame.X_WO = best->X_WO;
+    rows.emplace_back(ParseNumber(f[0], rpath, line), f[1]);
+  }
+  std::sort(rows.begin(), rows.end());
+  std::vector<double> times;
+  for (const auto& r : rows) times.push_back(r.first);
+  for (DatasetFrame& frame : *frames) {
+    const auto k = Nearest(times, frame.timestamp, max_gap);
+    if (k) frame.rgb_file = rows[*k].second;
   }
 }
 
@@ -490,6 +546,8 @@ Dataset ReadDataset(const fs::path& dir, double max_pose_gap) {
     AssociatePoses(ReadTumTrajectory(gpath), max_pose_gap, &ds.frames);
   const fs::path mpath = dir / "mask.txt";
   if (fs::exists(mpath)) ReadMaskIndex(mpath, &ds.frames);
+  const fs::path rpath = dir / "rgb.txt";
+  if (fs::exists(rpath)) AssociateRgb(rpath, max_pose_gap, &ds.frames);
   if (fs::exists(dir / "truss.json"))
     ds.truth = models::ReadTrussFile((dir / "truss.json").string());
   if (fs::exists(dir / "meta.json")) ds.robot_in_scene = RobotInScene(dir);

@@ -221,6 +221,45 @@ TEST(Dataset, PosesAssociateByNearestTimestamp) {
   fs::remove_all(dir);
 }
 
+TEST(Dataset, ColourImagesRoundTripAndAssociateByNearestTimestamp) {
+  const fs::path dir = TempDir("rgb");
+  const models::CameraIntrinsics K =
+      models::CameraIntrinsics::FromFovy(8, 6, 1.0);
+  DatasetWriter writer(dir, K);
+  models::RgbImage rgb{8, 6, std::vector<std::uint8_t>(8 * 6 * 3)};
+  for (size_t i = 0; i < rgb.rgb.size(); ++i)
+    rgb.rgb[i] = static_cast<std::uint8_t>(7 * i);
+  models::DepthImage d(8, 6);
+  writer.Add(0.0, Eigen::Isometry3d::Identity(), d, &rgb);
+  writer.Add(0.1, Eigen::Isometry3d::Identity(), d);  // no colour
+  writer.Finish(std::nullopt, "{}\n");
+  const Dataset ds = ReadDataset(dir);
+  ASSERT_EQ(ds.frames.size(), 2u);
+  // PNG is lossless: the same bytes come back
+  const models::RgbImage back = ds.LoadRgb(0);
+  EXPECT_EQ(back.width, 8);
+  EXPECT_EQ(back.height, 6);
+  EXPECT_EQ(back.rgb, rgb.rgb);
+  // frame 1 at 0.1 s: the only colour image is 100 ms away, beyond 20 ms
+  EXPECT_TRUE(ds.frames[1].rgb_file.empty());
+  EXPECT_THROW(ds.LoadRgb(1), DatasetError);
+  // a TUM sequence stamps colour apart from depth: 15 ms later still matches
+  std::ofstream(dir / "rgb.txt")
+      << "# c\n0.115 " << ds.frames[0].rgb_file << "\n";
+  EXPECT_EQ(ReadDataset(dir).frames[1].rgb_file, ds.frames[0].rgb_file);
+  std::ofstream(dir / "rgb.txt") << "0.1\n";
+  try {
+    ReadDataset(dir);
+    FAIL();
+  } catch (const DatasetError& e) {
+    EXPECT_NE(std::string(e.what()).find("rgb.txt:1: expected 'timestamp "
+                                         "filename'"),
+              std::string::npos)
+        << e.what();
+  }
+  fs::remove_all(dir);
+}
+
 TEST(TumTrajectory, TextRoundTripsAndBadLinesNameFileAndLine) {
   const fs::path dir = TempDir("trajectory");
   std::vector<TimedPose> poses(2);

@@ -28,6 +28,9 @@ std::vector<std::uint8_t> EncodeDepthPng(const models::DepthImage& depth);
 models::DepthImage DecodeDepthPng(const std::vector<std::uint8_t>& png,
                                   const std::string& source);
 std::vector<std::uint8_t> EncodeRgbPng(const models::RgbImage& rgb);
+/// An 8-bit colour PNG (grey or RGB, with or without alpha) as RGB.
+models::RgbImage DecodeRgbPng(const std::vector<std::uint8_t>& png,
+                              const std::string& source);
 std::vector<std::uint8_t> EncodeLabelPng(const models::LabelImage& labels);
 models::LabelImage DecodeLabelPng(const std::vector<std::uint8_t>& png,
                                   const std::string& source);
@@ -80,6 +83,7 @@ struct DatasetFrame {
   std::string depth_file;                 // relative to the dataset folder
   std::optional<Eigen::Isometry3d> X_WO;  // ground-truth pose, when known
   std::string mask_file;                  // empty when there is none
+  std::string rgb_file;                   // empty when there is none
 };
 
 /// A TUM RGB-D dataset with an intrinsics.json, ours or a real one.
@@ -95,13 +99,16 @@ struct Dataset {
   models::DepthImage LoadDepth(size_t i) const;
   /// The instance mask of frame i; throws DatasetError when it has none.
   models::LabelImage LoadMask(size_t i) const;
+  /// The colour image of frame i; throws DatasetError when it has none.
+  models::RgbImage LoadRgb(size_t i) const;
 };
 
 /// Reads `dir`: intrinsics.json (fx, fy, cx, cy, width, height), depth.txt,
 /// and when present groundtruth.txt (each depth frame takes the pose with the
 /// nearest timestamp within `max_pose_gap` seconds, as TUM's associate.py),
-/// mask.txt, truss.json and meta.json's robot_in_scene. Throws DatasetError
-/// naming file and line.
+/// mask.txt, rgb.txt (each depth frame takes the colour image nearest in
+/// time within `max_pose_gap`), truss.json and meta.json's robot_in_scene.
+/// Throws DatasetError naming file and line.
 Dataset ReadDataset(const std::filesystem::path& dir,
                     double max_pose_gap = 0.02);
 

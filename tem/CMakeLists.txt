@@ -1,8 +1,9 @@
 # PCL stays inside this library: its public headers speak models types and
 # Eigen. PCL translation units are slow (4-18 s each), so PCL is included
 # only by pcl_io.cc, mapping.cc, initial.cc and completion.cc.
-# Open3D (Debian's libopen3d-dev 0.16) for the TSDF volume and depth
-# odometry, included only by tsdf.cc, behind tsdf.h
+# Open3D (Debian's libopen3d-dev 0.16) for the TSDF volume, the RGB-D
+# odometry and the pose graph, included only by tsdf.cc and
+# rgbd_odometry.cc, behind their headers
 # (its version file wants an exact match); global, because the libraries
 # and programs that link climb_tem link it too
 find_package(Open3D 0.16.1 REQUIRED)
@@ -20,6 +21,7 @@ add_library(climb_tem
   src/options.cc
   src/pcl_io.cc
   src/refit.cc
+  src/rgbd_odometry.cc
   src/synthetic.cc
   src/trajectory.cc
   src/tsdf.cc

@@ -21,7 +21,7 @@ struct MapArgs {
   std::string dataset;
   std::string out;
   std::string poses;       // default: the config's (truth)
-  std::string fusion;      // default: the config's (tsdf)
+  std::string fusion;      // default: the config's (voxel)
   std::string trajectory;  // default: trajectory.txt beside --out
   bool icp{false};
   double leaf{-1};     // default: the config's (5 mm)
@@ -38,12 +38,14 @@ void AddOptions(CLI::App* app, MapArgs* a) {
   app->add_option("--out", a->out, "output cloud, .pcd (binary) or .ply")
       ->required();
   app->add_option("--poses", a->poses,
-                  "frame poses: truth (groundtruth.txt) or odometry (truth "
-                  "with seeded drift)")
-      ->check(CLI::IsMember({"truth", "odometry"}));
+                  "frame poses: truth (groundtruth.txt, default), odometry "
+                  "(truth with seeded drift) or estimated (Open3D RGB-D "
+                  "odometry and pose graph from the odometry's guess; needs "
+                  "the colour images, `climbsim dataset --rgb`)")
+      ->check(CLI::IsMember({"truth", "odometry", "estimated"}));
   app->add_option("--fusion", a->fusion,
-                  "tsdf (Open3D's TSDF volume, default) or voxel (every "
-                  "point into a PCL voxel grid)")
+                  "voxel (every point into a PCL voxel grid, default) or "
+                  "tsdf (Open3D's TSDF volume)")
       ->check(CLI::IsMember({"tsdf", "voxel"}));
   app->add_option("--trajectory", a->trajectory,
                   "where the estimated poses go (TUM format; default "
@@ -129,6 +131,13 @@ void PrintMap(const MapArgs& a, const tem::MappingOptions& o,
     fmt::print("  ICP converged on {} of {} frames\n", s.icp_converged,
                s.frames > 0 ? s.frames - 1 : 0);
   }
+  if (o.poses == tem::PoseSource::kEstimated) {
+    fmt::print(
+        "  RGB-D odometry: {} registrations, {} of {} loop closures kept, "
+        "tracking lost at {} frames, in {:.2f} s\n",
+        s.registrations, s.loops_kept, s.loops_tried, s.tracking_lost.size(),
+        s.seconds_tracking);
+  }
   if (map.surface) {
     const tem::SurfaceDistances& d = *map.surface;
     fmt::print(
@@ -154,6 +163,21 @@ void WarnOfTheRobot(const MapArgs& a, const sensors::Dataset& dataset) {
              a.dataset, without, dataset.frames.size());
 }
 
+// frames the RGB-D odometry could not register: the map is only as good as
+// the odometry there
+void WarnOfTrackingLoss(const MapArgs& a, const tem::MappingSummary& s) {
+  if (s.tracking_lost.empty()) return;
+  std::string frames;
+  for (size_t i = 0; i < s.tracking_lost.size() && i < 10; ++i)
+    frames += (i ? ", " : "") + std::to_string(s.tracking_lost[i]);
+  if (s.tracking_lost.size() > 10) frames += ", ...";
+  fmt::print(stderr,
+             "warning: {}: tracking lost at {} of {} frames ({}): they do "
+             "not overlap their previous frame enough to register, so their "
+             "motion is the drifting odometry's\n",
+             a.dataset, s.tracking_lost.size(), s.frames, frames);
+}
+
 int RunMap(const MapArgs& a) {
   CheckOutput(a);
   const tem::MappingOptions o = Options(a);
@@ -170,6 +194,7 @@ int RunMap(const MapArgs& a) {
   const tem::MapResult map = scenarios::MapDataset(
       dataset, o, !a.keep_robot,
       [&](int done, int total) { progress.Update(done, total); });
+  WarnOfTrackingLoss(a, map.summary);
   tem::WriteCloud(map.cloud, a.out);
   const fs::path trajectory = TrajectoryPath(a);
   std::vector<sensors::TimedPose> poses;
@@ -196,7 +221,8 @@ Command AddMap(CLI::App& app) {
       "map",
       "fuse a TUM RGB-D dataset (ours or a real one with intrinsics.json) "
       "into one point cloud (TSDF or voxel fusion, outlier removal) and "
-      "trajectory.txt, with true or drifting poses; with the dataset's "
+      "trajectory.txt, with true, drifting or estimated poses; with the "
+      "dataset's "
       "truss.json, the cloud's distance to the true surfaces");
   AddOptions(map, args.get());
   return {map, [args] { return RunMap(*args); }};

@@ -14,12 +14,21 @@ using Clock = std::chrono::steady_clock;
 tem::MapResult MapDataset(const sensors::Dataset& dataset,
                           const tem::MappingOptions& options, bool remove_robot,
                           const ProgressFn& progress) {
+  const bool estimated = options.poses == tem::PoseSource::kEstimated;
   for (size_t i = 0; i < dataset.frames.size(); ++i) {
     if (!dataset.frames[i].X_WO) {
       throw std::invalid_argument(fmt::format(
           "{}: depth frame {} ({}) has no pose within 20 ms in "
           "groundtruth.txt; mapping needs X_WO of every frame (--poses truth "
           "uses it, --poses odometry simulates drift from it)",
+          dataset.dir.string(), i, dataset.frames[i].depth_file));
+    }
+    if (estimated && dataset.frames[i].rgb_file.empty()) {
+      throw std::invalid_argument(fmt::format(
+          "{}: depth frame {} ({}) has no colour image within 20 ms in "
+          "rgb.txt; estimated poses register the colour and depth images "
+          "(write the dataset with `climbsim dataset --rgb`, or map with "
+          "poses: truth or odometry)",
           dataset.dir.string(), i, dataset.frames[i].depth_file));
     }
   }
@@ -31,7 +40,10 @@ tem::MapResult MapDataset(const sensors::Dataset& dataset,
     // simulated Climbot knows where it is; the masks say which pixels)
     if (remove_robot && !dataset.frames[i].mask_file.empty())
       sensors::DropRobotPixels(dataset.LoadMask(i), &depth);
-    mapper.Add(depth, *dataset.frames[i].X_WO, dataset.frames[i].timestamp);
+    std::optional<models::RgbImage> rgb;
+    if (estimated) rgb = dataset.LoadRgb(i);
+    mapper.Add(depth, *dataset.frames[i].X_WO, dataset.frames[i].timestamp,
+               rgb ? &*rgb : nullptr);
     if (progress) progress(i + 1, total);
   }
   tem::MapResult map = mapper.Finish();
@@ -57,6 +69,10 @@ MapStageRecord MapRecordOf(
   r.seconds_fusion = s.seconds_fusion;
   r.seconds_icp = s.seconds_icp;
   r.seconds_outliers = s.seconds_outliers;
+  r.tracking_lost = static_cast<int>(s.tracking_lost.size());
+  r.loops_kept = static_cast<int>(s.loops_kept);
+  r.loops_tried = static_cast<int>(s.loops_tried);
+  r.seconds_tracking = s.seconds_tracking;
   if (s.frames > 0) {
     r.ate_rmse = s.trajectory.ate_rmse;
     r.ate_max = s.trajectory.ate_max;

@@ -76,6 +76,8 @@ void Scan(const Scenario& sc, const fs::path& dir, RunObserver& observer,
   scan_options.sensor = sc.sensor;
   scan_options.seed = sc.seed;
   scan_options.masks = true;  // for robot self-filtering in the map
+  // the images estimated poses are registered on
+  scan_options.rgb = sc.modelling.mapping.poses == tem::PoseSource::kEstimated;
   observer.OnStageStart("scan");
   Laps laps;
   const ScanOutcome scan = ScanToDataset(
@@ -110,9 +112,13 @@ tem::PointCloud Map(const Scenario& sc, const fs::path& dir,
   MapStageRecord& r = record->stages.map.emplace(
       MapRecordOf(map.summary, sc.modelling.mapping, map.surface));
   r.cloud = "cloud.pcd";
+  const std::string lost =
+      r.tracking_lost > 0 ? fmt::format(" (tracking lost at {} of {} frames)",
+                                        r.tracking_lost, r.frames)
+                          : "";
   observer.OnStageEnd("map", seconds,
-                      fmt::format("  map      {} points in {:.2f} s\n",
-                                  map.cloud.size(), seconds));
+                      fmt::format("  map      {} points in {:.2f} s{}\n",
+                                  map.cloud.size(), seconds, lost));
   return std::move(map.cloud);
 }
 

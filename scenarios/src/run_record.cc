@@ -192,10 +192,14 @@ void to_json(json& j, const MapStageRecord& m) {
        {"points_fused", m.points_fused},
        {"points_kept", m.points_kept},
        {"icp_converged", m.icp_converged},
+       {"tracking_lost", m.tracking_lost},
+       {"loops_kept", m.loops_kept},
+       {"loops_tried", m.loops_tried},
        {"seconds",
         {{"back_projection", m.seconds_back_projection},
          {"fusion", m.seconds_fusion},
          {"icp", m.seconds_icp},
+         {"tracking", m.seconds_tracking},
          {"outliers", m.seconds_outliers}}},
        {"ate_rmse", m.ate_rmse},
        {"ate_max", m.ate_max},
@@ -226,6 +230,10 @@ void from_json(const json& j, MapStageRecord& m) {
   j.at("cloud").get_to(m.cloud);
   // absent from the records of climbsims before them
   m.fusion = j.value("fusion", std::string("voxel"));
+  m.tracking_lost = j.value("tracking_lost", 0);
+  m.loops_kept = j.value("loops_kept", 0);
+  m.loops_tried = j.value("loops_tried", 0);
+  m.seconds_tracking = s.value("tracking", 0.0);
   Get(j, "rpe_per_second", &m.rpe_per_second);
   Get(j, "rpe_per_metre", &m.rpe_per_metre);
   Get(j, "surface_median", &m.surface_median);

@@ -1118,12 +1118,18 @@ tem::MappingOptions ReadMapping(const Reader& r, const Item& m) {
               {"outlier_stddev", &o.outlier_stddev, ""},
               {"icp_max_distance", &o.icp_max_distance, "m"},
               {"icp_leaf", &o.icp_leaf, "m"},
-              {"tsdf_truncation", &o.tsdf_truncation, "m"}},
+              {"tsdf_truncation", &o.tsdf_truncation, "m"},
+              {"odometry_depth_diff", &o.odometry_depth_diff, "m"},
+              {"loop_distance", &o.loop_distance, "m"},
+              {"loop_angle", &o.loop_angle, "rad"}},
              {{"outlier_neighbours", &o.outlier_neighbours},
-              {"icp_iterations", &o.icp_iterations}},
+              {"icp_iterations", &o.icp_iterations},
+              {"odometry_window", &o.odometry_window},
+              {"keyframe_interval", &o.keyframe_interval}},
              {{"icp", &o.icp}}, {"drift", "poses", "fusion", "seed"});
-  o.poses = tem::PoseSourceFromString(r.Choice(
-      r.Child(m, "poses"), {"truth", "odometry"}, tem::ToString(o.poses)));
+  o.poses = tem::PoseSourceFromString(
+      r.Choice(r.Child(m, "poses"), {"truth", "odometry", "estimated"},
+               tem::ToString(o.poses)));
   o.fusion = tem::FusionFromString(r.Choice(
       r.Child(m, "fusion"), {"tsdf", "voxel"}, tem::ToString(o.fusion)));
   o.seed = r.Seed(r.Child(m, "seed"), o.seed);

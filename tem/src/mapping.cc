@@ -1,5 +1,7 @@
-// Mapping: depth frames → one world cloud (PCL voxel grid, statistical
-// outlier removal, ICP).
+// Mapping: depth frames → one world cloud. The poses are the truth, the
+// drifting odometry (optionally corrected by PCL's GICP) or estimated from
+// the images (rgbd_odometry.h); the fusion is PCL's voxel grid or the TSDF
+// volume (tsdf.h); PCL's statistical outlier removal filters the result.
 #include "tem/mapping.h"
 
 #include <fmt/format.h>
@@ -14,6 +16,7 @@
 #include <stdexcept>
 
 #include "pcl_conversions.h"
+#include "rgbd_odometry.h"
 #include "tsdf.h"
 #include "voxel.h"
 
@@ -89,6 +92,20 @@ size_t InRange(const models::DepthImage& depth, double lo, double hi) {
 // the accumulated map is re-fused when it grows past this many points
 constexpr size_t kRefuseAt = 4'000'000;
 
+// a registration that disagrees with its guess by more than this has
+// converged elsewhere (a frame-to-frame step of the odometry errs by
+// millimetres)
+constexpr double kGateMetres = 0.05;
+constexpr double kGateRadians = 0.05;
+
+double Angle(const Eigen::Matrix3d& R) { return Eigen::AngleAxisd(R).angle(); }
+
+bool Agrees(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  const Eigen::Isometry3d d = a.inverse() * b;
+  return d.translation().norm() <= kGateMetres &&
+         Angle(d.linear()) <= kGateRadians;
+}
+
 }  // namespace
 
 std::vector<Eigen::Vector3f> BackProject(const models::DepthImage& depth,
@@ -121,12 +138,22 @@ struct Mapper::Impl {
   PclCloud::Ptr map = pcl::make_shared<PclCloud>();      // fused at leaf
   PclCloud::Ptr icp_map = pcl::make_shared<PclCloud>();  // at icp_leaf
   std::unique_ptr<internal::TsdfVolume> tsdf;            // TSDF fusion
+  // estimated poses: the frames (fused at Finish) and the pose graph
+  std::unique_ptr<internal::RgbdFrames> rgbd;
+  std::vector<models::DepthImage> depths;
+  std::vector<internal::PoseGraphEdge> edges;
   std::vector<Eigen::Isometry3d> truth, estimate;
   Eigen::Isometry3d odometry_step = Eigen::Isometry3d::Identity();
   MappingSummary summary;
   bool finished{false};
 
   void FuseVoxels(const models::DepthImage& depth, Eigen::Isometry3d* X_WO);
+  void Fuse(const models::DepthImage& depth, Eigen::Isometry3d* X_WO);
+  void Track(const models::DepthImage& depth, const models::RgbImage& rgb,
+             Eigen::Isometry3d* X_WO);
+  bool AddEdge(size_t source, size_t target, const Eigen::Isometry3d& guess,
+               bool loop);
+  void OptimiseAndFuse();
 
   // one frame-to-frame motion with the drift's random error applied
   Eigen::Isometry3d DriftingStep(const Eigen::Isometry3d& delta) {
@@ -162,6 +189,13 @@ Mapper::Mapper(const models::CameraIntrinsics& K, const MappingOptions& options)
     t.min_range = options.min_range;
     t.max_range = options.max_range;
     impl_->tsdf = std::make_unique<internal::TsdfVolume>(K, t);
+  }
+  if (options.poses == PoseSource::kEstimated) {
+    internal::RgbdOdometryOptions r;
+    r.depth_diff_max = options.odometry_depth_diff;
+    r.min_range = options.min_range;
+    r.max_range = options.max_range;
+    impl_->rgbd = std::make_unique<internal::RgbdFrames>(K, r);
   }
 }
 
@@ -220,8 +254,69 @@ void Mapper::Impl::FuseVoxels(const models::DepthImage& depth,
   }
 }
 
+// one frame into the map at *X_WO (which the voxel fusion's ICP corrects)
+void Mapper::Impl::Fuse(const models::DepthImage& depth,
+                        Eigen::Isometry3d* X_WO) {
+  if (options.fusion == Fusion::kVoxel) {
+    FuseVoxels(depth, X_WO);
+    return;
+  }
+  summary.points_back_projected +=
+      InRange(depth, options.min_range, options.max_range);
+  const auto t0 = Clock::now();
+  tsdf->Integrate(depth, *X_WO);
+  summary.seconds_fusion += Seconds(t0);
+}
+
+// registers frame `source` to `target` from `guess` and adds the edge when
+// the registration converged near the guess
+bool Mapper::Impl::AddEdge(size_t source, size_t target,
+                           const Eigen::Isometry3d& guess, bool loop) {
+  const auto r = rgbd->Register(source, target, guess);
+  if (!r || !Agrees(guess, r->T)) return false;
+  edges.push_back({source, target, r->T, r->information, loop});
+  ++summary.registrations;
+  return true;
+}
+
+// the estimated pose of a new frame: registered to the previous one from
+// the odometry's guess *X_WO, then to the rest of the window and, at a
+// keyframe, to the earlier keyframes in view
+void Mapper::Impl::Track(const models::DepthImage& depth,
+                         const models::RgbImage& rgb, Eigen::Isometry3d* X_WO) {
+  const auto t0 = Clock::now();
+  const size_t i = rgbd->Add(depth, rgb);
+  if (i > 0) {
+    const Eigen::Isometry3d odometry = estimate[i - 1].inverse() * *X_WO;
+    if (AddEdge(i, i - 1, odometry, false)) {
+      *X_WO = estimate[i - 1] * edges.back().T;
+    } else {
+      // tracking lost: the odometry's motion, weakly, keeps the graph whole
+      summary.tracking_lost.push_back(i);
+      edges.push_back(
+          {i, i - 1, odometry, Eigen::Matrix<double, 6, 6>::Identity(), false});
+    }
+  }
+  const size_t window = static_cast<size_t>(options.odometry_window);
+  for (size_t k = 2; k <= window && k <= i; ++k)
+    AddEdge(i, i - k, estimate[i - k].inverse() * *X_WO, false);
+  const size_t every = static_cast<size_t>(options.keyframe_interval);
+  if (i % every == 0 && options.loop_distance > 0) {
+    for (size_t j = 0; j + window < i; j += every) {
+      const Eigen::Isometry3d guess = estimate[j].inverse() * *X_WO;
+      if (guess.translation().norm() > options.loop_distance ||
+          Angle(guess.linear()) > options.loop_angle)
+        continue;
+      ++summary.loops_tried;
+      AddEdge(i, j, guess, true);
+    }
+  }
+  summary.seconds_tracking += Seconds(t0);
+}
+
 void Mapper::Add(const models::DepthImage& depth,
-                 const Eigen::Isometry3d& X_WO_true, double timestamp) {
+                 const Eigen::Isometry3d& X_WO_true, double timestamp,
+                 const models::RgbImage* rgb) {
   Impl& s = *impl_;
   if (s.finished) throw std::logic_error("Mapper::Add after Finish");
   if (depth.width != s.K.width || depth.height != s.K.height) {
@@ -230,20 +325,27 @@ void Mapper::Add(const models::DepthImage& depth,
         s.summary.frames, depth.width, depth.height, s.K.width, s.K.height));
   }
   const MappingOptions& o = s.options;
+  if (o.poses == PoseSource::kEstimated &&
+      (!rgb || rgb->width != depth.width || rgb->height != depth.height)) {
+    throw std::invalid_argument(fmt::format(
+        "frame {}: estimated poses need a colour image of the depth's size "
+        "({}x{}) with every frame; {}",
+        s.summary.frames, depth.width, depth.height,
+        rgb ? fmt::format("this one is {}x{}", rgb->width, rgb->height)
+            : "this one has none"));
+  }
   // the pose: the truth, or odometry (from the previous estimate, the true
-  // motion with drift)
+  // motion with drift), which estimated poses start from
   Eigen::Isometry3d X_WO = X_WO_true;
-  if (o.poses == PoseSource::kOdometry && !s.truth.empty()) {
+  if (o.poses != PoseSource::kTruth && !s.truth.empty()) {
     const Eigen::Isometry3d delta = s.truth.back().inverse() * X_WO_true;
     X_WO = s.estimate.back() * s.DriftingStep(delta);
   }
-  if (o.fusion == Fusion::kVoxel) {
-    s.FuseVoxels(depth, &X_WO);
+  if (o.poses == PoseSource::kEstimated) {
+    s.Track(depth, *rgb, &X_WO);
+    s.depths.push_back(depth);
   } else {
-    s.summary.points_back_projected += InRange(depth, o.min_range, o.max_range);
-    const auto t0 = Clock::now();
-    s.tsdf->Integrate(depth, X_WO);
-    s.summary.seconds_fusion += Seconds(t0);
+    s.Fuse(depth, &X_WO);
   }
   s.truth.push_back(X_WO_true);
   s.estimate.push_back(X_WO);
@@ -251,11 +353,29 @@ void Mapper::Add(const models::DepthImage& depth,
   ++s.summary.frames;
 }
 
+// estimated poses: the pose graph optimised, then every frame fused at its
+// optimised pose
+void Mapper::Impl::OptimiseAndFuse() {
+  const auto t0 = Clock::now();
+  if (!edges.empty()) {
+    const internal::PoseGraphResult graph =
+        internal::OptimisePoseGraph(estimate, edges, kGateMetres);
+    estimate = graph.poses;
+    summary.loops_kept = graph.uncertain_kept;
+  }
+  summary.seconds_tracking += Seconds(t0);
+  for (size_t i = 0; i < depths.size(); ++i) {
+    Fuse(depths[i], &estimate[i]);
+    depths[i] = models::DepthImage();
+  }
+}
+
 MapResult Mapper::Finish() {
   Impl& s = *impl_;
   if (s.finished) throw std::logic_error("Mapper::Finish called twice");
   s.finished = true;
   const MappingOptions& o = s.options;
+  if (o.poses == PoseSource::kEstimated) s.OptimiseAndFuse();
   MapResult result;
   result.summary = s.summary;
   MappingSummary& summary = result.summary;

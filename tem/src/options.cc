@@ -20,14 +20,24 @@ bool Finite(double v) { return std::isfinite(v); }
 }  // namespace
 
 std::string ToString(PoseSource source) {
-  return source == PoseSource::kTruth ? "truth" : "odometry";
+  switch (source) {
+    case PoseSource::kTruth:
+      return "truth";
+    case PoseSource::kOdometry:
+      return "odometry";
+    case PoseSource::kEstimated:
+      return "estimated";
+  }
+  return "?";
 }
 
 PoseSource PoseSourceFromString(const std::string& name) {
   if (name == "truth") return PoseSource::kTruth;
   if (name == "odometry") return PoseSource::kOdometry;
-  throw std::invalid_argument("poses = '" + name +
-                              "' is not allowed; expected truth or odometry");
+  if (name == "estimated") return PoseSource::kEstimated;
+  throw std::invalid_argument(
+      "poses = '" + name +
+      "' is not allowed; expected truth, odometry or estimated");
 }
 
 std::string ToString(Fusion fusion) {
@@ -87,6 +97,22 @@ void MappingOptions::Validate() const {
   RequireField(!(icp && fusion == Fusion::kTsdf), s, "icp", "true",
                "false with fusion: tsdf (ICP registers each frame to the "
                "voxel map; set fusion: voxel)");
+  RequireField(!(icp && poses == PoseSource::kEstimated), s, "icp", "true",
+               "false with poses: estimated (the images register the frames "
+               "already; set icp: false)");
+  RequireField(odometry_window >= 1 && odometry_window <= 20, s,
+               "odometry_window", odometry_window,
+               "1 <= odometry_window <= 20 (previous frames)");
+  RequireField(Finite(odometry_depth_diff) && odometry_depth_diff > 0 &&
+                   odometry_depth_diff <= 0.5,
+               s, "odometry_depth_diff", odometry_depth_diff,
+               "0 < odometry_depth_diff <= 0.5 (m)");
+  RequireField(keyframe_interval >= 1, s, "keyframe_interval",
+               keyframe_interval, "keyframe_interval >= 1 (frames)");
+  RequireField(Finite(loop_distance) && loop_distance >= 0, s, "loop_distance",
+               loop_distance, "loop_distance >= 0 (m; 0 = no loop closure)");
+  RequireField(Finite(loop_angle) && loop_angle >= 0 && loop_angle <= M_PI, s,
+               "loop_angle", loop_angle, "0 <= loop_angle <= pi (rad)");
 }
 
 InitialOptions InitialOptions::CloseView() {

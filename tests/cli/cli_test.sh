@@ -223,6 +223,13 @@ expect_exit 0 "map with TSDF fusion" -- "$bin" map "$work/ds" --out "$work/c6.pc
 expect_text "map names the fusion" "after tsdf fusion"
 expect_exit 2 "ICP with TSDF fusion is refused" -- "$bin" map "$work/ds" --out "$work/c7.pcd" --fusion tsdf --icp
 expect_text "the ICP refusal says what to do" "set fusion: voxel"
+expect_exit 2 "estimated poses need colour images" -- "$bin" map "$work/ds" --out "$work/c9.pcd" --poses estimated
+expect_text "the refusal names the frame and what to do" "depth frame 0 (depth/0.000000.png) has no colour image"
+[ -e "$work/c9.pcd" ] && fail "refused map left a cloud" || pass "refused map left nothing"
+expect_exit 0 "dataset with colour" -- "$bin" dataset exp1 --out "$work/dsrgb" --frames 3 --rgb
+expect_exit 0 "map with estimated poses" -- "$bin" map "$work/dsrgb" --out "$work/c9.pcd" --poses estimated
+expect_text "map reports the RGB-D odometry" "RGB-D odometry: "
+expect_text "map names the estimated poses" "poses estimated: ATE RMSE"
 expect_exit 0 "map of a dataset without masks" -- "$bin" map "$work/ds3" --out "$work/c8.pcd"
 expect_text "map warns that the robot's pixels stay" "3 of 3 frames have no mask, and meta.json says the robot is in the scene"
 expect_exit 0 "map of it keeping the robot" -- "$bin" map "$work/ds3" --out "$work/c8.pcd" --keep-robot

@@ -95,6 +95,10 @@ RunRecord FullRecord() {
   map.fusion = "tsdf";
   map.ate_rmse = 0.028;
   map.rpe_per_metre = 0.015;
+  map.tracking_lost = 2;
+  map.loops_kept = 3;
+  map.loops_tried = 4;
+  map.seconds_tracking = 12.5;
   map.truss_surface_median = 0.0012;
   map.cloud = "cloud.pcd";
   r.stages.map = map;
@@ -179,6 +183,10 @@ TEST(RunRecord, RoundTripsThroughJson) {
   EXPECT_FALSE(back.stages.map->ate_max);
   EXPECT_EQ(back.stages.map->fusion, "tsdf");
   EXPECT_EQ(back.stages.map->rpe_per_metre, 0.015);
+  EXPECT_EQ(back.stages.map->tracking_lost, 2);
+  EXPECT_EQ(back.stages.map->loops_kept, 3);
+  EXPECT_EQ(back.stages.map->loops_tried, 4);
+  EXPECT_EQ(back.stages.map->seconds_tracking, 12.5);
   EXPECT_FALSE(back.stages.map->rpe_per_second);
   EXPECT_EQ(back.stages.map->truss_surface_median, 0.0012);
   EXPECT_FALSE(back.stages.map->surface_median);

@@ -845,6 +845,25 @@ TEST(ParseModelling, ReadsTheScenarioSectionAndChecksIt) {
       "t.yaml");
   EXPECT_EQ(tsdf.modelling.mapping.fusion, tem::Fusion::kTsdf);
   EXPECT_DOUBLE_EQ(tsdf.modelling.mapping.tsdf_truncation, 0.03);
+  const Scenario estimated = ParseScenario(
+      std::string(kMinimal) +
+          "modelling:\n  mapping: {poses: estimated, odometry_window: 4, "
+          "keyframe_interval: 3, loop_distance: 0.5, loop_angle: 0.2, "
+          "odometry_depth_diff: 0.03}\n",
+      "t.yaml");
+  const tem::MappingOptions& m = estimated.modelling.mapping;
+  EXPECT_EQ(m.poses, tem::PoseSource::kEstimated);
+  EXPECT_EQ(m.odometry_window, 4);
+  EXPECT_EQ(m.keyframe_interval, 3);
+  EXPECT_DOUBLE_EQ(m.loop_distance, 0.5);
+  EXPECT_DOUBLE_EQ(m.loop_angle, 0.2);
+  EXPECT_DOUBLE_EQ(m.odometry_depth_diff, 0.03);
+  ExpectErrorAt(std::string(kMinimal) +
+                    "modelling:\n  mapping: {poses: estimated, icp: true}\n",
+                9, "modelling.mapping.icp");
+  ExpectErrorAt(
+      std::string(kMinimal) + "modelling:\n  mapping: {odometry_window: 0}\n",
+      9, "modelling.mapping.odometry_window");
   ExpectErrorAt(
       std::string(kMinimal) + "modelling:\n  initial:\n    radius_min: 0.05\n",
       10, "modelling.initial.radius_max");

@@ -53,6 +53,29 @@ struct Scene {
     }
     return depth;
   }
+
+  // a smooth grey texture on every surface (sines of the world position,
+  // ~8 grey levels per pixel), for the photometric term of RGB-D odometry
+  models::RgbImage RenderRgb(const models::CameraIntrinsics& K,
+                             const Eigen::Isometry3d& X_WO) const {
+    models::RgbImage rgb{K.width, K.height, {}};
+    rgb.rgb.resize(size_t(3) * K.width * K.height, 0);
+    for (int v = 0; v < K.height; ++v) {
+      for (int u = 0; u < K.width; ++u) {
+        const Eigen::Vector3d d_W = (X_WO.linear() * K.Ray(u, v)).normalized();
+        const double t = Cast(X_WO.translation(), d_W);
+        if (!std::isfinite(t)) continue;
+        const Eigen::Vector3d q = X_WO.translation() + t * d_W;
+        const double g =
+            128 + 40 * (std::sin(11 * q.x()) + std::sin(13 * q.y()) +
+                        std::sin(17 * q.z()));
+        const auto c = static_cast<std::uint8_t>(std::clamp(g, 0.0, 255.0));
+        for (int k = 0; k < 3; ++k)
+          rgb.rgb[3 * (size_t(v) * K.width + u) + k] = c;
+      }
+    }
+    return rgb;
+  }
 };
 
 models::CameraIntrinsics SmallCamera() {
@@ -213,6 +236,94 @@ TEST(Mapper, OdometryDriftsDeterministicallyAndIcpCorrectsIt) {
   EXPECT_GT(drift_ate, 0.002);
   EXPECT_LT(corrected.summary.trajectory.ate_rmse, 0.5 * drift_ate);
   EXPECT_GE(corrected.summary.icp_converged, 6u);
+}
+
+// the scene seen by `K` from `poses`, mapped with poses estimated from
+// odometry drifting by 5 cm per metre
+MapResult MapEstimated(const models::CameraIntrinsics& K,
+                       const std::vector<Eigen::Isometry3d>& poses,
+                       const Scene& scene) {
+  MappingOptions o;
+  o.leaf = 0.01;
+  o.poses = PoseSource::kEstimated;
+  o.drift.translation_per_metre = 0.05;
+  o.drift.rotation_per_metre = 0.02;
+  Mapper mapper(K, o);
+  for (size_t i = 0; i < poses.size(); ++i) {
+    const models::RgbImage rgb = scene.RenderRgb(K, poses[i]);
+    mapper.Add(scene.Render(K, poses[i]), poses[i], i / 30.0, &rgb);
+  }
+  return mapper.Finish();
+}
+
+TEST(Mapper, EstimatedPosesRecoverTheTrajectoryTheOdometryLost) {
+  const Scene scene;
+  const auto arc = Arc(8);
+  // 256 px over 60°: 9 mm pixels at the arc's 2.2 m
+  const models::CameraIntrinsics K =
+      models::CameraIntrinsics::FromFovy(256, 212, 1.0472);
+  const MapResult estimated = MapEstimated(K, arc, scene);
+  // the same drift (same seed) without the images
+  MappingOptions o;
+  o.leaf = 0.01;
+  o.poses = PoseSource::kOdometry;
+  o.drift.translation_per_metre = 0.05;
+  o.drift.rotation_per_metre = 0.02;
+  Mapper odometry(K, o);
+  for (size_t i = 0; i < arc.size(); ++i)
+    odometry.Add(scene.Render(K, arc[i]), arc[i], i / 30.0);
+  const double drift_ate = odometry.Finish().summary.trajectory.ate_rmse;
+  const MappingSummary& s = estimated.summary;
+  EXPECT_TRUE(s.tracking_lost.empty());
+  // 7 steps to the previous frame, 6 to the one before
+  EXPECT_EQ(s.registrations, 13u);
+  // exact depth and texture: the error is the pixels', not the drift's (it
+  // halves as the pixels do: measured 2.2, 1.1 and 0.54 mm at 128, 192 and
+  // 256 px wide, against the drift's 15.5 mm); the bound allows ~3x
+  EXPECT_GT(drift_ate, 0.01);
+  EXPECT_LT(s.trajectory.ate_rmse, 0.0015);
+  EXPECT_LT(s.trajectory.ate_rmse, 0.1 * drift_ate);
+  // fused at the estimated poses: on the surfaces
+  const auto [median, p90] = SceneErrors(scene, estimated.cloud);
+  EXPECT_LT(median, 0.003);
+}
+
+TEST(Mapper, FramesThatDoNotOverlapAreReportedAsTrackingLoss) {
+  const Scene scene;
+  auto poses = Arc(6);
+  // frame 1 looks straight up from 5 m before the walls: every return is
+  // beyond max_range, nothing to register it or frame 2 to
+  Eigen::Isometry3d up = Eigen::Isometry3d::Identity();
+  up.translation() = Eigen::Vector3d(-3, -3, 1.4);
+  poses[1] = up;
+  const MapResult map = MapEstimated(SmallCamera(), poses, scene);
+  EXPECT_EQ(map.summary.tracking_lost, (std::vector<size_t>{1, 2}));
+  EXPECT_EQ(map.summary.frames, 6u);
+}
+
+TEST(Mapper, EstimatedPosesNeedTheColourImages) {
+  const models::CameraIntrinsics K = SmallCamera();
+  MappingOptions o;
+  o.poses = PoseSource::kEstimated;
+  Mapper mapper(K, o);
+  const Scene scene;
+  const auto arc = Arc(2);
+  try {
+    mapper.Add(scene.Render(K, arc[0]), arc[0], 0.0);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("need a colour image"),
+              std::string::npos)
+        << e.what();
+  }
+  o.icp = true;
+  try {
+    Mapper refused(K, o);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("poses: estimated"), std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(Mapper, RejectsBadOptionsAndMismatchedFrames) {

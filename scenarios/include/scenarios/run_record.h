@@ -198,7 +198,7 @@ struct ScanStageRecord {
 /// What mapping did (tem::MappingSummary and the options it ran with).
 struct MapStageRecord {
   int frames{0};
-  std::string poses;   // truth | odometry
+  std::string poses;   // truth | odometry | estimated
   std::string fusion;  // tsdf | voxel ("voxel" in records before it)
   bool icp{false};
   double leaf{0};  // m
@@ -210,6 +210,13 @@ struct MapStageRecord {
   double seconds_fusion{0};
   double seconds_icp{0};
   double seconds_outliers{0};
+  /// Estimated poses (tem::MappingSummary; 0 otherwise and in records
+  /// before them): frames where tracking was lost, loop closures kept and
+  /// tried, the seconds of registration and pose graph.
+  int tracking_lost{0};
+  int loops_kept{0};
+  int loops_tried{0};
+  double seconds_tracking{0};
   /// The estimated poses against the true ones, as tem::TrajectoryErrors
   /// defines them: the ATE after Horn's rigid alignment (TUM's
   /// evaluate_ate; records before it hold the unaligned error), the RPE

@@ -18,16 +18,21 @@ namespace climb::tem {
 enum class PoseSource {
   kTruth,     // the dataset's ground truth
   kOdometry,  // ground truth corrupted by a seeded drifting random walk
+  /// estimated from the colour and depth images: RGB-D odometry from the
+  /// drifting odometry's guess, registrations to the previous frames and
+  /// loop closures between keyframes, one pose graph optimised at Finish
+  kEstimated,
 };
 std::string ToString(PoseSource source);
-/// "truth" or "odometry"; throws std::invalid_argument otherwise.
+/// "truth", "odometry" or "estimated"; throws std::invalid_argument
+/// otherwise.
 PoseSource PoseSourceFromString(const std::string& name);
 
 /// How the frames are fused into one cloud.
 enum class Fusion {
   kVoxel,  // every back-projected point into a voxel grid (PCL VoxelGrid)
-  /// a truncated signed distance volume (Open3D's VoxelBlockGrid), whose
-  /// zero crossing is the cloud: noise averages out along each ray
+  /// a truncated signed distance volume (Open3D's ScalableTSDFVolume),
+  /// whose zero crossing is the cloud: noise averages out along each ray
   kTsdf,
 };
 std::string ToString(Fusion fusion);
@@ -60,6 +65,17 @@ struct MappingOptions {
   double icp_leaf{0.02};  // m, frames are downsampled for ICP
   /// TSDF: the signed distance is truncated at ± this (m)
   double tsdf_truncation{0.02};
+  /// Estimated poses: each frame is registered to this many previous
+  /// frames (1 = frame to frame only)
+  int odometry_window{2};
+  /// pixels whose depths differ by more than this (m) are not matched
+  double odometry_depth_diff{0.02};
+  /// every this-many-th frame is a keyframe; keyframes beyond the window
+  /// whose estimated views are within loop_distance (m, between the camera
+  /// centres) and loop_angle (rad) are registered as loop closures
+  int keyframe_interval{5};
+  double loop_distance{1.0};
+  double loop_angle{0.5};
 
   /// Throws std::invalid_argument naming the field, value and allowed range.
   void Validate() const;
@@ -78,9 +94,17 @@ struct MappingSummary {
   /// The estimate against the true poses (TUM's definitions).
   TrajectoryErrors trajectory;
   size_t icp_converged{0};  // frames whose ICP converged
+  /// Estimated poses: frames whose registration to the previous frame
+  /// failed or disagreed with the odometry by more than 5 cm or 0.05 rad;
+  /// their motion is the odometry's
+  std::vector<size_t> tracking_lost;
+  size_t registrations{0};  // pose-graph edges from registrations
+  size_t loops_tried{0};    // keyframe pairs registered as loop closures
+  size_t loops_kept{0};     // of them, kept by the pose graph
   double seconds_back_projection{0};
   double seconds_fusion{0};
   double seconds_icp{0};
+  double seconds_tracking{0};  // registrations and the pose graph
   double seconds_outliers{0};
 };
 
@@ -91,9 +115,11 @@ struct MapResult {
   std::optional<SurfaceDistances> surface;
 };
 
-/// Fuses depth frames into one world cloud: the frame's pose (true, or
-/// drifting odometry optionally corrected by ICP against the map so far),
-/// TSDF or voxel-grid fusion, statistical outlier removal.
+/// Fuses depth frames into one world cloud: the frame's pose (true,
+/// drifting odometry optionally corrected by ICP against the map so far, or
+/// estimated from the images), TSDF or voxel-grid fusion, statistical
+/// outlier removal. With estimated poses the frames are kept and fused at
+/// Finish, once the pose graph is optimised.
 class Mapper {
  public:
   /// Throws std::invalid_argument for bad options or intrinsics.
@@ -103,10 +129,13 @@ class Mapper {
   Mapper& operator=(const Mapper&) = delete;
 
   /// Adds one frame taken at `timestamp` (s) from `X_WO_true` (required for
-  /// every pose source: odometry is simulated from it). Throws
-  /// std::invalid_argument when the image size differs from the intrinsics.
+  /// every pose source: odometry is simulated from it, and the estimate is
+  /// compared with it). `rgb`, the colour image registered with the depth,
+  /// is required for estimated poses and ignored otherwise. Throws
+  /// std::invalid_argument when an image size differs from the intrinsics
+  /// or the colour image is missing.
   void Add(const models::DepthImage& depth, const Eigen::Isometry3d& X_WO_true,
-           double timestamp);
+           double timestamp, const models::RgbImage* rgb = nullptr);
   /// The fused, filtered cloud and the diagnostics. Call once.
   MapResult Finish();
 

@@ -35,7 +35,8 @@ tem::MapResult MapDataset(const sensors::Dataset& dataset,
   tem::Mapper mapper(dataset.K, options);
   const int total = static_cast<int>(dataset.frames.size());
   for (int i = 0; i < total; ++i) {
-    models::DepthImage depth = dataset.LoadDepth(i);
+    const models::DepthImage full = dataset.LoadDepth(i);
+    models::DepthImage depth = full;
     // robot self-filtering: the robot's own body is not truss (the
     // simulated Climbot knows where it is; the masks say which pixels)
     if (remove_robot && !dataset.frames[i].mask_file.empty())
@@ -43,7 +44,7 @@ tem::MapResult MapDataset(const sensors::Dataset& dataset,
     std::optional<models::RgbImage> rgb;
     if (estimated) rgb = dataset.LoadRgb(i);
     mapper.Add(depth, *dataset.frames[i].X_WO, dataset.frames[i].timestamp,
-               rgb ? &*rgb : nullptr);
+               rgb ? &*rgb : nullptr, &full);
     if (progress) progress(i + 1, total);
   }
   tem::MapResult map = mapper.Finish();

@@ -316,13 +316,16 @@ void Mapper::Impl::Track(const models::DepthImage& depth,
 
 void Mapper::Add(const models::DepthImage& depth,
                  const Eigen::Isometry3d& X_WO_true, double timestamp,
-                 const models::RgbImage* rgb) {
+                 const models::RgbImage* rgb,
+                 const models::DepthImage* registration) {
   Impl& s = *impl_;
   if (s.finished) throw std::logic_error("Mapper::Add after Finish");
-  if (depth.width != s.K.width || depth.height != s.K.height) {
-    throw std::invalid_argument(fmt::format(
-        "depth frame {} is {}x{} but the intrinsics are {}x{}",
-        s.summary.frames, depth.width, depth.height, s.K.width, s.K.height));
+  for (const models::DepthImage* d : {&depth, registration}) {
+    if (d && (d->width != s.K.width || d->height != s.K.height)) {
+      throw std::invalid_argument(fmt::format(
+          "depth frame {} is {}x{} but the intrinsics are {}x{}",
+          s.summary.frames, d->width, d->height, s.K.width, s.K.height));
+    }
   }
   const MappingOptions& o = s.options;
   if (o.poses == PoseSource::kEstimated &&
@@ -342,7 +345,7 @@ void Mapper::Add(const models::DepthImage& depth,
     X_WO = s.estimate.back() * s.DriftingStep(delta);
   }
   if (o.poses == PoseSource::kEstimated) {
-    s.Track(depth, *rgb, &X_WO);
+    s.Track(registration ? *registration : depth, *rgb, &X_WO);
     s.depths.push_back(depth);
   } else {
     s.Fuse(depth, &X_WO);

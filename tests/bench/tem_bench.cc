@@ -7,9 +7,11 @@
 // the cost of TEM relative to the initial modelling measured in the same
 // run. The second argument turns the MLS smoothing off (0), the baseline of
 // its cost. BM_Mapping fuses the scan's 30 frames (512x424) into a cloud,
-// by the voxel grid (fusion 0, the baseline) or the TSDF volume (1), with
-// the outlier removal of a run; its counters are the cloud's median and
-// p90 distance to the true member surfaces (mm).
+// by the voxel grid (fusion 0) or the TSDF volume (1), at the true poses
+// (poses 0) or at poses estimated from the images (1), with the outlier
+// removal of a run; the voxel grid at the true poses is the baseline. Its
+// counters are the cloud's median and p90 distance to the true member
+// surfaces (mm), the aligned ATE (mm) and the seconds of each stage.
 //
 //   build/tests/bench/tem_bench --benchmark_out=tem.json
 //   --benchmark_out_format=json
@@ -32,6 +34,8 @@ namespace {
 
 struct Frame {
   models::DepthImage depth;  // robot pixels removed
+  models::DepthImage full;   // with them, to register on
+  models::RgbImage rgb;
   Eigen::Isometry3d X_WO;
   double timestamp;
 };
@@ -53,21 +57,18 @@ struct Maps {
     scan.sensor = sc.sensor;
     scan.seed = sc.seed;
     scan.masks = true;
+    scan.rgb = true;
     K = sensors::Intrinsics(sc.sensor.camera);
     truth = sc.truss;
     mapping = sc.modelling.mapping;
     tem::Mapper mapper(K, mapping);
-    sensors::Scan(world, renderer, sc.truss, scan,
-                  [&](const sensors::ScanFrame& f) {
-                    models::DepthImage depth = f.depth;
-                    for (size_t p = 0; p < depth.depth.size(); ++p) {
-                      if (f.mask->label[p] >= sensors::kLabelRobotBase &&
-                          f.mask->label[p] < sensors::kLabelRobotBase + 10000)
-                        depth.depth[p] = 0;
-                    }
-                    mapper.Add(depth, f.X_WO, f.timestamp);
-                    frames.push_back({depth, f.X_WO, f.timestamp});
-                  });
+    sensors::Scan(
+        world, renderer, sc.truss, scan, [&](const sensors::ScanFrame& f) {
+          models::DepthImage depth = f.depth;
+          sensors::DropRobotPixels(*f.mask, &depth);
+          mapper.Add(depth, f.X_WO, f.timestamp);
+          frames.push_back({depth, f.depth, *f.rgb, f.X_WO, f.timestamp});
+        });
     tem::MapResult map = mapper.Finish();
     full = std::move(map.cloud);
     Eigen::Vector3d lo = sc.truss.members[0].a, hi = lo;
@@ -137,10 +138,13 @@ void BM_Mapping(benchmark::State& state) {
   tem::MappingOptions options = maps.mapping;
   options.fusion =
       state.range(0) == 0 ? tem::Fusion::kVoxel : tem::Fusion::kTsdf;
+  options.poses = state.range(1) == 0 ? tem::PoseSource::kTruth
+                                      : tem::PoseSource::kEstimated;
   tem::MapResult map;
   for (auto _ : state) {
     tem::Mapper mapper(maps.K, options);
-    for (const Frame& f : maps.frames) mapper.Add(f.depth, f.X_WO, f.timestamp);
+    for (const Frame& f : maps.frames)
+      mapper.Add(f.depth, f.X_WO, f.timestamp, &f.rgb, &f.full);
     map = mapper.Finish();
     benchmark::DoNotOptimize(map.cloud.points.data());
   }
@@ -149,13 +153,17 @@ void BM_Mapping(benchmark::State& state) {
   state.counters["points"] = static_cast<double>(map.cloud.size());
   state.counters["fusion_s"] = map.summary.seconds_fusion;
   state.counters["outliers_s"] = map.summary.seconds_outliers;
+  state.counters["tracking_s"] = map.summary.seconds_tracking;
+  state.counters["ate_mm"] = map.summary.trajectory.ate_rmse * 1e3;
   state.counters["truss_median_mm"] = d.truss_median.value_or(-1) * 1e3;
   state.counters["truss_p90_mm"] = d.truss_p90.value_or(-1) * 1e3;
 }
 BENCHMARK(BM_Mapping)
-    ->Arg(0)
-    ->Arg(1)
-    ->ArgName("fusion")  // 0: voxel grid (the baseline), 1: TSDF
+    ->Args({0, 0})  // the baseline
+    ->Args({1, 0})
+    ->Args({0, 1})
+    ->ArgNames({"fusion", "poses"})  // fusion 0: voxel, 1: TSDF; poses 0:
+                                     // truth, 1: estimated
     ->Unit(benchmark::kSecond)
     ->Iterations(2);
 

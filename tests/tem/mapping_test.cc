@@ -238,14 +238,15 @@ TEST(Mapper, OdometryDriftsDeterministicallyAndIcpCorrectsIt) {
   EXPECT_GE(corrected.summary.icp_converged, 6u);
 }
 
-// the scene seen by `K` from `poses`, mapped with poses estimated from
-// odometry drifting by 5 cm per metre
-MapResult MapEstimated(const models::CameraIntrinsics& K,
+// the scene seen by `K` from `poses`, mapped with poses from `source`
+// (odometry drifting by 5 cm per metre, or estimated from it)
+MapResult MapWithDrift(const models::CameraIntrinsics& K,
                        const std::vector<Eigen::Isometry3d>& poses,
-                       const Scene& scene) {
+                       const Scene& scene,
+                       PoseSource source = PoseSource::kEstimated) {
   MappingOptions o;
   o.leaf = 0.01;
-  o.poses = PoseSource::kEstimated;
+  o.poses = source;
   o.drift.translation_per_metre = 0.05;
   o.drift.rotation_per_metre = 0.02;
   Mapper mapper(K, o);
@@ -262,17 +263,10 @@ TEST(Mapper, EstimatedPosesRecoverTheTrajectoryTheOdometryLost) {
   // 256 px over 60°: 9 mm pixels at the arc's 2.2 m
   const models::CameraIntrinsics K =
       models::CameraIntrinsics::FromFovy(256, 212, 1.0472);
-  const MapResult estimated = MapEstimated(K, arc, scene);
+  const MapResult estimated = MapWithDrift(K, arc, scene);
   // the same drift (same seed) without the images
-  MappingOptions o;
-  o.leaf = 0.01;
-  o.poses = PoseSource::kOdometry;
-  o.drift.translation_per_metre = 0.05;
-  o.drift.rotation_per_metre = 0.02;
-  Mapper odometry(K, o);
-  for (size_t i = 0; i < arc.size(); ++i)
-    odometry.Add(scene.Render(K, arc[i]), arc[i], i / 30.0);
-  const double drift_ate = odometry.Finish().summary.trajectory.ate_rmse;
+  const double drift_ate = MapWithDrift(K, arc, scene, PoseSource::kOdometry)
+                               .summary.trajectory.ate_rmse;
   const MappingSummary& s = estimated.summary;
   EXPECT_TRUE(s.tracking_lost.empty());
   // 7 steps to the previous frame, 6 to the one before
@@ -296,9 +290,30 @@ TEST(Mapper, FramesThatDoNotOverlapAreReportedAsTrackingLoss) {
   Eigen::Isometry3d up = Eigen::Isometry3d::Identity();
   up.translation() = Eigen::Vector3d(-3, -3, 1.4);
   poses[1] = up;
-  const MapResult map = MapEstimated(SmallCamera(), poses, scene);
+  const MapResult map = MapWithDrift(SmallCamera(), poses, scene);
   EXPECT_EQ(map.summary.tracking_lost, (std::vector<size_t>{1, 2}));
   EXPECT_EQ(map.summary.frames, 6u);
+}
+
+TEST(Mapper, EstimatedPosesRegisterOnTheDepthGivenForRegistration) {
+  // the fused depth has no pixel (all left out, as the robot's are); the
+  // registration depth has them all: the frames register, the map is empty
+  const models::CameraIntrinsics K = SmallCamera();
+  const Scene scene;
+  MappingOptions o;
+  o.poses = PoseSource::kEstimated;
+  Mapper mapper(K, o);
+  const auto arc = Arc(3);
+  const models::DepthImage none(K.width, K.height);
+  for (size_t i = 0; i < arc.size(); ++i) {
+    const models::RgbImage rgb = scene.RenderRgb(K, arc[i]);
+    const models::DepthImage full = scene.Render(K, arc[i]);
+    mapper.Add(none, arc[i], i / 30.0, &rgb, &full);
+  }
+  const MapResult map = mapper.Finish();
+  EXPECT_TRUE(map.summary.tracking_lost.empty());
+  EXPECT_EQ(map.summary.registrations, 3u);  // 2 steps, 1 to the frame before
+  EXPECT_TRUE(map.cloud.empty());
 }
 
 TEST(Mapper, EstimatedPosesNeedTheColourImages) {

@@ -131,11 +131,16 @@ class Mapper {
   /// Adds one frame taken at `timestamp` (s) from `X_WO_true` (required for
   /// every pose source: odometry is simulated from it, and the estimate is
   /// compared with it). `rgb`, the colour image registered with the depth,
-  /// is required for estimated poses and ignored otherwise. Throws
+  /// is required for estimated poses and ignored otherwise. `registration`,
+  /// when given, is the frame's depth with the pixels `depth` leaves out of
+  /// the map still in (the robot's: it holds still while it scans, so its
+  /// pixels are static scene to register on, though not truss; holes cut
+  /// in the depth alone give the photometric term false edges). Throws
   /// std::invalid_argument when an image size differs from the intrinsics
   /// or the colour image is missing.
   void Add(const models::DepthImage& depth, const Eigen::Isometry3d& X_WO_true,
-           double timestamp, const models::RgbImage* rgb = nullptr);
+           double timestamp, const models::RgbImage* rgb = nullptr,
+           const models::DepthImage* registration = nullptr);
   /// The fused, filtered cloud and the diagnostics. Call once.
   MapResult Finish();
 

@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -17,12 +18,24 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// the folder of this test binary's files, removed when its tests end
+fs::path Root() {
+  static const fs::path root = fs::temp_directory_path() /
+                               ("climb_cloud_io_" + std::to_string(::getpid()));
+  return root;
+}
+
+class RemoveRoot : public ::testing::Environment {
+ public:
+  void TearDown() override { fs::remove_all(Root()); }
+};
+[[maybe_unused]] ::testing::Environment* const kRemoveRoot =
+    ::testing::AddGlobalTestEnvironment(new RemoveRoot);
+
+// a fresh folder for the current test
 fs::path TempDir() {
   const fs::path d =
-      fs::temp_directory_path() /
-      ("climb_cloud_io_" +
-       std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
-       ::testing::UnitTest::GetInstance()->current_test_info()->name());
+      Root() / ::testing::UnitTest::GetInstance()->current_test_info()->name();
   fs::remove_all(d);
   fs::create_directories(d);
   return d;

@@ -55,6 +55,30 @@ find_package(PNG REQUIRED)
 # OMPL: lowercase package, variables only (platform-notes)
 find_package(ompl REQUIRED)
 
+# the Python module climbsim (scenarios/python), when pybind11 and the
+# Python headers are found; not in the sanitizer tree, whose libraries
+# would need an instrumented interpreter. Debian's python3 is the one
+# python3-numpy and python3-pytest serve (a PATH may put another first).
+option(CLIMB_PYTHON "Build the Python module climbsim (pybind11)" ON)
+set(CLIMB_BUILD_PYTHON OFF)
+if(CLIMB_PYTHON AND NOT CLIMB_SANITIZE)
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 COMPONENTS Interpreter Development.Module)
+  if(Python3_FOUND)
+    find_package(pybind11 2.6 CONFIG QUIET)
+  endif()
+  if(Python3_FOUND AND pybind11_FOUND)
+    set(CLIMB_BUILD_PYTHON ON)
+    # the static module libraries are linked into the module
+    set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  else()
+    message(STATUS "climbsim: pybind11 or the Python 3 headers not found: "
+      "the Python module is not built (Debian: pybind11-dev python3-dev)")
+  endif()
+endif()
+
 enable_testing()
 find_package(GTest REQUIRED)
 include(GoogleTest)

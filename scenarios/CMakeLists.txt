@@ -21,7 +21,8 @@ target_include_directories(climb_scenarios PUBLIC include PRIVATE src)
 target_link_libraries(climb_scenarios
   PUBLIC climb_models climb_sim climb_sensors climb_tem climb_planner nlohmann_json::nlohmann_json
   PRIVATE yaml-cpp fmt::fmt)
-target_compile_definitions(climb_scenarios PRIVATE CLIMBSIM_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(climb_scenarios PRIVATE CLIMBSIM_VERSION="${PROJECT_VERSION}"
+  CLIMB_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 
 # the climbsim CLI: one file per subcommand (cli/command.h)
 add_executable(climbsim
@@ -41,3 +42,8 @@ target_include_directories(climbsim PRIVATE cli ${CLI11_INCLUDE_DIR})
 target_link_libraries(climbsim PRIVATE climb_scenarios spdlog::spdlog fmt::fmt)
 target_compile_definitions(climbsim PRIVATE CLIMBSIM_VERSION="${PROJECT_VERSION}"
   CLIMB_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+
+# the Python module (scenarios/python)
+if(CLIMB_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()

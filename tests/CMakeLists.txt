@@ -76,3 +76,24 @@ add_test(NAME cli.faults
 set_tests_properties(cli.end_to_end PROPERTIES COST 1000)
 set_tests_properties(cli.plan PROPERTIES COST 500)
 set_tests_properties(cli.faults PROPERTIES COST 400)
+
+# the Python module's tests (pytest), one ctest per file so that they run
+# side by side; in the Release tree, where the module is built
+if(CLIMB_BUILD_PYTHON)
+  foreach(file scenario dataset model loop example)
+    add_test(NAME python.${file}
+      COMMAND bash ${PROJECT_SOURCE_DIR}/tests/python/run_pytest.sh
+        ${Python3_EXECUTABLE} $<TARGET_FILE_DIR:climbsim_python>
+        $<TARGET_FILE:climbsim> test_${file}.py)
+  endforeach()
+  set_tests_properties(python.loop PROPERTIES COST 300)
+  # pytest's exit code 5 (nothing collected) fails run_pytest.sh: checked on
+  # an empty test file
+  add_test(NAME python.nothing_collected_fails
+    COMMAND sh -c "d=$(mktemp -d) && touch \"$d/test_nothing.py\" && bash '${PROJECT_SOURCE_DIR}/tests/python/run_pytest.sh' '${Python3_EXECUTABLE}' . true \"$d/test_nothing.py\" 2> \"$d/err\"; rc=$?; grep -q 'collected no tests' \"$d/err\"; found=$?; rm -rf \"$d\"; [ $rc -eq 1 ] && [ $found -eq 0 ]")
+elseif(NOT CLIMB_SANITIZE)
+  # ./climb installs pybind11-dev and python3-dev: a tree without the
+  # module must not pass as if its tests had run
+  add_test(NAME python.module_not_built
+    COMMAND sh -c "echo 'the Python module was not built: pybind11 (pybind11-dev) or the Python 3 headers (python3-dev) were not found when this tree was configured' >&2; exit 1")
+endif()

@@ -18,10 +18,6 @@
 #include "sim/world.h"
 #include "tem/point_cloud.h"
 
-#ifndef CLIMB_SCENARIO_DIR
-#define CLIMB_SCENARIO_DIR "scenarios"
-#endif
-
 namespace climb::cli {
 
 namespace fs = std::filesystem;
@@ -55,28 +51,9 @@ bool IsBadInput(const std::exception& e) {
          dynamic_cast<const tem::CloudError*>(&e);
 }
 
-std::string ResolveScenario(const std::string& arg) {
-  // a file first, then a shipped name (even when a folder has that name,
-  // e.g. the output folder of an earlier `--out exp2`)
-  if (fs::is_regular_file(arg)) return arg;
-  const fs::path shipped = fs::path(CLIMB_SCENARIO_DIR) / (arg + ".yaml");
-  if (arg.find('/') == std::string::npos && fs::exists(shipped))
-    return shipped.string();
-  if (fs::is_directory(arg)) {
-    throw UsageError(fmt::format(
-        "scenario '{}' is a folder, not a scenario file: give a path to a "
-        ".yaml file or the name of a shipped scenario in {}",
-        arg, CLIMB_SCENARIO_DIR));
-  }
-  throw UsageError(fmt::format(
-      "scenario '{}' not found: give a path to a .yaml file or the name of a "
-      "shipped scenario in {}",
-      arg, CLIMB_SCENARIO_DIR));
-}
-
 scenarios::Scenario Load(const std::string& arg,
                          std::optional<std::uint64_t> seed) {
-  return scenarios::LoadScenario(ResolveScenario(arg), seed);
+  return scenarios::LoadScenario(scenarios::ResolveScenario(arg), seed);
 }
 
 tem::PointCloud ReadCloudAndWarn(const std::string& path,
@@ -98,21 +75,6 @@ CLI::Validator IntegerIn(long long lo, long long hi, const std::string& what) {
         return fmt::format("'{}' is not allowed; expected {}", text, what);
       },
       what);
-}
-
-void LimitFrames(int frames, sensors::SensorTrajectory* t) {
-  if (frames < 0) return;
-  if (frames < 1 || frames > 100000)
-    throw UsageError(fmt::format("--frames {}: expected 1..100000", frames));
-  if (t->type == "poses") {
-    if (frames > static_cast<int>(t->poses.size())) {
-      throw UsageError(
-          fmt::format("--frames {}: the scenario lists only {} poses", frames,
-                      t->poses.size()));
-    }
-    t->poses.resize(frames);
-  }
-  t->frames = frames;
 }
 
 void CatchInterrupts() {

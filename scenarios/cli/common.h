@@ -28,10 +28,12 @@ using scenarios::UsageError;
 /// Errors a user causes with their input (files, options, scenes).
 bool IsBadInput(const std::exception& e);
 
-/// A scenario argument is a path to a file, or the name of a shipped
-/// scenario ("exp1"). Throws UsageError when it is neither.
-std::string ResolveScenario(const std::string& arg);
-/// `seed` replaces the scenario's seed (see scenarios::LoadScenario).
+// shared with the library (scenarios/scenario.h)
+using scenarios::LimitFrames;
+using scenarios::ResolveScenario;
+
+/// A scenario argument (ResolveScenario) loaded; `seed` replaces the scenario's
+/// seed (see scenarios::LoadScenario).
 scenarios::Scenario Load(const std::string& arg,
                          std::optional<std::uint64_t> seed = std::nullopt);
 
@@ -44,10 +46,6 @@ tem::PointCloud ReadCloudAndWarn(const std::string& path,
 /// A CLI11 validator for an integer option in [lo, hi], with a plain
 /// message ("'x' is not allowed; expected <what>").
 CLI::Validator IntegerIn(long long lo, long long hi, const std::string& what);
-
-/// --frames N: the first N frames of the trajectory (N < 0: all). Throws
-/// UsageError for N out of range or beyond a pose list.
-void LimitFrames(int frames, sensors::SensorTrajectory* trajectory);
 
 /// Thrown by CheckInterrupted after SIGINT or SIGTERM; main() reports it
 /// and exits with 128 + signal (unwinding removes staging folders).

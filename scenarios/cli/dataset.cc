@@ -81,14 +81,12 @@ int RunDataset(const DatasetArgs& args) {
       args.seed >= 0
           ? Load(args.scenario, static_cast<std::uint64_t>(args.seed))
           : Load(args.scenario);
-  sensors::ScanOptions scan;
-  scan.sensor = sc.sensor;
-  scan.seed = sc.seed;
-  scan.rgb = args.rgb;
-  scan.masks = args.masks;
-  if (args.noise == "none") scan.sensor.noise.enabled = false;
-  if (args.noise == "kinect2") scan.sensor.noise.enabled = true;
-  LimitFrames(args.frames, &scan.sensor.trajectory);
+  scenarios::DatasetRequest request;
+  request.frames = args.frames;
+  request.rgb = args.rgb;
+  request.masks = args.masks;
+  request.noise = args.noise;
+  const sensors::ScanOptions scan = scenarios::DatasetScanOptions(sc, request);
   scenarios::StagedOutputDir out(args.out);
   Progress progress("dataset:");
   const scenarios::ScanOutcome result = scenarios::ScanToDataset(

@@ -181,13 +181,7 @@ void WarnOfTrackingLoss(const MapArgs& a, const tem::MappingSummary& s) {
 int RunMap(const MapArgs& a) {
   CheckOutput(a);
   const tem::MappingOptions o = Options(a);
-  if (!fs::is_directory(a.dataset)) {
-    throw UsageError(fmt::format("dataset '{}' is not a folder", a.dataset));
-  }
-  const sensors::Dataset dataset = sensors::ReadDataset(a.dataset);
-  if (dataset.frames.empty()) {
-    throw UsageError(fmt::format("{}: depth.txt lists no frames", a.dataset));
-  }
+  const sensors::Dataset dataset = scenarios::ReadMappableDataset(a.dataset);
   WarnOfTheRobot(a, dataset);
   const auto t0 = std::chrono::steady_clock::now();
   Progress progress("map:");

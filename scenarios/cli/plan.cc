@@ -89,20 +89,10 @@ int RunPlan(const PlanArgs& args) {
   scenarios::StagedOutputDir out(args.out);
 
   planner::PlannerOptions options;
-  options.seed = sc.seed;
   options.time_limit = args.time_limit;
   options.max_validity_checks = args.max_checks;
-  planner::PlanResult result;
-  if (!truss.FindMember(sc.start.member)) {
-    // a modelled truss may lack the start member: a result, not bad input
-    result.reason = fmt::format(
-        "no plan: the start member '{}' is not in the truss model{}",
-        sc.start.member, args.members.empty() ? "" : " " + args.members);
-    result.statistics.seed = sc.seed;
-  } else {
-    result = planner::PlanClimb(truss, sc.start, sc.goal.point,
-                                sc.goal.tolerance, {}, options);
-  }
+  const planner::PlanResult result =
+      scenarios::PlanOnTruss(sc, truss, options, args.members);
   out.WriteFile("plan.json",
                 scenarios::PlanFileJson(
                     result, sc, args.members.empty() ? "truth" : args.members));

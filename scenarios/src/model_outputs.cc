@@ -162,12 +162,6 @@ json EvaluationJson(const tem::Evaluation& ev) {
   return j;
 }
 
-std::string MembersJson(const std::vector<models::Member>& members) {
-  models::Truss t;
-  t.members = members;
-  return models::TrussToJson(t);
-}
-
 // ------------------------------------------------------------ figures --
 
 // One figure: a metric per true member, initial vs. TEM (and the truth).
@@ -435,24 +429,44 @@ void AddTemReport(const Modelled& m, json* report) {
   }
 }
 
+// the model's report.json: parameters, points, what TEM did, timings and
+// the evaluation when there is one, figures (written by the caller) aside
+json ReportWithoutFigures(const Modelled& m, const ModellingConfig& config,
+                          const CloudInfo& cloud) {
+  json report = ModelReport(m, config, cloud);
+  AddTemReport(m, &report);
+  report["figures"] = json::array();
+  if (m.initial_eval && m.tem_eval) {
+    report["evaluation"] = {{"initial", EvaluationJson(*m.initial_eval)},
+                            {"tem", EvaluationJson(*m.tem_eval)}};
+  } else {
+    report["evaluation"] = nullptr;
+    report["evaluation_skipped"] = "no ground truth (--truth truss.json)";
+  }
+  return report;
+}
+
 }  // namespace
+
+std::string MembersJson(const std::vector<models::Member>& members) {
+  models::Truss t;
+  t.members = members;
+  return models::TrussToJson(t);
+}
+
+std::string ModelReportJson(const Modelled& m, const ModellingConfig& config,
+                            const CloudInfo& cloud) {
+  return ReportWithoutFigures(m, config, cloud).dump(2) + "\n";
+}
 
 void WriteModelOutputs(const fs::path& dir, const Modelled& m,
                        const ModellingConfig& config, const CloudInfo& cloud) {
   models::WriteFileAtomically(dir / "initial.json",
                               MembersJson(m.initial.members));
   models::WriteFileAtomically(dir / "members.json", MembersJson(m.tem.members));
-  json report = ModelReport(m, config, cloud);
-  AddTemReport(m, &report);
-  if (m.initial_eval && m.tem_eval) {
-    report["evaluation"] = {{"initial", EvaluationJson(*m.initial_eval)},
-                            {"tem", EvaluationJson(*m.tem_eval)}};
+  json report = ReportWithoutFigures(m, config, cloud);
+  if (m.initial_eval && m.tem_eval)
     report["figures"] = WriteFigures(dir, *m.initial_eval, *m.tem_eval);
-  } else {
-    report["evaluation"] = nullptr;
-    report["figures"] = json::array();
-    report["evaluation_skipped"] = "no ground truth (--truth truss.json)";
-  }
   models::WriteFileAtomically(dir / "report.json", report.dump(2) + "\n");
 }
 

@@ -11,6 +11,18 @@ namespace climb::scenarios {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
+sensors::Dataset ReadMappableDataset(const std::filesystem::path& dir) {
+  if (!std::filesystem::is_directory(dir)) {
+    throw UsageError(fmt::format("dataset '{}' is not a folder", dir.string()));
+  }
+  sensors::Dataset dataset = sensors::ReadDataset(dir);
+  if (dataset.frames.empty()) {
+    throw UsageError(
+        fmt::format("{}: depth.txt lists no frames", dir.string()));
+  }
+  return dataset;
+}
+
 tem::MapResult MapDataset(const sensors::Dataset& dataset,
                           const tem::MappingOptions& options, bool remove_robot,
                           const ProgressFn& progress) {

@@ -85,12 +85,8 @@ void Scan(const Scenario& sc, const fs::path& dir, RunObserver& observer,
       [&](int done, int total) { observer.OnProgress("scan", done, total); });
   const double seconds = laps.Lap();
   record->timings.scan = seconds;
-  ScanStageRecord& r = record->stages.scan.emplace();
-  r.dataset = "scan";
-  r.frames = scan.summary.frames;
-  r.frames_seeing_truss = scan.summary.frames_seeing_truss;
-  r.bytes = scan.bytes;
-  r.warnings = scan.summary.warnings;
+  const ScanStageRecord& r =
+      record->stages.scan.emplace(ScanRecordOf(scan, "scan"));
   observer.OnStageEnd("scan", seconds,
                       fmt::format("  scan     {} frames in {:.2f} s ({} see "
                                   "the truss)\n",
@@ -561,6 +557,23 @@ RunRecord RunScenario(const Scenario& sc, const RunOptions& options,
   ReportClimb(climb, obs);
   record.timings.total = laps.Total();
   return record;
+}
+
+planner::PlanResult PlanOnTruss(const Scenario& sc, const models::Truss& truss,
+                                planner::PlannerOptions options,
+                                const std::string& truss_name) {
+  options.seed = sc.seed;
+  options.Validate();
+  if (!truss.FindMember(sc.start.member)) {
+    planner::PlanResult result;
+    result.reason = fmt::format(
+        "no plan: the start member '{}' is not in the truss model{}",
+        sc.start.member, truss_name.empty() ? "" : " " + truss_name);
+    result.statistics.seed = sc.seed;
+    return result;
+  }
+  return planner::PlanClimb(truss, sc.start, sc.goal.point, sc.goal.tolerance,
+                            {}, options);
 }
 
 std::string PlanFileJson(const planner::PlanResult& result, const Scenario& sc,

@@ -516,6 +516,10 @@ std::string RunRecordToJson(const RunRecord& record) {
   return RecordJson(record).dump(2) + "\n";
 }
 
+std::string StageRecordsToJson(const StageRecords& stages) {
+  return StagesJson(stages).dump(2) + "\n";
+}
+
 RunRecord ParseRunRecord(const std::string& text, const std::string& source) {
   json j;
   try {

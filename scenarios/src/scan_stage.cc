@@ -87,12 +87,33 @@ std::map<std::string, std::string> Versions() {
   return {{"climbsim", CLIMBSIM_VERSION}, {"mujoco", sim::MujocoVersion()}};
 }
 
-ScanOutcome ScanToDataset(const Scenario& sc, const sensors::ScanOptions& scan,
-                          const fs::path& dir, const ProgressFn& progress) {
+sensors::ScanOptions DatasetScanOptions(const Scenario& sc,
+                                        const DatasetRequest& request) {
+  sensors::ScanOptions scan;
+  scan.sensor = sc.sensor;
+  scan.seed = sc.seed;
+  scan.rgb = request.rgb;
+  scan.masks = request.masks;
+  if (request.noise == "none") {
+    scan.sensor.noise.enabled = false;
+  } else if (request.noise == "kinect2") {
+    scan.sensor.noise.enabled = true;
+  } else if (!request.noise.empty()) {
+    throw UsageError(fmt::format(
+        "noise '{}': expected none, kinect2 or the scenario's (empty)",
+        request.noise));
+  }
+  LimitFrames(request.frames, &scan.sensor.trajectory, request.frames_option);
+  return scan;
+}
+
+ScanOutcome ScanScenario(
+    const Scenario& sc, const sensors::ScanOptions& scan,
+    const std::function<void(const sensors::ScanFrame&)>& sink,
+    const ProgressFn& progress) {
   sensors::ValidateCamera(scan.sensor.camera);
   sensors::ValidateNoise(scan.sensor.noise);
   const models::CameraIntrinsics K = sensors::Intrinsics(scan.sensor.camera);
-
   // the true scene, with an off-screen buffer large enough for the camera
   sim::SceneOptions scene_options;
   scene_options.offscreen_width =
@@ -102,20 +123,41 @@ ScanOutcome ScanToDataset(const Scenario& sc, const sensors::ScanOptions& scan,
   sim::World world(sim::BuildScene(sc.truss, sc.start, scene_options),
                    sc.source);
   sensors::Renderer renderer(world);
+  const sensors::ScanSummary summary =
+      sensors::Scan(world, renderer, sc.truss, scan, sink, progress);
+  return {summary, 0, K, renderer.gl_renderer()};
+}
 
+ScanStageRecord ScanRecordOf(const ScanOutcome& scan,
+                             const std::string& dataset) {
+  ScanStageRecord r;
+  r.dataset = dataset;
+  r.frames = scan.summary.frames;
+  r.frames_seeing_truss = scan.summary.frames_seeing_truss;
+  r.bytes = scan.bytes;
+  r.warnings = scan.summary.warnings;
+  return r;
+}
+
+ScanOutcome ScanToDataset(const Scenario& sc, const sensors::ScanOptions& scan,
+                          const fs::path& dir, const ProgressFn& progress) {
+  // the camera's own message, before the writer checks the intrinsics
+  sensors::ValidateCamera(scan.sensor.camera);
+  const models::CameraIntrinsics K = sensors::Intrinsics(scan.sensor.camera);
   sensors::DatasetWriter writer(dir, K);
   sensors::NoiseSummary noise_total;
-  const sensors::ScanSummary summary = sensors::Scan(
-      world, renderer, sc.truss, scan,
+  ScanOutcome outcome = ScanScenario(
+      sc, scan,
       [&](const sensors::ScanFrame& f) {
         writer.Add(f.timestamp, f.X_WO, f.depth, f.rgb ? &*f.rgb : nullptr,
                    f.mask ? &*f.mask : nullptr);
         Accumulate(f.noise, &noise_total);
       },
       progress);
-  writer.Finish(sc.truss, MetaJson(sc, scan, summary, noise_total, K,
-                                   renderer.gl_renderer()));
-  return {summary, writer.bytes_written(), K};
+  writer.Finish(sc.truss, MetaJson(sc, scan, outcome.summary, noise_total, K,
+                                   outcome.gl_renderer));
+  outcome.bytes = writer.bytes_written();
+  return outcome;
 }
 
 }  // namespace climb::scenarios

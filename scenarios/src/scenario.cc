@@ -24,6 +24,10 @@
 #include "sensors/noise.h"
 #include "sensors/scan.h"
 
+#ifndef CLIMB_SCENARIO_DIR
+#define CLIMB_SCENARIO_DIR "scenarios"
+#endif
+
 namespace climb::scenarios {
 namespace {
 
@@ -1300,6 +1304,43 @@ ModellingConfig ParseModellingConfig(const std::string& yaml,
 
 ModellingConfig LoadModellingConfig(const std::string& path) {
   return ParseModellingConfig(ReadText(path, "modelling config"), path);
+}
+
+std::string ShippedScenarioDir() { return CLIMB_SCENARIO_DIR; }
+
+std::string ResolveScenario(const std::string& arg) {
+  namespace fs = std::filesystem;
+  // a file first, then a shipped name (even when a folder has that name,
+  // e.g. the output folder of an earlier `--out exp2`)
+  if (fs::is_regular_file(arg)) return arg;
+  const fs::path shipped = fs::path(CLIMB_SCENARIO_DIR) / (arg + ".yaml");
+  if (arg.find('/') == std::string::npos && fs::exists(shipped))
+    return shipped.string();
+  if (fs::is_directory(arg)) {
+    throw UsageError(fmt::format(
+        "scenario '{}' is a folder, not a scenario file: give a path to a "
+        ".yaml file or the name of a shipped scenario in {}",
+        arg, CLIMB_SCENARIO_DIR));
+  }
+  throw UsageError(fmt::format(
+      "scenario '{}' not found: give a path to a .yaml file or the name of a "
+      "shipped scenario in {}",
+      arg, CLIMB_SCENARIO_DIR));
+}
+
+void LimitFrames(int frames, sensors::SensorTrajectory* t,
+                 const std::string& option) {
+  if (frames < 0) return;
+  if (frames < 1 || frames > 100000)
+    throw UsageError(fmt::format("{} {}: expected 1..100000", option, frames));
+  if (t->type == "poses") {
+    if (frames > static_cast<int>(t->poses.size())) {
+      throw UsageError(fmt::format("{} {}: the scenario lists only {} poses",
+                                   option, frames, t->poses.size()));
+    }
+    t->poses.resize(frames);
+  }
+  t->frames = frames;
 }
 
 }  // namespace climb::scenarios

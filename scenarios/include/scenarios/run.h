@@ -88,6 +88,17 @@ class RunObserver {
 RunRecord RunScenario(const Scenario& scenario, const RunOptions& options,
                       RunObserver* observer = nullptr);
 
+/// Plans a climb from the scenario's start to its goal on `truss`, with
+/// `options` seeded by the scenario's seed. A truss without the start
+/// member gives no plan and says so in the reason (a modelled truss may
+/// lack it: a result, not bad input); `truss_name` names the truss there
+/// ("" for the scenario's own). Throws std::invalid_argument for bad
+/// options.
+planner::PlanResult PlanOnTruss(const Scenario& scenario,
+                                const models::Truss& truss,
+                                planner::PlannerOptions options,
+                                const std::string& truss_name);
+
 /// plan.json: the plan (planner::PlanToJson) with the scenario, its goal,
 /// the model it was planned on ("truth", "initial", "tem" or a file), the
 /// versions and, when the start was matched onto a model, that match.

@@ -314,6 +314,10 @@ class RunRecordError : public std::runtime_error {
 /// sorted, so equal records give equal bytes.
 std::string RunRecordToJson(const RunRecord& record);
 
+/// The stages' records as a record's "stages" object holds them (a stage
+/// that did not run is absent).
+std::string StageRecordsToJson(const StageRecords& stages);
+
 /// Parses a record written by RunRecordToJson. Throws RunRecordError naming
 /// `source` for text that is not JSON, a record of another schema version
 /// (or none: records from before versioning) and a missing or mistyped

@@ -122,4 +122,18 @@ Scenario LoadScenario(const std::string& path,
 Scenario ParseScenario(const std::string& yaml, const std::string& source,
                        std::optional<std::uint64_t> seed = std::nullopt);
 
+/// The folder of the shipped scenarios (exp1.yaml, ...).
+std::string ShippedScenarioDir();
+
+/// A scenario argument is a path to a file, or the name of a shipped
+/// scenario ("exp1"). Returns the file's path; throws UsageError when it is
+/// neither (naming a folder as such).
+std::string ResolveScenario(const std::string& arg);
+
+/// Keeps the first `frames` frames of the trajectory (frames < 0: all).
+/// Throws UsageError naming `option` (e.g. "--frames") for a count out of
+/// 1..100000 or beyond a pose list.
+void LimitFrames(int frames, sensors::SensorTrajectory* trajectory,
+                 const std::string& option = "--frames");
+
 }  // namespace climb::scenarios

@@ -36,7 +36,35 @@ struct ScanOutcome {
   sensors::ScanSummary summary;
   std::uint64_t bytes{0};  // written
   models::CameraIntrinsics K;
+  std::string gl_renderer;  // the OpenGL renderer that drew the frames
 };
+
+/// What a dataset scan takes besides the scenario: the `dataset`
+/// subcommand's options.
+struct DatasetRequest {
+  int frames{-1};  // the first N frames of the trajectory; < 0: all
+  bool rgb{false};
+  bool masks{true};
+  /// "none" (exact depth), "kinect2", or "" for the scenario's noise
+  std::string noise;
+  /// how the caller names `frames` in an error ("--frames")
+  std::string frames_option{"--frames"};
+};
+
+/// The scan options of a dataset of `scenario`: its sensor and seed with
+/// the request's frames, images and noise. Throws UsageError for a frame
+/// count LimitFrames refuses or an unknown noise name.
+sensors::ScanOptions DatasetScanOptions(const Scenario& scenario,
+                                        const DatasetRequest& request);
+
+/// Renders the scenario's sensor trajectory in its true scene (the robot at
+/// its start) and hands every frame to `sink` (sensors::Scan: on a worker
+/// thread, in frame order). The outcome's bytes are 0. Throws
+/// std::invalid_argument for a bad camera or noise model.
+ScanOutcome ScanScenario(
+    const Scenario& scenario, const sensors::ScanOptions& options,
+    const std::function<void(const sensors::ScanFrame&)>& sink,
+    const ProgressFn& progress);
 
 /// Renders the scenario's sensor trajectory in its true scene (the robot at
 /// its start) and writes it into `dir` as a TUM RGB-D dataset with its
@@ -46,6 +74,15 @@ ScanOutcome ScanToDataset(const Scenario& scenario,
                           const sensors::ScanOptions& options,
                           const std::filesystem::path& dir,
                           const ProgressFn& progress);
+
+/// The record of a dataset scan written into the folder `dataset`.
+ScanStageRecord ScanRecordOf(const ScanOutcome& scan,
+                             const std::string& dataset);
+
+/// Reads a dataset to map (sensors::ReadDataset). Throws UsageError when
+/// `dir` is not a folder or lists no frames, and DatasetError for a file
+/// that cannot be read.
+sensors::Dataset ReadMappableDataset(const std::filesystem::path& dir);
 
 /// Fuses every frame of `dataset` (which needs a pose for each frame);
 /// with `remove_robot`, the pixels that a frame's mask labels as robot are
@@ -95,6 +132,14 @@ struct CloudInfo {
 /// when a file cannot be written.
 void WriteModelOutputs(const std::filesystem::path& dir, const Modelled& m,
                        const ModellingConfig& config, const CloudInfo& cloud);
+
+/// The model's report.json text as WriteModelOutputs writes it, but
+/// without figures (its "figures" is an empty list).
+std::string ModelReportJson(const Modelled& m, const ModellingConfig& config,
+                            const CloudInfo& cloud);
+
+/// A truss's members as members.json and initial.json hold them.
+std::string MembersJson(const std::vector<models::Member>& members);
 
 /// The model's stage timings.
 ModelTimings ModelTimingsOf(const Modelled& m);

@@ -8,7 +8,7 @@ Writes a TUM RGB-D dataset of the scenario's first frames, fuses it into a
 cloud, models the cloud (initial modelling and TEM) against the true truss
 and prints the members. With matplotlib (Debian: python3-matplotlib) it also
 saves DIR/example.png: three depth frames, and the modelled members over the
-true ones seen from above.
+true ones seen from the front (x-z).
 """
 
 import argparse
@@ -38,7 +38,7 @@ def progress(stage, done, total):
 
 
 def show(dataset, truth, model, path):
-    """Depth frames and the members from above, into `path`."""
+    """Depth frames and the members seen from the front, into `path`."""
     import matplotlib
     matplotlib.use("Agg")  # headless: write a file, open no window
     import matplotlib.pyplot as plt

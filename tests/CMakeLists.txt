@@ -51,10 +51,15 @@ endif()
 climb_test(tem_test
   SOURCES tem/gaps_test.cc tem/modelling_test.cc tem/mapping_test.cc
     tem/evaluation_test.cc tem/cloud_io_test.cc tem/held_member_test.cc tem/refit_test.cc
-    tem/trajectory_test.cc tem/pose_graph_test.cc
+    tem/trajectory_test.cc tem/pose_graph_test.cc tem/outliers_test.cc
   LIBS climb_tem climb_models)
-# the pose graph's test reaches its private header
+# the pose graph's and the outlier tests reach their private headers; the
+# outlier test compares with PCL's own filter
 target_include_directories(tem_test PRIVATE ${PROJECT_SOURCE_DIR}/tem/src)
+find_package(PCL 1.13 REQUIRED COMPONENTS common filters search kdtree)
+target_include_directories(tem_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(tem_test PRIVATE ${PCL_DEFINITIONS})
+target_link_libraries(tem_test PRIVATE ${PCL_LIBRARIES})
 climb_test(planner_test
   SOURCES planner/kinematics_test.cc planner/grasps_test.cc planner/planner_test.cc
     planner/plan_json_test.cc planner/collision_model_test.cc planner/reach_test.cc

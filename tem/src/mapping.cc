@@ -1,19 +1,22 @@
 // Mapping: depth frames → one world cloud. The poses are the truth, the
 // drifting odometry (optionally corrected by PCL's GICP) or estimated from
 // the images (rgbd_odometry.h); the fusion is PCL's voxel grid or the TSDF
-// volume (tsdf.h); PCL's statistical outlier removal filters the result.
+// volume (tsdf.h); statistical outlier removal (PCL's, its neighbour
+// searches spread over the cores) filters the result.
 #include "tem/mapping.h"
 
 #include <fmt/format.h>
-#include <pcl/filters/statistical_outlier_removal.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/registration/gicp.h>
+#include <pcl/search/kdtree.h>
 
+#include <algorithm>
 #include <chrono>
 #include <climits>
 #include <cmath>
 #include <random>
 #include <stdexcept>
+#include <thread>
 
 #include "pcl_conversions.h"
 #include "rgbd_odometry.h"
@@ -69,6 +72,68 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr VoxelDownsample(
     *out += filtered;
   }
   return out;
+}
+
+// The mean distance of each point of `cloud` to its k nearest neighbours
+// (0 for a point PCL would skip), searched from `threads` threads at once.
+std::vector<float> MeanNeighbourDistances(
+    const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud, int k, int threads,
+    int* valid) {
+  // the search StatisticalOutlierRemoval makes for an unorganised cloud;
+  // its queries only read the tree
+  pcl::search::KdTree<pcl::PointXYZ> tree(false);
+  tree.setInputCloud(cloud);
+  const size_t n = cloud->size();
+  std::vector<float> distances(n, 0.0f);
+  std::vector<int> valid_per_thread(threads, 0);
+  const auto work = [&](int t) {
+    pcl::Indices indices(k + 1);
+    std::vector<float> squared(k + 1);
+    for (size_t i = t; i < n; i += threads) {
+      if (!pcl::isFinite((*cloud)[i]) ||
+          tree.nearestKSearch(static_cast<pcl::index_t>(i), k + 1, indices,
+                              squared) == 0) {
+        continue;
+      }
+      double sum = 0.0;  // index 0 is the query point itself
+      for (int j = 1; j <= k; ++j) sum += std::sqrt(squared[j]);
+      distances[i] = static_cast<float>(sum / k);
+      ++valid_per_thread[t];
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work, t);
+  work(0);
+  for (auto& thread : pool) thread.join();
+  *valid = 0;
+  for (int v : valid_per_thread) *valid += v;
+  return distances;
+}
+
+pcl::PointCloud<pcl::PointXYZ>::Ptr RemoveStatisticalOutliers(
+    const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud, int k,
+    double stddev_mul) {
+  const int threads =
+      static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 1u, 8u));
+  int valid = 0;
+  const std::vector<float> distances =
+      MeanNeighbourDistances(cloud, k, threads, &valid);
+  // PCL's statistics, term for term (float squares summed in double), so
+  // that the threshold and the points kept are PCL's
+  double sum = 0, sq_sum = 0;
+  for (const float& d : distances) {
+    sum += d;
+    sq_sum += d * d;
+  }
+  const double mean = sum / static_cast<double>(valid);
+  const double variance = (sq_sum - sum * sum / static_cast<double>(valid)) /
+                          (static_cast<double>(valid) - 1);
+  const double threshold = mean + stddev_mul * std::sqrt(variance);
+  auto kept = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  kept->reserve(cloud->size());
+  for (size_t i = 0; i < cloud->size(); ++i)
+    if (!(distances[i] > threshold)) kept->push_back((*cloud)[i]);
+  return kept;
 }
 
 }  // namespace internal
@@ -396,13 +461,8 @@ MapResult Mapper::Finish() {
   t0 = Clock::now();
   if (o.outlier_neighbours > 0 &&
       map->size() > static_cast<size_t>(o.outlier_neighbours)) {
-    pcl::StatisticalOutlierRemoval<pcl::PointXYZ> sor;
-    sor.setMeanK(o.outlier_neighbours);
-    sor.setStddevMulThresh(o.outlier_stddev);
-    sor.setInputCloud(map);
-    PclCloud kept;
-    sor.filter(kept);
-    map = pcl::make_shared<PclCloud>(std::move(kept));
+    map = internal::RemoveStatisticalOutliers(map, o.outlier_neighbours,
+                                              o.outlier_stddev);
   }
   summary.points_kept = map->size();
   summary.seconds_outliers = Seconds(t0);

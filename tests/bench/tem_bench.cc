@@ -12,11 +12,16 @@
 // removal of a run; the voxel grid at the true poses is the baseline. Its
 // counters are the cloud's median and p90 distance to the true member
 // surfaces (mm), the aligned ATE (mm) and the seconds of each stage.
+// BM_OutlierRemoval filters the same scan's voxel-fused cloud (1.25M
+// points) by PCL's StatisticalOutlierRemoval (impl 0, the baseline) and by
+// mapping's own, which spreads PCL's neighbour searches over the cores
+// (impl 1); `same` is 1 when the two keep the same points.
 //
 //   build/tests/bench/tem_bench --benchmark_out=tem.json
 //   --benchmark_out_format=json
 
 #include <benchmark/benchmark.h>
+#include <pcl/filters/statistical_outlier_removal.h>
 
 #include <memory>
 #include <vector>
@@ -28,6 +33,7 @@
 #include "tem/evaluation.h"
 #include "tem/mapping.h"
 #include "tem/modelling.h"
+#include "voxel.h"
 
 namespace climb {
 namespace {
@@ -164,6 +170,62 @@ BENCHMARK(BM_Mapping)
     ->Args({0, 1})
     ->ArgNames({"fusion", "poses"})  // fusion 0: voxel, 1: TSDF; poses 0:
                                      // truth, 1: estimated
+    ->Unit(benchmark::kSecond)
+    ->Iterations(2);
+
+// the scan's voxel-fused cloud before outlier removal
+const pcl::PointCloud<pcl::PointXYZ>::Ptr& FusedCloud() {
+  static const auto cloud = [] {
+    const Maps& maps = GetMaps();
+    tem::MappingOptions options = maps.mapping;
+    options.outlier_neighbours = 0;
+    tem::Mapper mapper(maps.K, options);
+    for (const Frame& f : maps.frames) mapper.Add(f.depth, f.X_WO, f.timestamp);
+    const tem::MapResult map = mapper.Finish();
+    auto pcl_cloud = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+    for (const Eigen::Vector3f& p : map.cloud.points)
+      pcl_cloud->push_back({p.x(), p.y(), p.z()});
+    return pcl_cloud;
+  }();
+  return cloud;
+}
+
+pcl::PointCloud<pcl::PointXYZ>::Ptr PclOutlierRemoval(
+    const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud, int k, double stddev) {
+  pcl::StatisticalOutlierRemoval<pcl::PointXYZ> sor;
+  sor.setMeanK(k);
+  sor.setStddevMulThresh(stddev);
+  sor.setInputCloud(cloud);
+  auto kept = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  sor.filter(*kept);
+  return kept;
+}
+
+void BM_OutlierRemoval(benchmark::State& state) {
+  const auto& cloud = FusedCloud();
+  const tem::MappingOptions& o = GetMaps().mapping;
+  pcl::PointCloud<pcl::PointXYZ>::Ptr kept;
+  for (auto _ : state) {
+    kept =
+        state.range(0) == 0
+            ? PclOutlierRemoval(cloud, o.outlier_neighbours, o.outlier_stddev)
+            : tem::internal::RemoveStatisticalOutliers(
+                  cloud, o.outlier_neighbours, o.outlier_stddev);
+    benchmark::DoNotOptimize(kept->points.data());
+  }
+  const auto reference =
+      PclOutlierRemoval(cloud, o.outlier_neighbours, o.outlier_stddev);
+  bool same = reference->size() == kept->size();
+  for (size_t i = 0; same && i < kept->size(); ++i)
+    same = (*reference)[i].getVector3fMap() == (*kept)[i].getVector3fMap();
+  state.counters["points_in"] = static_cast<double>(cloud->size());
+  state.counters["points_kept"] = static_cast<double>(kept->size());
+  state.counters["same"] = same ? 1 : 0;
+}
+BENCHMARK(BM_OutlierRemoval)
+    ->Arg(0)  // the baseline: PCL's filter
+    ->Arg(1)
+    ->ArgName("impl")
     ->Unit(benchmark::kSecond)
     ->Iterations(2);
 

@@ -1,6 +1,7 @@
 """Scans and datasets from Python against the CLI's."""
 
 import re
+import shutil
 
 import numpy as np
 import pytest
@@ -136,3 +137,18 @@ def test_bad_mapping_options_are_named():
         climbsim.map_dataset(".", options={"pose": "truth"})
     with pytest.raises(climbsim.UsageError, match="not a folder"):
         climbsim.map_dataset("/no/such/dataset")
+
+
+def test_a_broken_dataset_raises_the_clis_message(datasets, cli, tmp_path):
+    root, _, _ = datasets
+    broken = tmp_path / "broken"
+    shutil.copytree(root / "python", broken)
+    lines = (broken / "groundtruth.txt").read_text().splitlines()
+    lines[-1] = lines[-1].rsplit(" ", 1)[0] + " x"  # a quaternion's w
+    (broken / "groundtruth.txt").write_text("\n".join(lines) + "\n")
+    with pytest.raises(climbsim.DatasetError) as caught:
+        climbsim.map_dataset(str(broken))
+    done = cli("map", broken, "--out", tmp_path / "cloud.pcd", check=False)
+    assert done.returncode == 2
+    assert done.stderr.strip() == f"error: {caught.value}"
+    assert f"groundtruth.txt:{len(lines)}" in str(caught.value)

@@ -5,6 +5,7 @@
 #include <pcl/filters/extract_indices.h>
 #include <pcl/search/kdtree.h>
 #include <pcl/segmentation/sac_segmentation.h>
+#include <pcl/surface/convex_hull.h>
 #include <pcl/surface/mls.h>
 
 #include <algorithm>
@@ -47,8 +48,12 @@ std::vector<int> Without(const std::vector<int>& pool, std::vector<int> drop) {
   return out;
 }
 
-// the share of the 5 cm cells of the inliers' bounding rectangle (in the
-// plane) that hold an inlier
+// the share of the 5 cm cells within the convex hull of the inliers' cells
+// (in the plane) that hold an inlier. The hull does not depend on how the
+// plane's axes are drawn (a bounding rectangle does: a band of ground seen
+// along a diagonal fills a third of its rectangle), and the ground seen
+// from an arc of views fills most of its hull while a truss face's members
+// fill little of theirs.
 double PlaneFill(const PclCloud& cloud, const std::vector<int>& inliers,
                  const Eigen::Vector4d& plane) {
   constexpr double kCell = 0.05;
@@ -57,21 +62,29 @@ double PlaneFill(const PclCloud& cloud, const std::vector<int>& inliers,
   const Eigen::Vector3d e1 = n.unitOrthogonal(), e2 = n.cross(e1);
   std::vector<std::pair<long, long>> cells;
   cells.reserve(inliers.size());
-  long u0 = LONG_MAX, u1 = LONG_MIN, v0 = LONG_MAX, v1 = LONG_MIN;
   for (int i : inliers) {
     const Eigen::Vector3d p = cloud.points[i].getVector3fMap().cast<double>();
-    const long u = std::lround(std::floor(p.dot(e1) / kCell));
-    const long v = std::lround(std::floor(p.dot(e2) / kCell));
-    cells.emplace_back(u, v);
-    u0 = std::min(u0, u);
-    u1 = std::max(u1, u);
-    v0 = std::min(v0, v);
-    v1 = std::max(v1, v);
+    cells.emplace_back(std::lround(std::floor(p.dot(e1) / kCell)),
+                       std::lround(std::floor(p.dot(e2) / kCell)));
   }
   std::sort(cells.begin(), cells.end());
-  const double occupied = static_cast<double>(
-      std::unique(cells.begin(), cells.end()) - cells.begin());
-  return occupied / (double(u1 - u0 + 1) * double(v1 - v0 + 1));
+  cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+  // the hull of the cells' squares: their corners, in cell units about the
+  // first cell (small numbers for qhull's floats)
+  auto corners = pcl::make_shared<PclCloud>();
+  const auto [u0, v0] = cells.front();
+  for (const auto& [u, v] : cells)
+    for (const int du : {0, 1})
+      for (const int dv : {0, 1})
+        corners->push_back({float(u - u0 + du), float(v - v0 + dv), 0.0f});
+  pcl::ConvexHull<pcl::PointXYZ> hull;
+  hull.setDimension(2);
+  hull.setComputeAreaVolume(true);
+  hull.setInputCloud(corners);
+  PclCloud boundary;
+  hull.reconstruct(boundary);
+  const double area = hull.getTotalArea();  // cells
+  return area > 0 ? std::min(1.0, double(cells.size()) / area) : 0.0;
 }
 
 struct Run {

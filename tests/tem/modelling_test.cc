@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 #include "line_truss.h"
 #include "tem/evaluation.h"
@@ -215,6 +216,53 @@ TEST(Modelling, CloudWithoutCylindersGivesNoMembers) {
   const InitialResult r = ModelInitial(cloud, InitialOptions{});
   EXPECT_TRUE(r.members.empty());
   EXPECT_FALSE(r.stop_reason.empty());
+}
+
+// A band of ground 0.8 m wide and 5 m long on a 5 mm grid (1 mm noise),
+// its length at `angle` to x, and the frame above it.
+PointCloud GroundBand(double angle) {
+  std::mt19937 rng(3);
+  std::normal_distribution<float> noise(0.0f, 0.001f);
+  const Eigen::Vector2d along(std::cos(angle), std::sin(angle));
+  const Eigen::Vector2d across(-along.y(), along.x());
+  PointCloud cloud = SampleTrussCloud(Frame(), [] {
+    SyntheticOptions o;
+    o.ground = false;
+    return o;
+  }());
+  for (double s = -2.5; s < 2.5; s += 0.005)
+    for (double w = -0.4; w < 0.4; w += 0.005) {
+      const Eigen::Vector2d p = s * along + w * across;
+      cloud.points.emplace_back(p.x(), p.y(), noise(rng));
+    }
+  return cloud;
+}
+
+TEST(Modelling, TheGroundIsAPlaneWhicheverWayItsBandRuns) {
+  // a band's convex hull is the band, whatever its direction: it fills
+  // nearly all of it (the 5 cm cells along its border are partly outside,
+  // 2 × 0.05 / 0.8 of it at most). A bounding rectangle drawn along the
+  // plane's axes holds a diagonal band in a third of its area, and the
+  // fill test (0.5) then kept the ground.
+  for (const double angle : {0.0, 0.5, M_PI / 4}) {
+    const InitialResult r = ModelInitial(GroundBand(angle), InitialOptions{});
+    ASSERT_EQ(r.planes.size(), 1u) << "angle " << angle;
+    EXPECT_NEAR(std::abs(r.planes[0].coefficients[2]), 1.0, 1e-3);
+    EXPECT_GT(r.planes[0].fill, 0.85) << "angle " << angle;
+    EXPECT_EQ(r.members.size(), 5u) << "angle " << angle;
+  }
+}
+
+TEST(Modelling, ATrussFaceIsNotAPlane) {
+  // the frame alone, seen from −y: the members' front strips are coplanar
+  // within the plane threshold and hold most points, but fill a fifth of
+  // the frame's hull (five strips ~6 cm wide across a 1.6 × 1.5 m face)
+  SyntheticOptions o;
+  o.ground = false;
+  const InitialResult r =
+      ModelInitial(SampleTrussCloud(Frame(), o), InitialOptions{});
+  EXPECT_TRUE(r.planes.empty());
+  EXPECT_EQ(r.members.size(), 5u);
 }
 
 TEST(Modelling, BadOptionsNameTheField) {

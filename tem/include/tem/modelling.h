@@ -20,14 +20,16 @@ struct InitialOptions {
   double leaf{0.01};
   // planes: RANSAC (SACMODEL_PLANE), repeated while a plane holds at
   // least `plane_min_share` of the remaining points. A plane's inliers must
-  // also fill `plane_min_fill` of the 5 cm cells of their bounding
-  // rectangle in the plane: the ground or a wall does, the coplanar front
-  // strips of several members (a truss face) do not
+  // also fill `plane_min_fill` of the 5 cm cells within their convex hull
+  // in the plane: the ground or a wall does, the coplanar front strips of
+  // several members (a truss face) do not
   double plane_threshold{0.02};  // m: the ground at grazing incidence and
                                  // 4 m is noisy (Kinect σ ≈ 1 cm there)
   int plane_iterations{200};
   double plane_min_share{0.15};
-  double plane_min_fill{0.5};  // measured: ground 0.67-0.71, a frame face 0.31
+  // measured on the shipped scans: the ground 0.70-0.91, the truss faces
+  // behind it 0.10-0.24
+  double plane_min_fill{0.5};
   int max_planes{4};
   /// smoothing: the cloud without planes is projected onto its moving
   /// least-squares surface over this radius (m; PCL MovingLeastSquares, 2nd

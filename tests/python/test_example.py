@@ -18,13 +18,12 @@ def load_example():
 
 def test_the_example_maps_and_models_a_small_dataset(tmp_path, capsys):
     example = load_example()
-    assert example.main(["--frames", "8", "--out", str(tmp_path)]) == 0
+    assert example.main(["--frames", "4", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert "exp1: 8 frames of 512x424" in out
-    assert len(os.listdir(tmp_path / "dataset" / "depth")) == 8
-    # exp1's first eight frames see the five members (its first four do
-    # not give RANSAC enough of any member: no model)
-    assert "  m0: length" in out
+    assert "exp1: 4 frames of 512x424" in out
+    assert len(os.listdir(tmp_path / "dataset" / "depth")) == 4
+    # exp1's first four frames see its five members
+    assert "  m0: length" in out and "  m4: length" in out
     assert "recall " in out and "%" in out
     try:
         import matplotlib  # noqa: F401

@@ -72,15 +72,14 @@ def test_bad_run_options_are_named():
 
 def test_a_scanned_run_models_and_reports_progress(tmp_path):
     calls = []
-    # exp1's first eight frames see its five members (fewer frames than
-    # four give RANSAC too little of each)
-    record = climbsim.run("exp1", model="tem", frames=8,
+    # exp1's first four frames see its five members
+    record = climbsim.run("exp1", model="tem", frames=4,
                           progress=lambda *a: calls.append(a))
     stages = [s for s, done, total in calls if total == 0]
     assert stages == ["scene", "scan", "map", "model", "plan"]
     assert [c for c in calls if c[0] == "scan" and c[2]] == [
-        ("scan", i, 8) for i in range(1, 9)]
-    assert [c for c in calls if c[0] == "map" and c[2]][-1] == ("map", 8, 8)
-    assert record["stages"]["scan"]["frames"] == 8
-    assert record["modelling"]["members"] > 0
+        ("scan", i, 4) for i in range(1, 5)]
+    assert [c for c in calls if c[0] == "map" and c[2]][-1] == ("map", 4, 4)
+    assert record["stages"]["scan"]["frames"] == 4
+    assert record["modelling"]["members"] == 5
     assert record["outcome"] in ("success", "failure")

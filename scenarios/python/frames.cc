@@ -99,6 +99,8 @@ class FrameStream {
     }
     cv_.notify_all();
     if (thread_.joinable()) thread_.join();
+    std::lock_guard<std::mutex> lock(m_);
+    queue_.clear();  // rendered ahead, never taken
   }
 
   int frames() const { return frames_; }

@@ -2,6 +2,7 @@
 
 import re
 import shutil
+import time
 
 import numpy as np
 import pytest
@@ -73,7 +74,8 @@ def test_a_scan_closed_early_stops():
     scan = climbsim.scan("exp1", frames=10, noise="none", masks=False)
     first = next(scan)
     assert first.index == 0 and first.mask is None and first.rgb is None
-    scan.close()
+    time.sleep(1.0)  # the scan renders two frames ahead meanwhile
+    scan.close()  # and drops them
     with pytest.raises(StopIteration):
         next(scan)
 

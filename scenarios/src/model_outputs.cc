@@ -61,6 +61,8 @@ json ParametersJson(const scenarios::ModellingConfig& c) {
             {"cylinder_threshold", i.cylinder_threshold},
             {"cylinder_normal_weight", i.cylinder_normal_weight},
             {"cylinder_iterations", i.cylinder_iterations},
+            {"cylinder_final_iterations", i.cylinder_final_iterations},
+            {"cylinder_cluster_tolerance", i.cylinder_cluster_tolerance},
             {"radius_min", i.radius_min},
             {"radius_max", i.radius_max},
             {"min_cylinder_points", i.min_cylinder_points},

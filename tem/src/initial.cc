@@ -4,6 +4,7 @@
 #include <pcl/features/normal_3d_omp.h>
 #include <pcl/filters/extract_indices.h>
 #include <pcl/search/kdtree.h>
+#include <pcl/segmentation/extract_clusters.h>
 #include <pcl/segmentation/sac_segmentation.h>
 #include <pcl/surface/convex_hull.h>
 #include <pcl/surface/mls.h>
@@ -267,18 +268,19 @@ class CylinderExtraction {
       pcl::PointIndices inliers;
       pcl::ModelCoefficients c;
       Fit(pool, iterations, &inliers, &c);
-      if (inliers.indices.size() <
-              static_cast<size_t>(options_.min_cylinder_points) ||
-          c.values.size() != 7) {
+      if (!Found(inliers, c)) {
         if (iterations < options_.cylinder_final_iterations) {
           iterations = options_.cylinder_final_iterations;  // one more, longer
           continue;
         }
-        result_->stop_reason = fmt::format(
-            "RANSAC found no cylinder with min_cylinder_points ({}) inliers "
-            "among the {} points left ({} iterations)",
-            options_.min_cylinder_points, pool.size(), iterations);
-        break;
+        if (!FitInClusters(pool, &inliers, &c)) {
+          result_->stop_reason = fmt::format(
+              "RANSAC found no cylinder with min_cylinder_points ({}) inliers "
+              "among the {} points left ({} iterations), nor in any of their "
+              "clusters",
+              options_.min_cylinder_points, pool.size(), iterations);
+          break;
+        }
       }
       CylinderInfo info;
       std::vector<int> taken = TakeRuns(pool, inliers.indices, c, &info);
@@ -313,6 +315,38 @@ class CylinderExtraction {
                          pool.size(), options_.min_cylinder_points);
     }
     return "";
+  }
+
+  bool Found(const pcl::PointIndices& inliers,
+             const pcl::ModelCoefficients& c) const {
+    return c.values.size() == 7 &&
+           inliers.indices.size() >=
+               static_cast<size_t>(options_.min_cylinder_points);
+  }
+
+  // Fits each of the pool's Euclidean clusters on its own, largest first,
+  // until one holds a cylinder. A member left over is a small share of the
+  // pool, so a pair sampled from the whole pool rarely lies on it
+  // (scaffold_bay's transoms: 2-6% of 15k points, and no fit of 8000 found
+  // them), while in its own cluster most pairs do.
+  bool FitInClusters(const std::vector<int>& pool, pcl::PointIndices* inliers,
+                     pcl::ModelCoefficients* c) const {
+    if (options_.cylinder_cluster_tolerance <= 0) return false;
+    pcl::EuclideanClusterExtraction<pcl::PointXYZ> clustering;
+    clustering.setClusterTolerance(options_.cylinder_cluster_tolerance);
+    clustering.setMinClusterSize(options_.min_cylinder_points);
+    clustering.setInputCloud(cloud_);
+    clustering.setIndices(pcl::make_shared<pcl::Indices>(pool));
+    std::vector<pcl::PointIndices> clusters;  // largest first
+    clustering.extract(clusters);
+    for (const pcl::PointIndices& cluster : clusters) {
+      if (cluster.indices.size() == pool.size()) continue;  // fitted already
+      std::vector<int> points(cluster.indices.begin(), cluster.indices.end());
+      std::sort(points.begin(), points.end());
+      Fit(points, options_.cylinder_final_iterations, inliers, c);
+      if (Found(*inliers, *c)) return true;
+    }
+    return false;
   }
 
   // one RANSAC cylinder fit over the pool's points (PCL seeds a new sampler

@@ -121,6 +121,7 @@ InitialOptions InitialOptions::CloseView() {
   o.max_planes = 0;
   o.smoothing_radius = 0;
   o.cylinder_threshold = 0.004;
+  o.cylinder_cluster_tolerance = 0.01;  // two leaves, as 0.02 is at 1 cm
   o.min_run_length = 0.1;
   return o;
 }
@@ -159,6 +160,10 @@ void InitialOptions::Validate() const {
   RequireField(cylinder_final_iterations >= 0, s, "cylinder_final_iterations",
                cylinder_final_iterations,
                "cylinder_final_iterations >= 0 (0 = no final run)");
+  RequireField(
+      Finite(cylinder_cluster_tolerance) && cylinder_cluster_tolerance >= 0, s,
+      "cylinder_cluster_tolerance", cylinder_cluster_tolerance,
+      "cylinder_cluster_tolerance >= 0 (m; 0 = no cluster fits)");
   RequireField(Finite(radius_min) && radius_min > 0, s, "radius_min",
                radius_min, "radius_min > 0 (m)");
   RequireField(Finite(radius_max) && radius_max > radius_min, s, "radius_max",

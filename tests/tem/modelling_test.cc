@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -263,6 +264,62 @@ TEST(Modelling, ATrussFaceIsNotAPlane) {
       ModelInitial(SampleTrussCloud(Frame(), o), InitialOptions{});
   EXPECT_TRUE(r.planes.empty());
   EXPECT_EQ(r.members.size(), 5u);
+}
+
+// A 0.3 m pole (radius 2 cm) beside a 0.6 m crate whose faces hold 21600
+// points, both on 1 cm grids: the pole's 340 working points are 1.6% of
+// the cloud.
+PointCloud PoleBesideACrate() {
+  PointCloud cloud;
+  const double step = 0.01;
+  for (int face = 0; face < 6; ++face) {
+    const int axis = face / 2;
+    const double level = face % 2 ? 0.6 : 0.0;
+    for (double a = 0; a < 0.6; a += step)
+      for (double b = 0; b < 0.6; b += step) {
+        Eigen::Vector3d p;
+        p[axis] = level;
+        p[(axis + 1) % 3] = a;
+        p[(axis + 2) % 3] = b;
+        cloud.points.push_back(
+            (p + Eigen::Vector3d(0.3, 0, 0.3)).cast<float>());
+      }
+  }
+  for (double z = 0.5; z < 0.8; z += step)
+    for (double t = 0; t < 2 * M_PI; t += step / 0.02)
+      cloud.points.emplace_back(0.02 * std::cos(t), 0.02 * std::sin(t), z);
+  return cloud;
+}
+
+TEST(Modelling, AShortMemberAmongManyPointsIsFoundInItsCluster) {
+  // The iterations are scaled down with the cloud: a pair sampled from all
+  // the points lies on the pole with probability 0.016² = 2.6e-4, so 50 +
+  // 100 iterations expect 0.04 such pairs and (with this seed) find none,
+  // as 9000 missed scaffold_bay's transoms among 15k points. In its own
+  // cluster (the crate is 0.3 m away) every pair lies on the pole.
+  InitialOptions o;
+  o.max_planes = 0;  // the crate's faces stay: clutter that is no cylinder
+  o.cylinder_iterations = 50;
+  o.cylinder_final_iterations = 100;
+  const auto poles = [](const InitialResult& r) {
+    return std::count_if(r.members.begin(), r.members.end(), [](auto& m) {
+      return std::abs(m.Direction().z()) > 0.99 &&
+             Eigen::Vector2d(m.a.x(), m.a.y()).norm() < 0.01;
+    });
+  };
+  o.cylinder_cluster_tolerance = 0;
+  EXPECT_EQ(poles(ModelInitial(PoleBesideACrate(), o)), 0);
+  o.cylinder_cluster_tolerance = 0.02;
+  const InitialResult with = ModelInitial(PoleBesideACrate(), o);
+  ASSERT_EQ(poles(with), 1);
+  // the pole's length within a grid step and a run bin at each end; its
+  // radius within RANSAC's 1 cm threshold's reach on a noise-free surface
+  for (const auto& m : with.members) {
+    if (std::abs(m.Direction().z()) > 0.99) {
+      EXPECT_NEAR(m.Length(), 0.3, 0.03);
+      EXPECT_NEAR(m.radius, 0.02, 0.003);
+    }
+  }
 }
 
 TEST(Modelling, BadOptionsNameTheField) {

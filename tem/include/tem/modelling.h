@@ -56,6 +56,12 @@ struct InitialOptions {
   /// of their pairs give a good axis (a 1.2 m bottom member partly hidden by
   /// the robot was missed at 1000 and found at 5000).
   int cylinder_final_iterations{8000};
+  /// When that run finds none either, each Euclidean cluster of the points
+  /// left (points this close, m) is fitted on its own, largest first: a
+  /// member left over is a small share of all the points left but most of
+  /// its cluster's (scaffold_bay's 0.9 m transoms were 2-6% of 15k points).
+  /// 0: no cluster fits.
+  double cylinder_cluster_tolerance{0.02};
   double radius_min{0.015};  // m
   double radius_max{0.045};  // m
   int min_cylinder_points{150};
@@ -89,7 +95,7 @@ struct InitialOptions {
 struct PlaneInfo {
   Eigen::Vector4d coefficients{Eigen::Vector4d::Zero()};  // n·p + d = 0
   size_t inliers{0};
-  double fill{0};  // share of its extent's 5 cm cells holding inliers
+  double fill{0};  // share of the 5 cm cells in its hull holding inliers
 };
 
 /// One accepted RANSAC cylinder.

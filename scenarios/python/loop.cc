@@ -46,7 +46,8 @@ struct Model {
 };
 
 Model ModelCloud(const py::handle& cloud, const py::handle& truth,
-                 const py::handle& config, const std::string& name) {
+                 const py::handle& config, const std::string& name,
+                 const py::object& progress) {
   const tem::PointCloud points = CloudArg(cloud, "cloud");
   std::optional<models::Truss> t;
   if (!truth.is_none()) t = TrussArg(truth, "truth");
@@ -54,8 +55,11 @@ Model ModelCloud(const py::handle& cloud, const py::handle& truth,
   m.config = ConfigArg(config);
   m.cloud.file = name;
   m.cloud.points = points.size();
+  const Progress report = ProgressArg(progress);
   py::gil_scoped_release release;
-  m.modelled = scenarios::ModelCloud(points, m.config, t ? &*t : nullptr);
+  m.modelled = scenarios::ModelCloud(
+      points, m.config, t ? &*t : nullptr,
+      [&](std::string_view stage) { report(stage, 0, 0); });
   return m;
 }
 
@@ -188,10 +192,11 @@ void BindLoop(py::module_& m) {
   BindModel(m);
   m.def("model", &ModelCloud, py::arg("cloud"), py::kw_only(),
         py::arg("truth") = py::none(), py::arg("config") = py::none(),
-        py::arg("name") = "<numpy array>",
+        py::arg("name") = "<numpy array>", py::arg("progress") = py::none(),
         "Initial modelling and TEM of an N×3 cloud (metres), as `climbsim "
         "model` does; truth (a Truss, a truss.json dict or path) adds the "
-        "evaluation; config: a dict with a --config file's sections");
+        "evaluation; config: a dict with a --config file's sections. "
+        "progress(stage, 0, 0) as 'initial', 'tem' and 'evaluation' start");
   m.def("plan", &Plan, py::arg("scenario"), py::kw_only(),
         py::arg("truss") = py::none(), py::arg("seed") = py::none(),
         py::arg("time_limit") = 60.0,

@@ -102,15 +102,19 @@ MapStageRecord MapRecordOf(
 }
 
 Modelled ModelCloud(const tem::PointCloud& cloud, const ModellingConfig& config,
-                    const models::Truss* truth) {
+                    const models::Truss* truth,
+                    const std::function<void(std::string_view)>& on_stage) {
   Modelled m;
+  if (on_stage) on_stage("initial");
   m.initial = tem::ModelInitial(cloud, config.initial);
+  if (on_stage) on_stage("tem");
   const auto t0 = Clock::now();
   m.tem = tem::CompleteMembers(m.initial.cloud, m.initial.members,
                                m.initial.member_points, config.tem,
                                m.initial.normals);
   m.tem_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   if (truth) {
+    if (on_stage) on_stage("evaluation");
     m.initial_eval =
         tem::Evaluate(*truth, m.initial.members, &cloud, config.evaluation);
     m.tem_eval =

@@ -46,7 +46,9 @@ def cloud():
 
 
 def test_a_numpy_cloud_of_known_members_is_modelled(cloud):
-    m = climbsim.model(cloud, truth=TRUTH)
+    stages = []
+    m = climbsim.model(cloud, truth=TRUTH, progress=lambda *a: stages.append(a))
+    assert stages == [("initial", 0, 0), ("tem", 0, 0), ("evaluation", 0, 0)]
     assert len(m.members) == 2
     tem = m.evaluation["tem"]
     assert tem["recall"] == 1.0 and tem["precision"] == 1.0

@@ -11,6 +11,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "models/camera.h"
 #include "models/truss.h"
@@ -109,9 +110,11 @@ struct Modelled {
 };
 
 /// Runs initial modelling and TEM on `cloud` and, with `truth`, evaluates
-/// both. Throws std::invalid_argument for bad options.
+/// both; `on_stage` (when given) hears "initial", "tem" and "evaluation" as
+/// each starts. Throws std::invalid_argument for bad options.
 Modelled ModelCloud(const tem::PointCloud& cloud, const ModellingConfig& config,
-                    const models::Truss* truth);
+                    const models::Truss* truth,
+                    const std::function<void(std::string_view)>& on_stage = {});
 
 /// Where the modelled cloud came from, for the model's report.json.
 struct CloudInfo {

@@ -448,13 +448,14 @@ json ReportWithoutFigures(const Modelled& m, const ModellingConfig& config,
   return report;
 }
 
-}  // namespace
-
+// a truss's members as members.json and initial.json hold them
 std::string MembersJson(const std::vector<models::Member>& members) {
   models::Truss t;
   t.members = members;
   return models::TrussToJson(t);
 }
+
+}  // namespace
 
 std::string ModelReportJson(const Modelled& m, const ModellingConfig& config,
                             const CloudInfo& cloud) {

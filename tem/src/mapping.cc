@@ -11,6 +11,7 @@
 #include <pcl/search/kdtree.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <climits>
 #include <cmath>
@@ -85,28 +86,36 @@ std::vector<float> MeanNeighbourDistances(
   tree.setInputCloud(cloud);
   const size_t n = cloud->size();
   std::vector<float> distances(n, 0.0f);
-  std::vector<int> valid_per_thread(threads, 0);
-  const auto work = [&](int t) {
+  // blocks of consecutive points (the voxel grid's order keeps them near
+  // one another, and each thread writes its own stretch of `distances`),
+  // handed out in turn so that dense and sparse parts balance
+  constexpr size_t kBlock = 4096;
+  std::atomic<size_t> next_block{0};
+  std::atomic<int> found{0};
+  const auto work = [&] {
     pcl::Indices indices(k + 1);
     std::vector<float> squared(k + 1);
-    for (size_t i = t; i < n; i += threads) {
-      if (!pcl::isFinite((*cloud)[i]) ||
-          tree.nearestKSearch(static_cast<pcl::index_t>(i), k + 1, indices,
-                              squared) == 0) {
-        continue;
+    int count = 0;
+    for (size_t b = next_block++; b * kBlock < n; b = next_block++) {
+      for (size_t i = b * kBlock; i < std::min(n, (b + 1) * kBlock); ++i) {
+        if (!pcl::isFinite((*cloud)[i]) ||
+            tree.nearestKSearch(static_cast<pcl::index_t>(i), k + 1, indices,
+                                squared) == 0) {
+          continue;
+        }
+        double sum = 0.0;  // index 0 is the query point itself
+        for (int j = 1; j <= k; ++j) sum += std::sqrt(squared[j]);
+        distances[i] = static_cast<float>(sum / k);
+        ++count;
       }
-      double sum = 0.0;  // index 0 is the query point itself
-      for (int j = 1; j <= k; ++j) sum += std::sqrt(squared[j]);
-      distances[i] = static_cast<float>(sum / k);
-      ++valid_per_thread[t];
     }
+    found += count;
   };
   std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work, t);
-  work(0);
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
   for (auto& thread : pool) thread.join();
-  *valid = 0;
-  for (int v : valid_per_thread) *valid += v;
+  *valid = found;
   return distances;
 }
 

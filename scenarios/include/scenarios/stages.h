@@ -141,9 +141,6 @@ void WriteModelOutputs(const std::filesystem::path& dir, const Modelled& m,
 std::string ModelReportJson(const Modelled& m, const ModellingConfig& config,
                             const CloudInfo& cloud);
 
-/// A truss's members as members.json and initial.json hold them.
-std::string MembersJson(const std::vector<models::Member>& members);
-
 /// The model's stage timings.
 ModelTimings ModelTimingsOf(const Modelled& m);
 

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -192,26 +193,56 @@ std::vector<std::pair<double, double>> FreeParts(const Truss& truss) {
   return free;
 }
 
+// a member's free part, and its bounding box grown by half the distance
+// it must keep: two members whose boxes are apart are farther than that
+struct FreePart {
+  Eigen::Vector3d p0, p1;
+  Eigen::AlignedBox3d box;
+};
+
+std::vector<FreePart> FreeSegments(
+    const Truss& truss, const std::vector<std::pair<double, double>>& free,
+    const TrussValidationOptions& options) {
+  std::vector<FreePart> parts;
+  parts.reserve(truss.members.size());
+  for (size_t i = 0; i < truss.members.size(); ++i) {
+    const Member& m = truss.members[i];
+    FreePart part;
+    part.p0 = m.a + free[i].first * (m.b - m.a);
+    part.p1 = m.a + free[i].second * (m.b - m.a);
+    // never negative: the two grown boxes then still span the limit
+    const Eigen::Vector3d grow = Eigen::Vector3d::Constant(
+        std::max(0.0, m.radius + 0.5 * options.contact_clearance));
+    part.box = Eigen::AlignedBox3d(part.p0.cwiseMin(part.p1) - grow,
+                                   part.p0.cwiseMax(part.p1) + grow);
+    parts.push_back(part);
+  }
+  return parts;
+}
+
 // no two members' free parts may come closer than their radii (plus the
-// clearance): they would pass through each other where no linker is
+// clearance): they would pass through each other where no linker is. The
+// first such pair in member order is reported; pairs whose grown boxes are
+// apart are skipped without computing their distance.
 void CheckCrossings(const Truss& truss,
                     const std::vector<std::pair<double, double>>& free,
                     const TrussValidationOptions& options) {
+  const std::vector<FreePart> parts = FreeSegments(truss, free, options);
   for (size_t i = 0; i < truss.members.size(); ++i) {
     for (size_t j = i + 1; j < truss.members.size(); ++j) {
       const Member& m = truss.members[i];
       const Member& n = truss.members[j];
       if (free[i].first >= free[i].second || free[j].first >= free[j].second)
         continue;
-      const Eigen::Vector3d m0 = m.a + free[i].first * (m.b - m.a);
-      const Eigen::Vector3d m1 = m.a + free[i].second * (m.b - m.a);
-      const Eigen::Vector3d n0 = n.a + free[j].first * (n.b - n.a);
-      const Eigen::Vector3d n1 = n.a + free[j].second * (n.b - n.a);
+      if (!parts[i].box.intersects(parts[j].box)) continue;
+      const FreePart& pm = parts[i];
+      const FreePart& pn = parts[j];
       double s = 0, t = 0;
-      const double dist = SegmentDistance(m0, m1, n0, n1, &s, &t);
+      const double dist = SegmentDistance(pm.p0, pm.p1, pn.p0, pn.p1, &s, &t);
       const double limit = m.radius + n.radius + options.contact_clearance;
       if (dist >= limit) continue;
-      const Eigen::Vector3d p = 0.5 * (m0 + s * (m1 - m0) + n0 + t * (n1 - n0));
+      const Eigen::Vector3d p =
+          0.5 * (pm.p0 + s * (pm.p1 - pm.p0) + pn.p0 + t * (pn.p1 - pn.p0));
       throw TrussError(fmt::format(
           "members '{}' and '{}' pass through each other near {}: their "
           "axes are {:.4g} m apart, less than the sum of their radii "

@@ -6,7 +6,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <map>
+#include <ext/pb_ds/assoc_container.hpp>
+#include <ext/pb_ds/tree_policy.hpp>
 #include <random>
 #include <string>
 #include <utility>
@@ -193,6 +194,14 @@ struct Lattice {
 
 // A random truss grown edge by edge over a lattice from one node: each new
 // member joins a node of the truss to a lattice neighbour.
+//
+// The candidates are the open edges from the truss's nodes to their
+// neighbours, in a fixed order: the nodes in order of use, each with its 18
+// offsets. Slot u * 18 + o is node used_[u] with offset o. A slot only ever
+// closes (its edge taken, or a diagonal in its face placed), and a node's
+// slots are added when it is used, so the open slots are kept in an
+// order-statistics tree and the k-th candidate is found in O(log n) instead
+// of listing them all for every draw.
 class RandomGrowth {
  public:
   RandomGrowth(const GeneratorParams& p, const Lattice& lattice)
@@ -203,38 +212,38 @@ class RandomGrowth {
         // tables (at most 512² bytes for 500 members) so the search stays
         // fast in debug builds
         taken_(static_cast<size_t>(lattice.Cells()) * lattice.Cells(), 0),
-        faces_(static_cast<size_t>(lattice.Cells()) * 3, 0) {}
+        faces_(static_cast<size_t>(lattice.Cells()) * 3, 0),
+        use_order_(lattice.Cells(), -1) {}
 
-  // a linker at node c, once
+  // a linker at node c, once, and the candidates from it
   void Use(const Cell& c) {
     const int i = lattice_.Index(c);
-    if (linker_of_.count(i)) return;
-    linker_of_[i] = truss_.linkers.size();
+    if (use_order_[i] >= 0) return;
+    use_order_[i] = static_cast<int>(used_.size());
     truss_.linkers.push_back(
         BoxLinker(fmt::format("l{}", truss_.linkers.size()), lattice_.nodes[i],
                   p_.linker_half_size));
     used_.push_back(c);
+    for (size_t o = 0; o < offsets_.size(); ++o) {
+      const Cell q = Plus(c, offsets_[o]);
+      if (!lattice_.Inside(q) || taken_[Edge(c, q)]) continue;
+      if (IsDiagonal(c, q) && faces_[Face(c, q)]) continue;
+      open_.insert(Slot(use_order_[i], o));
+    }
   }
 
-  // every open edge from a node in the truss to a lattice neighbour
-  std::vector<std::pair<Cell, Cell>> Candidates() const {
-    std::vector<std::pair<Cell, Cell>> candidates;
-    for (const Cell& c : used_) {
-      for (const Cell& o : offsets_) {
-        const Cell q{c[0] + o[0], c[1] + o[1], c[2] + o[2]};
-        if (!lattice_.Inside(q)) continue;
-        if (taken_[Edge(c, q)]) continue;
-        const bool diagonal = (o[0] != 0) + (o[1] != 0) + (o[2] != 0) == 2;
-        if (diagonal && faces_[Face(c, q)]) continue;
-        candidates.emplace_back(c, q);
-      }
-    }
-    return candidates;
+  size_t CandidateCount() const { return open_.size(); }
+
+  // the k-th open edge (k < CandidateCount()), from a node in the truss
+  std::pair<Cell, Cell> Candidate(size_t k) const {
+    const size_t slot = *open_.find_by_order(k);
+    const Cell& c = used_[slot / offsets_.size()];
+    return {c, Plus(c, offsets_[slot % offsets_.size()])};
   }
 
   // the member c-q, kept when its length is allowed and it crosses no member
   void TryAdd(const Cell& c, const Cell& q, double radius) {
-    taken_[Edge(c, q)] = 1;
+    Take(c, q);
     const models::Linker from =
         BoxLinker("", lattice_.nodes[lattice_.Index(c)], p_.linker_half_size);
     const models::Linker to =
@@ -245,13 +254,55 @@ class RandomGrowth {
     if (!FitsIn(m, truss_, to)) return;
     truss_.members.push_back(m);
     Use(q);
-    const bool diagonal = (c[0] != q[0]) + (c[1] != q[1]) + (c[2] != q[2]) == 2;
-    if (diagonal) faces_[Face(c, q)] = 1;
+    if (IsDiagonal(c, q)) BlockFace(c, q);
   }
 
   const models::Truss& truss() const { return truss_; }
 
  private:
+  using SlotSet =
+      __gnu_pbds::tree<size_t, __gnu_pbds::null_type, std::less<size_t>,
+                       __gnu_pbds::rb_tree_tag,
+                       __gnu_pbds::tree_order_statistics_node_update>;
+
+  static Cell Plus(const Cell& c, const Cell& o) {
+    return {c[0] + o[0], c[1] + o[1], c[2] + o[2]};
+  }
+  static bool IsDiagonal(const Cell& c, const Cell& q) {
+    return (c[0] != q[0]) + (c[1] != q[1]) + (c[2] != q[2]) == 2;
+  }
+  size_t Slot(int use, size_t offset) const {
+    return static_cast<size_t>(use) * offsets_.size() + offset;
+  }
+  // closes the slot from c towards q, if c is in the truss
+  void Close(const Cell& c, const Cell& q) {
+    const int use = use_order_[lattice_.Index(c)];
+    if (use < 0) return;
+    const Cell o{q[0] - c[0], q[1] - c[1], q[2] - c[2]};
+    const auto it = std::find(offsets_.begin(), offsets_.end(), o);
+    open_.erase(Slot(use, it - offsets_.begin()));
+  }
+  // the edge c-q is decided: no candidate from either end any more
+  void Take(const Cell& c, const Cell& q) {
+    taken_[Edge(c, q)] = 1;
+    Close(c, q);
+    Close(q, c);
+  }
+  // a diagonal c-q was placed: neither diagonal of its face is a candidate
+  void BlockFace(const Cell& c, const Cell& q) {
+    faces_[Face(c, q)] = 1;
+    // the other diagonal joins the face's two other corners: each of them
+    // differs from c in exactly one of the two axes c and q differ in
+    Cell r = c, t = c;
+    bool first = true;
+    for (int i = 0; i < 3; ++i) {
+      if (c[i] == q[i]) continue;
+      (first ? r : t)[i] = q[i];
+      first = false;
+    }
+    Close(r, t);
+    Close(t, r);
+  }
   size_t Edge(const Cell& c, const Cell& q) const {
     const int a = lattice_.Index(c), b = lattice_.Index(q);
     return static_cast<size_t>(std::min(a, b)) * lattice_.Cells() +
@@ -266,10 +317,11 @@ class RandomGrowth {
   const Lattice& lattice_;
   const std::vector<Cell> offsets_;
   models::Truss truss_;
-  std::map<int, size_t> linker_of_;  // node index -> index in truss.linkers
-  std::vector<Cell> used_;           // nodes with linkers, in order of use
-  std::vector<char> taken_;
-  std::vector<char> faces_;
+  std::vector<Cell> used_;      // nodes with linkers, in order of use
+  std::vector<char> taken_;     // edges decided, by Edge()
+  std::vector<char> faces_;     // faces holding a diagonal, by Face()
+  std::vector<int> use_order_;  // node index -> index in used_, or -1
+  SlotSet open_;                // the open candidate slots
 };
 
 models::Truss GenerateRandom(const GeneratorParams& p) {
@@ -281,8 +333,7 @@ models::Truss GenerateRandom(const GeneratorParams& p) {
   growth.Use(
       {static_cast<int>(rng.Index(n)), static_cast<int>(rng.Index(n)), 0});
   while (static_cast<int>(growth.truss().members.size()) < p.members) {
-    const std::vector<std::pair<Cell, Cell>> candidates = growth.Candidates();
-    if (candidates.empty()) {
+    if (growth.CandidateCount() == 0) {
       Fail(
           "members",
           fmt::format("{} is not allowed: only {} members fit on the "
@@ -292,7 +343,7 @@ models::Truss GenerateRandom(const GeneratorParams& p) {
                       p.spacing, p.jitter));
     }
     // pick one, with a random radius
-    const auto [c, q] = candidates[rng.Index(candidates.size())];
+    const auto [c, q] = growth.Candidate(rng.Index(growth.CandidateCount()));
     const double radius = rng.Uniform(p.radius_min, p.radius_max);
     growth.TryAdd(c, q, radius);
   }

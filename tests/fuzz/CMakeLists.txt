@@ -13,6 +13,7 @@ set(CLIMB_FUZZ_SECONDS 30 CACHE STRING
 # the sources that read the formats and on what they call to check the
 # values, so that the fuzzers see inside them. Only these: comparison
 # tracing slows hot loops, and the unit tests link the same libraries.
+# Inlined library code is left out of the tracing (coverage_ignorelist.txt).
 set(climb_fuzz_instrumented
   climb_models models/src/truss.cc models/src/camera.cc models/src/check.cc
   climb_sensors sensors/src/dataset.cc sensors/src/scan.cc
@@ -20,12 +21,17 @@ set(climb_fuzz_instrumented
   climb_planner planner/src/plan_json.cc
   climb_scenarios scenarios/src/scenario.cc scenarios/src/generators.cc
     scenarios/src/run_record.cc)
+set(climb_fuzz_ignorelist ${CMAKE_CURRENT_SOURCE_DIR}/coverage_ignorelist.txt)
 foreach(item IN LISTS climb_fuzz_instrumented)
   if(TARGET ${item})
     set(library ${item})
   else()
     set_property(SOURCE ${PROJECT_SOURCE_DIR}/${item} TARGET_DIRECTORY ${library}
-      APPEND PROPERTY COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
+      APPEND PROPERTY COMPILE_OPTIONS -fsanitize=fuzzer-no-link
+        -fsanitize-coverage-ignorelist=${climb_fuzz_ignorelist})
+    # an edited ignorelist recompiles them
+    set_property(SOURCE ${PROJECT_SOURCE_DIR}/${item} TARGET_DIRECTORY ${library}
+      APPEND PROPERTY OBJECT_DEPENDS ${climb_fuzz_ignorelist})
   endif()
 endforeach()
 

@@ -462,14 +462,20 @@ class Engine {
         layout_.out.string(), layout_.runs.string(), found.size(), found[0]));
   }
 
-  // a shard removes only the temporary files of its own runs: the others
-  // may be being written by another shard right now
+  // what a killed attempt left half-written: the temporary files of the
+  // results and of the record. A shard removes only its own runs' and its
+  // own record's: the others may be being written by another shard now
   void RemoveStaleTempFiles() const {
     std::set<std::string> ours;
     for (const RunSpec& run : plan_.runs) ours.insert(run.id);
     std::vector<fs::path> stale;
     for (const fs::directory_entry& e : fs::directory_iterator(layout_.runs)) {
       if (IsTempFile(e.path()) && (!sharded_ || ours.count(RunIdOf(e.path()))))
+        stale.push_back(e.path());
+    }
+    const std::string record_temp = RecordName() + ".tmp-";
+    for (const fs::directory_entry& e : fs::directory_iterator(layout_.out)) {
+      if (e.path().filename().string().rfind(record_temp, 0) == 0)
         stale.push_back(e.path());
     }
     for (const fs::path& p : stale) fs::remove(p);
@@ -533,12 +539,16 @@ class Engine {
                          {"host", host},
                          {"slurm_job_id", job ? json(job) : json()},
                          {"slurm_array_task_id", task ? json(task) : json()}};
-    const std::string name =
-        sharded_ ? fmt::format("eval.shard-{}-of-{}.json", plan_.shard.index,
-                               plan_.shard.count)
-                 : "eval.json";
-    models::WriteFileAtomically(layout_.out / name, record.dump(2) + "\n",
+    models::WriteFileAtomically(layout_.out / RecordName(),
+                                record.dump(2) + "\n",
                                 /*durable=*/true);
+  }
+
+  // the file the evaluation's (or this shard's) record goes to, in DIR
+  std::string RecordName() const {
+    return sharded_ ? fmt::format("eval.shard-{}-of-{}.json", plan_.shard.index,
+                                  plan_.shard.count)
+                    : "eval.json";
   }
 
   // --- the runs

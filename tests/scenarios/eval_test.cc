@@ -558,9 +558,11 @@ TEST(Eval, ResumeFinishesAnEvalThatWasKilled) {
   EXPECT_EQ(Reports(setup.out() / "work"), reports);
   EXPECT_LT(setup.RunFiles().size(), ids.size());
 
-  // what a kill can leave: a corrupt result and a temporary file
+  // what a kill can leave: a corrupt result, a result's temporary file and
+  // the record's (killed while writing eval.json: CI's cli.faults found one)
   WriteText(setup.Result(ids[0]), R"({"outcome": "succ)");
   WriteText(setup.out() / "runs" / (ids[1] + ".json.tmp-12345"), "{");
+  WriteText(setup.out() / "eval.json.tmp-12345", "{");
   setup.args.resume = true;
   EXPECT_EQ(setup.Evaluate(WriteRunner(setup.tmp.path(), ReportingRunner(0))),
             0);
@@ -571,6 +573,8 @@ TEST(Eval, ResumeFinishesAnEvalThatWasKilled) {
   }
   // exactly one file per run, nothing temporary
   EXPECT_EQ(setup.RunFiles(), expected);
+  EXPECT_FALSE(fs::exists(setup.out() / "eval.json.tmp-12345"));
+  EXPECT_TRUE(fs::exists(setup.out() / "eval.json"));
 }
 
 TEST(Eval, SigtermStopsTheRunsWithoutResults) {

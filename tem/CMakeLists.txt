@@ -16,6 +16,7 @@ add_library(climb_tem
   src/evaluation.cc
   src/gaps.cc
   src/initial.cc
+  src/shape_fit.cc
   src/linkers.cc
   src/mapping.cc
   src/options.cc

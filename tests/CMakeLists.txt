@@ -52,8 +52,9 @@ climb_test(tem_test
   SOURCES tem/gaps_test.cc tem/modelling_test.cc tem/mapping_test.cc
     tem/evaluation_test.cc tem/cloud_io_test.cc tem/held_member_test.cc tem/refit_test.cc
     tem/trajectory_test.cc tem/pose_graph_test.cc tem/outliers_test.cc
+    tem/shape_fit_test.cc
   LIBS climb_tem climb_models)
-# the pose graph's and the outlier tests reach their private headers; the
+# the pose graph, outlier and shape-fit tests reach their private headers; the
 # outlier test compares with PCL's own filter
 target_include_directories(tem_test PRIVATE ${PROJECT_SOURCE_DIR}/tem/src)
 find_package(PCL 1.13 REQUIRED COMPONENTS common filters search kdtree)

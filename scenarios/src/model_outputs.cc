@@ -63,6 +63,7 @@ json ParametersJson(const scenarios::ModellingConfig& c) {
             {"cylinder_iterations", i.cylinder_iterations},
             {"cylinder_final_iterations", i.cylinder_final_iterations},
             {"cylinder_cluster_tolerance", i.cylinder_cluster_tolerance},
+            {"cylinder_shape_fits", i.cylinder_shape_fits},
             {"radius_min", i.radius_min},
             {"radius_max", i.radius_max},
             {"min_cylinder_points", i.min_cylinder_points},
@@ -91,7 +92,8 @@ json ParametersJson(const scenarios::ModellingConfig& c) {
             {"max_distance", e.max_distance},
             {"min_coverage", e.min_coverage},
             {"visible_distance", e.visible_distance},
-            {"min_visible_points", e.min_visible_points}}}};
+            {"min_visible_points", e.min_visible_points},
+            {"visible_end_margin", e.visible_end_margin}}}};
 }
 
 // `value` under `key`, or null there and `reason` under null_reasons[key]

@@ -1173,7 +1173,7 @@ tem::InitialOptions ReadInitial(const Reader& r, const Item& m) {
        {"max_cylinders", &o.max_cylinders},
        {"max_rejected", &o.max_rejected},
        {"min_run_points", &o.min_run_points}},
-      {});
+      {{"cylinder_shape_fits", &o.cylinder_shape_fits}});
   r.Validate(m, [&] { o.Validate(); });
   return o;
 }
@@ -1210,7 +1210,8 @@ tem::EvaluationOptions ReadEvaluation(const Reader& r, const Item& m) {
              {{"max_angle", &o.max_angle, "rad"},
               {"max_distance", &o.max_distance, "m"},
               {"min_coverage", &o.min_coverage, ""},
-              {"visible_distance", &o.visible_distance, "m"}},
+              {"visible_distance", &o.visible_distance, "m"},
+              {"visible_end_margin", &o.visible_end_margin, "m"}},
              {{"min_visible_points", &o.min_visible_points}}, {});
   r.Validate(m, [&] { o.Validate(); });
   return o;

@@ -38,11 +38,12 @@ bool Visible(const models::Member& m, const PointCloud& cloud,
   const double reach = m.radius + o.visible_distance;
   const Eigen::Vector3d u = m.Direction();
   const double length = m.Length();
+  const double margin = std::min(o.visible_end_margin, 0.25 * length);
   int count = 0;
   for (const Eigen::Vector3f& q : cloud.points) {
     const Eigen::Vector3d d = q.cast<double>() - m.a;
     const double s = d.dot(u);
-    if (s < 0 || s > length) continue;
+    if (s < margin || s > length - margin) continue;
     if ((d - s * u).squaredNorm() <= reach * reach &&
         ++count >= o.min_visible_points) {
       return true;
@@ -153,8 +154,9 @@ void SetRatios(const models::Truss& truth, const PointCloud* cloud,
     // only a cloud can hide members (without one, every member is visible)
     ev->recall_null_reason = fmt::format(
         "no true member is visible in the cloud: none has {} points within "
-        "{:.0f} mm of its surface{}",
+        "{:.0f} mm of its surface, away from its ends by {:.0f} mm{}",
         o.min_visible_points, 1e3 * o.visible_distance,
+        1e3 * o.visible_end_margin,
         cloud && cloud->points.empty() ? "; the cloud is empty" : "");
   }
   if (ev->model_members > 0) {

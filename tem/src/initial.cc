@@ -15,11 +15,13 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "pcl_conversions.h"
+#include "shape_fit.h"
 #include "tem/modelling.h"
 #include "voxel.h"
 
@@ -152,6 +154,24 @@ std::vector<int> OnSurface(const PclCloud& cloud, const std::vector<int>& pool,
   return out;
 }
 
+// One RANSAC fit (PCL's SACSegmentation, which seeds a new sampler in
+// every call, so each fit is reproducible) of `model` to the points
+// `indices` of `cloud`.
+void Ransac(pcl::SacModel model, double threshold, int iterations,
+            bool optimise, const PclCloud::Ptr& cloud,
+            const std::vector<int>& indices, pcl::PointIndices* inliers,
+            pcl::ModelCoefficients* coefficients) {
+  pcl::SACSegmentation<pcl::PointXYZ> seg;
+  seg.setModelType(model);
+  seg.setMethodType(pcl::SAC_RANSAC);
+  seg.setDistanceThreshold(threshold);
+  seg.setMaxIterations(iterations);
+  seg.setOptimizeCoefficients(optimise);
+  seg.setInputCloud(cloud);
+  seg.setIndices(pcl::make_shared<pcl::Indices>(indices));
+  seg.segment(*inliers, *coefficients);
+}
+
 // planes: RANSAC, while one holds a large share of the points and fills
 // its extent like a surface. Appends each removed plane to `planes` and
 // returns the indices of `cloud` left over, ascending.
@@ -161,17 +181,11 @@ std::vector<int> RemovePlanes(const PclCloud::Ptr& cloud,
   std::vector<int> remaining(cloud->size());
   std::iota(remaining.begin(), remaining.end(), 0);
   for (int k = 0; k < options.max_planes && remaining.size() >= 3; ++k) {
-    pcl::SACSegmentation<pcl::PointXYZ> seg;
-    seg.setModelType(pcl::SACMODEL_PLANE);
-    seg.setMethodType(pcl::SAC_RANSAC);
-    seg.setDistanceThreshold(options.plane_threshold);
-    seg.setMaxIterations(options.plane_iterations);
-    seg.setOptimizeCoefficients(true);
-    seg.setInputCloud(cloud);
-    seg.setIndices(pcl::make_shared<pcl::Indices>(remaining));
     pcl::PointIndices inliers;
     pcl::ModelCoefficients coefficients;
-    seg.segment(inliers, coefficients);
+    Ransac(pcl::SACMODEL_PLANE, options.plane_threshold,
+           options.plane_iterations, true, cloud, remaining, &inliers,
+           &coefficients);
     if (coefficients.values.size() != 4 ||
         static_cast<double>(inliers.indices.size()) <
             options.plane_min_share * static_cast<double>(remaining.size())) {
@@ -345,8 +359,64 @@ class CylinderExtraction {
       std::sort(points.begin(), points.end());
       Fit(points, options_.cylinder_final_iterations, inliers, c);
       if (Found(*inliers, *c)) return true;
+      if (FitByShape(points, inliers, c)) return true;
     }
     return false;
+  }
+
+  // A cylinder from a cluster's shape instead of its normals, for a member
+  // seen from one side. The normal-based fit samples two points and meets
+  // their normal lines; on a thin member seen over a narrow arc the normals
+  // are nearly parallel, their lines meet anywhere along them, and no axis
+  // hits the member (tower's far-face beams, 22 mm thick at 4 m: 965 points
+  // within 1.5 mm of the true surface over a 100° arc, and no fit of 8000
+  // found them). Such an arc does not fix the radius either: circles of 12
+  // to 64 mm fit it equally well. So the axis runs along the cluster's
+  // principal direction, the radius is the median of the cylinders found so
+  // far (a truss has few sizes of member; none found yet, no fit), and the
+  // axis's place is the circle of that radius nearest the points, on the
+  // side an algebraic circle fit puts the centre.
+  bool FitByShape(const std::vector<int>& points, pcl::PointIndices* inliers,
+                  pcl::ModelCoefficients* c) const {
+    if (!options_.cylinder_shape_fits || result_->cylinders.empty())
+      return false;
+    std::vector<double> radii;
+    for (const CylinderInfo& k : result_->cylinders) radii.push_back(k.radius);
+    std::nth_element(radii.begin(), radii.begin() + radii.size() / 2,
+                     radii.end());
+    const double radius = radii[radii.size() / 2];
+
+    // the points along the cluster's densest line: a cluster often holds
+    // the members of a joint
+    const std::vector<int> along = AlongLine(points);
+    std::vector<Eigen::Vector3d> p;
+    for (int i : along)
+      p.push_back(cloud_->points[i].getVector3fMap().cast<double>());
+    const std::optional<internal::ShapeFit> fit = internal::FitCylinderOfRadius(
+        p, radius, options_.cylinder_threshold,
+        static_cast<size_t>(options_.min_cylinder_points));
+    if (!fit) return false;
+    inliers->indices.clear();
+    for (size_t k : fit->inliers) inliers->indices.push_back(along[k]);
+    const Eigen::Vector3d& o = fit->point;
+    const Eigen::Vector3d& u = fit->direction;
+    c->values = {float(o.x()), float(o.y()), float(o.z()), float(u.x()),
+                 float(u.y()), float(u.z()), float(radius)};
+    return true;
+  }
+
+  // the points within a member's reach (radius_max + cylinder_threshold)
+  // of the RANSAC line (PCL's SACMODEL_LINE) that holds the most of them
+  std::vector<int> AlongLine(const std::vector<int>& points) const {
+    pcl::PointIndices line;
+    pcl::ModelCoefficients coefficients;
+    Ransac(pcl::SACMODEL_LINE,
+           options_.radius_max + options_.cylinder_threshold,
+           options_.cylinder_iterations, false, cloud_, points, &line,
+           &coefficients);
+    std::vector<int> along(line.indices.begin(), line.indices.end());
+    std::sort(along.begin(), along.end());
+    return along;
   }
 
   // one RANSAC cylinder fit over the pool's points (PCL seeds a new sampler

@@ -251,6 +251,9 @@ void EvaluationOptions::Validate() const {
                "visible_distance >= 0 (m)");
   RequireField(min_visible_points >= 1, s, "min_visible_points",
                min_visible_points, "min_visible_points >= 1");
+  RequireField(Finite(visible_end_margin) && visible_end_margin >= 0, s,
+               "visible_end_margin", visible_end_margin,
+               "visible_end_margin >= 0 (m)");
 }
 
 }  // namespace climb::tem

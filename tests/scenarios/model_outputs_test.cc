@@ -301,7 +301,8 @@ TEST(ModelOutputs, AModelOfNothingHasNoMetricAndNoBar) {
                 "  TEM      length error —, midpoint —, angle —, radius — (no "
                 "true member was matched: the model has no members); recall "
                 "— (no true member is visible in the cloud: none has 30 "
-                "points within 10 mm of its surface; the cloud is empty), "
+                "points within 10 mm of its surface, away from its ends by "
+                "100 mm; the cloud is empty), "
                 "precision — (the model has no members); 0 split, 0 merged\n"),
             std::string::npos)
       << summary;

@@ -807,9 +807,9 @@ namespace {
 TEST(ParseModelling, ReadsTheScenarioSectionAndChecksIt) {
   const Scenario sc = ParseScenario(std::string(kMinimal) + R"(modelling:
   mapping: {leaf: 0.01, poses: odometry, drift: {translation_per_metre: 0.05}, icp: true, fusion: voxel}
-  initial: {radius_min: 0.02, normal_neighbours: 25}
+  initial: {radius_min: 0.02, normal_neighbours: 25, cylinder_shape_fits: false}
   tem: {lambda: 3.0, epsilon: 0.4, repeat_gap_rule: false}
-  evaluation: {max_distance: 0.08}
+  evaluation: {max_distance: 0.08, visible_end_margin: 0.05}
 )",
                                     "m.yaml");
   EXPECT_DOUBLE_EQ(sc.modelling.mapping.leaf, 0.01);
@@ -818,10 +818,12 @@ TEST(ParseModelling, ReadsTheScenarioSectionAndChecksIt) {
   EXPECT_TRUE(sc.modelling.mapping.icp);
   EXPECT_DOUBLE_EQ(sc.modelling.initial.radius_min, 0.02);
   EXPECT_EQ(sc.modelling.initial.normal_neighbours, 25);
+  EXPECT_FALSE(sc.modelling.initial.cylinder_shape_fits);
   EXPECT_DOUBLE_EQ(sc.modelling.tem.lambda, 3.0);
   EXPECT_DOUBLE_EQ(sc.modelling.tem.epsilon, 0.4);
   EXPECT_FALSE(sc.modelling.tem.repeat_gap_rule);
   EXPECT_DOUBLE_EQ(sc.modelling.evaluation.max_distance, 0.08);
+  EXPECT_DOUBLE_EQ(sc.modelling.evaluation.visible_end_margin, 0.05);
   // untouched fields keep their defaults
   EXPECT_DOUBLE_EQ(sc.modelling.tem.merge_gap, tem::TemOptions{}.merge_gap);
 
@@ -829,6 +831,9 @@ TEST(ParseModelling, ReadsTheScenarioSectionAndChecksIt) {
                 "modelling.tem.lamda");
   ExpectErrorAt(std::string(kMinimal) + "modelling:\n  tem: {lambda: 0.5}\n", 9,
                 "modelling.tem.lambda");
+  ExpectErrorAt(std::string(kMinimal) +
+                    "modelling:\n  evaluation: {visible_end_margin: -0.1}\n",
+                9, "modelling.evaluation.visible_end_margin");
   ExpectErrorAt(std::string(kMinimal) + "modelling:\n  mapping: {poses: gps}\n",
                 9, "modelling.mapping.poses");
   ExpectErrorAt(

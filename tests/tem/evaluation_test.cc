@@ -109,6 +109,45 @@ TEST(Evaluate, VisibilityComesFromTheCloud) {
   EXPECT_EQ(ev.recall, 1.0);
 }
 
+TEST(Evaluate, PointsAtAJointDoNotMakeAMemberVisible) {
+  // a joint at each end of x: 40 points on a linker face across x's axis at
+  // s = 0.02 m and 40 on another member crossing its axis at s = 1.95 m,
+  // all within x's reach (radius + 10 mm). The end margin (0.1 m) leaves
+  // them out: x's own surface was never seen
+  PointCloud cloud;
+  for (int i = 0; i < 40; ++i) {
+    const float t = -0.03f + 0.0015f * i;
+    cloud.points.emplace_back(0.02f, t, 1 + 0.5f * t);
+    cloud.points.emplace_back(1.95f, t, 1 - 0.5f * t);
+  }
+  EvaluationOptions o;
+  Evaluation ev = Evaluate(Truth(), {}, &cloud, o);
+  EXPECT_FALSE(ev.members[0].visible);
+  // without the margin, the same points made it visible
+  o.visible_end_margin = 0;
+  ev = Evaluate(Truth(), {}, &cloud, o);
+  EXPECT_TRUE(ev.members[0].visible);
+  // 30 points on its surface just past the margin make it visible again
+  cloud.points.clear();
+  for (int i = 0; i < 30; ++i)
+    cloud.points.emplace_back(0.101f + 0.001f * i, 0, 1.03f);
+  ev = Evaluate(Truth(), {}, &cloud, EvaluationOptions{});
+  EXPECT_TRUE(ev.members[0].visible);
+  // on a member shorter than 4 margins the margin is a quarter of its
+  // length: 30 points at 0.06..0.09 m of a 0.3 m member count
+  models::Truss shorty;
+  shorty.members = {M("s", {0, 0, 1}, {0.3, 0, 1})};
+  cloud.points.clear();
+  for (int i = 0; i < 30; ++i)
+    cloud.points.emplace_back(0.076f + 0.0005f * i, 0, 1.03f);
+  EXPECT_TRUE(
+      Evaluate(shorty, {}, &cloud, EvaluationOptions{}).members[0].visible);
+  // and 30 at 0.050..0.065 m (within its 0.075 m margin) do not
+  for (Eigen::Vector3f& q : cloud.points) q.x() -= 0.026f;
+  EXPECT_FALSE(
+      Evaluate(shorty, {}, &cloud, EvaluationOptions{}).members[0].visible);
+}
+
 TEST(Evaluate, NoVisibleMemberMeansNoRecallNotFullRecall) {
   // a cloud of points far from every member (what a misread file gave):
   // nothing to find, so recall has no value; a modelled member on x still
@@ -121,7 +160,7 @@ TEST(Evaluate, NoVisibleMemberMeansNoRecallNotFullRecall) {
   EXPECT_FALSE(ev.recall);
   EXPECT_EQ(ev.recall_null_reason,
             "no true member is visible in the cloud: none has 30 points "
-            "within 10 mm of its surface");
+            "within 10 mm of its surface, away from its ends by 100 mm");
   EXPECT_EQ(ev.precision, 1.0);
   ASSERT_TRUE(ev.means);
   EXPECT_NEAR(ev.means->mean_length_error, 0.0, kTol);
@@ -133,9 +172,11 @@ TEST(Evaluate, AnEmptyModelOfAnEmptyCloudHasNoMetricAtAll) {
   const PointCloud cloud;
   const Evaluation ev = Evaluate(Truth(), {}, &cloud, EvaluationOptions{});
   EXPECT_FALSE(ev.recall);
-  EXPECT_EQ(ev.recall_null_reason,
-            "no true member is visible in the cloud: none has 30 points "
-            "within 10 mm of its surface; the cloud is empty");
+  EXPECT_EQ(
+      ev.recall_null_reason,
+      "no true member is visible in the cloud: none has 30 points "
+      "within 10 mm of its surface, away from its ends by 100 mm; the cloud "
+      "is empty");
   EXPECT_FALSE(ev.precision);
   EXPECT_EQ(ev.precision_null_reason, "the model has no members");
   EXPECT_FALSE(ev.means);

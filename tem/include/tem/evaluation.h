@@ -16,6 +16,11 @@ struct EvaluationOptions {
                                   // two true members has merged them
   double visible_distance{0.01};  // m beyond the radius: a point on a member
   int min_visible_points{30};     // points that make a true member visible
+  // m at each end where points do not count: there the linker's faces and
+  // the other members of the joint come within reach of the axis, so a
+  // member whose own surface was never seen would otherwise count as
+  // visible (a quarter of the length for members shorter than 4 × this)
+  double visible_end_margin{0.1};
 
   /// Throws std::invalid_argument naming the field, value and allowed range.
   void Validate() const;
@@ -86,8 +91,8 @@ struct Evaluation {
 
 /// Matches `model` to `truth` and computes the paper's metrics. A true
 /// member is visible when `cloud` (if given) has min_visible_points points
-/// within radius + visible_distance of its axis; without a cloud every true
-/// member counts as visible.
+/// within radius + visible_distance of its axis, away from its ends by
+/// visible_end_margin; without a cloud every true member counts as visible.
 Evaluation Evaluate(const models::Truss& truth,
                     const std::vector<models::Member>& model,
                     const PointCloud* cloud, const EvaluationOptions& options);

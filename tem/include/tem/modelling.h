@@ -62,6 +62,13 @@ struct InitialOptions {
   /// its cluster's (scaffold_bay's 0.9 m transoms were 2-6% of 15k points).
   /// 0: no cluster fits.
   double cylinder_cluster_tolerance{0.02};
+  /// A cluster in which RANSAC finds no cylinder is fitted by its shape:
+  /// the axis along its densest line's principal direction, the radius the
+  /// median of the cylinders found so far, the axis placed by the circle of
+  /// that radius nearest its cross-section. For members seen from one side,
+  /// whose normals are too alike for RANSAC's two-point axes and whose arc
+  /// does not fix the radius (tower's far-face beams).
+  bool cylinder_shape_fits{true};
   double radius_min{0.015};  // m
   double radius_max{0.045};  // m
   int min_cylinder_points{150};

@@ -19,6 +19,7 @@ add_library(climb_tem
   src/shape_fit.cc
   src/linkers.cc
   src/mapping.cc
+  src/outliers.cc
   src/options.cc
   src/pcl_io.cc
   src/refit.cc
@@ -35,3 +36,6 @@ target_link_libraries(climb_tem PUBLIC climb_models Eigen3::Eigen
 # Eigen's umeyama (inside PCL's ICP) trips GCC 12's -Warray-bounds on a
 # dynamic block of a 4x4 matrix: a false positive in third-party code
 set_source_files_properties(src/mapping.cc PROPERTIES COMPILE_OPTIONS -Wno-array-bounds)
+# the neighbour distances must be PCL's kd-tree's bit for bit: no fused
+# multiply-adds, whatever -march allows
+set_source_files_properties(src/outliers.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

@@ -1,24 +1,22 @@
 // Mapping: depth frames → one world cloud. The poses are the truth, the
 // drifting odometry (optionally corrected by PCL's GICP) or estimated from
 // the images (rgbd_odometry.h); the fusion is PCL's voxel grid or the TSDF
-// volume (tsdf.h); statistical outlier removal (PCL's, its neighbour
-// searches spread over the cores) filters the result.
+// volume (tsdf.h); statistical outlier removal (outliers.h: PCL's filter,
+// its neighbour searches in a grid on every core) filters the result.
 #include "tem/mapping.h"
 
 #include <fmt/format.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/registration/gicp.h>
-#include <pcl/search/kdtree.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <climits>
 #include <cmath>
 #include <random>
 #include <stdexcept>
-#include <thread>
 
+#include "outliers.h"
 #include "pcl_conversions.h"
 #include "rgbd_odometry.h"
 #include "tsdf.h"
@@ -73,76 +71,6 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr VoxelDownsample(
     *out += filtered;
   }
   return out;
-}
-
-// The mean distance of each point of `cloud` to its k nearest neighbours
-// (0 for a point PCL would skip), searched from `threads` threads at once.
-std::vector<float> MeanNeighbourDistances(
-    const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud, int k, int threads,
-    int* valid) {
-  // the search StatisticalOutlierRemoval makes for an unorganised cloud;
-  // its queries only read the tree
-  pcl::search::KdTree<pcl::PointXYZ> tree(false);
-  tree.setInputCloud(cloud);
-  const size_t n = cloud->size();
-  std::vector<float> distances(n, 0.0f);
-  // blocks of consecutive points (the voxel grid's order keeps them near
-  // one another, and each thread writes its own stretch of `distances`),
-  // handed out in turn so that dense and sparse parts balance
-  constexpr size_t kBlock = 4096;
-  std::atomic<size_t> next_block{0};
-  std::atomic<int> found{0};
-  const auto work = [&] {
-    pcl::Indices indices(k + 1);
-    std::vector<float> squared(k + 1);
-    int count = 0;
-    for (size_t b = next_block++; b * kBlock < n; b = next_block++) {
-      for (size_t i = b * kBlock; i < std::min(n, (b + 1) * kBlock); ++i) {
-        if (!pcl::isFinite((*cloud)[i]) ||
-            tree.nearestKSearch(static_cast<pcl::index_t>(i), k + 1, indices,
-                                squared) == 0) {
-          continue;
-        }
-        double sum = 0.0;  // index 0 is the query point itself
-        for (int j = 1; j <= k; ++j) sum += std::sqrt(squared[j]);
-        distances[i] = static_cast<float>(sum / k);
-        ++count;
-      }
-    }
-    found += count;
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (auto& thread : pool) thread.join();
-  *valid = found;
-  return distances;
-}
-
-pcl::PointCloud<pcl::PointXYZ>::Ptr RemoveStatisticalOutliers(
-    const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud, int k,
-    double stddev_mul) {
-  const int threads =
-      static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 1u, 8u));
-  int valid = 0;
-  const std::vector<float> distances =
-      MeanNeighbourDistances(cloud, k, threads, &valid);
-  // PCL's statistics, term for term (float squares summed in double), so
-  // that the threshold and the points kept are PCL's
-  double sum = 0, sq_sum = 0;
-  for (const float& d : distances) {
-    sum += d;
-    sq_sum += d * d;
-  }
-  const double mean = sum / static_cast<double>(valid);
-  const double variance = (sq_sum - sum * sum / static_cast<double>(valid)) /
-                          (static_cast<double>(valid) - 1);
-  const double threshold = mean + stddev_mul * std::sqrt(variance);
-  auto kept = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
-  kept->reserve(cloud->size());
-  for (size_t i = 0; i < cloud->size(); ++i)
-    if (!(distances[i] > threshold)) kept->push_back((*cloud)[i]);
-  return kept;
 }
 
 }  // namespace internal
@@ -468,14 +396,14 @@ MapResult Mapper::Finish() {
   summary.seconds_fusion += Seconds(t0);
 
   t0 = Clock::now();
+  result.cloud.points = internal::FromPcl(*map);
   if (o.outlier_neighbours > 0 &&
       map->size() > static_cast<size_t>(o.outlier_neighbours)) {
-    map = internal::RemoveStatisticalOutliers(map, o.outlier_neighbours,
-                                              o.outlier_stddev);
+    result.cloud.points = internal::RemoveStatisticalOutliers(
+        result.cloud.points, o.outlier_neighbours, o.outlier_stddev, o.leaf);
   }
-  summary.points_kept = map->size();
+  summary.points_kept = result.cloud.points.size();
   summary.seconds_outliers = Seconds(t0);
-  result.cloud.points = internal::FromPcl(*map);
 
   summary.poses = s.estimate;
   if (!s.truth.empty()) {

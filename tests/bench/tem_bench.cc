@@ -9,12 +9,13 @@
 // its cost. BM_Mapping fuses the scan's 30 frames (512x424) into a cloud,
 // by the voxel grid (fusion 0) or the TSDF volume (1), at the true poses
 // (poses 0) or at poses estimated from the images (1), with the outlier
-// removal of a run; the voxel grid at the true poses is the baseline. Its
+// removal of a run or PCL's filter; the voxel grid at the true poses with
+// PCL's filter (the mapper issue 18 measured) is the baseline. Its
 // counters are the cloud's median and p90 distance to the true member
 // surfaces (mm), the aligned ATE (mm) and the seconds of each stage.
 // BM_OutlierRemoval filters the same scan's voxel-fused cloud (1.25M
 // points) by PCL's StatisticalOutlierRemoval (impl 0, the baseline) and by
-// mapping's own, which spreads PCL's neighbour searches over the cores
+// mapping's own, which searches the neighbours in a grid on every core
 // (impl 1); `same` is 1 when the two keep the same points.
 //
 //   build/tests/bench/tem_bench --benchmark_out=tem.json
@@ -23,9 +24,11 @@
 #include <benchmark/benchmark.h>
 #include <pcl/filters/statistical_outlier_removal.h>
 
+#include <chrono>
 #include <memory>
 #include <vector>
 
+#include "outliers.h"
 #include "scenarios/scenario.h"
 #include "sensors/renderer.h"
 #include "sensors/scan.h"
@@ -33,7 +36,6 @@
 #include "tem/evaluation.h"
 #include "tem/mapping.h"
 #include "tem/modelling.h"
-#include "voxel.h"
 
 namespace climb {
 namespace {
@@ -139,6 +141,44 @@ BENCHMARK(BM_Modelling)
     ->Unit(benchmark::kSecond)
     ->Iterations(3);
 
+pcl::PointCloud<pcl::PointXYZ>::Ptr PclOutlierRemoval(
+    const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud, int k, double stddev) {
+  pcl::StatisticalOutlierRemoval<pcl::PointXYZ> sor;
+  sor.setMeanK(k);
+  sor.setStddevMulThresh(stddev);
+  sor.setInputCloud(cloud);
+  auto kept = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  sor.filter(*kept);
+  return kept;
+}
+
+// The scan mapped as a run maps it; with `pcl_outliers`, the mapper's
+// outlier removal is replaced by PCL's filter (the mapper as issue 18
+// measured it), timed as the outlier stage.
+tem::MapResult MapScan(const tem::MappingOptions& options, bool pcl_outliers) {
+  const Maps& maps = GetMaps();
+  tem::MappingOptions o = options;
+  if (pcl_outliers) o.outlier_neighbours = 0;
+  tem::Mapper mapper(maps.K, o);
+  for (const Frame& f : maps.frames)
+    mapper.Add(f.depth, f.X_WO, f.timestamp, &f.rgb, &f.full);
+  tem::MapResult map = mapper.Finish();
+  if (!pcl_outliers) return map;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto cloud = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  for (const Eigen::Vector3f& p : map.cloud.points)
+    cloud->push_back({p.x(), p.y(), p.z()});
+  const auto kept = PclOutlierRemoval(cloud, options.outlier_neighbours,
+                                      options.outlier_stddev);
+  map.cloud.points.clear();
+  for (const pcl::PointXYZ& p : *kept)
+    map.cloud.points.push_back(p.getVector3fMap());
+  map.summary.seconds_outliers =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+          .count();
+  return map;
+}
+
 void BM_Mapping(benchmark::State& state) {
   const Maps& maps = GetMaps();
   tem::MappingOptions options = maps.mapping;
@@ -148,10 +188,7 @@ void BM_Mapping(benchmark::State& state) {
                                       : tem::PoseSource::kEstimated;
   tem::MapResult map;
   for (auto _ : state) {
-    tem::Mapper mapper(maps.K, options);
-    for (const Frame& f : maps.frames)
-      mapper.Add(f.depth, f.X_WO, f.timestamp, &f.rgb, &f.full);
-    map = mapper.Finish();
+    map = MapScan(options, state.range(2) == 0);
     benchmark::DoNotOptimize(map.cloud.points.data());
   }
   const tem::SurfaceDistances d =
@@ -165,11 +202,13 @@ void BM_Mapping(benchmark::State& state) {
   state.counters["truss_p90_mm"] = d.truss_p90.value_or(-1) * 1e3;
 }
 BENCHMARK(BM_Mapping)
-    ->Args({0, 0})  // the baseline
-    ->Args({1, 0})
-    ->Args({0, 1})
-    ->ArgNames({"fusion", "poses"})  // fusion 0: voxel, 1: TSDF; poses 0:
-                                     // truth, 1: estimated
+    ->Args({0, 0, 0})  // the baseline: the voxel mapper with PCL's filter
+    ->Args({0, 0, 1})
+    ->Args({1, 0, 1})
+    ->Args({0, 1, 1})
+    // fusion 0: voxel, 1: TSDF; poses 0: truth, 1: estimated; outliers 0:
+    // PCL's filter, 1: the mapper's
+    ->ArgNames({"fusion", "poses", "outliers"})
     ->Unit(benchmark::kSecond)
     ->Iterations(2);
 
@@ -190,36 +229,31 @@ const pcl::PointCloud<pcl::PointXYZ>::Ptr& FusedCloud() {
   return cloud;
 }
 
-pcl::PointCloud<pcl::PointXYZ>::Ptr PclOutlierRemoval(
-    const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud, int k, double stddev) {
-  pcl::StatisticalOutlierRemoval<pcl::PointXYZ> sor;
-  sor.setMeanK(k);
-  sor.setStddevMulThresh(stddev);
-  sor.setInputCloud(cloud);
-  auto kept = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
-  sor.filter(*kept);
-  return kept;
-}
-
 void BM_OutlierRemoval(benchmark::State& state) {
   const auto& cloud = FusedCloud();
   const tem::MappingOptions& o = GetMaps().mapping;
-  pcl::PointCloud<pcl::PointXYZ>::Ptr kept;
+  std::vector<Eigen::Vector3f> points, kept;
+  for (const pcl::PointXYZ& p : *cloud) points.push_back(p.getVector3fMap());
   for (auto _ : state) {
-    kept =
-        state.range(0) == 0
-            ? PclOutlierRemoval(cloud, o.outlier_neighbours, o.outlier_stddev)
-            : tem::internal::RemoveStatisticalOutliers(
-                  cloud, o.outlier_neighbours, o.outlier_stddev);
-    benchmark::DoNotOptimize(kept->points.data());
+    if (state.range(0) == 0) {
+      const auto pcl_kept =
+          PclOutlierRemoval(cloud, o.outlier_neighbours, o.outlier_stddev);
+      kept.clear();
+      for (const pcl::PointXYZ& p : *pcl_kept)
+        kept.push_back(p.getVector3fMap());
+    } else {
+      kept = tem::internal::RemoveStatisticalOutliers(
+          points, o.outlier_neighbours, o.outlier_stddev, o.leaf);
+    }
+    benchmark::DoNotOptimize(kept.data());
   }
   const auto reference =
       PclOutlierRemoval(cloud, o.outlier_neighbours, o.outlier_stddev);
-  bool same = reference->size() == kept->size();
-  for (size_t i = 0; same && i < kept->size(); ++i)
-    same = (*reference)[i].getVector3fMap() == (*kept)[i].getVector3fMap();
+  bool same = reference->size() == kept.size();
+  for (size_t i = 0; same && i < kept.size(); ++i)
+    same = (*reference)[i].getVector3fMap() == kept[i];
   state.counters["points_in"] = static_cast<double>(cloud->size());
-  state.counters["points_kept"] = static_cast<double>(kept->size());
+  state.counters["points_kept"] = static_cast<double>(kept.size());
   state.counters["same"] = same ? 1 : 0;
 }
 BENCHMARK(BM_OutlierRemoval)

@@ -134,9 +134,10 @@ void PrintMap(const MapArgs& a, const tem::MappingOptions& o,
   if (o.poses == tem::PoseSource::kEstimated) {
     fmt::print(
         "  RGB-D odometry: {} registrations, {} of {} loop closures kept, "
-        "tracking lost at {} frames, in {:.2f} s\n",
+        "tracking lost at {} frames, {} rounds of frame-to-model "
+        "refinement ({} refused), in {:.2f} s\n",
         s.registrations, s.loops_kept, s.loops_tried, s.tracking_lost.size(),
-        s.seconds_tracking);
+        o.refinement_rounds, s.refinements_refused, s.seconds_tracking);
   }
   if (map.surface) {
     const tem::SurfaceDistances& d = *map.surface;

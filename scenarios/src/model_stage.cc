@@ -85,6 +85,7 @@ MapStageRecord MapRecordOf(
   r.tracking_lost = static_cast<int>(s.tracking_lost.size());
   r.loops_kept = static_cast<int>(s.loops_kept);
   r.loops_tried = static_cast<int>(s.loops_tried);
+  r.refinements_refused = static_cast<int>(s.refinements_refused);
   r.seconds_tracking = s.seconds_tracking;
   if (s.frames > 0) {
     r.ate_rmse = s.trajectory.ate_rmse;

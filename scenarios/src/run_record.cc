@@ -195,6 +195,7 @@ void to_json(json& j, const MapStageRecord& m) {
        {"tracking_lost", m.tracking_lost},
        {"loops_kept", m.loops_kept},
        {"loops_tried", m.loops_tried},
+       {"refinements_refused", m.refinements_refused},
        {"seconds",
         {{"back_projection", m.seconds_back_projection},
          {"fusion", m.seconds_fusion},
@@ -233,6 +234,7 @@ void from_json(const json& j, MapStageRecord& m) {
   m.tracking_lost = j.value("tracking_lost", 0);
   m.loops_kept = j.value("loops_kept", 0);
   m.loops_tried = j.value("loops_tried", 0);
+  m.refinements_refused = j.value("refinements_refused", 0);
   m.seconds_tracking = s.value("tracking", 0.0);
   Get(j, "rpe_per_second", &m.rpe_per_second);
   Get(j, "rpe_per_metre", &m.rpe_per_metre);

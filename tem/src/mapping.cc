@@ -368,6 +368,21 @@ void Mapper::Impl::OptimiseAndFuse() {
     estimate = graph.poses;
     summary.loops_kept = graph.uncertain_kept;
   }
+  if (options.refinement_rounds > 0) {
+    std::vector<std::vector<Eigen::Vector3f>> frames;
+    for (const models::DepthImage& depth : depths) {
+      frames.push_back(BackProject(depth, K, Eigen::Isometry3d::Identity(),
+                                   options.min_range, options.max_range));
+    }
+    internal::ModelRefinementOptions r;
+    r.rounds = options.refinement_rounds;
+    r.leaf = options.refinement_leaf;
+    r.max_distance = options.refinement_distance;
+    const internal::ModelRefinementResult refined =
+        internal::RefineAgainstModel(frames, estimate, r);
+    estimate = refined.poses;
+    summary.refinements_refused = refined.refused;
+  }
   summary.seconds_tracking += Seconds(t0);
   for (size_t i = 0; i < depths.size(); ++i) {
     Fuse(depths[i], &estimate[i]);

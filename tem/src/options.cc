@@ -113,6 +113,18 @@ void MappingOptions::Validate() const {
                loop_distance, "loop_distance >= 0 (m; 0 = no loop closure)");
   RequireField(Finite(loop_angle) && loop_angle >= 0 && loop_angle <= M_PI, s,
                "loop_angle", loop_angle, "0 <= loop_angle <= pi (rad)");
+  RequireField(refinement_rounds >= 0 && refinement_rounds <= 10, s,
+               "refinement_rounds", refinement_rounds,
+               "0 <= refinement_rounds <= 10 (0 = no frame-to-model "
+               "refinement)");
+  RequireField(Finite(refinement_leaf) && refinement_leaf >= 0.001 &&
+                   refinement_leaf <= 0.1,
+               s, "refinement_leaf", refinement_leaf,
+               "0.001 <= refinement_leaf <= 0.1 (m)");
+  RequireField(Finite(refinement_distance) && refinement_distance > 0 &&
+                   refinement_distance <= 0.5,
+               s, "refinement_distance", refinement_distance,
+               "0 < refinement_distance <= 0.5 (m)");
 }
 
 InitialOptions InitialOptions::CloseView() {

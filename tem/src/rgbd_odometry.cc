@@ -6,10 +6,14 @@
 
 #include <open3d/camera/PinholeCameraIntrinsic.h>
 #include <open3d/geometry/Image.h>
+#include <open3d/geometry/KDTreeSearchParam.h>
+#include <open3d/geometry/PointCloud.h>
 #include <open3d/geometry/RGBDImage.h>
 #include <open3d/pipelines/odometry/Odometry.h>
 #include <open3d/pipelines/registration/GlobalOptimization.h>
 #include <open3d/pipelines/registration/PoseGraph.h>
+#include <open3d/pipelines/registration/Registration.h>
+#include <open3d/pipelines/registration/TransformationEstimation.h>
 
 #include <stdexcept>
 
@@ -127,6 +131,79 @@ PoseGraphResult OptimisePoseGraph(const std::vector<Eigen::Isometry3d>& poses,
     result.poses.push_back(Rigid(node.pose_));
   for (const auto& edge : graph.edges_)
     result.uncertain_kept += edge.uncertain_ ? 1 : 0;
+  return result;
+}
+
+// `points` (in a frame's optical frame) registered point to plane to
+// `model` from the pose X_WO; empty when nothing corresponds or the result
+// moved farther from X_WO than the options allow
+std::optional<Eigen::Isometry3d> RegisterToModel(
+    const std::vector<Eigen::Vector3d>& points,
+    const open3d::geometry::PointCloud& model, const Eigen::Isometry3d& X_WO,
+    const ModelRefinementOptions& o) {
+  if (model.IsEmpty() || points.empty()) return std::nullopt;
+  open3d::geometry::PointCloud source;
+  source.points_ = points;
+  const auto icp = registration::RegistrationICP(
+      source, model, o.max_distance, X_WO.matrix(),
+      registration::TransformationEstimationPointToPlane(),
+      registration::ICPConvergenceCriteria(1e-6, 1e-6, o.iterations));
+  const Eigen::Isometry3d X = Rigid(icp.transformation_);
+  const Eigen::Isometry3d d = X_WO.inverse() * X;
+  if (icp.fitness_ <= 0 || d.translation().norm() > o.max_distance ||
+      Eigen::AngleAxisd(d.linear()).angle() > o.max_distance) {
+    return std::nullopt;
+  }
+  return X;
+}
+
+ModelRefinementResult RefineAgainstModel(
+    const std::vector<std::vector<Eigen::Vector3f>>& frames,
+    const std::vector<Eigen::Isometry3d>& poses,
+    const ModelRefinementOptions& options) {
+  if (frames.size() != poses.size()) {
+    throw std::invalid_argument(
+        "RefineAgainstModel: one pose is needed for every frame");
+  }
+  const ModelRefinementOptions& o = options;
+  // each frame downsampled once, in its optical frame
+  std::vector<std::vector<Eigen::Vector3d>> sources;
+  for (const std::vector<Eigen::Vector3f>& frame : frames) {
+    open3d::geometry::PointCloud cloud;
+    cloud.points_.reserve(frame.size());
+    for (const Eigen::Vector3f& p : frame)
+      cloud.points_.push_back(p.cast<double>());
+    sources.push_back(cloud.VoxelDownSample(o.leaf)->points_);
+  }
+  ModelRefinementResult result{poses, 0};
+  for (int round = 0; round < o.rounds && !frames.empty(); ++round) {
+    // two models, of the even and of the odd frames: each frame registers
+    // to the other's, as a frame's own points would hold it where it is
+    std::shared_ptr<open3d::geometry::PointCloud> models[2];
+    for (size_t parity = 0; parity < 2; ++parity) {
+      open3d::geometry::PointCloud all;
+      for (size_t i = parity; i < sources.size(); i += 2) {
+        for (const Eigen::Vector3d& p : sources[i])
+          all.points_.push_back(result.poses[i] * p);
+      }
+      models[parity] = all.VoxelDownSample(o.leaf);
+      models[parity]->EstimateNormals(
+          open3d::geometry::KDTreeSearchParamHybrid(3 * o.leaf, 20));
+    }
+    std::vector<Eigen::Isometry3d> next = result.poses;
+    for (size_t i = 0; i < sources.size(); ++i) {
+      const std::optional<Eigen::Isometry3d> X =
+          RegisterToModel(sources[i], *models[1 - i % 2], result.poses[i], o);
+      if (X) {
+        next[i] = *X;
+      } else {
+        ++result.refused;
+      }
+    }
+    // the first frame keeps its place
+    const Eigen::Isometry3d gauge = result.poses[0] * next[0].inverse();
+    for (size_t i = 0; i < next.size(); ++i) result.poses[i] = gauge * next[i];
+  }
   return result;
 }
 

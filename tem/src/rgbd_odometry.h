@@ -80,4 +80,33 @@ PoseGraphResult OptimisePoseGraph(const std::vector<Eigen::Isometry3d>& poses,
                                   const std::vector<PoseGraphEdge>& edges,
                                   double max_correspondence_distance);
 
+struct ModelRefinementOptions {
+  int rounds{2};      // models rebuilt, every frame registered to one
+  double leaf{0.02};  // m, the frames and the models are downsampled to it
+  /// m, correspondences farther apart are not used; a registration that
+  /// moves a frame by more than this, or turns it by more than
+  /// max_distance / 1 m (rad), is refused and the frame stays where it was
+  double max_distance{0.03};
+  int iterations{30};  // ICP iterations per frame and round
+};
+
+struct ModelRefinementResult {
+  std::vector<Eigen::Isometry3d> poses;  // X_WO of every frame
+  size_t refused{0};  // frame registrations refused over all rounds
+};
+
+/// Frame-to-model refinement: each frame's points (`frames[i]`, in its
+/// optical frame) registered point to plane to the cloud the other frames
+/// make at the current poses (of the odd frames for an even one, and the
+/// other way round), in `rounds` rounds; then the poses move together so
+/// the first keeps its place, as the pose graph holds it. RGB-D odometry's
+/// registrations err in one direction along a scan (exp2's estimate turned
+/// 0.15° too far and slipped 12 mm over 30 frames, with exact depth too):
+/// a registration constrains a pose only against its neighbours, where the
+/// model holds every frame that saw the same surfaces.
+ModelRefinementResult RefineAgainstModel(
+    const std::vector<std::vector<Eigen::Vector3f>>& frames,
+    const std::vector<Eigen::Isometry3d>& poses,
+    const ModelRefinementOptions& options);
+
 }  // namespace climb::tem::internal

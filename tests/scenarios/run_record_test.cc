@@ -97,6 +97,7 @@ RunRecord FullRecord() {
   map.rpe_per_metre = 0.015;
   map.tracking_lost = 2;
   map.loops_kept = 3;
+  map.refinements_refused = 2;
   map.loops_tried = 4;
   map.seconds_tracking = 12.5;
   map.truss_surface_median = 0.0012;
@@ -185,6 +186,7 @@ TEST(RunRecord, RoundTripsThroughJson) {
   EXPECT_EQ(back.stages.map->rpe_per_metre, 0.015);
   EXPECT_EQ(back.stages.map->tracking_lost, 2);
   EXPECT_EQ(back.stages.map->loops_kept, 3);
+  EXPECT_EQ(back.stages.map->refinements_refused, 2);
   EXPECT_EQ(back.stages.map->loops_tried, 4);
   EXPECT_EQ(back.stages.map->seconds_tracking, 12.5);
   EXPECT_FALSE(back.stages.map->rpe_per_second);

@@ -854,7 +854,8 @@ TEST(ParseModelling, ReadsTheScenarioSectionAndChecksIt) {
       std::string(kMinimal) +
           "modelling:\n  mapping: {poses: estimated, odometry_window: 4, "
           "keyframe_interval: 3, loop_distance: 0.5, loop_angle: 0.2, "
-          "odometry_depth_diff: 0.03}\n",
+          "odometry_depth_diff: 0.03, refinement_rounds: 3, refinement_leaf: "
+          "0.01, refinement_distance: 0.05}\n",
       "t.yaml");
   const tem::MappingOptions& m = estimated.modelling.mapping;
   EXPECT_EQ(m.poses, tem::PoseSource::kEstimated);
@@ -863,12 +864,18 @@ TEST(ParseModelling, ReadsTheScenarioSectionAndChecksIt) {
   EXPECT_DOUBLE_EQ(m.loop_distance, 0.5);
   EXPECT_DOUBLE_EQ(m.loop_angle, 0.2);
   EXPECT_DOUBLE_EQ(m.odometry_depth_diff, 0.03);
+  EXPECT_EQ(m.refinement_rounds, 3);
+  EXPECT_DOUBLE_EQ(m.refinement_leaf, 0.01);
+  EXPECT_DOUBLE_EQ(m.refinement_distance, 0.05);
   ExpectErrorAt(std::string(kMinimal) +
                     "modelling:\n  mapping: {poses: estimated, icp: true}\n",
                 9, "modelling.mapping.icp");
   ExpectErrorAt(
       std::string(kMinimal) + "modelling:\n  mapping: {odometry_window: 0}\n",
       9, "modelling.mapping.odometry_window");
+  ExpectErrorAt(
+      std::string(kMinimal) + "modelling:\n  mapping: {refinement_leaf: 0.5}\n",
+      9, "modelling.mapping.refinement_leaf");
   ExpectErrorAt(
       std::string(kMinimal) + "modelling:\n  initial:\n    radius_min: 0.05\n",
       10, "modelling.initial.radius_max");

@@ -212,10 +212,12 @@ struct MapStageRecord {
   double seconds_outliers{0};
   /// Estimated poses (tem::MappingSummary; 0 otherwise and in records
   /// before them): frames where tracking was lost, loop closures kept and
-  /// tried, the seconds of registration and pose graph.
+  /// tried, frame-to-model registrations refused, the seconds of
+  /// registration, pose graph and refinement.
   int tracking_lost{0};
   int loops_kept{0};
   int loops_tried{0};
+  int refinements_refused{0};
   double seconds_tracking{0};
   /// The estimated poses against the true ones, as tem::TrajectoryErrors
   /// defines them: the ATE after Horn's rigid alignment (TUM's

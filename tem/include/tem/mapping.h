@@ -76,6 +76,13 @@ struct MappingOptions {
   int keyframe_interval{5};
   double loop_distance{1.0};
   double loop_angle{0.5};
+  /// Estimated poses, after the pose graph: rounds of frame-to-model
+  /// refinement (0 = none), each registering every frame point to plane to
+  /// the cloud of all frames, downsampled to refinement_leaf (m), with
+  /// correspondences within refinement_distance (m)
+  int refinement_rounds{2};
+  double refinement_leaf{0.02};
+  double refinement_distance{0.03};
 
   /// Throws std::invalid_argument naming the field, value and allowed range.
   void Validate() const;
@@ -101,6 +108,8 @@ struct MappingSummary {
   size_t registrations{0};  // pose-graph edges from registrations
   size_t loops_tried{0};    // keyframe pairs registered as loop closures
   size_t loops_kept{0};     // of them, kept by the pose graph
+  /// frame-to-model registrations refused (moved the frame too far)
+  size_t refinements_refused{0};
   double seconds_back_projection{0};
   double seconds_fusion{0};
   double seconds_icp{0};

@@ -9,7 +9,8 @@
 // its cost. BM_Mapping fuses the scan's 30 frames (512x424) into a cloud,
 // by the voxel grid (fusion 0) or the TSDF volume (1), at the true poses
 // (poses 0) or at poses estimated from the images (1), with the outlier
-// removal of a run or PCL's filter; the voxel grid at the true poses with
+// removal of a run or PCL's filter, with or without the estimate's
+// frame-to-model refinement; the voxel grid at the true poses with
 // PCL's filter (the mapper issue 18 measured) is the baseline. Its
 // counters are the cloud's median and p90 distance to the true member
 // surfaces (mm), the aligned ATE (mm) and the seconds of each stage.
@@ -186,6 +187,7 @@ void BM_Mapping(benchmark::State& state) {
       state.range(0) == 0 ? tem::Fusion::kVoxel : tem::Fusion::kTsdf;
   options.poses = state.range(1) == 0 ? tem::PoseSource::kTruth
                                       : tem::PoseSource::kEstimated;
+  options.refinement_rounds = static_cast<int>(state.range(3));
   tem::MapResult map;
   for (auto _ : state) {
     map = MapScan(options, state.range(2) == 0);
@@ -202,13 +204,16 @@ void BM_Mapping(benchmark::State& state) {
   state.counters["truss_p90_mm"] = d.truss_p90.value_or(-1) * 1e3;
 }
 BENCHMARK(BM_Mapping)
-    ->Args({0, 0, 0})  // the baseline: the voxel mapper with PCL's filter
-    ->Args({0, 0, 1})
-    ->Args({1, 0, 1})
-    ->Args({0, 1, 1})
+    ->Args({0, 0, 0, 0})  // the baseline: the voxel mapper with PCL's filter
+    ->Args({0, 0, 1, 0})
+    ->Args({1, 0, 1, 0})
+    ->Args({0, 1, 1, 0})
+    ->Args({0, 1, 1, 2})
+    ->Args({1, 1, 1, 2})
     // fusion 0: voxel, 1: TSDF; poses 0: truth, 1: estimated; outliers 0:
-    // PCL's filter, 1: the mapper's
-    ->ArgNames({"fusion", "poses", "outliers"})
+    // PCL's filter, 1: the mapper's; refine: rounds of frame-to-model
+    // refinement with estimated poses
+    ->ArgNames({"fusion", "poses", "outliers", "refine"})
     ->Unit(benchmark::kSecond)
     ->Iterations(2);
 

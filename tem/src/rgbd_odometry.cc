@@ -134,6 +134,8 @@ PoseGraphResult OptimisePoseGraph(const std::vector<Eigen::Isometry3d>& poses,
   return result;
 }
 
+namespace {
+
 // `points` (in a frame's optical frame) registered point to plane to
 // `model` from the pose X_WO; empty when nothing corresponds or the result
 // moved farther from X_WO than the options allow
@@ -156,6 +158,8 @@ std::optional<Eigen::Isometry3d> RegisterToModel(
   }
   return X;
 }
+
+}  // namespace
 
 ModelRefinementResult RefineAgainstModel(
     const std::vector<std::vector<Eigen::Vector3f>>& frames,

@@ -29,6 +29,14 @@ ChainReach ChainReachOf(const models::ClimbotParams& p) {
   c.a2 = a2;
   c.a3 = a3;
   for (int j = 0; j < 3; ++j) c.t_limits[j] = p.limits[j + 1];
+  const auto centred = [](const models::JointLimit& l) {
+    return !l.limited || l.lower == -l.upper;
+  };
+  const models::JointLimit &t1 = c.t_limits[0], &t3 = c.t_limits[2];
+  c.symmetric =
+      c.d_base == c.d_swing && a2 == a3 && t1.limited == t3.limited &&
+      (!t1.limited || (t1.lower == t3.lower && t1.upper == t3.upper)) &&
+      centred(t1) && centred(c.t_limits[1]);
   return c;
 }
 
@@ -158,6 +166,7 @@ bool OrientationHops::InReach(const Eigen::Vector3d& p,
   // either gripper may be the base; a bin's width of slack, for the state's
   // axis is its bin's centre
   const double slack = 2 * M_PI / kBins;
+  if (chain_.symmetric) return PlanarChainReach(chain_, p, z, q, zq, slack);
   return PlanarChainReach(chain_, p, z, q, zq, slack) ||
          PlanarChainReach(chain_, q, zq, p, z, slack);
 }

@@ -26,6 +26,11 @@ struct ChainReach {
   /// q = 0 straight).
   double a2{0}, a3{0};
   std::array<models::JointLimit, 3> t_limits{};
+  /// The chain reads the same from either end (d_base = d_swing, a2 = a3,
+  /// T1's limits T3's, each T joint's range symmetric about 0), as
+  /// Climbot's does: PlanarChainReach then gives the same verdict with the
+  /// two grasps swapped, so one call answers for both.
+  bool symmetric{false};
 };
 
 ChainReach ChainReachOf(const models::ClimbotParams& p);

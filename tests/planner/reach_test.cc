@@ -37,6 +37,63 @@ TEST(PlanarChainReach, AgreesWithInverseKinematics) {
   EXPECT_GT(unreachable, 2000);
 }
 
+// Climbot's chain reads the same from either end, so swapping the two
+// grasps never changes the verdict (OrientationHops then tests one way
+// only): checked on reachable and unreachable configurations, with the
+// heuristic's one-bin slack and without. A chain with a longer upper arm
+// is not symmetric, and there the two ways differ.
+TEST(PlanarChainReach, ASymmetricChainGivesOneVerdictEitherWay) {
+  const models::ClimbotParams params;
+  const ChainReach chain = ChainReachOf(params);
+  ASSERT_TRUE(chain.symmetric);
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> turn(-M_PI, M_PI);
+  std::normal_distribution<double> jitter(0.0, 0.05);
+  int held = 0, refused = 0;
+  for (int i = 0; i < 20000; ++i) {
+    models::JointVector q;
+    for (int j = 0; j < 5; ++j) q[j] = turn(rng);
+    const Eigen::Isometry3d X = models::ForwardKinematics(params, q);
+    // half of the time moved and turned within the chain's plane (the
+    // heuristic asks only of coplanar grasps), to distances and angles the
+    // chain may not reach
+    const Eigen::Vector3d zb = Eigen::Vector3d::UnitZ();
+    Eigen::Vector3d ps = X.translation(), zs = X.linear().col(2);
+    const Eigen::Vector3d across = ps - ps.dot(zb) * zb;
+    if (i % 2 && across.norm() > 1e-6) {
+      const Eigen::Vector3d u = across.normalized();
+      ps += jitter(rng) * zb + jitter(rng) * u;
+      zs = Eigen::AngleAxisd(10 * jitter(rng), zb.cross(u)) * zs;
+    }
+    const Eigen::Vector3d pb = Eigen::Vector3d::Zero();
+    for (const double slack : {0.0, 2 * M_PI / 72}) {
+      const bool forward = PlanarChainReach(chain, pb, zb, ps, zs, slack);
+      ASSERT_EQ(forward, PlanarChainReach(chain, ps, zs, pb, zb, slack))
+          << "q = " << q.transpose() << ", slack " << slack;
+      (forward ? held : refused) += 1;
+    }
+  }
+  EXPECT_GT(held, 4000);
+  EXPECT_GT(refused, 4000);
+
+  models::ClimbotParams longer;
+  longer.dh[1].a = 0.35;
+  const ChainReach uneven = ChainReachOf(longer);
+  EXPECT_FALSE(uneven.symmetric);
+  int differ = 0;
+  for (int i = 0; i < 2000; ++i) {
+    models::JointVector q;
+    for (int j = 0; j < 5; ++j) q[j] = turn(rng);
+    const Eigen::Isometry3d X = models::ForwardKinematics(longer, q);
+    const Eigen::Vector3d pb = Eigen::Vector3d::Zero();
+    const Eigen::Vector3d zb = Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d ps = X.translation(), zs = X.linear().col(2);
+    differ += PlanarChainReach(uneven, pb, zb, ps, zs, 0.0) !=
+              PlanarChainReach(uneven, ps, zs, pb, zb, 0.0);
+  }
+  EXPECT_GT(differ, 0);
+}
+
 // A corner: the base on a horizontal member, approach axis up, and the
 // swing grasp on a vertical member beside it, approach axis horizontal. At
 // a height the chain reaches only by bending T1 past its limit, the planar

@@ -101,7 +101,7 @@ struct ModelRefinementResult {
 /// other way round), in `rounds` rounds; then the poses move together so
 /// the first keeps its place, as the pose graph holds it. RGB-D odometry's
 /// registrations err in one direction along a scan (exp2's estimate turned
-/// 0.15° too far and slipped 12 mm over 30 frames, with exact depth too):
+/// 0.15° too far and slipped 14 mm over 30 frames, with exact depth too):
 /// a registration constrains a pose only against its neighbours, where the
 /// model holds every frame that saw the same surfaces.
 ModelRefinementResult RefineAgainstModel(

@@ -65,10 +65,13 @@ bool PlanarChainReach(const ChainReach& c, const Eigen::Vector3d& pb,
     const models::JointLimit& l = c.t_limits[j];
     return !l.limited || (a >= l.lower - slack && a <= l.upper + slack);
   };
+  // the elbow's two solutions ±e: sin(−e) = −sin(e), so the second's
+  // shoulder angle is the first's mirrored, and the trigonometry is shared
+  const double e0 = std::acos(c3);
+  const double bend = std::atan2(a3 * std::sin(e0), a2 + a3 * std::cos(e0));
   for (const double sign : {1.0, -1.0}) {
-    const double e = sign * std::acos(c3);
-    const double link1 =
-        to_w - std::atan2(a3 * std::sin(e), a2 + a3 * std::cos(e));
+    const double e = sign * e0;
+    const double link1 = to_w - sign * bend;
     const double t1 = WrapAngle(link1 - M_PI / 2);
     const double t3 = WrapAngle(psi - link1 - e);
     for (const double m : {1.0, -1.0}) {
@@ -125,8 +128,11 @@ bool MayReach(const models::Truss& truss, const ChainReach& c,
         -d + c.d_base * (samples.cos[i] * e0 + samples.sin[i] * e1);
     const double h = v.dot(n);
     const double rho = (v - h * n).norm();
-    lo = std::min(lo, std::hypot(h, rho - c.d_swing));
-    hi = std::max(hi, std::hypot(h, rho + c.d_swing));
+    // sqrt, not std::hypot: no overflow at these sizes, and several times
+    // faster
+    const double inner = rho - c.d_swing, outer = rho + c.d_swing;
+    lo = std::min(lo, std::sqrt(h * h + inner * inner));
+    hi = std::max(hi, std::sqrt(h * h + outer * outer));
   }
   return lo - margin <= c.r_max && hi + margin >= c.r_min;
 }
@@ -191,11 +197,12 @@ void OrientationHops::ForEachStep(const Eigen::Vector3d& p,
       }
       continue;
     }
+    // the two opposite swing axes normal to z × (q − p)
     const double a = std::atan2(-n0, n1);
-    for (const double b : {a, a + M_PI}) {
-      const Eigen::Vector3d zq = std::cos(b) * e0 + std::sin(b) * e1;
-      if (to.AngleOpen(b) && InReach(p, z, to.p_W, zq)) f(State(j, Bin(b)));
-    }
+    const Eigen::Vector3d za = std::cos(a) * e0 + std::sin(a) * e1;
+    if (to.AngleOpen(a) && InReach(p, z, to.p_W, za)) f(State(j, Bin(a)));
+    const double b = a + M_PI;
+    if (to.AngleOpen(b) && InReach(p, z, to.p_W, -za)) f(State(j, Bin(b)));
   }
 }
 

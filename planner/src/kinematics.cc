@@ -104,11 +104,15 @@ std::vector<IkSolution> InverseKinematics(const models::ClimbotParams& params,
     if (c3 > 1 + 1e-9 || c3 < -1 - 1e-9) continue;  // out of reach
     c3 = std::clamp(c3, -1.0, 1.0);
     const double psi = std::atan2(u.y(), u.x());
+    const double to_w = std::atan2(w.y(), w.x());
+    // the elbow's two solutions ±e: sin(−e) = −sin(e), so the second's
+    // shoulder angle is the first's mirrored, and the trigonometry is shared
+    const double e = std::acos(c3);
+    const double bend = std::atan2(a3 * std::sin(e), a2 + a3 * std::cos(e));
     for (int elbow = 0; elbow < 2; ++elbow) {
-      const double theta3 = (elbow == 0 ? 1 : -1) * std::acos(c3);
-      const double theta2 =
-          std::atan2(w.y(), w.x()) -
-          std::atan2(a3 * std::sin(theta3), a2 + a3 * std::cos(theta3));
+      const double sign = elbow == 0 ? 1 : -1;
+      const double theta3 = sign * e;
+      const double theta2 = to_w - sign * bend;
       // frame 4's z is frame 3's x turned by θ4 − 90° in the plane
       const double theta4 = psi + M_PI / 2 - theta2 - theta3;
       q[1] = theta2 - dh[1].theta_offset;

@@ -89,7 +89,8 @@ json ParametersJson(const scenarios::ModellingConfig& c) {
             {"merge_distance", t.merge_distance},
             {"merge_gap", t.merge_gap},
             {"bridge_gap", t.bridge_gap},
-            {"bridge_margin", t.bridge_margin}}},
+            {"bridge_margin", t.bridge_margin},
+            {"joint_reach", t.joint_reach}}},
           {"evaluation",
            {{"max_angle", e.max_angle},
             {"max_distance", e.max_distance},
@@ -422,9 +423,13 @@ void AddTemReport(const Modelled& m, json* report) {
   json merged = json::object();
   for (size_t k = 0; k < m.tem.members.size(); ++k)
     merged[m.tem.members[k].id] = m.tem.merged_from[k];
+  json pieces = json::array();
+  for (const models::Member& p : m.tem.joint_pieces)
+    pieces.push_back({{"a", Vec(p.a)}, {"b", Vec(p.b)}, {"radius", p.radius}});
   (*report)["tem"] = {{"members", m.tem.members.size()},
                       {"completions", completions},
-                      {"merged_from", merged}};
+                      {"merged_from", merged},
+                      {"joint_pieces", pieces}};
   const ModelTimings t = ModelTimingsOf(m);
   (*report)["timings"] = {
       {"normals", t.normals},     {"planes", t.planes},

@@ -644,6 +644,28 @@ std::vector<int> CropOrientedBox(const PointCloud& cloud,
   return Crop(internal::ToPcl(cloud.points), X_WB, min, max);
 }
 
+std::vector<models::Member> DropJointPieces(
+    const std::vector<models::Member>& members, double reach,
+    std::vector<size_t>* kept) {
+  std::vector<models::Member> out;
+  if (kept) kept->clear();
+  for (size_t i = 0; i < members.size(); ++i) {
+    const models::Member& m = members[i];
+    bool piece = false;
+    for (size_t j = 0; j < members.size() && reach > 0 && !piece; ++j) {
+      if (j == i) continue;
+      for (const Eigen::Vector3d& end : {members[j].a, members[j].b}) {
+        piece = piece ||
+                ((m.a - end).norm() <= reach && (m.b - end).norm() <= reach);
+      }
+    }
+    if (piece) continue;
+    out.push_back(m);
+    if (kept) kept->push_back(i);
+  }
+  return out;
+}
+
 TemResult CompleteMembers(const PointCloud& cloud,
                           const std::vector<models::Member>& initial,
                           const std::vector<std::vector<int>>& member_points,
@@ -693,6 +715,24 @@ TemResult CompleteMembers(const PointCloud& cloud,
   RefitMembers(Refitter(pcl_cloud, normals, owner, options), from,
                initial.size(), options, &result);
   result.seconds_refit = Seconds(t0);
+
+  // pieces of joints go; the members left are numbered afresh
+  std::vector<size_t> kept;
+  std::vector<models::Member> members =
+      DropJointPieces(result.members, options.joint_reach, &kept);
+  std::vector<std::vector<std::string>> merged_from;
+  for (size_t k = 0, next = 0; k < result.members.size(); ++k) {
+    if (next < kept.size() && kept[next] == k) {
+      merged_from.push_back(result.merged_from[k]);
+      ++next;
+    } else {
+      result.joint_pieces.push_back(result.members[k]);
+    }
+  }
+  for (size_t k = 0; k < members.size(); ++k)
+    members[k].id = fmt::format("m{}", k);
+  result.members = std::move(members);
+  result.merged_from = std::move(merged_from);
   return result;
 }
 

@@ -232,6 +232,8 @@ void TemOptions::Validate() const {
                "bridge_gap", bridge_gap, "0 <= bridge_gap <= 10 (m)");
   RequireField(Finite(bridge_margin) && bridge_margin >= 0, s, "bridge_margin",
                bridge_margin, "bridge_margin >= 0 (m)");
+  RequireField(Finite(joint_reach) && joint_reach >= 0 && joint_reach <= 10, s,
+               "joint_reach", joint_reach, "0 (off) <= joint_reach <= 10 (m)");
 
   RequireField(refit_iterations >= 0 && refit_iterations <= 10, s,
                "refit_iterations", refit_iterations,

@@ -204,5 +204,35 @@ TEST(MergeMembers, IsIdempotent) {
   }
 }
 
+TEST(DropJointPieces, APieceAcrossAJointGoesAMemberFromItStays) {
+  // a corner of two 1 m members meeting at (1, 0, 1); a 0.3 m piece across
+  // the corner, tilted as the ones the shipped trusses left (both its ends
+  // within 0.2 m of the corner, so within the default 0.4 m reach); a
+  // 0.5 m member from the corner (its far end 0.5 m out, beyond the reach);
+  // and a 0.3 m member far from every end (no joint there)
+  const Eigen::Vector3d corner(1, 0, 1);
+  const std::vector<models::Member> members = {
+      M("x", {0, 0, 1}, corner), M("z", corner, {1, 0, 2}),
+      M("piece", corner + Eigen::Vector3d(-0.15, 0.02, -0.05),
+        corner + Eigen::Vector3d(0.03, 0.0, 0.19)),
+      M("stub", corner, corner + Eigen::Vector3d(0, 0.5, 0)),
+      M("far", {3, 3, 1}, {3.3, 3, 1})};
+  TemOptions o;
+  std::vector<size_t> kept;
+  const auto out = DropJointPieces(members, o.joint_reach, &kept);
+  EXPECT_EQ(kept, (std::vector<size_t>{0, 1, 3, 4}));
+  ASSERT_EQ(out.size(), 4u);
+  EXPECT_EQ(out[2].id, "stub");
+  // a reach below the piece's farther end (0.19 m from the corner) keeps
+  // it; 0 is off
+  EXPECT_EQ(DropJointPieces(members, 0.18).size(), 5u);
+  EXPECT_EQ(DropJointPieces(members, 0.0).size(), 5u);
+  // within the reach of each other's ends, two short members both go: the
+  // test is against every other member, whatever the order
+  const std::vector<models::Member> pair = {M("p", {0, 0, 0}, {0.3, 0, 0}),
+                                            M("q", {0.3, 0, 0}, {0.3, 0.3, 0})};
+  EXPECT_TRUE(DropJointPieces(pair, 0.4).empty());
+}
+
 }  // namespace
 }  // namespace climb::tem

@@ -200,6 +200,16 @@ struct TemOptions {
   /// bin) is such a gap. 0 = off
   double bridge_gap{0.4};      // m
   double bridge_margin{0.06};  // m
+  /// joint pieces (an addition to the paper): a member lying wholly within
+  /// `joint_reach` of one end of another member is dropped. At a joint the
+  /// linker's faces and the ends of the members meeting there leave points
+  /// that RANSAC or the shape fit takes for a short member across the
+  /// joint; a member between two joints has points half its length from
+  /// any end but its own. On the shipped trusses such pieces lay within
+  /// 0.15-0.31 m of one end, and the true members are 0.9 m or longer. A
+  /// true member shorter than joint_reach goes too: lower it for trusses
+  /// with shorter members. 0 = off
+  double joint_reach{0.4};  // m
   /// Refit (an addition to the paper, whose merged member keeps the axes of
   /// its initial pieces): each merged member's axis and radius are fitted
   /// again by least squares (PCL's Levenberg–Marquardt cylinder
@@ -242,6 +252,8 @@ struct TemResult {
   std::vector<CompletionInfo> completions;  // one per initial member
   /// for each member of `members`, the initial ids merged into it
   std::vector<std::vector<std::string>> merged_from;
+  /// members dropped as pieces of a joint (TemOptions::joint_reach)
+  std::vector<models::Member> joint_pieces;
   /// members whose refit was accepted, and the mean change of their axes
   /// (distance of the old midpoint from the new axis, m) and radii (m)
   int refitted{0};
@@ -348,6 +360,14 @@ bool PiecesOfOneMember(const models::Member& p, const models::Member& q,
 std::vector<models::Member> MergeMembers(
     const std::vector<models::Member>& members, const TemOptions& options,
     std::vector<std::vector<size_t>>* merged_from = nullptr);
+
+/// The members that do not lie wholly within `reach` of one end of another
+/// member (TemOptions::joint_reach), in their order; `kept` (optional)
+/// receives their indices. Each member is tested against all the others,
+/// so the order does not matter. reach 0 keeps every member.
+std::vector<models::Member> DropJointPieces(
+    const std::vector<models::Member>& members, double reach,
+    std::vector<size_t>* kept = nullptr);
 
 /// Indices of the points inside the box [min, max] given in box frame B,
 /// whose pose in W is X_WB (PCL CropBox).

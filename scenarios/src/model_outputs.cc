@@ -90,7 +90,8 @@ json ParametersJson(const scenarios::ModellingConfig& c) {
             {"merge_gap", t.merge_gap},
             {"bridge_gap", t.bridge_gap},
             {"bridge_margin", t.bridge_margin},
-            {"joint_reach", t.joint_reach}}},
+            {"joint_reach", t.joint_reach},
+            {"drop_doubled", t.drop_doubled}}},
           {"evaluation",
            {{"max_angle", e.max_angle},
             {"max_distance", e.max_distance},
@@ -423,13 +424,17 @@ void AddTemReport(const Modelled& m, json* report) {
   json merged = json::object();
   for (size_t k = 0; k < m.tem.members.size(); ++k)
     merged[m.tem.members[k].id] = m.tem.merged_from[k];
-  json pieces = json::array();
-  for (const models::Member& p : m.tem.joint_pieces)
-    pieces.push_back({{"a", Vec(p.a)}, {"b", Vec(p.b)}, {"radius", p.radius}});
+  const auto listed = [](const std::vector<models::Member>& members) {
+    json out = json::array();
+    for (const models::Member& p : members)
+      out.push_back({{"a", Vec(p.a)}, {"b", Vec(p.b)}, {"radius", p.radius}});
+    return out;
+  };
   (*report)["tem"] = {{"members", m.tem.members.size()},
                       {"completions", completions},
                       {"merged_from", merged},
-                      {"joint_pieces", pieces}};
+                      {"joint_pieces", listed(m.tem.joint_pieces)},
+                      {"doubled", listed(m.tem.doubled)}};
   const ModelTimings t = ModelTimingsOf(m);
   (*report)["timings"] = {
       {"normals", t.normals},     {"planes", t.planes},

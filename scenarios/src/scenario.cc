@@ -1203,7 +1203,8 @@ tem::TemOptions ReadTem(const Reader& r, const Item& m) {
               {"refit_max_tilt", &o.refit_max_tilt, "rad"}},
              {{"max_slides", &o.max_slides},
               {"refit_iterations", &o.refit_iterations}},
-             {{"repeat_gap_rule", &o.repeat_gap_rule}});
+             {{"repeat_gap_rule", &o.repeat_gap_rule},
+              {"drop_doubled", &o.drop_doubled}});
   r.Validate(m, [&] { o.Validate(); });
   return o;
 }

@@ -666,6 +666,72 @@ std::vector<models::Member> DropJointPieces(
   return out;
 }
 
+bool Doubles(const models::Member& shorter, const models::Member& longer) {
+  const double length = longer.Length();
+  const Eigen::Vector3d u = longer.Direction();
+  const Eigen::Vector3d d = shorter.b - shorter.a;
+  const double ta = (shorter.a - longer.a).dot(u);
+  const double tb = (shorter.b - longer.a).dot(u);
+  const double lo = std::max(0.0, std::min(ta, tb));
+  const double hi = std::min(length, std::max(ta, tb));
+  if (!(hi - lo >= 0.5 * shorter.Length()) || tb == ta) return false;
+  // shorter's axis where it projects to t on longer's, off longer's line
+  const auto off = [&](double t) {
+    const Eigen::Vector3d x = shorter.a + (t - ta) / (tb - ta) * d;
+    const Eigen::Vector3d r = x - longer.a;
+    return (r - r.dot(u) * u).norm();
+  };
+  const double reach = shorter.radius + longer.radius;
+  return off(lo) < reach && off(hi) < reach;
+}
+
+namespace {
+
+// the members that double a longer one (Doubles) other than those `gone`,
+// each tested against the others as given; of two of one length the later
+// goes
+std::vector<bool> DoubledMembers(const std::vector<models::Member>& members,
+                                 const std::vector<bool>& gone) {
+  std::vector<bool> doubled(members.size(), false);
+  for (size_t i = 0; i < members.size(); ++i) {
+    for (size_t j = 0; j < members.size() && !doubled[i]; ++j) {
+      const double li = members[i].Length(), lj = members[j].Length();
+      if (j == i || gone[j] || lj < li || (lj == li && j > i)) continue;
+      doubled[i] = Doubles(members[i], members[j]);
+    }
+  }
+  return doubled;
+}
+
+// pieces of joints and doubled members go from `result`, listed in its
+// joint_pieces and doubled; the members left are numbered afresh
+void DropNonMembers(const TemOptions& options, TemResult* result) {
+  std::vector<size_t> kept;
+  DropJointPieces(result->members, options.joint_reach, &kept);
+  std::vector<bool> piece(result->members.size(), true);
+  for (size_t k : kept) piece[k] = false;
+  const std::vector<bool> doubled = options.drop_doubled
+                                        ? DoubledMembers(result->members, piece)
+                                        : std::vector<bool>(piece.size());
+  std::vector<models::Member> members;
+  std::vector<std::vector<std::string>> merged_from;
+  for (size_t k = 0; k < result->members.size(); ++k) {
+    if (piece[k]) {
+      result->joint_pieces.push_back(result->members[k]);
+    } else if (doubled[k]) {
+      result->doubled.push_back(result->members[k]);
+    } else {
+      members.push_back(result->members[k]);
+      members.back().id = fmt::format("m{}", members.size() - 1);
+      merged_from.push_back(result->merged_from[k]);
+    }
+  }
+  result->members = std::move(members);
+  result->merged_from = std::move(merged_from);
+}
+
+}  // namespace
+
 TemResult CompleteMembers(const PointCloud& cloud,
                           const std::vector<models::Member>& initial,
                           const std::vector<std::vector<int>>& member_points,
@@ -716,23 +782,7 @@ TemResult CompleteMembers(const PointCloud& cloud,
                initial.size(), options, &result);
   result.seconds_refit = Seconds(t0);
 
-  // pieces of joints go; the members left are numbered afresh
-  std::vector<size_t> kept;
-  std::vector<models::Member> members =
-      DropJointPieces(result.members, options.joint_reach, &kept);
-  std::vector<std::vector<std::string>> merged_from;
-  for (size_t k = 0, next = 0; k < result.members.size(); ++k) {
-    if (next < kept.size() && kept[next] == k) {
-      merged_from.push_back(result.merged_from[k]);
-      ++next;
-    } else {
-      result.joint_pieces.push_back(result.members[k]);
-    }
-  }
-  for (size_t k = 0; k < members.size(); ++k)
-    members[k].id = fmt::format("m{}", k);
-  result.members = std::move(members);
-  result.merged_from = std::move(merged_from);
+  DropNonMembers(options, &result);
   return result;
 }
 

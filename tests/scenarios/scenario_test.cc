@@ -808,7 +808,8 @@ TEST(ParseModelling, ReadsTheScenarioSectionAndChecksIt) {
   const Scenario sc = ParseScenario(std::string(kMinimal) + R"(modelling:
   mapping: {leaf: 0.01, poses: odometry, drift: {translation_per_metre: 0.05}, icp: true, fusion: voxel}
   initial: {radius_min: 0.02, normal_neighbours: 25, cylinder_shape_fits: false}
-  tem: {lambda: 3.0, epsilon: 0.4, repeat_gap_rule: false, joint_reach: 0.2}
+  tem: {lambda: 3.0, epsilon: 0.4, repeat_gap_rule: false, joint_reach: 0.2,
+        drop_doubled: false}
   evaluation: {max_distance: 0.08, visible_end_margin: 0.05}
 )",
                                     "m.yaml");
@@ -823,6 +824,7 @@ TEST(ParseModelling, ReadsTheScenarioSectionAndChecksIt) {
   EXPECT_DOUBLE_EQ(sc.modelling.tem.epsilon, 0.4);
   EXPECT_FALSE(sc.modelling.tem.repeat_gap_rule);
   EXPECT_DOUBLE_EQ(sc.modelling.tem.joint_reach, 0.2);
+  EXPECT_FALSE(sc.modelling.tem.drop_doubled);
   EXPECT_DOUBLE_EQ(sc.modelling.evaluation.max_distance, 0.08);
   EXPECT_DOUBLE_EQ(sc.modelling.evaluation.visible_end_margin, 0.05);
   // untouched fields keep their defaults

@@ -234,5 +234,25 @@ TEST(DropJointPieces, APieceAcrossAJointGoesAMemberFromItStays) {
   EXPECT_TRUE(DropJointPieces(pair, 0.4).empty());
 }
 
+TEST(Doubles, AMemberAlongsideALongerOneWithinTheirRadiiIsADouble) {
+  // a 1.4 m member (r 23 mm) and a 0.56 m one (r 30 mm) beside it, as
+  // girder's seed-2 model had them: the radii sum to 53 mm
+  const models::Member longer = M("l", {0, 0, 1}, {1.4, 0, 1}, 0.023);
+  const auto beside = [](double off, double from, double to) {
+    return M("s", {from, off, 1}, {to, off, 1}, 0.030);
+  };
+  EXPECT_TRUE(Doubles(beside(0.050, 0.4, 0.96), longer));
+  // farther apart than the radii: two members, side by side
+  EXPECT_FALSE(Doubles(beside(0.056, 0.4, 0.96), longer));
+  // tilted: one end within the radii, the other beyond
+  EXPECT_FALSE(Doubles(M("t", {0.4, 0.02, 1}, {0.96, 0.09, 1}, 0.03), longer));
+  // less than half of it along the longer one's span
+  EXPECT_FALSE(Doubles(beside(0.0, 1.15, 1.75), longer));
+  // collinear and end to end at a linker, their ends 2 cm into each other
+  EXPECT_FALSE(Doubles(beside(0.006, 1.38, 2.8), longer));
+  // more than half along the span (0.4 of 0.6 m), on the axis
+  EXPECT_TRUE(Doubles(beside(0.0, 1.0, 1.6), longer));
+}
+
 }  // namespace
 }  // namespace climb::tem

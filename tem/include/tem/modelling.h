@@ -210,6 +210,13 @@ struct TemOptions {
   /// true member shorter than joint_reach goes too: lower it for trusses
   /// with shorter members. 0 = off
   double joint_reach{0.4};  // m
+  /// doubled members (an addition to the paper): a member lying alongside a
+  /// longer one, at least half of its length within the other's span and
+  /// its axis there closer to the other's than the sum of their radii, is
+  /// the same member seen twice (two members cannot pass through each
+  /// other) and is dropped. Refitting can leave such pairs apart by more
+  /// than merge_distance
+  bool drop_doubled{true};
   /// Refit (an addition to the paper, whose merged member keeps the axes of
   /// its initial pieces): each merged member's axis and radius are fitted
   /// again by least squares (PCL's Levenberg–Marquardt cylinder
@@ -254,6 +261,8 @@ struct TemResult {
   std::vector<std::vector<std::string>> merged_from;
   /// members dropped as pieces of a joint (TemOptions::joint_reach)
   std::vector<models::Member> joint_pieces;
+  /// members dropped as doubles of a longer one (TemOptions::drop_doubled)
+  std::vector<models::Member> doubled;
   /// members whose refit was accepted, and the mean change of their axes
   /// (distance of the old midpoint from the new axis, m) and radii (m)
   int refitted{0};
@@ -368,6 +377,12 @@ std::vector<models::Member> MergeMembers(
 std::vector<models::Member> DropJointPieces(
     const std::vector<models::Member>& members, double reach,
     std::vector<size_t>* kept = nullptr);
+
+/// Whether `shorter` lies alongside `longer` (TemOptions::drop_doubled): at
+/// least half of its length within longer's span, and its axis closer to
+/// longer's axis line than the sum of their radii at both ends of that
+/// stretch.
+bool Doubles(const models::Member& shorter, const models::Member& longer);
 
 /// Indices of the points inside the box [min, max] given in box frame B,
 /// whose pose in W is X_WB (PCL CropBox).

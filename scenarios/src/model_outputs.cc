@@ -30,6 +30,7 @@ json ParametersJson(const scenarios::ModellingConfig& c) {
             {"max_range", m.max_range},
             {"outlier_neighbours", m.outlier_neighbours},
             {"outlier_stddev", m.outlier_stddev},
+            {"outlier_range_aware", m.outlier_range_aware},
             {"fusion", tem::ToString(m.fusion)},
             {"tsdf_truncation", m.tsdf_truncation},
             {"poses", tem::ToString(m.poses)},

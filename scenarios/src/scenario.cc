@@ -1133,7 +1133,8 @@ tem::MappingOptions ReadMapping(const Reader& r, const Item& m) {
               {"icp_iterations", &o.icp_iterations},
               {"odometry_window", &o.odometry_window},
               {"keyframe_interval", &o.keyframe_interval}},
-             {{"icp", &o.icp}}, {"drift", "poses", "fusion", "seed"});
+             {{"icp", &o.icp}, {"outlier_range_aware", &o.outlier_range_aware}},
+             {"drift", "poses", "fusion", "seed"});
   o.poses = tem::PoseSourceFromString(
       r.Choice(r.Child(m, "poses"), {"truth", "odometry", "estimated"},
                tem::ToString(o.poses)));

@@ -414,8 +414,14 @@ MapResult Mapper::Finish() {
   result.cloud.points = internal::FromPcl(*map);
   if (o.outlier_neighbours > 0 &&
       map->size() > static_cast<size_t>(o.outlier_neighbours)) {
+    std::vector<float> relative;
+    if (o.outlier_range_aware) {
+      relative = internal::RelativeSpacing(result.cloud.points, s.K, s.estimate,
+                                           o.leaf, o.min_range, o.max_range);
+    }
     result.cloud.points = internal::RemoveStatisticalOutliers(
-        result.cloud.points, o.outlier_neighbours, o.outlier_stddev, o.leaf);
+        result.cloud.points, o.outlier_neighbours, o.outlier_stddev, o.leaf,
+        o.outlier_range_aware ? &relative : nullptr);
   }
   summary.points_kept = result.cloud.points.size();
   summary.seconds_outliers = Seconds(t0);

@@ -287,7 +287,7 @@ std::vector<float> MeanNeighbourDistances(
 
 std::vector<Eigen::Vector3f> RemoveStatisticalOutliers(
     const std::vector<Eigen::Vector3f>& points, int k, double stddev_mul,
-    double spacing) {
+    double spacing, const std::vector<float>* relative_spacing) {
   const int threads =
       static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 1u, 8u));
   // most k-th neighbours of a surface sampled every `spacing` lie within
@@ -308,9 +308,45 @@ std::vector<Eigen::Vector3f> RemoveStatisticalOutliers(
   const double threshold = sum / n + stddev_mul * std::sqrt(variance);
   std::vector<Eigen::Vector3f> kept;
   kept.reserve(points.size());
-  for (size_t i = 0; i < points.size(); ++i)
-    if (!(distances[i] > threshold)) kept.push_back(points[i]);
+  for (size_t i = 0; i < points.size(); ++i) {
+    const float d = relative_spacing ? distances[i] / (*relative_spacing)[i]
+                                     : distances[i];
+    if (!(d > threshold)) kept.push_back(points[i]);
+  }
   return kept;
+}
+
+std::vector<float> RelativeSpacing(const std::vector<Eigen::Vector3f>& points,
+                                   const models::CameraIntrinsics& K,
+                                   const std::vector<Eigen::Isometry3d>& X_WO,
+                                   double leaf, double min_range,
+                                   double max_range) {
+  // each frame's world-to-optical transform, in float like the points
+  std::vector<Eigen::Matrix3f> R_OW;
+  std::vector<Eigen::Vector3f> p_OW;
+  for (const Eigen::Isometry3d& X : X_WO) {
+    const Eigen::Isometry3d X_OW = X.inverse();
+    R_OW.push_back(X_OW.linear().cast<float>());
+    p_OW.push_back(X_OW.translation().cast<float>());
+  }
+  const float fx = static_cast<float>(K.fx), fy = static_cast<float>(K.fy);
+  const float cx = static_cast<float>(K.cx), cy = static_cast<float>(K.cy);
+  const float u_max = K.width - 0.5f, v_max = K.height - 0.5f;
+  const double full = 1.0 / (leaf * leaf);  // samples per m² at `leaf`
+  std::vector<float> relative(points.size(), 1.0f);
+  for (size_t i = 0; i < points.size(); ++i) {
+    double density = 0;  // samples per m² of the frames that saw it
+    for (size_t j = 0; j < R_OW.size() && density < full; ++j) {
+      const Eigen::Vector3f q = R_OW[j] * points[i] + p_OW[j];
+      if (!(q.z() >= min_range && q.z() <= max_range)) continue;
+      const float u = fx * q.x() / q.z() + cx, v = fy * q.y() / q.z() + cy;
+      if (u < -0.5f || u > u_max || v < -0.5f || v > v_max) continue;
+      density += double{fx} * fy / (double{q.z()} * q.z());
+    }
+    if (density > 0 && density < full)
+      relative[i] = static_cast<float>(std::sqrt(full / density));
+  }
+  return relative;
 }
 
 }  // namespace climb::tem::internal

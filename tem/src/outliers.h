@@ -3,7 +3,10 @@
 // searches in a uniform grid (private to tem).
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <vector>
+
+#include "models/camera.h"
 
 namespace climb::tem::internal {
 
@@ -40,8 +43,29 @@ std::vector<float> MeanNeighbourDistances(
 /// filter keeps, from the searches above on every core (PCL 1.13's run on
 /// one). `spacing` (m) is the cloud's sampling distance (a fused map's
 /// voxel size), which sets the grid's cells for speed only.
+///
+/// With `relative_spacing` (one value ≥ 1 per point, RelativeSpacing), the
+/// threshold stays the cloud's, but each point's mean distance is divided
+/// by its value before the test: a surface the cameras sampled sparser
+/// than the cloud's spacing (far, and seen by few frames) is judged
+/// against the spacing it was sampled at. Points at value 1 are kept or
+/// removed exactly as without it.
 std::vector<Eigen::Vector3f> RemoveStatisticalOutliers(
     const std::vector<Eigen::Vector3f>& points, int k, double stddev_mul,
-    double spacing);
+    double spacing, const std::vector<float>* relative_spacing = nullptr);
+
+/// The spacing each point's surface was sampled at, relative to `leaf`
+/// (the fused map's voxel size): max(1, 1 / (leaf · sqrt(ρ))), where ρ =
+/// Σ fx·fy / z_j² over the frames j (camera poses X_WO) whose image the
+/// point projects into at a depth z_j within [min_range, max_range]: each
+/// such frame sampled a surface facing it every z_j/fx by z_j/fy. The
+/// frames that had the point hidden, and a slanted surface, make the true
+/// spacing larger, not smaller, so the estimate errs towards 1 (the plain
+/// filter). A point no frame sees gets 1.
+std::vector<float> RelativeSpacing(const std::vector<Eigen::Vector3f>& points,
+                                   const models::CameraIntrinsics& K,
+                                   const std::vector<Eigen::Isometry3d>& X_WO,
+                                   double leaf, double min_range,
+                                   double max_range);
 
 }  // namespace climb::tem::internal

@@ -188,6 +188,7 @@ void BM_Mapping(benchmark::State& state) {
   options.poses = state.range(1) == 0 ? tem::PoseSource::kTruth
                                       : tem::PoseSource::kEstimated;
   options.refinement_rounds = static_cast<int>(state.range(3));
+  options.outlier_range_aware = state.range(2) == 2;
   tem::MapResult map;
   for (auto _ : state) {
     map = MapScan(options, state.range(2) == 0);
@@ -206,13 +207,14 @@ void BM_Mapping(benchmark::State& state) {
 BENCHMARK(BM_Mapping)
     ->Args({0, 0, 0, 0})  // the baseline: the voxel mapper with PCL's filter
     ->Args({0, 0, 1, 0})
+    ->Args({0, 0, 2, 0})
     ->Args({1, 0, 1, 0})
     ->Args({0, 1, 1, 0})
     ->Args({0, 1, 1, 2})
     ->Args({1, 1, 1, 2})
     // fusion 0: voxel, 1: TSDF; poses 0: truth, 1: estimated; outliers 0:
-    // PCL's filter, 1: the mapper's; refine: rounds of frame-to-model
-    // refinement with estimated poses
+    // PCL's filter, 1: the mapper's, 2: the mapper's, range aware; refine:
+    // rounds of frame-to-model refinement with estimated poses
     ->ArgNames({"fusion", "poses", "outliers", "refine"})
     ->Unit(benchmark::kSecond)
     ->Iterations(2);

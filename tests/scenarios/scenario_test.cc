@@ -806,7 +806,7 @@ namespace {
 
 TEST(ParseModelling, ReadsTheScenarioSectionAndChecksIt) {
   const Scenario sc = ParseScenario(std::string(kMinimal) + R"(modelling:
-  mapping: {leaf: 0.01, poses: odometry, drift: {translation_per_metre: 0.05}, icp: true, fusion: voxel}
+  mapping: {leaf: 0.01, poses: odometry, drift: {translation_per_metre: 0.05}, icp: true, fusion: voxel, outlier_range_aware: true}
   initial: {radius_min: 0.02, normal_neighbours: 25, cylinder_shape_fits: false}
   tem: {lambda: 3.0, epsilon: 0.4, repeat_gap_rule: false, joint_reach: 0.2,
         drop_doubled: false}
@@ -817,6 +817,7 @@ TEST(ParseModelling, ReadsTheScenarioSectionAndChecksIt) {
   EXPECT_EQ(sc.modelling.mapping.poses, tem::PoseSource::kOdometry);
   EXPECT_DOUBLE_EQ(sc.modelling.mapping.drift.translation_per_metre, 0.05);
   EXPECT_TRUE(sc.modelling.mapping.icp);
+  EXPECT_TRUE(sc.modelling.mapping.outlier_range_aware);
   EXPECT_DOUBLE_EQ(sc.modelling.initial.radius_min, 0.02);
   EXPECT_EQ(sc.modelling.initial.normal_neighbours, 25);
   EXPECT_FALSE(sc.modelling.initial.cylinder_shape_fits);

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <pcl/filters/statistical_outlier_removal.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -140,6 +141,60 @@ TEST(NeighbourDistances, FewerPointsThanNeighboursAveragesTheOthers) {
   size_t none = 1;
   EXPECT_TRUE(internal::MeanNeighbourDistances({}, 20, 0.01, 2, &none).empty());
   EXPECT_EQ(none, 0u);
+}
+
+TEST(RelativeSpacing, FollowsTheRangeAndTheFramesThatSawAPoint) {
+  const models::CameraIntrinsics K;  // fx = fy = 365 px, 512 x 424
+  const double leaf = 0.005;
+  const std::vector<Eigen::Isometry3d> one = {Eigen::Isometry3d::Identity()};
+  // on the optical axis at z, one frame samples every z / 365 m: relative
+  // to 5 mm that is z / 1.825; nearer than 1.825 m the leaf is the spacing
+  const std::vector<Eigen::Vector3f> points = {
+      {0, 0, 2},  {0, 0, 4}, {0, 0, 1},
+      {5, 0, 2},  // out of the image (u = 1168 px)
+      {0, 0, 5},  // beyond max_range
+      {0, 0, -2}};  // behind the camera
+  const std::vector<float> r =
+      internal::RelativeSpacing(points, K, one, leaf, 0.5, 4.5);
+  ASSERT_EQ(r.size(), points.size());
+  // float projections: a relative error of 1e-6
+  EXPECT_NEAR(r[0], 2 / 1.825, 1e-5);
+  EXPECT_NEAR(r[1], 4 / 1.825, 1e-5);
+  EXPECT_EQ(r[2], 1.0f);
+  EXPECT_EQ(r[3], 1.0f);
+  EXPECT_EQ(r[4], 1.0f);
+  EXPECT_EQ(r[5], 1.0f);
+  // two frames at the same place sample twice as densely: 1/sqrt(2)
+  const std::vector<Eigen::Isometry3d> two(2, Eigen::Isometry3d::Identity());
+  EXPECT_NEAR(internal::RelativeSpacing({{0, 0, 4}}, K, two, leaf, 0.5, 4.5)[0],
+              4 / 1.825 / std::sqrt(2.0), 1e-5);
+}
+
+TEST(StatisticalOutliers, ASparseSurfaceIsJudgedAtItsOwnSpacing) {
+  // SurfaceWithStrays (40,000 points 5 mm apart, 300 strays) and a patch 2 m
+  // away sampled every 15 mm, as one frame samples a surface 5.5 m away:
+  // its mean neighbour distance is three times the surface's, far above
+  // the cloud's threshold, so the plain filter removes it
+  const Cloud::Ptr cloud = SurfaceWithStrays();
+  std::vector<Eigen::Vector3f> points;
+  for (const pcl::PointXYZ& p : *cloud) points.push_back(p.getVector3fMap());
+  const size_t patch_begin = points.size();
+  for (int i = 0; i < 30; ++i)
+    for (int j = 0; j < 30; ++j)
+      points.emplace_back(i * 0.015f, j * 0.015f, 2.0f);
+  const std::vector<Eigen::Vector3f> plain =
+      internal::RemoveStatisticalOutliers(points, 20, 2.0, 0.005);
+  const auto in_patch = [](const Eigen::Vector3f& p) { return p.z() > 1.5f; };
+  EXPECT_EQ(std::count_if(plain.begin(), plain.end(), in_patch), 0);
+  // judged at its own spacing (relative 3) the patch stays; every other
+  // point (relative 1) is kept or removed as before, the strays too
+  std::vector<float> relative(points.size(), 1.0f);
+  std::fill(relative.begin() + patch_begin, relative.end(), 3.0f);
+  const std::vector<Eigen::Vector3f> aware =
+      internal::RemoveStatisticalOutliers(points, 20, 2.0, 0.005, &relative);
+  ASSERT_EQ(aware.size(), plain.size() + 900);
+  for (size_t i = 0; i < plain.size(); ++i) ASSERT_EQ(aware[i], plain[i]);
+  EXPECT_EQ(std::count_if(aware.begin(), aware.end(), in_patch), 900);
 }
 
 }  // namespace

@@ -56,6 +56,13 @@ struct MappingOptions {
   double max_range{4.5};
   int outlier_neighbours{20};  // statistical outlier removal: k (0 = off)
   double outlier_stddev{2.0};  // keep mean distance < μ + stddev·σ
+  /// judge each point's mean distance against the spacing the frames that
+  /// saw it sampled its surface at (internal::RelativeSpacing), not the
+  /// cloud's alone: a far surface seen by few frames is sparse, not an
+  /// outlier. It keeps girder's end posts, but also the far ground, which
+  /// moves the modelling's fits elsewhere (see scenarios/README.md), so it
+  /// is off by default
+  bool outlier_range_aware{false};
   PoseSource poses{PoseSource::kTruth};
   OdometryDrift drift;
   std::uint64_t seed{1};          // of the odometry drift

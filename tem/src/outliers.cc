@@ -309,8 +309,8 @@ std::vector<Eigen::Vector3f> RemoveStatisticalOutliers(
   std::vector<Eigen::Vector3f> kept;
   kept.reserve(points.size());
   for (size_t i = 0; i < points.size(); ++i) {
-    const float d = relative_spacing ? distances[i] / (*relative_spacing)[i]
-                                     : distances[i];
+    const float d =
+        relative_spacing ? distances[i] / (*relative_spacing)[i] : distances[i];
     if (!(d > threshold)) kept.push_back(points[i]);
   }
   return kept;

@@ -149,11 +149,10 @@ TEST(RelativeSpacing, FollowsTheRangeAndTheFramesThatSawAPoint) {
   const std::vector<Eigen::Isometry3d> one = {Eigen::Isometry3d::Identity()};
   // on the optical axis at z, one frame samples every z / 365 m: relative
   // to 5 mm that is z / 1.825; nearer than 1.825 m the leaf is the spacing
+  // then: in front, out of the image (u = 1168 px), beyond max_range and
+  // behind the camera
   const std::vector<Eigen::Vector3f> points = {
-      {0, 0, 2},  {0, 0, 4}, {0, 0, 1},
-      {5, 0, 2},  // out of the image (u = 1168 px)
-      {0, 0, 5},  // beyond max_range
-      {0, 0, -2}};  // behind the camera
+      {0, 0, 2}, {0, 0, 4}, {0, 0, 1}, {5, 0, 2}, {0, 0, 5}, {0, 0, -2}};
   const std::vector<float> r =
       internal::RelativeSpacing(points, K, one, leaf, 0.5, 4.5);
   ASSERT_EQ(r.size(), points.size());

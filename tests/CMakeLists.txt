@@ -19,6 +19,7 @@ climb_test(scenarios_test
 climb_test(batch_test
   SOURCES scenarios/eval_test.cc scenarios/report_test.cc
     scenarios/run_record_test.cc scenarios/model_outputs_test.cc
+    scenarios/process_test.cc
   LIBS climb_scenarios)
 climb_test(climb_test
   SOURCES scenarios/climb_test.cc scenarios/run_test.cc

@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <fmt/format.h>
 #include <sys/prctl.h>
+#include <sys/signalfd.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -19,6 +20,7 @@
 #include <cstring>
 #include <ctime>
 #include <fstream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
@@ -186,25 +188,6 @@ std::string ReasonOf(const RunRecord& result) {
   return reason.empty() ? "no reason given" : reason;
 }
 
-// The last non-empty line of a log (for a crash reason), shortened.
-std::string LastLine(const fs::path& log) {
-  std::ifstream in(log, std::ios::binary);
-  if (!in) return "";
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  if (size <= 0) return "";
-  const std::streamoff tail = std::min<std::streamoff>(size, 4096);
-  in.seekg(size - tail);
-  std::string text(static_cast<std::size_t>(tail), '\0');
-  in.read(text.data(), tail);
-  while (!text.empty() && std::isspace(static_cast<unsigned char>(text.back())))
-    text.pop_back();
-  std::string line = text.substr(text.find_last_of('\n') + 1);
-  if (line.size() > kMaxReasonLine)
-    line = line.substr(0, kMaxReasonLine) + "...";
-  return line;
-}
-
 std::string UtcNow() {
   const std::time_t now = std::time(nullptr);
   std::tm utc{};
@@ -289,8 +272,10 @@ class BlockedSignals {
     dfl.sa_handler = SIG_DFL;
     sigemptyset(&dfl.sa_mask);
     sigaction(SIGCHLD, &dfl, &old_chld_);
+    fd_ = signalfd(-1, &set_, SFD_NONBLOCK | SFD_CLOEXEC);
   }
   ~BlockedSignals() {
+    if (fd_ >= 0) close(fd_);
     sigaction(SIGCHLD, &old_chld_, nullptr);
     pthread_sigmask(SIG_SETMASK, &old_mask_, nullptr);
   }
@@ -307,8 +292,12 @@ class BlockedSignals {
   }
   /// The mask to give children (the one before eval).
   const sigset_t& old_mask() const { return old_mask_; }
+  /// Readable while one of the signals is pending (poll it with the runs'
+  /// output; Wait takes the signal), or -1.
+  int fd() const { return fd_; }
 
  private:
+  int fd_{-1};
   sigset_t set_;
   sigset_t old_mask_;
   struct sigaction old_chld_ {};
@@ -423,6 +412,7 @@ class Engine {
   struct Child {
     RunSpec run;
     Clock::time_point start;
+    std::unique_ptr<OutputLog> log;
   };
 
   // --- before the runs
@@ -565,9 +555,12 @@ class Engine {
       }
       // all done, or interrupted and the last child gone
       if (running_.empty()) break;
-      // a child's exit, a signal, or a time-out to look again; then take
-      // whatever else is pending
-      for (int sig = signals.Wait(1.0); sig != 0; sig = signals.Wait(0))
+      // a child's exit, a signal, output, or a time-out to look again;
+      // then take whatever signals are pending
+      std::vector<OutputLog*> logs;
+      for (auto& [pid, child] : running_) logs.push_back(child.log.get());
+      WaitAndDrain(logs, signals.fd(), 1.0);
+      for (int sig = signals.Wait(0); sig != 0; sig = signals.Wait(0))
         OnSignal(sig);
       ReapFinished();
       if (interrupt_ != 0 && !killed_ &&
@@ -593,14 +586,17 @@ class Engine {
       spec.argv.push_back("--time-limit");
       spec.argv.push_back(fmt::format("{}", args_.time_limit));
     }
-    // the log is created (truncated) here, so that an error shows in eval;
-    // the run dies with eval, even when eval is SIGKILLed
-    spec.output = layout_.Log(run.id);
+    // eval writes the run's log and keeps its last line for the result,
+    // which a full disk cannot take from it; the run dies with eval, even
+    // when eval is SIGKILLed
+    auto log = std::make_unique<OutputLog>(layout_.Log(run.id));
+    spec.pipe_output = true;
     spec.die_with_parent = true;
     spec.signal_mask = &signals.old_mask();
     const Clock::time_point start = Clock::now();
     const Process child = StartProcess(spec);
-    running_[child.pid] = Child{run, start};
+    log->Attach(child.output);
+    running_[child.pid] = Child{run, start, std::move(log)};
   }
 
   void ReapFinished() {
@@ -611,8 +607,11 @@ class Engine {
         ++it;
         continue;
       }
-      const Child child = it->second;
+      Child child = std::move(it->second);
       it = running_.erase(it);
+      // what it wrote before it ended (a process it started may keep the
+      // pipe open: what is not there yet is not waited for)
+      child.log->Drain();
       if (pid < 0) {
         throw std::runtime_error(fmt::format("waitpid for {}: {}", child.run.id,
                                              std::strerror(errno)));
@@ -656,8 +655,9 @@ class Engine {
       std::fflush(stdout);
       return;
     }
-    RunRecord result = report ? std::move(*report)
-                              : CrashResult(run, status, exited_ok, problem);
+    RunRecord result =
+        report ? std::move(*report)
+               : CrashResult(run, status, exited_ok, problem, *child.log);
     EvalRecord& e = result.eval.emplace();
     e.run_id = run.id;
     e.wall_seconds = seconds;
@@ -685,7 +685,8 @@ class Engine {
 
   // the record of a run that left no valid report of its own
   RunRecord CrashResult(const RunSpec& run, int status, bool exited_ok,
-                        const std::string& problem) const {
+                        const std::string& problem,
+                        const OutputLog& log) const {
     const std::string report_name = "work/" + run.id + "/report.json";
     std::string reason;
     if (exited_ok) {
@@ -698,8 +699,12 @@ class Engine {
                                  report_name);
     } else {
       reason = "runner " + DescribeWaitStatus(status);
-      const std::string last = LastLine(layout_.Log(run.id));
+      const std::string last = log.LastLine(kMaxReasonLine);
       if (!last.empty()) reason += ": " + last;
+      if (log.write_error() != 0) {
+        reason += fmt::format(" (logs/{}.log is incomplete: {})", run.id,
+                              std::strerror(log.write_error()));
+      }
     }
     RunRecord r;
     r.scenario = ScenarioStem(run.scenario);

@@ -32,6 +32,9 @@ struct ProcessSpec {
   std::filesystem::path output;
   /// stdin from a pipe whose write end is Process::input; else /dev/null.
   bool pipe_input{false};
+  /// stdout and stderr to a pipe whose read end (non-blocking) is
+  /// Process::output, for an OutputLog; `output` is then not used.
+  bool pipe_output{false};
   /// The child is killed (SIGKILL) when the caller dies, even by SIGKILL.
   bool die_with_parent{false};
   /// The child's signal mask; null: the caller's.
@@ -40,8 +43,43 @@ struct ProcessSpec {
 
 struct Process {
   pid_t pid{-1};
-  int input{-1};  // the write end of the child's stdin (pipe_input), or -1
+  int input{-1};   // the write end of the child's stdin (pipe_input), or -1
+  int output{-1};  // the read end of the child's output (pipe_output), or -1
 };
+
+/// A child's output (the read end of its pipe_output) copied to a log file
+/// by the caller, which keeps the last few kB in memory: the child's last
+/// words reach the caller even when the disk is too full to take them.
+class OutputLog {
+ public:
+  /// Creates (truncates) `file`; throws ProcessError naming it and why.
+  explicit OutputLog(const std::filesystem::path& file);
+  ~OutputLog();
+  OutputLog(const OutputLog&) = delete;
+  OutputLog& operator=(const OutputLog&) = delete;
+
+  /// Takes the pipe's read end (Process::output); the log closes it.
+  void Attach(int pipe_fd);
+  int fd() const { return pipe_fd_; }
+  /// Copies what the pipe holds now to the file and the tail; false once
+  /// the child's end is closed (or nothing is attached).
+  bool Drain();
+  /// The last non-empty line the child wrote, cut to `max_chars`.
+  std::string LastLine(std::size_t max_chars) const;
+  /// errno of the first write to the file that failed, or 0.
+  int write_error() const { return write_error_; }
+
+ private:
+  int file_fd_{-1};
+  int pipe_fd_{-1};
+  int write_error_{0};
+  std::string tail_;
+};
+
+/// Waits up to `seconds` for `wake_fd` (e.g. a signalfd) to become readable
+/// or a log's pipe to have output, and drains the logs that have.
+void WaitAndDrain(const std::vector<OutputLog*>& logs, int wake_fd,
+                  double seconds);
 
 /// Starts spec.argv. Throws ProcessError naming the program when it is not
 /// found on PATH, the output file cannot be created or fork fails. When

@@ -91,6 +91,7 @@ json TemJson(const tem::TemOptions& t) {
           {"bridge_gap", t.bridge_gap},
           {"bridge_margin", t.bridge_margin},
           {"joint_reach", t.joint_reach},
+          {"split_distance", t.split_distance},
           {"drop_doubled", t.drop_doubled}};
 }
 
@@ -443,7 +444,8 @@ void AddTemReport(const Modelled& m, json* report) {
                       {"completions", completions},
                       {"merged_from", merged},
                       {"joint_pieces", listed(m.tem.joint_pieces)},
-                      {"doubled", listed(m.tem.doubled)}};
+                      {"doubled", listed(m.tem.doubled)},
+                      {"split_at_joints", listed(m.tem.split)}};
   const ModelTimings t = ModelTimingsOf(m);
   (*report)["timings"] = {
       {"normals", t.normals},     {"planes", t.planes},

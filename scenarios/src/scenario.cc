@@ -1198,6 +1198,7 @@ tem::TemOptions ReadTem(const Reader& r, const Item& m) {
               {"bridge_gap", &o.bridge_gap, "m"},
               {"bridge_margin", &o.bridge_margin, "m"},
               {"joint_reach", &o.joint_reach, "m"},
+              {"split_distance", &o.split_distance, "m"},
               {"refit_band", &o.refit_band, "m"},
               {"refit_max_radius_change", &o.refit_max_radius_change, "m"},
               {"refit_min_arc", &o.refit_min_arc, "rad"},

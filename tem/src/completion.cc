@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -687,6 +688,85 @@ bool Doubles(const models::Member& shorter, const models::Member& longer) {
 
 namespace {
 
+// A joint where another member ends at a member's axis: its arc length
+// along the member and the half-width of the gap it leaves there.
+struct JointCut {
+  double at;
+  double half_gap;
+};
+
+// Where `other` ends at `m`'s axis (TemOptions::split_distance), anywhere
+// along its line; none when they are parallel, their axes pass apart, or
+// `other` does not end short of the joint (it crosses it, or ends farther).
+std::optional<JointCut> JointOn(const models::Member& m,
+                                const models::Member& other,
+                                double split_distance) {
+  const Eigen::Vector3d u = m.Direction();
+  const Eigen::Vector3d v = other.Direction();
+  const double c = u.dot(v);
+  if (std::abs(c) > std::cos(M_PI / 6)) return std::nullopt;
+  // the nearest points of the two lines, m.a + s·u and other.a + t·v
+  const Eigen::Vector3d w = m.a - other.a;
+  const double s = (c * v.dot(w) - u.dot(w)) / (1 - c * c);
+  const double t = v.dot(w) + s * c;
+  const Eigen::Vector3d gap = (m.a + s * u) - (other.a + t * v);
+  if (gap.norm() > m.radius + other.radius) return std::nullopt;
+  const double length = other.Length();
+  const double short_of_it = t <= 0 ? -t : t - length;
+  if (short_of_it < 0 || short_of_it > split_distance) return std::nullopt;
+  return JointCut{s, short_of_it};
+}
+
+// `m` cut at the joints `cuts` (in any order), each part at least
+// `min_part`: a joint that would leave a shorter one is not cut
+std::vector<models::Member> CutAt(const models::Member& m,
+                                  std::vector<JointCut> cuts, double min_part) {
+  std::sort(cuts.begin(), cuts.end(),
+            [](const JointCut& x, const JointCut& y) { return x.at < y.at; });
+  const double length = m.Length();
+  std::vector<models::Member> parts;
+  double start = 0;  // of the part not cut off yet
+  for (const JointCut& cut : cuts) {
+    if (cut.at - cut.half_gap - start < min_part ||
+        length - (cut.at + cut.half_gap) < min_part) {
+      continue;
+    }
+    models::Member part = m;
+    part.a = m.PointAt(start);
+    part.b = m.PointAt(cut.at - cut.half_gap);
+    parts.push_back(part);
+    start = cut.at + cut.half_gap;
+  }
+  models::Member last = m;
+  last.a = m.PointAt(start);
+  parts.push_back(last);
+  return parts;
+}
+
+}  // namespace
+
+std::vector<models::Member> SplitAtJoints(
+    const std::vector<models::Member>& members, double split_distance,
+    double min_part, std::vector<size_t>* from) {
+  std::vector<models::Member> out;
+  if (from) from->clear();
+  for (size_t i = 0; i < members.size(); ++i) {
+    std::vector<JointCut> cuts;
+    for (size_t j = 0; j < members.size() && split_distance > 0; ++j) {
+      if (j == i) continue;
+      const auto cut = JointOn(members[i], members[j], split_distance);
+      if (cut) cuts.push_back(*cut);
+    }
+    for (const models::Member& part : CutAt(members[i], cuts, min_part)) {
+      out.push_back(part);
+      if (from) from->push_back(i);
+    }
+  }
+  return out;
+}
+
+namespace {
+
 // the members that double a longer one (Doubles) other than those `gone`,
 // each tested against the others as given; of two of one length the later
 // goes
@@ -725,6 +805,27 @@ void DropNonMembers(const TemOptions& options, TemResult* result) {
       members.back().id = fmt::format("m{}", members.size() - 1);
       merged_from.push_back(result->merged_from[k]);
     }
+  }
+  result->members = std::move(members);
+  result->merged_from = std::move(merged_from);
+}
+
+// members of `result` cut at joints (SplitAtJoints) are listed, as they
+// were, in its `split`; the members are numbered afresh
+void SplitMembersAtJoints(const TemOptions& options, TemResult* result) {
+  const double min_part =
+      options.joint_reach > 0 ? options.joint_reach : options.split_distance;
+  std::vector<size_t> from;
+  std::vector<models::Member> members =
+      SplitAtJoints(result->members, options.split_distance, min_part, &from);
+  std::vector<std::vector<std::string>> merged_from;
+  for (size_t k = 0; k < members.size(); ++k) {
+    const bool cut = (k > 0 && from[k - 1] == from[k]) ||
+                     (k + 1 < members.size() && from[k + 1] == from[k]);
+    if (cut && (k == 0 || from[k - 1] != from[k]))
+      result->split.push_back(result->members[from[k]]);
+    members[k].id = fmt::format("m{}", k);
+    merged_from.push_back(result->merged_from[from[k]]);
   }
   result->members = std::move(members);
   result->merged_from = std::move(merged_from);
@@ -783,6 +884,7 @@ TemResult CompleteMembers(const PointCloud& cloud,
   result.seconds_refit = Seconds(t0);
 
   DropNonMembers(options, &result);
+  SplitMembersAtJoints(options, &result);
   return result;
 }
 

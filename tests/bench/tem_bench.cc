@@ -213,7 +213,8 @@ BENCHMARK(BM_Mapping)
     ->Args({0, 1, 1, 2})
     ->Args({1, 1, 1, 2})
     // fusion 0: voxel, 1: TSDF; poses 0: truth, 1: estimated; outliers 0:
-    // PCL's filter, 1: the mapper's, 2: the mapper's, range aware; refine:
+    // PCL's filter, 1: the mapper's, 2: the mapper's, range aware (the
+    // default); refine:
     // rounds of frame-to-model refinement with estimated poses
     ->ArgNames({"fusion", "poses", "outliers", "refine"})
     ->Unit(benchmark::kSecond)

@@ -809,7 +809,7 @@ TEST(ParseModelling, ReadsTheScenarioSectionAndChecksIt) {
   mapping: {leaf: 0.01, poses: odometry, drift: {translation_per_metre: 0.05}, icp: true, fusion: voxel, outlier_range_aware: true}
   initial: {radius_min: 0.02, normal_neighbours: 25, cylinder_shape_fits: false}
   tem: {lambda: 3.0, epsilon: 0.4, repeat_gap_rule: false, joint_reach: 0.2,
-        drop_doubled: false}
+        drop_doubled: false, split_distance: 0.08}
   evaluation: {max_distance: 0.08, visible_end_margin: 0.05}
 )",
                                     "m.yaml");
@@ -826,6 +826,7 @@ TEST(ParseModelling, ReadsTheScenarioSectionAndChecksIt) {
   EXPECT_FALSE(sc.modelling.tem.repeat_gap_rule);
   EXPECT_DOUBLE_EQ(sc.modelling.tem.joint_reach, 0.2);
   EXPECT_FALSE(sc.modelling.tem.drop_doubled);
+  EXPECT_DOUBLE_EQ(sc.modelling.tem.split_distance, 0.08);
   EXPECT_DOUBLE_EQ(sc.modelling.evaluation.max_distance, 0.08);
   EXPECT_DOUBLE_EQ(sc.modelling.evaluation.visible_end_margin, 0.05);
   // untouched fields keep their defaults
@@ -838,6 +839,9 @@ TEST(ParseModelling, ReadsTheScenarioSectionAndChecksIt) {
   ExpectErrorAt(
       std::string(kMinimal) + "modelling:\n  tem: {joint_reach: -0.1}\n", 9,
       "modelling.tem.joint_reach");
+  ExpectErrorAt(
+      std::string(kMinimal) + "modelling:\n  tem: {split_distance: 1.5}\n", 9,
+      "modelling.tem.split_distance");
   ExpectErrorAt(std::string(kMinimal) +
                     "modelling:\n  evaluation: {visible_end_margin: -0.1}\n",
                 9, "modelling.evaluation.visible_end_margin");

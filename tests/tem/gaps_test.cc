@@ -254,5 +254,70 @@ TEST(Doubles, AMemberAlongsideALongerOneWithinTheirRadiiIsADouble) {
   EXPECT_TRUE(Doubles(beside(0.0, 1.0, 1.6), longer));
 }
 
+TEST(SplitAtJoints, AMemberThroughAJointIsCutThereAndNowhereElse) {
+  // a ladder's rail modelled as one member through the linkers of two rungs
+  // (at z 1.15 and 2.15), whose ends stop 70 mm from the rail's axis, one
+  // rung given in each direction: the rail is three members, each ending
+  // 70 mm short of a joint
+  const std::vector<models::Member> ladder = {
+      M("rail", {0, 0, 0.2}, {0, 0, 3.1}),
+      M("rung1", {0.07, 0, 1.15}, {0.93, 0, 1.15}, 0.025),
+      M("rung2", {0.93, 0, 2.15}, {0.07, 0, 2.15}, 0.025)};
+  TemOptions o;
+  std::vector<size_t> from;
+  const auto out =
+      SplitAtJoints(ladder, o.split_distance, o.joint_reach, &from);
+  EXPECT_EQ(from, (std::vector<size_t>{0, 0, 0, 1, 2}));
+  ASSERT_EQ(out.size(), 5u);
+  const double zs[3][2] = {{0.2, 1.08}, {1.22, 2.08}, {2.22, 3.1}};
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_TRUE(out[k].a.isApprox(Eigen::Vector3d(0, 0, zs[k][0]), 1e-12));
+    EXPECT_TRUE(out[k].b.isApprox(Eigen::Vector3d(0, 0, zs[k][1]), 1e-12));
+    EXPECT_EQ(out[k].id, "rail");
+    EXPECT_DOUBLE_EQ(out[k].radius, 0.03);
+  }
+  // girder's end post and the vertical above it, merged across a linker no
+  // wider than they are, cut where the bottom chord ends 50 mm from their
+  // axis: at the true ends, 1.6 and 1.7
+  const auto girder =
+      SplitAtJoints({M("post", {3, 0, 0.12}, {3, 0, 2.9}),
+                     M("chord", {1.55, 0, 1.65}, {2.95, 0, 1.65}, 0.025)},
+                    o.split_distance, o.joint_reach);
+  ASSERT_EQ(girder.size(), 3u);
+  EXPECT_NEAR(girder[0].b.z(), 1.6, 1e-12);
+  EXPECT_NEAR(girder[1].a.z(), 1.7, 1e-12);
+}
+
+TEST(SplitAtJoints, NoJointNoCut) {
+  const models::Member rail = M("rail", {0, 0, 0.2}, {0, 0, 3.1});
+  TemOptions o;
+  const auto uncut = [&](const models::Member& other) {
+    return SplitAtJoints({rail, other}, o.split_distance, o.joint_reach)
+               .size() == 2;
+  };
+  // the rung of the test above ending 10 mm beyond split_distance
+  EXPECT_TRUE(uncut(M("far", {0.13, 0, 1.15}, {0.93, 0, 1.15}, 0.025)));
+  // its axis passing 1 mm wider than the two radii (55 mm) beside the rail's
+  EXPECT_TRUE(
+      uncut(M("beside", {0.07, 0.056, 1.15}, {0.93, 0.056, 1.15}, 0.025)));
+  EXPECT_FALSE(
+      uncut(M("near", {0.07, 0.054, 1.15}, {0.93, 0.054, 1.15}, 0.025)));
+  // crossing the axis, so not ending at a joint there
+  EXPECT_TRUE(uncut(M("across", {-0.5, 0, 1.15}, {0.5, 0, 1.15}, 0.025)));
+  // 20 degrees off the rail (under the 30 allowed), ending at its axis
+  const Eigen::Vector3d tilt(std::sin(0.35), 0, std::cos(0.35));
+  EXPECT_TRUE(uncut(M("tilted", Eigen::Vector3d(0, 0, 1.15) + 0.07 * tilt,
+                      Eigen::Vector3d(0, 0, 1.15) + 0.9 * tilt)));
+  // a joint 0.3 m from the rail's end: the part would be shorter than
+  // joint_reach (a piece of a joint), so the rail stays whole
+  EXPECT_TRUE(uncut(M("low", {0.07, 0, 0.57}, {0.93, 0, 0.57}, 0.025)));
+  EXPECT_FALSE(uncut(M("higher", {0.07, 0, 0.7}, {0.93, 0, 0.7}, 0.025)));
+  // 0 is off
+  EXPECT_EQ(SplitAtJoints({rail, M("rung", {0.07, 0, 1.15}, {0.93, 0, 1.15})},
+                          0.0, o.joint_reach)
+                .size(),
+            2u);
+}
+
 }  // namespace
 }  // namespace climb::tem

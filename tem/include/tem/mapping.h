@@ -59,10 +59,10 @@ struct MappingOptions {
   /// judge each point's mean distance against the spacing the frames that
   /// saw it sampled its surface at (internal::RelativeSpacing), not the
   /// cloud's alone: a far surface seen by few frames is sparse, not an
-  /// outlier. It keeps girder's end posts, but also the far ground, which
-  /// moves the modelling's fits elsewhere (see scenarios/README.md), so it
-  /// is off by default
-  bool outlier_range_aware{false};
+  /// outlier (girder's end posts, seen by three frames at the image's edge,
+  /// were lost without it). It keeps the far ground too, which the
+  /// modelling's plane removal takes
+  bool outlier_range_aware{true};
   PoseSource poses{PoseSource::kTruth};
   OdometryDrift drift;
   std::uint64_t seed{1};          // of the odometry drift

@@ -217,6 +217,17 @@ struct TemOptions {
   /// other) and is dropped. Refitting can leave such pairs apart by more
   /// than merge_distance
   bool drop_doubled{true};
+  /// joints through a member (an addition to the paper): where another
+  /// member, not parallel to this one (over 30° apart) and with its axis
+  /// within the sum of their radii of this one's, ends within
+  /// `split_distance` of this one's axis, in mid-span, a linker joins them
+  /// there: every member ends at a linker, so this one is two members, cut
+  /// at the joint with a gap as wide either side as that end lies from the
+  /// axis (the linker's faces). RANSAC and merging join collinear members
+  /// across a linker when a fit is wider than the member or the linker is
+  /// no wider than the members. Both parts must be at least joint_reach
+  /// long (or split_distance, with joint_reach off). 0 = off
+  double split_distance{0.12};  // m
   /// Refit (an addition to the paper, whose merged member keeps the axes of
   /// its initial pieces): each merged member's axis and radius are fitted
   /// again by least squares (PCL's Levenberg–Marquardt cylinder
@@ -263,6 +274,8 @@ struct TemResult {
   std::vector<models::Member> joint_pieces;
   /// members dropped as doubles of a longer one (TemOptions::drop_doubled)
   std::vector<models::Member> doubled;
+  /// members cut at joints (TemOptions::split_distance), as they were
+  std::vector<models::Member> split;
   /// members whose refit was accepted, and the mean change of their axes
   /// (distance of the old midpoint from the new axis, m) and radii (m)
   int refitted{0};
@@ -383,6 +396,16 @@ std::vector<models::Member> DropJointPieces(
 /// longer's axis line than the sum of their radii at both ends of that
 /// stretch.
 bool Doubles(const models::Member& shorter, const models::Member& longer);
+
+/// `members` with each one cut where another member ends at its axis in
+/// mid-span (TemOptions::split_distance), each part at least `min_part`
+/// long; the parts keep their member's id and radius, in its place. `from`
+/// (optional) receives each output member's input index. Each member is
+/// tested against the others as given, so the order does not matter.
+/// split_distance 0 cuts none.
+std::vector<models::Member> SplitAtJoints(
+    const std::vector<models::Member>& members, double split_distance,
+    double min_part, std::vector<size_t>* from = nullptr);
 
 /// Indices of the points inside the box [min, max] given in box frame B,
 /// whose pose in W is X_WB (PCL CropBox).

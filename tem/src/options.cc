@@ -234,10 +234,9 @@ void TemOptions::Validate() const {
                bridge_margin, "bridge_margin >= 0 (m)");
   RequireField(Finite(joint_reach) && joint_reach >= 0 && joint_reach <= 10, s,
                "joint_reach", joint_reach, "0 (off) <= joint_reach <= 10 (m)");
-  RequireField(Finite(split_distance) && split_distance >= 0 &&
-                   split_distance <= 1,
-               s, "split_distance", split_distance,
-               "0 (off) <= split_distance <= 1 (m)");
+  RequireField(
+      Finite(split_distance) && split_distance >= 0 && split_distance <= 1, s,
+      "split_distance", split_distance, "0 (off) <= split_distance <= 1 (m)");
 
   RequireField(refit_iterations >= 0 && refit_iterations <= 10, s,
                "refit_iterations", refit_iterations,

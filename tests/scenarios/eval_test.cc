@@ -454,6 +454,31 @@ TEST(Eval, EngineRecordsCrashes) {
   }
 }
 
+TEST(Eval, ARunsLastWordsReachItsResultWhenItsLogCannotTakeThem) {
+  // run a's log is /dev/full, which fails every write with ENOSPC as a full
+  // disk does: its error still reaches its result, which says the log is
+  // incomplete
+  Evaluation setup;
+  setup.args.seeds = "1";
+  setup.args.models = "truth";
+  fs::create_directories(setup.out() / "logs");
+  fs::create_symlink("/dev/full", setup.out() / "logs" / "a__s1__truth.log");
+  const fs::path runner =
+      WriteRunner(setup.tmp.path(), "echo 'boom: no room' >&2\nexit 1\n");
+  EXPECT_EQ(setup.Evaluate(runner), 1);
+  const json a = json::parse(ReadText(setup.Result("a__s1__truth")));
+  EXPECT_EQ(a["failure_reason"],
+            "runner exited with code 1: boom: no room (logs/a__s1__truth.log "
+            "is incomplete: No space left on device)");
+  const json b = json::parse(ReadText(setup.Result("b__s1__truth")));
+  EXPECT_EQ(b["failure_reason"], "runner exited with code 1: boom: no room");
+  // b's log holds all it wrote (the fake runner's own line first)
+  const std::string log = ReadText(setup.out() / "logs" / "b__s1__truth.log");
+  EXPECT_TRUE(Contains(log, "fake run of ") && log.size() > 14 &&
+              log.substr(log.size() - 14) == "boom: no room\n")
+      << log;
+}
+
 TEST(Eval, EngineTellsBadInputSignalsAndMissingReports) {
   Evaluation setup;
   setup.args.seeds = "1";
